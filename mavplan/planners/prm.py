@@ -65,7 +65,7 @@ class PRMPlanner(Planner):
         self.max_edge = p.max_edge or prm_star_radius(self.world, p.nodes)
         self.walk_step = p.walk_step or self.max_edge / 3.0
         nodes = self.world.sample_free(p.nodes, rng)
-        edges, attempts, failures = self._connect(nodes, np.arange(len(nodes)), np.zeros((0, 2), np.int64))
+        edges, attempts, failures, tree = self._connect(nodes, 0, np.zeros((0, 2), np.int64))
         n_exp = int(round(p.expand * p.nodes))
         if n_exp:
             rate = failures / (attempts - failures + 1.0)  # r_f(c) = f(c) / (n(c) + 1)
@@ -73,39 +73,36 @@ class PRMPlanner(Planner):
             seeds = rng.choice(len(nodes), size=n_exp, p=weights)
             new = self._random_walks(nodes[seeds], rng)
             nodes = np.concatenate([nodes, new])
-            edges, _, _ = self._connect(nodes, np.arange(len(nodes) - n_exp, len(nodes)), edges)
+            edges, _, _, tree = self._connect(nodes, len(nodes) - n_exp, edges)
         if p.skip_connected:
             edges = _first_connections_forest(len(nodes), edges)
         self.nodes = nodes
         self.edges = edges
         self.lengths = np.linalg.norm(nodes[edges[:, 0]] - nodes[edges[:, 1]], axis=1)
-        self.tree = cKDTree(nodes)
+        self.tree = tree
         self.graph = Graph(len(nodes), edges, self.lengths, unique=True)
-        self.n_components, self.component = connected_components(
-            coo_matrix((np.ones(len(edges)), (edges[:, 0], edges[:, 1])), shape=(len(nodes),) * 2),
-            directed=False)
+        self.n_components, self.component = connected_components(self.graph.base, directed=False)
 
     # ------------------------------------------------------------------ construction
-    def _connect(self, nodes: np.ndarray, new: np.ndarray, edges: np.ndarray):
-        """Try the candidate neighbours of the ``new`` nodes; returns all edges so far and,
-        per node, the number of attempts and failures among these candidates."""
-        k = min(self.params.neighbors + 1, len(nodes))
-        tree = cKDTree(nodes)
-        dist, idx = tree.query(nodes[new], k=k, distance_upper_bound=self.max_edge)
-        dist, idx = dist.reshape(len(new), k), idx.reshape(len(new), k)
-        src = np.repeat(new, k)
-        dst = idx.ravel()
-        ok = (dst < len(nodes)) & (dst != src)
+    def _connect(self, nodes: np.ndarray, first_new: int, edges: np.ndarray):
+        """Try the candidate neighbours of the nodes from ``first_new`` on; returns all edges so
+        far, per node the number of attempts and failures among these candidates, and the
+        KD-tree over all nodes. Every candidate pair has a new node, so none is in ``edges``."""
         n = len(nodes)
-        a, b = np.minimum(src[ok], dst[ok]), np.maximum(src[ok], dst[ok])
-        keys = np.unique(a.astype(np.int64) * n + b)  # one entry per unordered pair
-        if len(edges):  # do not re-check edges already in the roadmap
-            keys = keys[~np.isin(keys, edges[:, 0] * n + edges[:, 1], assume_unique=True)]
+        new = np.arange(first_new, n)
+        k = min(self.params.neighbors + 1, n)
+        tree = cKDTree(nodes)
+        _, idx = tree.query(nodes[new], k=k, distance_upper_bound=self.max_edge)
+        src = np.repeat(new, k)
+        dst = idx.reshape(len(new), k).ravel()
+        ok = (dst < n) & (dst != src)
+        keys = np.sort(np.minimum(src[ok], dst[ok]).astype(np.int64) * n + np.maximum(src[ok], dst[ok]))
+        keys = keys[np.r_[True, keys[1:] != keys[:-1]]] if len(keys) else keys  # one per unordered pair
         pairs = np.stack([keys // n, keys % n], axis=1)
         free = self.world.segments_free(nodes[pairs[:, 0]], nodes[pairs[:, 1]])
-        attempts = np.bincount(pairs.ravel(), minlength=len(nodes)).astype(float)
-        failures = np.bincount(pairs[~free].ravel(), minlength=len(nodes)).astype(float)
-        return np.concatenate([edges, pairs[free]]).astype(np.int64), attempts, failures
+        attempts = np.bincount(pairs.ravel(), minlength=n).astype(float)
+        failures = np.bincount(pairs[~free].ravel(), minlength=n).astype(float)
+        return np.concatenate([edges, pairs[free]]).astype(np.int64), attempts, failures, tree
 
     def _random_walks(self, start: np.ndarray, rng: np.random.Generator) -> np.ndarray:
         """Short free random walks, all walkers at once; a blocked step is not taken."""
