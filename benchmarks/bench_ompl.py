@@ -8,15 +8,25 @@ OMPL's own discrete motion checking over mavplan's state validity checker (`moti
 which may cut corners: collisions are counted). Speed-up is the ratio of median roadmap build
 times (and of median build + query + smoothing times per run).
 
-    python benchmarks/bench_ompl.py [--runs 10] [--milestones 1500]
+For context the script also times OMPL's PRM with the kind of checker the bar was set from: an
+unprepared shapely Point-in-polygon test per state and OMPL's discrete motion checks. This only
+explains the bar's premise; the bar itself is judged with mavplan's checker.
+
+    python benchmarks/bench_ompl.py [--runs 10] [--milestones 1500] [--no-context]
 """
 
 from __future__ import annotations
 
 import argparse
+import statistics
 import sys
+import time
+
+import shapely
 
 from mavplan.bench import ScenarioSource, ompl_comparison, run_bench
+from mavplan.scenario import load_scenario
+from mavplan.world import World
 
 SPEED_BAR = 50.0
 
@@ -29,10 +39,39 @@ def measure(motion: str, runs: int, milestones: int) -> dict:
     return row
 
 
+def scalar_checker_build(milestones: int, repeat: int = 3) -> float:
+    """Median seconds for OMPL's PRM to grow ``milestones`` states when each state is tested by
+    one unprepared shapely ``contains(Point)`` call and motions by OMPL's discrete checks."""
+    from ompl import base as ob
+    from ompl import geometric as og
+
+    world = World.from_scenario(load_scenario(None))
+    free = shapely.from_wkb(shapely.to_wkb(world.free))  # an unprepared copy
+    times = []
+    for _ in range(repeat):
+        space = ob.RealVectorStateSpace(2)
+        bounds = ob.RealVectorBounds(2)
+        x0, y0, x1, y1 = world.area.bounds
+        bounds.setLow(0, x0), bounds.setLow(1, y0), bounds.setHigh(0, x1), bounds.setHigh(1, y1)
+        space.setBounds(bounds)
+        si = ob.SpaceInformation(space)
+        si.setStateValidityChecker(lambda s: free.contains(shapely.Point(s[0], s[1])))
+        si.setStateValidityCheckingResolution(0.01)
+        si.setup()
+        planner = og.PRM(si)
+        planner.setProblemDefinition(ob.ProblemDefinition(si))
+        planner.setup()
+        t0 = time.perf_counter()
+        planner.growRoadmapPtc(ob.PlannerTerminationCondition(lambda: planner.milestoneCount() >= milestones))
+        times.append(time.perf_counter() - t0)
+    return statistics.median(times)
+
+
 def main() -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--runs", type=int, default=10)
     p.add_argument("--milestones", type=int, default=1500)
+    p.add_argument("--no-context", action="store_true", help="skip the scalar-checker context measurement")
     args = p.parse_args()
     try:
         import ompl.geometric  # noqa: F401
@@ -40,6 +79,7 @@ def main() -> int:
         print("ompl is not installed (pip install -e '.[ompl]'): nothing to measure")
         return 2
     ok = True
+    prm_build = None
     for motion in ("exact", "discrete"):
         c = measure(motion, args.runs, args.milestones)
         speed = c["build_s_speedup"]
@@ -57,6 +97,11 @@ def main() -> int:
         passed = speed is not None and speed >= SPEED_BAR and shorter
         print(f"  bar: {'PASS' if passed else 'FAIL'}")
         ok &= passed if motion == "exact" else True
+        prm_build = prm_build or c["reference_build_s_median"]
+    if not args.no_context and prm_build:
+        slow = scalar_checker_build(args.milestones)
+        print(f"context: ompl:PRM with an unprepared scalar shapely check per state and discrete motion checks "
+              f"grows {args.milestones} milestones in {slow * 1e3:.0f} ms -> prm {slow / prm_build:.1f} x faster")
     return 0 if ok else 1
 
 
