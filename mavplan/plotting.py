@@ -14,9 +14,11 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import shapely  # noqa: E402
+from matplotlib.backend_bases import FigureCanvasBase  # noqa: E402
 from matplotlib.collections import LineCollection  # noqa: E402
 
 from mavplan.atomic import atomic_path  # noqa: E402
+from mavplan.errors import MavplanError  # noqa: E402
 from mavplan.scenario import Scenario  # noqa: E402
 from mavplan.world import World  # noqa: E402
 
@@ -98,22 +100,40 @@ def draw_path(ax, path: np.ndarray, label: str | None = None, **kw) -> None:
     ax.plot(path[:, 0], path[:, 1], label=label, **style)
 
 
+def figure_format(target: str | Path) -> str:
+    """The image format a figure file name asks for (its suffix; PNG without one)."""
+    suffix = Path(target).suffix.lower().lstrip(".")
+    if not suffix:
+        return "png"
+    supported = FigureCanvasBase.get_supported_filetypes()
+    if suffix not in supported:
+        raise MavplanError(f"{target}: unsupported figure format {suffix!r} "
+                           f"(use one of {', '.join('.' + s for s in sorted(supported))})")
+    return suffix
+
+
 def save(fig, target: str | Path) -> None:
-    """Write the figure atomically as PNG and close it."""
+    """Write the figure atomically in the format its suffix names, and close it."""
+    fmt = figure_format(target)
     fig.tight_layout()
     with atomic_path(target) as tmp:
-        fig.savefig(tmp, format="png")
+        fig.savefig(tmp, format=fmt)
     plt.close(fig)
+
+
+def draw_rally(ax, scenario: Scenario) -> None:
+    if scenario.rally:
+        rally = np.asarray(scenario.rally, float)
+        ax.scatter(rally[:, 0], rally[:, 1], marker="^", s=60, c="#2ca02c", edgecolors="black", zorder=6,
+                   label="rally points")
 
 
 def scenario_figure(scenario: Scenario, world: World, target: str | Path) -> None:
     fig, ax = new_axes(f"{scenario.name}: area, obstacles (inflated by {world.inflation:g} m) and queries")
     draw_world(ax, world)
     draw_queries(ax, scenario.queries)
+    draw_rally(ax, scenario)
     if scenario.rally:
-        rally = np.asarray(scenario.rally, float)
-        ax.scatter(rally[:, 0], rally[:, 1], marker="^", s=60, c="#2ca02c", edgecolors="black", zorder=6,
-                   label="rally points")
         ax.legend(loc="upper right", fontsize=7, framealpha=0.85)
     save(fig, target)
 
@@ -135,7 +155,10 @@ def planner_figure(scenario: Scenario, world: World, run, target: str | Path) ->
             draw_path(ax, r.path, color=colour, lw=1.0, ls="--", alpha=0.8)
             draw_path(ax, r.smoothed, color=colour, lw=2.0,
                       label=f"q{r.query}: {r.smoothed_length_m:.1f} m (raw {r.length_m:.1f} m)")
+        else:  # a failed query is shown by its ends and named in the legend
+            ax.plot([], [], color=colour, lw=0, marker="x", label=f"q{r.query}: no path found")
     draw_queries(ax, scenario.queries, only=[r.query for r in run.results])
-    if any(r.found for r in run.results):
+    draw_rally(ax, scenario)
+    if run.results or scenario.rally:
         ax.legend(loc="upper right", fontsize=7, framealpha=0.85)
     save(fig, target)
