@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import json
 import math
+import re
 from dataclasses import dataclass, field, replace
 from importlib import resources
 from pathlib import Path
@@ -31,6 +32,9 @@ REQUIRED_TOP = ("origin", "area", "vehicle", "queries")
 VEHICLE_DEFAULTS = {"altitude": 20.0, "speed": 5.0, "autopilot": "ardupilot"}
 VEHICLE_KEYS = {"wingspan", "altitude", "speed", "autopilot"}
 DEFAULT_SCENARIO = "paper.yaml"
+# The azimuthal equidistant frame keeps distances from the origin exact; across, its scale
+# error grows as (r/R)^2/6: 4e-5 at 100 km, 0.1 mm on a 2 m wingspan.
+MAX_AREA_REACH_M = 100_000.0
 
 
 @dataclass(frozen=True)
@@ -97,13 +101,35 @@ def builtin_scenario_path(name: str = DEFAULT_SCENARIO) -> Path:
     return Path(str(resources.files("mavplan.missions").joinpath(name)))
 
 
+class _ScenarioLoader(yaml.SafeLoader):
+    """PyYAML's safe loader with two YAML 1.2 behaviours users expect: ``1e3`` is a number
+    (YAML 1.1 requires a dot), and a key given twice in one mapping is an error rather than
+    silently keeping the last value."""
+
+    def construct_mapping(self, node, deep=False):
+        seen: dict[Any, Any] = {}
+        for key_node, _ in node.value:
+            key = self.construct_object(key_node, deep=deep)
+            if isinstance(key, (str, int, float, bool)) and key in seen:
+                raise yaml.constructor.ConstructorError(
+                    None, None, f"duplicate key {key!r} (first at line {seen[key].line + 1})", key_node.start_mark)
+            seen.setdefault(key, key_node.start_mark)
+        return super().construct_mapping(node, deep=deep)
+
+
+_ScenarioLoader.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    re.compile(r"^[-+]?(?:[0-9][0-9_]*)(?:\.[0-9_]*)?[eE][-+]?[0-9]+$"),
+    list("-+0123456789"))
+
+
 def read_document(path: Path, label: str) -> Any:
     """Parse a YAML or JSON file (JSON is YAML, but JSON files get JSON's error messages)."""
     text = read_text_file(path, label, ScenarioError)
     try:
         if path.suffix.lower() in (".json", ".geojson"):
             return json.loads(text)
-        return yaml.safe_load(text)
+        return yaml.load(text, Loader=_ScenarioLoader)  # noqa: S506 - a SafeLoader subclass
     except json.JSONDecodeError as exc:
         raise ScenarioError(label, f"line {exc.lineno} column {exc.colno}", f"malformed JSON: {exc.msg}") from None
     except yaml.YAMLError as exc:
@@ -219,6 +245,11 @@ class _Parser:
         origin = self.geo(self.mapping(top["origin"], "origin"), "origin", alt=True)
         self.frame = LocalFrame(origin)
         area = self.ring(top["area"], "area")
+        reach = float(np.hypot(area[:, 0], area[:, 1]).max())
+        if reach > MAX_AREA_REACH_M:
+            self.fail("origin", f"the area reaches {reach / 1000:,.0f} km from the origin; put the origin within "
+                                f"{MAX_AREA_REACH_M / 1000:g} km of the area, where the local frame keeps distances "
+                                f"exact (latitude and longitude swapped?)")
         vehicle = self.vehicle(top["vehicle"])
         obstacles = self.obstacles(top.get("obstacles", []) or [], Polygon(area))
         queries = self.queries(top["queries"])

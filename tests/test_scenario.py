@@ -539,3 +539,35 @@ def test_bad_scenario_through_a_real_process(tmp_path, case):
     assert len(lines) == 1, proc.stderr
     assert lines[0].startswith(f"mavplan: error: {tmp_path / err_file}: {err_field}")
     assert words.lower() in lines[0].lower()
+
+
+# --------------------------------------------------------------------------- YAML details
+
+
+def test_exponent_numbers_without_a_dot_are_numbers(tmp_path):
+    """YAML 1.1 reads 1e0 as a string; users write it as a number."""
+    text = dump_yaml(setp(BASE, ("vehicle",), {"wingspan": 2.0, "altitude": 25.0}))
+    text = text.replace("wingspan: 2.0", "wingspan: 2e0").replace("altitude: 25.0", "altitude: 2.5E+1")
+    path = write_case(tmp_path, {"s.yaml": text})
+    sc = load_scenario(path)
+    assert sc.vehicle.wingspan == 2.0 and sc.vehicle.altitude == 25.0
+
+
+def test_duplicate_key_is_an_error_naming_both_lines(tmp_path):
+    text = dump_yaml(BASE) + "vehicle: {wingspan: 5.0}\n"
+    path = write_case(tmp_path, {"s.yaml": text})
+    with pytest.raises(ScenarioError) as info:
+        load_scenario(path)
+    msg = str(info.value)
+    first = 1 + text.splitlines().index(next(l for l in text.splitlines() if l.startswith("vehicle:")))
+    assert str(path) in msg and "duplicate key 'vehicle'" in msg and f"first at line {first}" in msg
+
+
+def test_area_far_from_origin_is_rejected(tmp_path):
+    """Latitude and longitude swapped puts the area thousands of km from the origin, where
+    the local frame's distances (and so the clearance) would be wrong."""
+    doc = setp(BASE, ("area",), [[0, 0], [150_000, 0], [150_000, 100], [0, 100]])
+    path = write_case(tmp_path, {"s.yaml": doc})
+    with pytest.raises(ScenarioError) as info:
+        load_scenario(path)
+    assert info.value.field == "origin" and "150 km" in str(info.value)
