@@ -504,8 +504,9 @@ def build_mission(scenario: Scenario, path_xy: np.ndarray, options: MissionOptio
                   world: "World | None" = None) -> Mission:
     """Mission, fence and rally for a smoothed path (local metres), checked against the limits.
 
-    ``world`` supplies the inflated outlines for ``--fence inflated``; it is built from the
-    scenario when not given.
+    Home is the path's first point. ``end="rtl"`` first flies the path back when the straight
+    line home is not free. ``world`` supplies free space and the inflated outlines for
+    ``--fence inflated``; it is built from the scenario when not given.
     """
     where = f"{scenario.file}: mission"
     path = _check_path(path_xy, where)
@@ -516,10 +517,12 @@ def build_mission(scenario: Scenario, path_xy: np.ndarray, options: MissionOptio
         # See check_mission: PX4 answers terrain frames with MAV_MISSION_UNSUPPORTED_FRAME.
         raise MissionError(where, "PX4 does not accept terrain-relative mission items "
                                   "(MAV_MISSION_UNSUPPORTED_FRAME); use --alt-frame relative or amsl")
-    home = scenario.origin
-    alt = vehicle.altitude + (home.alt if options.alt_frame == "amsl" else 0.0)
     lat, lon = scenario.frame.to_geodetic(path)
     lat, lon = np.atleast_1d(lat), np.atleast_1d(lon)
+    # Home is where the vehicle arms: the take-off point, on ground at the origin's altitude
+    # (the flat-ground assumption behind a fixed flight altitude).
+    home = GeoPoint(float(lat[0]), float(lon[0]), scenario.origin.alt)
+    alt = vehicle.altitude + (home.alt if options.alt_frame == "amsl" else 0.0)
     nan = math.nan
 
     planned: list[MissionItem] = []
@@ -541,6 +544,12 @@ def build_mission(scenario: Scenario, path_xy: np.ndarray, options: MissionOptio
         planned.append(MissionItem(seq=0, frame=frame, command=MAV.MAV_CMD_NAV_WAYPOINT, param4=nan,
                                    x=float(la), y=float(lo), z=alt))
     if options.end == "rtl":
+        if len(path) > 1 and not _world(scenario, world).segments_free(path[-1:], path[:1])[0]:
+            # RTL flies straight home; when that line crosses an obstacle or leaves the area,
+            # come back along the planned path (free by construction) and return from there.
+            for la, lo in zip(lat[-2::-1], lon[-2::-1]):
+                planned.append(MissionItem(seq=0, frame=frame, command=MAV.MAV_CMD_NAV_WAYPOINT, param4=nan,
+                                           x=float(la), y=float(lo), z=alt))
         # PX4 accepts NAV_RETURN_TO_LAUNCH only with frame MISSION (it is missing from the
         # global-frame branch of parse_mavlink_mission_item and would be MAV_MISSION_UNSUPPORTED).
         planned.append(MissionItem(seq=0, frame=MAV.MAV_FRAME_MISSION, command=MAV.MAV_CMD_NAV_RETURN_TO_LAUNCH))
@@ -557,6 +566,14 @@ def build_mission(scenario: Scenario, path_xy: np.ndarray, options: MissionOptio
                                hover_speed=float(vehicle.speed))
     check_mission(mission, limits, where)
     return mission
+
+
+def _world(scenario: Scenario, world: "World | None") -> "World":
+    if world is not None:
+        return world
+    from mavplan.world import World  # local: world imports scenario, not the other way round
+
+    return World.from_scenario(scenario)
 
 
 def _check_path(path_xy: Any, where: str) -> np.ndarray:
@@ -588,10 +605,8 @@ def build_fence(scenario: Scenario, options: MissionOptions, limits: Limits, wor
     polys: list[FenceShape] = []
     circles: list[FenceShape] = []
     polys.append(_polygon_shape(scenario, scenario.area, True, limits, where, "area"))
-    if options.fence == "inflated" and world is None:
-        from mavplan.world import World  # local: world imports scenario, not the other way round
-
-        world = World.from_scenario(scenario)
+    if options.fence == "inflated":
+        world = _world(scenario, world)
     for i, ob in enumerate(scenario.obstacles):
         if isinstance(ob, CircleObstacle):
             radius = ob.radius + (scenario.vehicle.wingspan if options.fence == "inflated" else 0.0)

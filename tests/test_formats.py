@@ -18,6 +18,7 @@ import shapely.geometry
 from pymavlink import mavutil, mavwp
 from pyproj import CRS, Transformer
 
+import independent as indep
 from mavplan.errors import MavplanError
 from mavplan.export import write_mission_files
 from mavplan.formats import FormatError, render
@@ -165,8 +166,15 @@ def written(request, tmp_path_factory):
     out = tmp_path_factory.mktemp("files")
     files = write_mission_files(scenario, world, path, out / "prm_q0", ("plan", "waypoints", "geojson", "kml"), options)
     mission = build_mission(scenario, path, options, world=world)
-    return {"scenario": scenario, "world": world, "path": path, "options": options, "mission": mission,
-            **{f.suffix[1:]: f for f in files}}
+    return {"scenario": scenario, "world": world, "path": path, "flown": flown(scenario, path, options),
+            "options": options,
+            "mission": mission, **{f.suffix[1:]: f for f in files}}
+
+
+def flown(scenario: Scenario, path: np.ndarray, options: MissionOptions) -> np.ndarray:
+    """The waypoints' track: with RTL and no free straight line home, the path back as well."""
+    returns = options.end == "rtl" and bool(indep.violations(scenario, np.array([path[-1], path[0]])))
+    return np.concatenate([path, path[-2::-1]]) if returns else path
 
 
 def assert_same_items(got: list[MissionItem], want: list[MissionItem]) -> None:
@@ -177,7 +185,7 @@ def assert_same_items(got: list[MissionItem], want: list[MissionItem]) -> None:
 
 def check_against_path(items: list[MissionItem], case: dict) -> None:
     """Waypoints back to local metres (independently) and their altitude in the chosen frame."""
-    scenario, path, options = case["scenario"], case["path"], case["options"]
+    scenario, path, options = case["scenario"], case["flown"], case["options"]
     wps = [it for it in items if it.command == M.MAV_CMD_NAV_WAYPOINT]
     if case["mission"].has_home_item or len(wps) == len(path) + 1:
         wps = wps[1:]  # the home line / placeholder
@@ -239,6 +247,7 @@ def test_planned_paths_parse_in_mavsdk(tmp_path, mavsdk_importer):
     for r in plan_scenario(scenario, world, "prm", queries=[0, 3], seed=1):
         assert r.found
         case = {"scenario": scenario, "world": world, "path": r.smoothed, "options": MissionOptions(),
+                "flown": flown(scenario, r.smoothed, MissionOptions()),
                 "mission": build_mission(scenario, r.smoothed, MissionOptions(), world=world)}
         write_mission_files(scenario, world, r.smoothed, tmp_path / f"q{r.query}", ("plan",), MissionOptions())
         got = mavsdk_importer.load(tmp_path / f"q{r.query}.plan", "ardupilot")
@@ -272,8 +281,10 @@ def test_plan_follows_qgroundcontrols_reader(written):
     assert m["version"] == 2
     assert m["firmwareType"] == {"ardupilot": 3, "px4": 12}[mission.autopilot]
     assert isinstance(m["vehicleType"], int) and m["cruiseSpeed"] == m["hoverSpeed"] == written["scenario"].vehicle.speed
-    o = written["scenario"].origin
-    assert m["plannedHomePosition"] == [o.lat, o.lon, o.alt]
+    home = mission.home  # the take-off point, on the ground at the origin's altitude
+    assert m["plannedHomePosition"] == [home.lat, home.lon, home.alt]
+    assert home.alt == written["scenario"].origin.alt
+    assert np.hypot(*(independent_to_local(written["scenario"], home.lat, home.lon)[0] - written["path"][0])) < 0.05
     assert len(m["items"]) == len(mission.planned_items())
     for i, item in enumerate(m["items"]):
         assert item["type"] == "SimpleItem" and item["doJumpId"] == i + 1
@@ -484,7 +495,7 @@ def test_geojson_layers(written):
     lon, lat = np.asarray(line["coordinates"]).T  # RFC 7946: [lon, lat]
     assert float(np.max(np.hypot(*(independent_to_local(scenario, lat, lon) - path).T))) < 0.05
     assert kinds.count("obstacle") == len(scenario.obstacles)
-    assert kinds.count("waypoint") == len(path)
+    assert kinds.count("waypoint") == len(written["flown"])
     n_fence = len(fence_shapes(written["mission"].fence))
     assert kinds.count("fence") == n_fence and kinds.count("rally") == len(scenario.rally)
     for f in feats:

@@ -14,12 +14,14 @@ from pymavlink import mavutil
 from pymavlink.dialects.v20 import common as mav2
 from pyproj import CRS, Transformer
 
+import independent as indep
 from mavplan.errors import MavplanError
 from mavplan.frame import GeoPoint
 from mavplan.mission import (
     DEFAULT_LIMITS, Limits, Mission, MissionError, MissionItem, MissionOptions, build_mission, check_item,
     check_mission, fence_shapes, home_item,
 )
+from mavplan.pipeline import plan_scenario
 from mavplan.scenario import CircleObstacle, PolygonObstacle, Scenario, load_scenario
 from mavplan.world import World
 
@@ -75,7 +77,10 @@ def test_home_placeholder_only_for_ardupilot(paper, autopilot):
     first = m.mission[0]
     if autopilot == "ardupilot":
         assert first.command == M.MAV_CMD_NAV_WAYPOINT and first.frame == M.MAV_FRAME_GLOBAL
-        assert (first.x, first.y, first.z) == (paper.origin.lat, paper.origin.lon, paper.origin.alt)
+        # home is the take-off point (the path's start), on the ground at the origin's altitude
+        home_xy = independent_to_local(paper.origin, first.x, first.y)[0]
+        assert np.hypot(*(home_xy - zigzag(scenario)[0])) < 0.05 and first.z == paper.origin.alt
+        assert (first.x, first.y, first.z) == (m.home.lat, m.home.lon, m.home.alt)
         assert first.current == 0 and m.mission[1].current == 1
         assert m.mission[1].command == M.MAV_CMD_NAV_TAKEOFF
         assert m.planned_items() == m.mission[1:]
@@ -102,7 +107,10 @@ def test_sequence_of_commands(paper, end, speed):
     m = build_mission(paper, path, MissionOptions(end=end, speed_item=speed))
     cmds = [it.command for it in m.planned_items()]
     expected = [M.MAV_CMD_NAV_TAKEOFF] + ([M.MAV_CMD_DO_CHANGE_SPEED] if speed else []) + [M.MAV_CMD_NAV_WAYPOINT] * 6
-    expected += {"rtl": [M.MAV_CMD_NAV_RETURN_TO_LAUNCH], "land": [M.MAV_CMD_NAV_LAND], "none": []}[end]
+    # the straight line home from this path's end crosses the paper's obstacles: an RTL
+    # mission first flies the path back (6 waypoints, the last one above home)
+    back = [M.MAV_CMD_NAV_WAYPOINT] * 5
+    expected += {"rtl": back + [M.MAV_CMD_NAV_RETURN_TO_LAUNCH], "land": [M.MAV_CMD_NAV_LAND], "none": []}[end]
     assert cmds == expected
     if speed:
         sp = located(m.mission, M.MAV_CMD_DO_CHANGE_SPEED)[0]
@@ -116,6 +124,31 @@ def test_sequence_of_commands(paper, end, speed):
         assert np.hypot(*(xy - path[-1])) < 0.05 and land.z == 0.0
 
 
+def test_rtl_flies_straight_home_only_when_that_line_is_free(paper):
+    """RTL flies a straight line home at the return altitude; across an obstacle or out of the
+    area it would breach the fence, so the mission comes back along the planned path first."""
+    world = World.from_scenario(paper)
+    clear_path = np.array([[10.0, 10.0], [10.0, 60.0], [5.0, 80.0]])  # the line back is free
+    assert not indep.violations(paper, np.array([clear_path[-1], clear_path[0]]))
+    m = build_mission(paper, clear_path, MissionOptions(end="rtl", speed_item=False), world=world)
+    assert [it.command for it in m.planned_items()] == [M.MAV_CMD_NAV_TAKEOFF] + [M.MAV_CMD_NAV_WAYPOINT] * 3 + [
+        M.MAV_CMD_NAV_RETURN_TO_LAUNCH]
+
+    q = paper.queries[0]  # (10, 90) -> (90, 20): the straight line back crosses obstacles
+    path = plan_scenario(paper, world, "visibility", queries=[0])[0].smoothed
+    assert indep.violations(paper, np.array([q.goal, q.start]))
+    m = build_mission(paper, path, MissionOptions(end="rtl", speed_item=False), world=world)
+    items = m.planned_items()
+    assert items[-1].command == M.MAV_CMD_NAV_RETURN_TO_LAUNCH
+    wps = located(items, M.MAV_CMD_NAV_WAYPOINT)
+    assert len(wps) == 2 * len(path) - 1
+    flown = independent_to_local(paper.origin, [w.x for w in wps], [w.y for w in wps])
+    assert np.max(np.hypot(*(flown - np.concatenate([path, path[-2::-1]])).T)) < 0.05
+    assert not indep.violations(paper, flown)
+    home = independent_to_local(paper.origin, m.home.lat, m.home.lon)[0]
+    assert np.hypot(*(home - flown[-1])) < 0.05  # the last waypoint is above home
+
+
 # --------------------------------------------------------------------------- geometry
 
 
@@ -124,7 +157,7 @@ def test_sequence_of_commands(paper, end, speed):
                                                ("terrain", M.MAV_FRAME_GLOBAL_TERRAIN_ALT)])
 def test_waypoints_back_to_local_metres(any_scenario, alt_frame, frame):
     path = zigzag(any_scenario, 9)
-    m = build_mission(any_scenario, path, MissionOptions(alt_frame=alt_frame))
+    m = build_mission(any_scenario, path, MissionOptions(alt_frame=alt_frame, end="none"))
     wps = located(m.mission, M.MAV_CMD_NAV_WAYPOINT)
     if any_scenario.vehicle.autopilot == "ardupilot":
         wps = wps[1:]  # the home placeholder is a NAV_WAYPOINT too
@@ -210,10 +243,10 @@ def test_rally_points(tmp_path):
 
 def test_item_limit(paper):
     path = zigzag(paper, 10)
-    # home + takeoff + speed + 10 waypoints + RTL
+    # home + takeoff + speed + 10 waypoints + land
     with pytest.raises(MissionError, match=r"mission has 14 items, more than the 13 .*--max-items"):
-        build_mission(paper, path, MissionOptions(max_items=13))
-    assert len(build_mission(paper, path, MissionOptions(max_items=14)).mission) == 14
+        build_mission(paper, path, MissionOptions(max_items=13, end="land"))
+    assert len(build_mission(paper, path, MissionOptions(max_items=14, end="land")).mission) == 14
 
 
 def test_fence_item_limit_names_the_way_out(paper):
