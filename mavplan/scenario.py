@@ -306,6 +306,8 @@ class _Parser:
         if not isinstance(value, str) or not value:
             self.fail(fld, f"expected a file path, got {_short(value)}")
         path = Path(value) if Path(value).is_absolute() else self.base_dir / value
+        if not path.is_file():  # the scenario's field is what the user has to fix
+            self.fail(fld, f"{path}: " + ("is a directory, not a file" if path.is_dir() else "file not found"))
         doc = read_document(path, str(path))
         found = _GeoJsonReader(str(path), self.frame).obstacles(doc)  # type: ignore[arg-type]
         # Later messages about these obstacles are reported against the scenario file: name the GeoJSON too.
