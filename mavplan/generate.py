@@ -13,7 +13,7 @@ from typing import Any
 
 import numpy as np
 
-from mavplan.scenario import Scenario, parse_scenario
+from mavplan.scenario import MAX_AREA_REACH_M, Scenario, parse_scenario
 
 DEFAULT_ORIGIN = {"lat": -35.363262, "lon": 149.165237, "alt": 584.0}
 
@@ -21,8 +21,11 @@ DEFAULT_ORIGIN = {"lat": -35.363262, "lon": 149.165237, "alt": 584.0}
 def generate_document(n_obstacles: int, size: float, n_queries: int = 5, seed: int = 0,
                       wingspan: float = 2.0, coverage: float = 0.2) -> dict[str, Any]:
     """A scenario document (the YAML schema as Python data) with random obstacles."""
-    if n_obstacles < 0 or size <= 0 or n_queries < 1:
-        raise ValueError("need n_obstacles >= 0, size > 0 and n_queries >= 1")
+    if n_obstacles < 0 or n_queries < 1:
+        raise ValueError("need n_obstacles >= 0 and n_queries >= 1")
+    low, high = size_range(wingspan)
+    if not low <= size <= high:  # also rejects nan and inf
+        raise ValueError(f"the area's side must be {low:g} to {high:,.0f} m for a {wingspan:g} m wingspan, got {size:g}")
     rng = np.random.default_rng(seed)
     margin = 2.0 * wingspan
     ends = _query_ends(rng, n_queries, size, margin)
@@ -59,8 +62,16 @@ def generate_scenario(n_obstacles: int, size: float, n_queries: int = 5, seed: i
     return parse_scenario(doc, label=f"<generated {doc['name']}>", default_name=doc["name"])
 
 
+def size_range(wingspan: float = 2.0) -> tuple[float, float]:
+    """Sides a generated square may have: room for query ends half a side apart, 2 wingspans
+    in from the edges; and the whole area within the local frame's reach of the origin
+    (which sits at one corner)."""
+    return 10.0 * wingspan, math.floor(MAX_AREA_REACH_M / math.sqrt(2.0))
+
+
 def _query_ends(rng: np.random.Generator, n: int, size: float, margin: float) -> np.ndarray:
-    """Start/goal pairs at least half the area's side apart, away from the boundary."""
+    """Start/goal pairs at least half the area's side apart, away from the boundary (for a
+    side in size_range, a random pair qualifies often enough for this loop to end quickly)."""
     out = []
     while len(out) < 2 * n:
         a, b = rng.uniform(margin, size - margin, (2, 2))

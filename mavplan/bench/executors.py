@@ -74,7 +74,8 @@ def run_specs(specs: Sequence[RunSpec], workers: int = 1, executor: str = "proce
             out.append(execute(spec))
             tick()
     else:
-        out, address = _run_processes(specs, workers, tick), None
+        workers = min(workers, len(specs))  # what ran, not what was asked for
+        out, address = (_run_processes(specs, workers, tick) if workers > 1 else [execute(s) for s in specs]), None
     records = [r for batch in out for r in batch]
     return records, Execution(executor, workers, address, time.perf_counter() - t0)
 
@@ -121,6 +122,9 @@ def _run_dask(specs: Sequence[RunSpec], workers: int, scheduler: str | None,
             client = Client(cluster)
     except (OSError, TimeoutError) as exc:
         raise BenchError(f"--scheduler {scheduler}: cannot reach the Dask scheduler ({exc})") from None
+    except ValueError as exc:  # e.g. "missing port number in address"
+        raise BenchError(f"--scheduler {scheduler!r}: not a Dask scheduler address, e.g. tcp://host:8786 "
+                         f"({exc})") from None
     try:
         address = scheduler or "LocalCluster"
         n_workers = len(client.scheduler_info().get("workers", {})) or workers

@@ -99,9 +99,10 @@ class _ParamsOwner:
         self.name = name
 
 
-def parse_ompl_params(scenario: Scenario, name: str, overrides: dict[str, Any] | None = None) -> OmplParams:
+def parse_ompl_params(scenario: Scenario, name: str, overrides: dict[str, Any] | None = None,
+                      where: str | None = None) -> OmplParams:
     values = planner_params(scenario, name, overrides)
-    return parse_params(_ParamsOwner(name), values, f"{scenario.file}: planners.{name}")  # type: ignore[arg-type]
+    return parse_params(_ParamsOwner(name), values, where or f"{scenario.file}: planners.{name}")  # type: ignore[arg-type]
 
 
 def default_milestones(scenario: Scenario) -> int:

@@ -18,9 +18,10 @@ import numpy as np
 from mavplan.bench.executors import Execution, Progress, run_specs
 from mavplan.bench.ompl import check_ompl_name, is_ompl, parse_ompl_params
 from mavplan.bench.runs import BenchError, RunRecord, RunSpec, ScenarioSource, remember_world, warm_up
-from mavplan.pipeline import planner_params, run_planner
-from mavplan.planners import get_planner
+from mavplan.pipeline import run_planner
+from mavplan.planners import available, get_planner
 from mavplan.planners.base import parse_params
+from mavplan.errors import ScenarioError
 from mavplan.scenario import Scenario
 from mavplan.world import World
 
@@ -80,12 +81,19 @@ def check_params(scenario: Scenario, planners: Sequence[str], overrides: dict[st
     for name in overrides:
         if name not in planners:
             raise BenchError(f"--param {name}.*: planner {name!r} is not being run (running: {', '.join(planners)})")
+    known = set(available())
+    for name in scenario.planners:
+        if not is_ompl(name) and name not in known:
+            raise ScenarioError(scenario.file, f"planners.{name}",
+                                f"unknown planner (known: {', '.join(sorted(known))}, ompl:NAME)")
     for name in planners:
+        # Each source of parameters under its own name: the message says which one is wrong.
         if is_ompl(name):
-            parse_ompl_params(scenario, name, overrides.get(name))
+            parse_ompl_params(scenario, name)
+            parse_ompl_params(scenario, name, overrides.get(name), where=f"--param {name}")
         else:
-            parse_params(get_planner(name), planner_params(scenario, name, overrides.get(name)),
-                         f"{scenario.file}: planners.{name}")
+            parse_params(get_planner(name), scenario.planners.get(name, {}), f"{scenario.file}: planners.{name}")
+            parse_params(get_planner(name), overrides.get(name, {}), f"--param {name}")
 
 
 def compute_optimum(scenario: Scenario, world: World) -> list[Optimum]:

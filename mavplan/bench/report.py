@@ -18,13 +18,15 @@ from mavplan.bench.executors import Execution
 from mavplan.bench.figures import write_figures
 from mavplan.bench.formatting import _cell, _csv_value, _fl, _fm, _fr, _fs, _table, _xy
 from mavplan.bench.ompl import is_ompl
+from mavplan.bench.outputs import staged_outputs
 from mavplan.bench.paper import PAPER, Bench
 from mavplan.bench.runs import RunRecord
 from mavplan.bench.stats import by_planner, ompl_comparison, spread, summarize
 from mavplan.pipeline import scenario_reference
 
 MEMORY_METHOD = ("tracemalloc peak of Python and numpy allocations during an untimed repeat of the run "
-                 "with the same seed (GEOS-internal memory not counted)")
+                 "with the same seed (GEOS-internal memory not counted; none for OMPL planners, whose "
+                 "allocations are C++)")
 
 
 # ------------------------------------------------------------------------------ metadata
@@ -93,17 +95,20 @@ def csv_text(records: Sequence[RunRecord], fields: Sequence[str] = CSV_FIELDS) -
     return buf.getvalue()
 
 
+# Every file name write_bench may produce (stale ones are removed from a reused --out).
+BENCH_FILES = ("bench.csv", "report.md", "bench.json", "fig22_time.png", "fig23_length.png", "query_*.png")
+
+
 def write_bench(b: Bench, out_dir: Path, figures: bool = True) -> list[Path]:
     """bench.json, bench.csv, report.md and (optionally) the figures, each written atomically."""
     out_dir = Path(out_dir)
-    written = []
-    fig_names = write_figures(b, out_dir) if figures else []
-    written += [out_dir / n for n in fig_names]
     doc = bench_document(b)
-    atomic.write_text(out_dir / "bench.csv", csv_text(b.records))
-    atomic.write_text(out_dir / "report.md", report_markdown(b, doc, fig_names))
-    atomic.write_text(out_dir / "bench.json", json.dumps(doc, indent=1, allow_nan=False) + "\n")
-    return written + [out_dir / "bench.csv", out_dir / "report.md", out_dir / "bench.json"]
+    with staged_outputs(out_dir, BENCH_FILES) as stage:
+        fig_names = write_figures(b, stage) if figures else []
+        atomic.write_text(stage / "bench.csv", csv_text(b.records))
+        atomic.write_text(stage / "report.md", report_markdown(b, doc, fig_names))
+        atomic.write_text(stage / "bench.json", json.dumps(doc, indent=1, allow_nan=False) + "\n")
+    return [out_dir / n for n in [*fig_names, "bench.csv", "report.md", "bench.json"]]
 
 
 def report_markdown(b: Bench, doc: dict[str, Any], figures: Sequence[str]) -> str:
@@ -117,7 +122,7 @@ def report_markdown(b: Bench, doc: dict[str, Any], figures: Sequence[str]) -> st
              + f"; wall time {meta['wall_s']:.2f} s; {meta['machine']['cpus']} CPUs, {meta['machine']['platform']}, "
                f"Python {meta['machine']['python']}.",
              f"Timings are taken inside each run ({meta['timing']}), so parallel workers do not add their "
-             f"start-up or scheduling to them. Memory: {meta['memory']}.", ""]
+             f"start-up or scheduling to them{_contention(meta)}. Memory: {meta['memory']}.", ""]
     lines += _table1(b)
     lines += ["", "## Per query and planner", "",
               "Median (min–max) over the runs; lengths in m, times in s, memory in MiB; `/opt` is the length divided "
@@ -160,8 +165,27 @@ def report_markdown(b: Bench, doc: dict[str, Any], figures: Sequence[str]) -> st
     return "\n".join(lines) + "\n"
 
 
+def _contention(meta: dict[str, Any]) -> str:
+    """Parallel runs still share the machine: say so when they had to share cores."""
+    workers, cpus = meta["workers"], meta["machine"]["cpus"] or 1
+    if meta["scheduler"] not in (None, "LocalCluster"):  # a remote cluster: not this machine's cores
+        return ""
+    if workers > 1 and workers >= cpus:
+        return (f"; but {workers} workers on {cpus} CPUs compete for cores and memory bandwidth, so these "
+                "timings run higher than with --workers 1, which is what to use when timings are compared")
+    return ""
+
+
 def _speedup(x: float | None) -> str:
     return "–" if x is None else f"{x:.3g} x"
+
+
+def _sims(first: int, last: int) -> str:
+    return f"sim {first}" if first == last else f"sim {first}-{last}"
+
+
+def _times(n: int) -> str:
+    return {1: "once", 2: "twice"}.get(n, f"{n} times")
 
 
 def _table1(b: Bench) -> list[str]:
@@ -170,7 +194,7 @@ def _table1(b: Bench) -> list[str]:
     groups = {(r.planner, r.query): [] for r in b.records}
     for r in b.records:
         groups[(r.planner, r.query)].append(r)
-    header = ["", *[f"sim {2 * q + 1}-{2 * q + 2}" for q in queries], "all"]
+    header = ["", *[_sims(q * b.runs + 1, (q + 1) * b.runs) for q in queries], "all"]
     rows = [["[x₀ y₀] [m]", *[_xy(b.scenario.queries[q].start) for q in queries], ""],
             ["[x_f y_f] [m]", *[_xy(b.scenario.queries[q].goal) for q in queries], ""],
             ["optimum length [m] (visibility graph)", *[_fl(b.optimum[q].length_m) for q in queries], ""],
@@ -195,7 +219,8 @@ def _table1(b: Bench) -> list[str]:
                      f"{sum(r.success for r in rs_all)}/{len(rs_all)}"])
     return (["## Table 1, laid out as in the paper", "",
              "One column per start/goal pair, as in the paper's Table 1 (the paper ran each pair twice per planner, "
-             f"simulations 1-10; here each pair ran {b.runs} times per planner). Cells: median (min–max). Rows marked "
+             f"simulations 1-10; here each pair ran {_times(b.runs)} per planner, simulations numbered as in "
+             "Figs. 22-23). Cells: median (min–max). Rows marked "
              "**paper** are the paper's own headline numbers (section 3.3 and Figs. 22-23: MATLAB, hardware not "
              "stated); it reports only averages over all simulations, so they stand in the last column.", ""]
             + _table(header, rows))

@@ -176,7 +176,9 @@ def execute(spec: RunSpec) -> list[RunRecord]:
         scenario, world, world_s = world_for(spec.source)
         warm_up(spec, scenario, world)
         results = plan(spec, scenario, world)
-        peak = peak_memory(lambda: plan(spec, scenario, world)) if spec.memory else None
+        # tracemalloc sees Python and numpy allocations only: OMPL's are C++ and invisible to it.
+        measurable = spec.memory and not is_ompl(spec.planner)
+        peak = peak_memory(lambda: plan(spec, scenario, world)) if measurable else None
         return [make_record(spec, scenario, world, world_s, r, peak) for r in results]
     except MavplanError as exc:  # one picklable line, whatever the subclass's constructor takes
         raise BenchError(str(exc), exc.exit_code) from None
