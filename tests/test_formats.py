@@ -411,6 +411,12 @@ def test_plan_syntax_errors_give_line_and_column(tmp_path):
 # --------------------------------------------------------------------------- .waypoints
 
 
+def nan_as_zero(items: list[MissionItem]) -> list[MissionItem]:
+    """What a .waypoints file holds for these items: NaN parameters are written as 0."""
+    return [it.replace(**{f"param{k}": 0.0 for k in range(1, 5) if math.isnan(getattr(it, f"param{k}"))})
+            for it in items]
+
+
 def test_waypoints_load_with_pymavlink(written):
     mission = written["mission"]
     loader = mavwp.MAVWPLoader()
@@ -419,7 +425,7 @@ def test_waypoints_load_with_pymavlink(written):
     items = [MissionItem(seq=w.seq, frame=w.frame, command=w.command, current=w.current, autocontinue=w.autocontinue,
                          param1=w.param1, param2=w.param2, param3=w.param3, param4=w.param4, x=w.x, y=w.y, z=w.z)
              for w in rows]
-    expected = mission.mission
+    expected = nan_as_zero(mission.mission)
     if not mission.has_home_item:  # PX4: line 0 is home, then the items from seq 0
         home, items = items[0], [it.replace(seq=it.seq - 1) for it in items[1:]]
         assert (home.x, home.y, home.z) == pytest.approx((mission.home.lat, mission.home.lon, mission.home.alt))
@@ -439,10 +445,21 @@ def test_waypoints_layout(written):
             assert len(fields[8].split(".")[1]) >= 7  # lat/lon to 1e-7 degrees or better
 
 
+def test_waypoints_write_no_nan(written):
+    """Mission Planner refuses lines with "nan" (pymavlink issue #1096) and writes 0 itself;
+    the mission keeps its NaN yaw (MAVLink's "no change"), the file has 0."""
+    mission = written["mission"]
+    assert any(math.isnan(it.param4) for it in mission.mission)
+    text = written["waypoints"].read_text()
+    assert "nan" not in text.lower()
+    for line in text.splitlines()[1:]:
+        assert all(math.isfinite(float(v)) for v in line.split("\t")[4:11])
+
+
 def test_waypoints_read_back(written):
     mission = written["mission"]
     back = read_waypoints(written["waypoints"], autopilot=mission.autopilot)
-    assert_same_items(back.mission, mission.mission)
+    assert_same_items(back.mission, nan_as_zero(mission.mission))
     assert back.home.lat == pytest.approx(mission.home.lat, abs=1e-8)
 
 

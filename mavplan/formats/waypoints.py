@@ -6,7 +6,9 @@ file_formats); "110" means line 0 is home. Readers differ, so the writer meets t
 of each: MAVSDK's parse_mission_planner_line splits on tabs only, wants exactly 12 fields and
 no trailing ``\\r``; QGC's MissionItem::load splits on tabs and needs 12 fields on every line
 (so no comment lines); pymavlink's mavwp splits on any whitespace. Latitude and longitude get
-8 decimals (about 1 mm), not pymavlink's ``%f`` (6 decimals, about 0.1 m).
+8 decimals (about 1 mm), not pymavlink's ``%f`` (6 decimals, about 0.1 m). NaN parameters
+are written as 0, as Mission Planner writes them (it refuses ``nan``), so reading a file back
+gives 0 where the mission had NaN.
 
 Line 0 is home for every autopilot. An ArduPilot mission already starts with its home
 placeholder, so its items map to lines one to one; a PX4 mission gets a home line in front,
@@ -33,7 +35,10 @@ VALUE_DECIMALS = 6
 
 def _fmt(value: float, decimals: int) -> str:
     if math.isnan(value):
-        return "nan"  # what pymavlink's "%f" and QGC's QString::number write; every reader parses it
+        # NaN ("no change", e.g. the yaw in param4) becomes 0: Mission Planner writes 0 there and
+        # rejects lines with "nan" (pymavlink issue #1096), and ArduPilot's developers advise 0.
+        # The Mission keeps its NaN, which MAVLink uploads and .plan files carry as they are.
+        value = 0.0
     if math.isinf(value):
         raise FormatError("", "", f"{value} cannot be written to a .waypoints file")
     text = f"{value:.{decimals}f}"
