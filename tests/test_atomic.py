@@ -35,3 +35,58 @@ def test_error_keeps_the_previous_file(tmp_path):
             tmp.write_text("new")
             raise RuntimeError("boom")
     assert target.read_text() == "old"
+
+
+def test_symlink_is_followed_and_kept(tmp_path):
+    real = tmp_path / "real" / "mission.plan"
+    real.parent.mkdir()
+    real.write_text("old")
+    link = tmp_path / "link.plan"
+    link.symlink_to(real)
+    atomic.write_text(link, "new")
+    assert link.is_symlink() and os.readlink(link) == str(real)
+    assert real.read_text() == "new"
+    assert sorted(p.name for p in real.parent.iterdir()) == ["mission.plan"]  # temporary made and renamed there
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["link.plan", "real"]
+
+
+def test_dangling_symlink_creates_its_target(tmp_path):
+    link = tmp_path / "link.plan"
+    link.symlink_to(tmp_path / "new.plan")
+    atomic.write_text(link, "x")
+    assert link.is_symlink() and (tmp_path / "new.plan").read_text() == "x"
+
+
+@pytest.mark.parametrize("kind, words", [("fifo", "is a FIFO"), ("dir", "is a directory"),
+                                         ("link-to-fifo", "is a FIFO")])
+def test_non_regular_targets_are_refused(tmp_path, kind, words):
+    target = tmp_path / "out.plan"
+    special = tmp_path / "special"
+    if kind == "dir":
+        target.mkdir()
+    else:
+        os.mkfifo(special if kind == "link-to-fifo" else target)
+        if kind == "link-to-fifo":
+            target.symlink_to(special)
+    with pytest.raises(atomic.OutputError, match=words) as err:
+        atomic.write_text(target, "data")
+    assert str(err.value).startswith(str(target)) and "\n" not in str(err.value)
+    assert stat.S_ISFIFO(os.stat(target).st_mode) or target.is_dir()  # untouched
+    assert not [p for p in tmp_path.iterdir() if p.name.endswith(".tmp")]
+
+
+def test_parent_that_is_a_file_is_an_output_error(tmp_path):
+    (tmp_path / "afile").write_text("x")
+    for target in (tmp_path / "afile" / "x.plan", tmp_path / "afile" / "sub" / "x.plan"):
+        with pytest.raises(atomic.OutputError, match="a parent directory is a file"):
+            atomic.write_text(target, "data")
+    assert (tmp_path / "afile").read_text() == "x"
+
+
+def test_check_writable_dir(tmp_path):
+    (tmp_path / "afile").write_text("x")
+    atomic.check_writable_dir(tmp_path / "new" / "deeper", "--out")
+    with pytest.raises(atomic.OutputError, match=r"--out: .*afile: exists and is not a directory"):
+        atomic.check_writable_dir(tmp_path / "afile", "--out")
+    with pytest.raises(atomic.OutputError, match=r"cannot be created, .*afile is a file"):
+        atomic.check_writable_dir(tmp_path / "afile" / "sub", "--out")
