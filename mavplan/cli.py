@@ -2,7 +2,9 @@
 
 Errors caused by input become one line on stderr and a non-zero exit code (2 for bad input,
 3 when a planner finds no path); anything else is reported as an internal error, also in one
-line unless MAVPLAN_DEBUG is set.
+line unless MAVPLAN_DEBUG is set. Usage errors are one line too, pointing at --help. When
+the reader of stdout goes away (``mavplan check | head -2``) mavplan stops quietly with exit
+code 141, the status of a process ended by SIGPIPE, as other command-line tools do.
 """
 
 from __future__ import annotations
@@ -16,13 +18,23 @@ from mavplan import __version__
 from mavplan.errors import MavplanError
 
 COMMANDS = ("check", "show", "plan", "planners", "export", "bench")
+USAGE_ERROR = 2
+BROKEN_PIPE = 128 + 13  # 128 + SIGPIPE
+
+
+class Parser(argparse.ArgumentParser):
+    """argparse, with a usage error in one line: ``mavplan plan: error: ... (see mavplan plan --help)``."""
+
+    def error(self, message: str):  # type: ignore[override]
+        message = " ".join(message.split())
+        self.exit(USAGE_ERROR, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="mavplan", description="Plan obstacle-avoiding drone flights and "
+    parser = Parser(prog="mavplan", description="Plan obstacle-avoiding drone flights and "
                                      "turn them into MAVLink missions.")
     parser.add_argument("--version", action="version", version=f"mavplan {__version__}")
-    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=Parser)
     sub.required = True
     for name in COMMANDS:
         import_module(f"mavplan.commands.{name}").register(sub)
@@ -33,7 +45,12 @@ def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
-        return int(args.func(args) or 0)
+        code = int(args.func(args) or 0)
+        sys.stdout.flush()  # a closed pipe shows here, not at interpreter exit
+        return code
+    except BrokenPipeError:
+        _silence_stdout()
+        return BROKEN_PIPE
     except MavplanError as exc:
         print(f"mavplan: error: {exc}", file=sys.stderr)
         return exc.exit_code
@@ -46,3 +63,13 @@ def main(argv: list[str] | None = None) -> int:
         print(f"mavplan: internal error: {exc.__class__.__name__}: {exc} (set MAVPLAN_DEBUG=1 for a traceback)",
               file=sys.stderr)
         return 1
+
+
+def _silence_stdout() -> None:
+    """Point stdout at /dev/null, so that Python's final flush of it does not fail again."""
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        os.close(devnull)
+    except (OSError, ValueError):
+        pass

@@ -145,8 +145,7 @@ def test_each_subcommand_has_help(batch, name):
 def test_no_command_is_a_usage_error(batch):
     proc = batch["none"]
     assert proc.returncode == 2
-    assert "usage: mavplan" in proc.stderr
-    assert "Traceback" not in proc.stderr
+    assert proc.stderr == "mavplan: error: the following arguments are required: COMMAND (see mavplan --help)\n"
 
 
 def test_console_script(batch):
