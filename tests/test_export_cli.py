@@ -20,7 +20,9 @@ from mavplan.scenario import load_scenario
 M = mavutil.mavlink
 ROOT = Path(__file__).resolve().parent.parent
 PAPER = ROOT / "missions" / "paper.yaml"
-SMOOTHED = [[10.0, 90.0], [22.0, 70.0], [45.0, 55.0], [70.0, 52.0], [90.0, 20.0]]
+# Query 0 of the paper scenario, over the top of obstacle 1 and down the east side; every
+# other point of it (the voronoi result below) is a free path too.
+SMOOTHED = [[10.0, 90.0], [40.0, 91.0], [85.0, 90.0], [88.0, 55.0], [90.0, 20.0]]
 
 
 def local(lat, lon, origin) -> np.ndarray:
@@ -43,6 +45,14 @@ def result_file(tmp_path: Path, scenario_file: str = "<builtin>/paper.yaml", res
     return path
 
 
+def assert_flies(back: np.ndarray, path) -> None:
+    """The waypoints (local metres) are the path, and then, when RTL's straight line home is
+    blocked, the path flown back to its start."""
+    path = np.asarray(path, float)
+    want = path if len(back) == len(path) else np.concatenate([path, path[-2::-1]])
+    assert back.shape == want.shape and np.max(np.hypot(*(back - want).T)) < 0.05
+
+
 def run(args: list[str], capsys) -> tuple[int, str]:
     code = main(args)
     err = capsys.readouterr().err
@@ -63,8 +73,7 @@ def test_export_from_result_json(tmp_path, capsys):
     assert "wrote" in err
     wps = [w for w in waypoints_of(out)[1:] if w.command == M.MAV_CMD_NAV_WAYPOINT]
     origin = load_scenario(None).origin
-    back = local([w.x for w in wps], [w.y for w in wps], origin)
-    assert np.max(np.hypot(*(back - np.asarray(SMOOTHED)).T)) < 0.05
+    assert_flies(local([w.x for w in wps], [w.y for w in wps], origin), SMOOTHED)
     assert waypoints_of(out)[-1].command == M.MAV_CMD_NAV_RETURN_TO_LAUNCH
 
 
@@ -82,9 +91,11 @@ def test_export_with_mission_options(tmp_path, capsys):
 
 
 def test_scenario_file_path_in_result(tmp_path, capsys):
+    from mavplan.pipeline import plan_scenario
+    from mavplan.world import World
+
     city = load_scenario(ROOT / "missions" / "city.yaml")
-    q = city.queries[0]
-    line = [list(q.start), [0.0, 0.0], list(q.goal)]
+    line = plan_scenario(city, World.from_scenario(city), "prm", queries=[0])[0].smoothed.tolist()
     res = result_file(tmp_path, str(ROOT / "missions" / "city.yaml"),
                       [{"query": 0, "planner": "prm", "found": True, "smoothed": line}])
     out = tmp_path / "city.geojson"
@@ -137,8 +148,7 @@ def test_export_plans_a_scenario(tmp_path, capsys):
     scenario = load_scenario(PAPER)
     expected = plan_scenario(scenario, World.from_scenario(scenario), "prm", queries=[1], seed=3)[0].smoothed
     wps = [w for w in waypoints_of(out)[1:] if w.command == M.MAV_CMD_NAV_WAYPOINT]
-    back = local([w.x for w in wps], [w.y for w in wps], scenario.origin)
-    assert back.shape == expected.shape and np.max(np.hypot(*(back - expected).T)) < 0.05
+    assert_flies(local([w.x for w in wps], [w.y for w in wps], scenario.origin), expected)
 
 
 @pytest.mark.parametrize("args, message", [

@@ -8,17 +8,19 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+import shapely
 
-from mavplan.atomic import write_text
-from mavplan.commands.common import info, load_world
+from mavplan.atomic import real_target, write_text
+from mavplan.commands.common import build_checked_mission, info, load_world, seed_value
 from mavplan.errors import MavplanError, NoPathError
 from mavplan.export import add_mission_arguments, mission_options_from_args
-from mavplan.formats import FORMATS, format_for_path, render
-from mavplan.mission import build_mission
+from mavplan.formats import FORMATS, SUFFIXES, format_for_path, render
 from mavplan.scenario import DEFAULT_SCENARIO, Scenario, builtin_scenario_path
 from mavplan.world import World
 
 BUILTIN_PREFIX = "<builtin>/"
+# A path from result.json must begin and end at its query's start and goal (smoothing keeps them).
+ENDPOINT_TOLERANCE_M = 1e-3
 
 
 def register(sub) -> None:
@@ -34,19 +36,32 @@ def register(sub) -> None:
     p.add_argument("--planner", default=None, metavar="NAME",
                    help="planner to run on a scenario (default prm), or whose result to take from a result.json")
     p.add_argument("--query", type=int, default=0, metavar="N", help="query index (default 0)")
-    p.add_argument("--seed", type=int, default=0, metavar="S", help="random seed when planning (default 0)")
+    p.add_argument("--seed", type=seed_value, default=0, metavar="S",
+                   help="random seed when planning, a whole number >= 0 (default 0)")
     add_mission_arguments(p, with_formats=False)
     p.set_defaults(func=run)
 
 
+def output_format(output: str, given: str | None) -> str:
+    """--format, or the one the file name's suffix implies; a suffix of another format is an error."""
+    implied = format_for_path(output)
+    if given is None:
+        if implied is None:
+            raise MavplanError(f"{output}: cannot tell the format from the file name; "
+                               f"use --format ({', '.join(FORMATS)})")
+        return implied
+    if implied is not None and implied != given:
+        raise MavplanError(f"-o {output}: the suffix {SUFFIXES[implied]} is for {implied} files, but --format is "
+                           f"{given}; name the file *{SUFFIXES[given]} or drop --format")
+    return given
+
+
 def run(args: argparse.Namespace) -> int:
-    fmt = args.format or format_for_path(args.output)
-    if fmt is None:
-        raise MavplanError(f"{args.output}: cannot tell the format from the file name; "
-                           f"use --format ({', '.join(FORMATS)})")
+    fmt = output_format(args.output, args.format)
+    real_target(args.output)  # a FIFO, directory or device as -o fails before any planning
     options = mission_options_from_args(args)
     scenario, world, smoothed = load_path(args)
-    mission = build_mission(scenario, smoothed, options, world=world)
+    mission = build_checked_mission(scenario, world, smoothed, options, f"{scenario.file}: mission")
     text = render(fmt, mission, scenario, smoothed)
     write_text(args.output, text)
     if fmt == "waypoints":  # the format has no fence or rally section
@@ -99,7 +114,11 @@ def _from_result(path: Path, doc: dict[str, Any], planner: str | None, query: in
     ref = doc.get("scenario_file")
     if not isinstance(ref, str) or not ref:
         raise MavplanError(f"{label}: scenario_file: missing (the result does not say which scenario it is for)")
-    scenario, world = load_world(_scenario_location(path, ref))
+    location = _scenario_location(path, ref)
+    if location is not None and not Path(location).exists():
+        raise MavplanError(f"{label}: scenario_file: {location}: file not found (this path comes from the result "
+                           "file; re-run mavplan plan, or export from the scenario file)")
+    scenario, world = load_world(location)
     chosen = [(i, r) for i, r in enumerate(results)
               if isinstance(r, dict) and r.get("query") == query and (planner is None or r.get("planner") == planner)]
     if not chosen:
@@ -121,7 +140,36 @@ def _from_result(path: Path, doc: dict[str, Any], planner: str | None, query: in
         xy = np.zeros((0,))
     if xy.ndim != 2 or xy.shape[1:] != (2,) or len(xy) == 0 or not np.all(np.isfinite(xy)):
         raise MavplanError(f"{label}: results[{i}].smoothed: expected a list of [x, y] points in metres")
+    check_path_still_valid(xy, scenario, world, f"{label}: results[{i}].smoothed: planner {r.get('planner')} "
+                                                f"query {query}", query)
     return scenario, world, xy
+
+
+def check_path_still_valid(xy: np.ndarray, scenario: Scenario, world: World, where: str, query: int) -> None:
+    """A path read from a file is flown only if it is still right for the scenario as it is now:
+    it starts and ends at the query's start and goal, stays in the area and is collision-free
+    against the obstacles grown by the wingspan (World.path_free, as the planners check)."""
+    again = "(scenario changed since planning?): re-run mavplan plan"
+    if not 0 <= query < len(scenario.queries):
+        raise MavplanError(f"{where}: {scenario.file} has no query {query} now "
+                           f"({len(scenario.queries)} queries) {again}")
+    q = scenario.queries[query]
+    for name, want, got in (("start", q.start, xy[0]), ("goal", q.goal, xy[-1])):
+        if float(np.hypot(*(np.subtract(got, want)))) > ENDPOINT_TOLERANCE_M:
+            raise MavplanError(f"{where}: the path's {name} ({got[0]:.2f}, {got[1]:.2f}) is not the query's {name} "
+                               f"({want[0]:.2f}, {want[1]:.2f}) in {scenario.file} {again}")
+    inside = shapely.covers(world.area, shapely.points(xy))
+    if not np.all(inside):
+        k = int(np.argmin(inside))
+        raise MavplanError(f"{where}: point {k} ({xy[k][0]:.6g}, {xy[k][1]:.6g}) is outside the area of "
+                           f"{scenario.file} {again}")
+    if not world.path_free(xy):
+        if len(xy) == 1:
+            raise MavplanError(f"{where}: path no longer collision-free against {scenario.file} {again}")
+        free = world.segments_free(xy[:-1], xy[1:])
+        k = int(np.argmin(free))
+        raise MavplanError(f"{where}: path no longer collision-free against {scenario.file} (leg {k} from "
+                           f"({xy[k][0]:.2f}, {xy[k][1]:.2f}) to ({xy[k + 1][0]:.2f}, {xy[k + 1][1]:.2f})) {again}")
 
 
 def _scenario_location(result_path: Path, ref: str) -> str | None:

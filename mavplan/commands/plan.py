@@ -11,9 +11,11 @@ from pathlib import Path
 from typing import Any
 
 from mavplan import atomic
-from mavplan.commands.common import add_scenario_argument, info, load_world
+from mavplan.commands.common import (add_scenario_argument, build_checked_mission, check_fence_fits, info, load_world,
+                                     safe_name, seed_value)
 from mavplan.errors import MavplanError
 from mavplan.export import add_mission_arguments, mission_options_from_args, write_mission_files
+from mavplan.formats import SUFFIXES
 from mavplan.pipeline import PlannerRun, result_document, run_planner
 from mavplan.planners import available
 from mavplan.plotting import planner_figure
@@ -28,8 +30,9 @@ def register(sub) -> None:
     p.add_argument("--planner", default="prm",
                    help=f"planner name or 'all' (available: {', '.join(available())}; default: prm)")
     p.add_argument("--query", default="all", help="query index, or 'all' (default)")
-    p.add_argument("--seed", type=int, default=0, help="random seed (default: 0)")
-    p.add_argument("--out", default=None, help="output directory (default: out/<scenario name>/)")
+    p.add_argument("--seed", type=seed_value, default=0, help="random seed, a whole number >= 0 (default: 0)")
+    p.add_argument("--out", default=None,
+                   help="output directory (default: out/<scenario name>/, the name made safe as a file name)")
     p.add_argument("--json", action="store_true", help="also print result.json to stdout (and nothing else there)")
     p.add_argument("--param", action="append", default=[], metavar="PLANNER.KEY=VALUE",
                    help="override a planner parameter, e.g. prm.nodes=3000 (repeatable)")
@@ -76,7 +79,11 @@ def run(args: argparse.Namespace) -> int:
             raise MavplanError(f"{label}: must be a positive number of metres, got {value}")
     queries = choose_queries(args.query, len(scenario.queries))
     smoothing = SmoothOptions(turn_radius=args.turn_radius, max_leg=args.max_leg)
-    out_dir = Path(args.out) if args.out else Path("out") / scenario.name
+    out_dir = Path(args.out) if args.out else Path("out") / safe_name(scenario.name)
+    atomic.check_writable_dir(out_dir, "--out" if args.out else "output directory")
+    options = mission_options_from_args(args)
+    # Fence and rally points do not depend on the path: if they cannot fit, say so now.
+    check_fence_fits(scenario, world, options)
 
     runs: list[PlannerRun] = []
     for name in names:
@@ -84,7 +91,7 @@ def run(args: argparse.Namespace) -> int:
     results = [r for run_ in runs for r in run_.results]
     doc = result_document(scenario, args.seed, results)
 
-    written = _write_mission_files(args, scenario, world, results, out_dir)
+    written, failures = _write_mission_files(args, scenario, world, results, out_dir, options)
     if not args.no_figures:
         for run_ in runs:
             target = out_dir / f"{run_.results[0].planner if run_.results else 'plan'}.png"
@@ -92,6 +99,10 @@ def run(args: argparse.Namespace) -> int:
             written.append(target)
     atomic.write_text(out_dir / "result.json", json.dumps(doc, indent=1) + "\n")
     written.append(out_dir / "result.json")
+    # Mission files of an earlier run for a query that has none now would look current.
+    failed = {(r.planner, r.query) for r, _ in failures}
+    removed = remove_stale_mission_files(out_dir, [(r.planner, r.query) for r in results
+                                                   if not r.found or (r.planner, r.query) in failed])
 
     for r in results:
         if r.found:
@@ -100,20 +111,56 @@ def run(args: argparse.Namespace) -> int:
                  f"build {1e3 * r.build_s:.1f} ms, query {1e3 * r.query_s:.1f} ms, smooth {1e3 * r.smooth_s:.1f} ms")
         else:
             info(f"{r.planner:>10} query {r.query}: no path ({r.reason})")
+    if removed:
+        info(f"removed {len(removed)} mission files of an earlier run: {', '.join(p.name for p in removed)}")
     info(f"wrote {len(written)} files to {out_dir}/")
     if args.json:
         json.dump(doc, sys.stdout, indent=1)
         sys.stdout.write("\n")
+    if failures:
+        more = f"; {len(failures) - 1} other paths do not fit either" if len(failures) > 1 else ""
+        raise MavplanError(f"{failures[0][1]}{more}; the paths are in {out_dir / 'result.json'}")
     return 3 if any(not r.found for r in results) else 0
 
 
-def _write_mission_files(args, scenario, world, results, out_dir: Path) -> list[Path]:
-    """A .plan/.waypoints/.geojson (per --formats) for every path found."""
-    options = mission_options_from_args(args)
+def mission_stem(out_dir: Path, planner: str, query: int) -> Path:
+    """Where `mavplan plan` writes a path's mission files: DIR/PLANNER_qN.plan and so on."""
+    return out_dir / f"{planner}_q{query}"
+
+
+def remove_stale_mission_files(out_dir: Path, which: list[tuple[str, int]]) -> list[Path]:
+    """Delete DIR/PLANNER_qN.{plan,waypoints,geojson,kml} for the given (planner, query) pairs
+    (mavplan's own names only, in that directory only); returns what was removed."""
+    removed = []
+    for planner, query in which:
+        stem = mission_stem(out_dir, planner, query)
+        for suffix in SUFFIXES.values():
+            path = stem.with_name(stem.name + suffix)
+            if path.is_symlink() or path.is_file():
+                try:
+                    path.unlink()
+                except OSError as exc:
+                    raise atomic.OutputError(f"{path}: cannot remove the mission file of an earlier run "
+                                             f"({exc.strerror or exc.__class__.__name__})") from None
+                removed.append(path)
+    return removed
+
+
+def _write_mission_files(args, scenario, world, results, out_dir: Path, options) -> tuple[list[Path], list]:
+    """A .plan/.waypoints/.geojson (per --formats) for every path found; paths whose mission
+    does not fit the autopilot are returned with the reason instead (their result stays in
+    result.json)."""
     formats = getattr(args, "formats", None)
     written: list[Path] = []
+    failures: list[tuple[Any, str]] = []
     for r in results:
         if r.found:
-            written.extend(write_mission_files(scenario, world, r.smoothed, out_dir / f"{r.planner}_q{r.query}",
+            where = f"{scenario.file}: {r.planner} query {r.query}: mission"
+            try:
+                build_checked_mission(scenario, world, r.smoothed, options, where)
+            except MavplanError as exc:
+                failures.append((r, str(exc)))
+                continue
+            written.extend(write_mission_files(scenario, world, r.smoothed, mission_stem(out_dir, r.planner, r.query),
                                                formats, options))
-    return written
+    return written, failures

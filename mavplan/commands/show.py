@@ -4,20 +4,27 @@ from __future__ import annotations
 
 import argparse
 
-from mavplan.commands.common import add_scenario_argument, info, load_world
-from mavplan.plotting import scenario_figure
+from mavplan.atomic import real_target
+from mavplan.commands.common import add_scenario_argument, info, load_world, safe_name
+from mavplan.plotting import figure_format, scenario_figure
 
 
 def register(sub) -> None:
-    p = sub.add_parser("show", help="draw the area, obstacles and queries to a PNG",
-                       description="Draw the area, the raw and inflated obstacles and the queries.")
+    p = sub.add_parser("show", help="draw the area, obstacles and queries to an image file",
+                       description="Draw the area, the raw and inflated obstacles and the queries. The image "
+                                   "format follows the file's suffix (.png, .svg, .pdf, .jpg, ...).")
     add_scenario_argument(p)
-    p.add_argument("-o", "--output", default="scenario.png", help="PNG file to write (default: scenario.png)")
+    p.add_argument("-o", "--output", default=None, metavar="FILE",
+                   help="image file to write (default: <scenario name>.png in the current directory)")
     p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
+    if args.output is not None:  # a bad suffix or target fails before the scenario is loaded
+        figure_format(args.output)
+        real_target(args.output)
     scenario, world = load_world(args.scenario)
-    scenario_figure(scenario, world, args.output)
-    info(f"wrote {args.output}")
+    output = args.output if args.output is not None else f"{safe_name(scenario.name)}.png"
+    scenario_figure(scenario, world, output)
+    info(f"wrote {output}")
     return 0
