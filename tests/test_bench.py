@@ -268,8 +268,65 @@ def test_dask_without_the_package(tmp_path, capsys, monkeypatch):
     (("--size", "50"), "--size"),
     (("--grid", "--grid-nodes", "1k"), "--grid-nodes"),
     (("--grid", "--generate", "5"), "--grid"),
+    (("--param", "prm.nodes=abc"), "--param prm.nodes: expected a number"),
+    (("--seed", "-5"), "--seed: must be a whole number >= 0"),
+    (("--generate", "0", "--size", "12"), "--size: the generated area's side must be 20 to 70,710 m, got 12"),
+    (("--generate", "5", "--size", "inf"), "--size"),
+    (("--generate", "5", "--size", "2e5"), "--size"),
+    (("--grid", "--size", "5"), "--size"),
+    (("--queries", "2"), "--queries: only with --generate or --grid"),
+    (("--grid-obstacles", "5"), "--grid-obstacles: only with --grid"),
+    (("--executor", "dask", "--scheduler", "notanaddress"), "not a Dask scheduler address"),
 ])
 def test_bad_input(tmp_path, capsys, args, needle):
     code = run_cli("--planners", "prm", "--out", str(tmp_path / "o"), *args)
     one_line_error(capsys, code, needle)
     assert not (tmp_path / "o").exists()
+
+
+def test_unknown_planner_section_in_the_scenario(tmp_path, capsys):
+    """The same file is refused by check and plan: bench must not run it with defaults."""
+    scenario = tmp_path / "typo.yaml"
+    text = (Path(__file__).parent.parent / "missions" / "paper.yaml").read_text()
+    assert "\nplanners:\n" in text
+    scenario.write_text(text.replace("\nplanners:\n", "\nplanners:\n  pmr: {nodes: 3000}\n"))
+    code = run_cli(str(scenario), "--planners", "prm", "--runs", "1", "--out", str(tmp_path / "o"))
+    one_line_error(capsys, code, "typo.yaml: planners.pmr: unknown planner")
+    assert not (tmp_path / "o").exists()
+
+
+def test_out_is_checked_before_any_run(tmp_path, capsys, monkeypatch):
+    (tmp_path / "afile").write_text("x")
+    import mavplan.commands.bench as command
+
+    monkeypatch.setattr(command, "run_bench", lambda *a, **k: pytest.fail("ran before checking --out"))
+    code = run_cli("--planners", "prm", "--out", str(tmp_path / "afile" / "x"))
+    one_line_error(capsys, code, "afile is not a directory")
+
+
+def test_reused_out_keeps_nothing_stale_and_a_failed_write_changes_nothing(tmp_path, capsys):
+    out = tmp_path / "o"
+    assert run_cli("--planners", "visibility", "--runs", "1", "--out", str(out)) == 0
+    assert {p.name for p in out.glob("query_*.png")} == {f"query_{q}.png" for q in range(5)}
+    single = tmp_path / "single.yaml"
+    single.write_text("origin: {lat: 47.0, lon: 8.0, alt: 400}\narea: [[0, 0], [50, 0], [50, 50], [0, 50]]\n"
+                      "vehicle: {wingspan: 1}\nqueries: [{start: [5, 5], goal: [45, 45]}]\n")
+    assert run_cli(str(single), "--planners", "visibility", "--runs", "3", "--out", str(out)) == 0
+    assert {p.name for p in out.glob("query_*.png")} == {"query_0.png"}
+    header = next(l for l in (out / "report.md").read_text().splitlines() if l.startswith("|  |"))
+    assert "sim 1-3" in header and "ran 3 times" in (out / "report.md").read_text()
+    capsys.readouterr()
+    before = {p.name: p.read_bytes() for p in out.iterdir()}
+    (out / "query_0.png").unlink()
+    (out / "query_0.png").mkdir()  # a directory where a figure must go: nothing may be written
+    code = run_cli(str(single), "--planners", "visibility", "--runs", "1", "--out", str(out))
+    one_line_error(capsys, code, "query_0.png: exists and is not a regular file")
+    after = {p.name: p.read_bytes() for p in out.iterdir() if p.is_file()}
+    assert after == {k: v for k, v in before.items() if k != "query_0.png"}
+    assert not [p for p in out.iterdir() if p.name.startswith(".mavplan-staging")]
+
+
+def test_results_on_stdout_and_the_worker_count_that_ran(tmp_path, capsys):
+    assert run_cli("--planners", "visibility", "--runs", "1", "--workers", "8", "--out", str(tmp_path / "o")) == 0
+    out = capsys.readouterr().out
+    assert "optimum q0: 111.89" in out and "5 runs with 5 worker(s)" in out

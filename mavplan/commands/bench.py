@@ -8,8 +8,10 @@ from pathlib import Path
 
 from mavplan.bench import (EXECUTORS, BenchError, ScenarioSource, by_planner, run_bench, run_grid, write_bench,
                            write_growth)
-from mavplan.commands.common import add_scenario_argument, info
+from mavplan.bench.outputs import check_out_dir
+from mavplan.commands.common import add_scenario_argument, info, safe_name
 from mavplan.commands.plan import parse_overrides
+from mavplan.generate import size_range
 from mavplan.planners import available
 
 PAPER_PLANNERS = ("prm", "voronoi")
@@ -42,14 +44,15 @@ def register(sub) -> None:
                    help="bench a random scenario with this many obstacles instead of a file")
     p.add_argument("--size", type=float, default=None, metavar="METRES",
                    help="side of the generated square area, m (default: 100; --grid: 1000)")
-    p.add_argument("--queries", type=int, default=5, metavar="Q", help="queries of a generated scenario (default: 5)")
+    p.add_argument("--queries", type=int, default=None, metavar="Q",
+                   help="queries of a generated scenario (default: 5)")
     p.add_argument("--grid", action="store_true",
                    help="sweep roadmap size and obstacle count; write growth.csv, growth.md and growth.png")
-    p.add_argument("--grid-nodes", default=GRID_NODES, metavar="LIST",
+    p.add_argument("--grid-nodes", default=None, metavar="LIST",
                    help=f"PRM nodes (and OMPL PRM milestones) to sweep (default: {GRID_NODES})")
     p.add_argument("--grid-points", default=None, metavar="LIST",
                    help="Voronoi points to sweep (default: the --grid-nodes values)")
-    p.add_argument("--grid-obstacles", default=GRID_OBSTACLES, metavar="LIST",
+    p.add_argument("--grid-obstacles", default=None, metavar="LIST",
                    help=f"obstacle counts to sweep (default: {GRID_OBSTACLES})")
     p.add_argument("--no-memory", action="store_true", help="skip the untimed tracemalloc repeat of each run")
     p.add_argument("--no-figures", action="store_true", help="do not draw figures")
@@ -63,7 +66,7 @@ def int_list(text: str, flag: str) -> list[int]:
         raise BenchError(f"{flag}: expected comma-separated integers, got {text!r}") from None
     if not values:
         raise BenchError(f"{flag}: expected comma-separated integers, got {text!r}")
-    return values
+    return list(dict.fromkeys(values))  # a value given twice is swept once
 
 
 def default_planners() -> list[str]:
@@ -79,6 +82,16 @@ def planner_list(text: str | None, default: list[str]) -> list[str]:
 def run(args: argparse.Namespace) -> int:
     if args.runs is not None and args.runs < 1:
         raise BenchError(f"--runs: must be at least 1, got {args.runs}")
+    if args.seed < 0:
+        raise BenchError(f"--seed: must be a whole number >= 0, got {args.seed}")
+    if args.queries is not None and args.generate is None and not args.grid:
+        raise BenchError("--queries: only with --generate or --grid")
+    for flag, value in (("--grid-nodes", args.grid_nodes), ("--grid-points", args.grid_points),
+                        ("--grid-obstacles", args.grid_obstacles)):
+        if value is not None and not args.grid:
+            raise BenchError(f"{flag}: only with --grid")
+    if args.out:
+        check_out_dir(Path(args.out))
     if args.workers < 1:
         raise BenchError(f"--workers: must be at least 1, got {args.workers}")
     if args.scheduler and args.executor != "dask":
@@ -96,26 +109,41 @@ def _source(args: argparse.Namespace) -> ScenarioSource:
     if args.scenario:
         raise BenchError("give a scenario file or --generate, not both")
     size = 100.0 if args.size is None else args.size
-    if args.generate < 0 or not size > 0 or args.queries < 1:
-        raise BenchError("--generate needs N_OBSTACLES >= 0, --size > 0 and --queries >= 1")
-    return ScenarioSource(generate=(args.generate, size, args.queries, args.seed))
+    if args.generate < 0:
+        raise BenchError(f"--generate: the number of obstacles must be >= 0, got {args.generate}")
+    queries = 5 if args.queries is None else args.queries
+    check_generated(size, queries)
+    return ScenarioSource(generate=(args.generate, size, queries, args.seed))
+
+
+def check_generated(size: float, queries: int) -> None:
+    low, high = size_range()
+    if not low <= size <= high:  # also nan and inf
+        raise BenchError(f"--size: the generated area's side must be {low:g} to {high:,.0f} m, got {size:g}")
+    if queries < 1:
+        raise BenchError(f"--queries: must be at least 1, got {queries}")
 
 
 def _bench(args: argparse.Namespace) -> int:
     b = run_bench(_source(args), planner_list(args.planners, default_planners()), args.runs or 10, args.seed,
                   parse_overrides(args.param), args.workers, args.executor, args.scheduler,
                   memory=not args.no_memory)
-    out_dir = Path(args.out) if args.out else Path("out") / b.scenario.name / "bench"
+    out_dir = Path(args.out) if args.out else Path("out") / safe_name(b.scenario.name) / "bench"
     written = write_bench(b, out_dir, figures=not args.no_figures)
     for o in b.optimum:
-        info(f"optimum q{o.query}: {o.length_m:.3f} m" if o.length_m is not None else f"optimum q{o.query}: no path")
+        print(f"optimum q{o.query}: {o.length_m:.3f} m" if o.length_m is not None else
+              f"optimum q{o.query}: no collision-free path exists (the visibility graph finds none)")
     for p in by_planner(b.records):
         ratio = p["smoothed_ratio"]
-        info(f"{p['planner']:>16}: {p['success']}/{p['runs']} ok, build median {p['build_s']['median'] * 1e3:.2f} ms, "
-             f"smoothed/optimum median {ratio['median']:.5f} (worst {ratio['max']:.5f})" if ratio else
-             f"{p['planner']:>16}: {p['success']}/{p['runs']} ok")
-    info(f"{len(b.records)} runs with {b.execution.workers} worker(s) ({b.execution.executor}) in "
-         f"{b.execution.wall_s:.2f} s; wrote {len(written)} files to {out_dir}/")
+        print(f"{p['planner']:>16}: {p['success']}/{p['runs']} ok, build median {p['build_s']['median'] * 1e3:.2f} ms, "
+              f"smoothed/optimum median {ratio['median']:.5f} (worst {ratio['max']:.5f})" if ratio else
+              f"{p['planner']:>16}: {p['success']}/{p['runs']} ok")
+    print(f"{len(b.records)} runs with {b.execution.workers} worker(s) ({b.execution.executor}) in "
+          f"{b.execution.wall_s:.2f} s; wrote {len(written)} files to {out_dir}/")
+    unsolvable = [o.query for o in b.optimum if o.length_m is None]
+    if unsolvable:
+        info(f"warning: {len(unsolvable)} of {len(b.optimum)} queries have no path at all "
+             f"(q{', q'.join(map(str, unsolvable))}): no planner can succeed there")
     return 0
 
 
@@ -124,15 +152,18 @@ def _grid(args: argparse.Namespace) -> int:
         raise BenchError("--grid generates its own scenarios: give neither a scenario file nor --generate")
     if args.param:
         raise BenchError("--param: not with --grid (the grid sets the roadmap sizes itself)")
-    nodes = int_list(args.grid_nodes, "--grid-nodes")
+    nodes = int_list(args.grid_nodes or GRID_NODES, "--grid-nodes")
     points = int_list(args.grid_points, "--grid-points") if args.grid_points else nodes
-    obstacles = int_list(args.grid_obstacles, "--grid-obstacles")
+    obstacles = int_list(args.grid_obstacles or GRID_OBSTACLES, "--grid-obstacles")
+    size = 1000.0 if args.size is None else args.size
+    queries = 5 if args.queries is None else args.queries
+    check_generated(size, queries)
     g = run_grid(planner_list(args.planners, ["prm", "voronoi"]), nodes, points, obstacles,
-                 1000.0 if args.size is None else args.size, args.queries, args.runs or 3, args.seed, args.workers,
+                 size, queries, args.runs or 3, args.seed, args.workers,
                  args.executor, args.scheduler, memory=not args.no_memory)
     out_dir = Path(args.out) if args.out else Path("out") / "grid" / "bench"
     written = write_growth(g, out_dir, figures=not args.no_figures)
-    info(f"{len(g.records)} query results from {len({(r.obstacles, r.planner, str(r.params), r.seed) for r in g.records})} "
-         f"builds with {g.execution.workers} worker(s) in {g.execution.wall_s:.1f} s; "
-         f"wrote {len(written)} files to {out_dir}/")
+    builds = len({(r.obstacles, r.planner, str(r.params), r.seed) for r in g.records})
+    print(f"{len(g.records)} query results from {builds} builds with {g.execution.workers} worker(s) in "
+          f"{g.execution.wall_s:.1f} s; wrote {len(written)} files to {out_dir}/")
     return 0
