@@ -375,11 +375,12 @@ def check_mission(mission: Mission, limits: Limits | None = None, where: str = "
     limits = limits or DEFAULT_LIMITS[mission.autopilot]
     for items, limit, flag, kind, hint in (
             (mission.mission, limits.max_mission_items, "--max-items", "mission", ""),
-            (mission.fence, limits.max_fence_items, "--max-fence-items", "fence", "use --fence raw, or "),
+            (mission.fence, limits.max_fence_items, "--max-fence-items", "fence",
+             "; --fence none leaves the fence out"),
             (mission.rally, limits.max_rally_items, "--max-rally-items", "rally", "")):
         if len(items) > limit:
-            raise MissionError(where, f"the {kind} has {len(items)} items, more than the {limit} {mission.autopilot} "
-                                      f"stores by default ({hint}{flag} N if this vehicle stores more)")
+            raise MissionError(where, f"the {kind} has {len(items)} items, more than the limit of {limit} for "
+                                      f"{mission.autopilot} ({flag} N if this vehicle stores more{hint})")
     for it in (*mission.mission, *mission.fence, *mission.rally):
         check_item(it, where)
     for shape in fence_shapes(mission.fence, where):
@@ -400,7 +401,8 @@ def check_polygon_size(n: int, limits: Limits, where: str, what: str) -> None:
         raise MissionError(where, f"{what} has {n} vertices; a fence polygon needs at least {MIN_POLYGON_VERTICES}")
     if n > limits.max_polygon_vertices:
         raise MissionError(where, f"{what} has {n} vertices, more than the {limits.max_polygon_vertices} a fence "
-                                  "polygon may have (use --fence raw, or --max-fence-vertices to change the limit)")
+                                  "polygon may have (--max-fence-vertices N if this vehicle takes more; "
+                                  "--fence raw has fewer vertices than --fence inflated)")
 
 
 def check_item(it: MissionItem, where: str = "mission") -> None:

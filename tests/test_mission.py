@@ -253,7 +253,7 @@ def test_fence_item_limit_names_the_way_out(paper):
     with pytest.raises(MissionError) as err:
         build_mission(paper, zigzag(paper), MissionOptions(fence="inflated", max_fence_items=84))
     msg = str(err.value)
-    assert "fence has 140 items" in msg and "--fence raw" in msg and "\n" not in msg
+    assert "fence has 140 items" in msg and "--fence none" in msg and "--max-fence-items" in msg and "\n" not in msg
     assert msg.startswith("<builtin>/paper.yaml: mission:")
 
 
