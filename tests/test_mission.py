@@ -244,7 +244,7 @@ def test_rally_points(tmp_path):
 def test_item_limit(paper):
     path = zigzag(paper, 10)
     # home + takeoff + speed + 10 waypoints + land
-    with pytest.raises(MissionError, match=r"mission has 14 items, more than the 13 .*--max-items"):
+    with pytest.raises(MissionError, match=r"mission has 14 items, more than the limit of 13 for ardupilot .--max-items"):
         build_mission(paper, path, MissionOptions(max_items=13, end="land"))
     assert len(build_mission(paper, path, MissionOptions(max_items=14, end="land")).mission) == 14
 
@@ -265,7 +265,7 @@ def test_polygon_vertex_limit(paper):
 def test_px4_default_fence_limit(paper):
     px4 = with_vehicle(paper, autopilot="px4")
     assert DEFAULT_LIMITS["px4"].max_fence_items == 64
-    with pytest.raises(MissionError, match="64 px4 stores"):
+    with pytest.raises(MissionError, match="limit of 64 for px4"):
         build_mission(px4, zigzag(px4), MissionOptions(fence="inflated", max_polygon_vertices=255))
 
 
