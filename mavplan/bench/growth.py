@@ -127,11 +127,14 @@ def write_growth(g: Growth, out_dir: Path, figures: bool = True) -> list[Path]:
     return written + [out_dir / "growth.csv", out_dir / "growth.md"]
 
 
-def growth_figure(g: Growth, rows: Sequence[dict[str, Any]], target: Path) -> None:
+def growth_figure(g: Growth, rows: Sequence[dict[str, Any]], target: Path | None = None):
     """Build time and peak memory against roadmap size (one line per planner and obstacle count)
-    and against obstacle count (one line per planner and roadmap size)."""
+    and against obstacle count (one line per planner and roadmap size). Returns the Figure, and
+    writes it (closing it) when given a target."""
     import matplotlib.pyplot as plt
+    from matplotlib.ticker import FixedLocator, FuncFormatter, NullFormatter
 
+    from mavplan.bench.figures import _plural
     from mavplan.plotting import save
 
     colours = _planner_colours(g.planners)
@@ -165,12 +168,20 @@ def growth_figure(g: Growth, rows: Sequence[dict[str, Any]], target: Path) -> No
             ax.set_yscale("log")
             _plain_log_ticks(ax, "xy" if ax.get_xscale() == "log" else "y")
             ax.grid(True, which="both", alpha=0.25)
+        counts = sorted(set(g.obstacles))
+        if axes[1, col].get_xscale() == "symlog" and len(counts) <= 8:  # 0 obstacles: label the counts swept
+            axes[1, col].xaxis.set_major_locator(FixedLocator(counts))
+            axes[1, col].xaxis.set_major_formatter(FuncFormatter(lambda v, _pos: f"{v:g}"))
+            axes[1, col].xaxis.set_minor_formatter(NullFormatter())
     for row in axes:  # both columns of a row draw the same lines: one legend, outside the data
         handles, labels = row[0].get_legend_handles_labels()
         if handles:
             row[1].legend(handles, labels, fontsize=7, loc="upper left", bbox_to_anchor=(1.02, 1.0), framealpha=0.9)
-    fig.suptitle(f"growth: {g.area_m:g} m square, {g.queries} queries, median of {g.runs} run(s)", fontsize=10)
-    save(fig, target)
+    fig.suptitle(f"growth: {g.area_m:g} m square, {_plural(g.queries, 'query')}, median of {_plural(g.runs, 'run')}"
+                 " per cell", fontsize=10)
+    if target is not None:
+        save(fig, target)
+    return fig
 
 
 def growth_markdown(g: Growth, rows: Sequence[dict[str, Any]], figure: bool) -> str:
