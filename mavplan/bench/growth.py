@@ -13,6 +13,7 @@ from mavplan import atomic
 from mavplan.bench.executors import Execution, Progress, run_specs
 from mavplan.bench.figures import _planner_colours, _plain_log_ticks
 from mavplan.bench.formatting import _csv_value, _fi, _fm, _fs, _table
+from mavplan.bench.outputs import staged_outputs
 from mavplan.bench.paper import resolve_planners
 from mavplan.bench.report import metadata
 from mavplan.bench.runs import BenchError, RunRecord, RunSpec, ScenarioSource
@@ -110,6 +111,9 @@ GROWTH_FIELDS = ("obstacles", "planner", "size_param", "size", "roadmap_nodes", 
                  "smooth_s_median", "peak_mem_mib_median", "smoothed_length_median", "world_build_s")
 
 
+GROWTH_FILES = ("growth.png", "growth.csv", "growth.md")
+
+
 def write_growth(g: Growth, out_dir: Path, figures: bool = True) -> list[Path]:
     out_dir = Path(out_dir)
     rows = growth_rows(g)
@@ -118,13 +122,13 @@ def write_growth(g: Growth, out_dir: Path, figures: bool = True) -> list[Path]:
     w.writeheader()
     for row in rows:
         w.writerow({k: _csv_value(row[k]) for k in GROWTH_FIELDS})
-    written = []
-    if figures:
-        growth_figure(g, rows, out_dir / "growth.png")
-        written.append(out_dir / "growth.png")
-    atomic.write_text(out_dir / "growth.csv", buf.getvalue())
-    atomic.write_text(out_dir / "growth.md", growth_markdown(g, rows, figures))
-    return written + [out_dir / "growth.csv", out_dir / "growth.md"]
+    names = (["growth.png"] if figures else []) + ["growth.csv", "growth.md"]
+    with staged_outputs(out_dir, GROWTH_FILES) as stage:
+        if figures:
+            growth_figure(g, rows, stage / "growth.png")
+        atomic.write_text(stage / "growth.csv", buf.getvalue())
+        atomic.write_text(stage / "growth.md", growth_markdown(g, rows, figures))
+    return [out_dir / n for n in names]
 
 
 def growth_figure(g: Growth, rows: Sequence[dict[str, Any]], target: Path | None = None):
