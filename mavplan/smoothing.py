@@ -6,10 +6,11 @@ Stages, each never longer than its input and each collision-checked in batches:
    kept vertex).
 2. ``tauten``: pull the path taut against the free-space corners near it. A vertex-only
    shortcut stops about 1 % above the optimum because roadmap nodes sit a little away from
-   the obstacle corners the optimal path wraps; here the corners within a corridor around
-   the path join the path's own vertices in a small visibility graph, and the shortest path
-   there is taken, repeatedly, until it stops improving. Since the current path is always
-   in that graph, the result is never longer.
+   the obstacle corners the optimal path wraps; here the corners near the path (within a
+   corridor, and within the triangle at each vertex where the path is slack, so that the
+   search reaches as far as the raw path strays from taut) join the path's own vertices in a
+   small visibility graph, and the shortest path there is taken, repeatedly, until it stops
+   improving. Since the current path is always in that graph, the result is never longer.
 3. ``round_corners`` (optional): circular arcs of a minimum turn radius, sampled into
    waypoints that circumscribe the arc; corners that touch an obstacle are pushed outward
    so the arc swings wide of it; where no push frees an arc, that corner's radius is
@@ -122,7 +123,7 @@ def shortcut(world: World, path: np.ndarray) -> np.ndarray:
 
 
 def default_corridor(world: World) -> float:
-    """Corners farther than this from the path are not considered when tautening."""
+    """Corners this close to the path are always considered when tautening."""
     return max(8.0, 4.0 * world.inflation)
 
 
@@ -131,8 +132,16 @@ def tauten(world: World, path: np.ndarray, corridor: float | None = None, rounds
 
     Path vertices that are themselves corners enter the graph as corners (with the
     tangency pruning that makes the graph small); the others accept edges in any direction,
-    so the current path is always in the graph and the result never gets longer. Later
-    rounds look in a narrower corridor: the path is already close to taut.
+    so the current path is always in the graph and the result never gets longer. It stops
+    when a round brings no new corner, or when the path is taut at every vertex.
+
+    The corners looked at are those within ``corridor`` of the path (a narrower one in later
+    rounds: the path is already close to taut) and those in the triangle ``u, v, w`` of each
+    vertex ``v`` where the path is slack (a roadmap node rather than a corner, or a corner
+    the path does not wrap). The shortest path from ``u`` to ``w`` that goes the way ``u, v, w``
+    does lies in that triangle, so the corridor scales with how far the path strays from
+    taut: a node 100 m off the obstacle on a 5 km map brings in the corners 100 m away, while
+    on the small paper map the triangles lie inside the fixed corridor and add nothing.
     """
     corridor = default_corridor(world) if corridor is None else corridor
     corners = world.corners
@@ -143,6 +152,9 @@ def tauten(world: World, path: np.ndarray, corridor: float | None = None, rounds
     for round_ in range(rounds):
         width = corridor if round_ == 0 else corridor / 2
         near = tree.query(shapely.linestrings(best), predicate="dwithin", distance=width)
+        triangles = _slack_triangles(best, best_ids, corners, width)
+        if triangles is not None:
+            near = np.union1d(near, tree.query(triangles, predicate="intersects")[1])
         if len(near) == 0 or np.isin(near, seen).all():
             # No new corner: this round's graph is part of the last one, whose shortest
             # path the current one already is.
@@ -165,7 +177,60 @@ def tauten(world: World, path: np.ndarray, corridor: float | None = None, rounds
             break
         ids = np.where(nodes >= len(free_pts), near[np.maximum(nodes - len(free_pts), 0)], -1)
         best, best_len, best_ids = cand, cand_len, ids
+        if not slack_vertices(best, best_ids, corners).any():
+            # Taut at every vertex: the shortest path of its homotopy class (a locally
+            # shortest path among polygonal obstacles is the shortest in its class).
+            break
     return best
+
+
+def slack_vertices(path: np.ndarray, ids: np.ndarray, corners) -> np.ndarray:
+    """Interior vertices where the path is not locally taut: not a corner (``ids`` < 0), or a
+    corner whose blocked wedge lies outside the turn, so that the path could cut past it."""
+    n = len(path)
+    out = np.zeros(n, bool)
+    if n < 3:
+        return out
+    k = np.arange(1, n - 1)
+    out[k] = ids[k] < 0
+    c = k[ids[k] >= 0]
+    if len(c):
+        p = path[c]
+        cid = ids[c]
+        r1 = _unit(path[c - 1] - p)
+        r2 = _unit(path[c + 1] - p)
+        b = _unit(corners.prev[cid] - p) + _unit(corners.next[cid] - p)  # into the blocked wedge
+        turn = _cross(r1, r2)
+        # b strictly inside the cone spanned by r1 and r2 (the inside of the turn)
+        wraps = (np.abs(turn) > 1e-12) & (_cross(r1, b) * turn > 0) & (_cross(b, r2) * turn > 0)
+        out[c] = ~wraps
+    return out
+
+
+def _slack_triangles(path: np.ndarray, ids: np.ndarray, corners, width: float):
+    """Triangles (previous vertex, vertex, next vertex) at the slack vertices that reach
+    farther than ``width`` from the path, or None. (Every point of a triangle lies within the
+    vertex's distance from the line through its neighbours of one of the vertex's legs, so
+    the narrower triangles lie inside the corridor already.)"""
+    if len(path) < 3:
+        return None
+    a, v, b = path[:-2], path[1:-1], path[2:]
+    height = np.abs(_cross(v - a, b - a)) / np.maximum(np.hypot(*(b - a).T), 1e-300)
+    wide = height > width
+    if not wide.any():
+        return None
+    k = np.nonzero(wide & slack_vertices(path, ids, corners)[1:-1])[0]
+    if len(k) == 0:
+        return None
+    return shapely.polygons(np.stack([a[k], v[k], b[k]], axis=1))
+
+
+def _unit(v: np.ndarray) -> np.ndarray:
+    return v / np.maximum(np.linalg.norm(v, axis=-1, keepdims=True), 1e-300)
+
+
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    return a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
 
 
 def round_corners(world: World, path: np.ndarray, radius: float,
