@@ -50,7 +50,12 @@ class QueryResult:
     smooth_s: float
     roadmap: dict[str, int] | None
     reason: str | None = None
+    # Smallest turn radius flown when a turn radius was asked for (0: some corner stayed sharp;
+    # inf: no corner needed rounding); None without --turn-radius.
     min_turn_radius_m: float | None = None
+    # Length the short-leg merge added (m): the smoothed path is at most this much longer than
+    # the raw one (without a turn radius), and it is at most 0.1 % of the path by default.
+    merge_added_m: float = 0.0
 
     def to_json(self) -> dict[str, Any]:
         """The result contract (see README): plain JSON types, local metres."""
@@ -153,7 +158,8 @@ def _answer(scenario: Scenario, world: World, planner: Planner, name: str, index
     raw, smoothed = best
     return QueryResult(found=True, path=raw, smoothed=smoothed, length_m=path_length(raw),
                        smoothed_length_m=path_length(smoothed), min_clearance_m=world.path_clearance(smoothed),
-                       smooth_s=smooth_s, min_turn_radius_m=report.min_turn_radius, **common)
+                       smooth_s=smooth_s, min_turn_radius_m=report.min_turn_radius,
+                       merge_added_m=report.merge_added, **common)
 
 
 def result_document(scenario: Scenario, seed: int, results: Sequence[QueryResult]) -> dict[str, Any]:

@@ -111,7 +111,9 @@ def test_result_fields_are_consistent(paper, runs, cid):
         assert r.reason is None
         assert r.length_m == pytest.approx(ind.length(r.path), rel=1e-12)
         assert r.smoothed_length_m == pytest.approx(ind.length(r.smoothed), rel=1e-12)
-        assert r.smoothed_length_m <= r.length_m + 1e-9
+        # never longer than the raw path, but for what the short-leg merge adds (at most 0.1 %)
+        assert 0.0 <= r.merge_added_m <= 1e-3 * r.length_m
+        assert r.smoothed_length_m <= r.length_m + r.merge_added_m + 1e-9
         assert r.min_clearance_m == pytest.approx(ind.clearance(s, r.smoothed), abs=1e-6)
         assert r.min_clearance_m >= s.vehicle.wingspan - 1e-6
         assert r.build_s == run.build_s > 0
@@ -144,8 +146,9 @@ def test_visibility_is_the_optimum(paper, runs, references):
         lo, _ = gen.shortest(q.start, q.goal)
         assert lo - 1e-9 <= r.length_m, "shorter than the true optimum: cuts a corner"
         assert abs(r.length_m - hi) <= 1e-4 * hi, (r.query, r.length_m, hi)
-        # an optimal path cannot be shortened
-        assert r.smoothed_length_m == pytest.approx(r.length_m, rel=1e-9)
+        # an optimal path cannot be shortened: smoothing only merges its short legs
+        assert r.smoothed_length_m >= r.length_m - 1e-9
+        assert r.smoothed_length_m == pytest.approx(r.length_m + r.merge_added_m, rel=1e-9)
 
 
 @pytest.mark.parametrize("cid", CONFIG_IDS)
@@ -410,8 +413,9 @@ def test_rounding_and_leg_splitting_keep_safety_and_never_lengthen(paper, runs, 
     for r, b, q in zip(run.results, base, s.queries):
         assert np.array_equal(r.path, b.path)
         ind.assert_safe(s, r.smoothed, q.start, q.goal, f"{cid} {options}")
-        # never longer than the raw path (rounding may swing wide of a taut corner, but no more)
-        assert r.smoothed_length_m <= r.length_m + 1e-9, (r.query, r.smoothed_length_m, r.length_m)
+        # never longer than the raw path, but for the short-leg merge (rounding may swing wide
+        # of a taut corner, but no more)
+        assert r.smoothed_length_m <= r.length_m + r.merge_added_m + 1e-9, (r.query, r.smoothed_length_m, r.length_m)
         legs = np.linalg.norm(np.diff(r.smoothed, axis=0), axis=1)
         if options.max_leg:
             assert legs.max() <= options.max_leg * (1 + 1e-9)
