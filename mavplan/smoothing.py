@@ -16,13 +16,14 @@ Stages, each collision-checked in batches:
    it. The only stage that may lengthen the path (by at most ``merge_budget``, 0.1 %).
 4. ``round_corners`` (optional): circular arcs of a minimum turn radius, sampled into
    waypoints that circumscribe the arc; corners that touch an obstacle are pushed outward
-   so the arc swings wide of it; where no push frees an arc, that corner's radius is
-   reduced, and where the wide swings would make the path longer than the raw one the
-   whole radius is reduced. The smallest radius flown is reported.
+   (with their neighbours) so the arc swings wide of it; where no push frees an arc, that
+   corner's radius is reduced. The path may then be longer than the raw one. The smallest
+   radius flown is reported.
 5. ``split_legs`` (optional): no leg longer than ``max_leg``.
 
 The result is verified against the world (free, at least the inflation distance from every
-raw obstacle, and no longer than the raw path plus what the merge added) before it is returned.
+raw obstacle, and no longer than the raw path plus what the merge added, unless rounded)
+before it is returned.
 """
 
 from __future__ import annotations
@@ -108,18 +109,19 @@ def smooth(world: World, path: np.ndarray, options: SmoothOptions = SmoothOption
 
 def _round_and_verify(world: World, path: np.ndarray, options: SmoothOptions, max_length: float,
                       report: SmoothReport) -> np.ndarray:
-    """Round the corners if a turn radius is asked for (within ``max_length``), then the final check."""
+    """Round the corners if a turn radius is asked for, then the final check. With a turn
+    radius the path may be longer than the raw one (swinging wide of the obstacles)."""
     if options.turn_radius and len(path) > 2:
-        path, report.min_turn_radius = round_within_length(world, path, options.turn_radius, max_length,
-                                                           options.arc_step_deg)
+        path, report.min_turn_radius = round_corners(world, path, options.turn_radius, options.arc_step_deg)
         report.stages["round"] = path_length(path)
+        max_length = math.inf
     verify(world, path, max_length)
     return path
 
 
 def verify(world: World, path: np.ndarray, max_length: float) -> None:
     """Refuse to return a path that is not free, too close to an obstacle, or longer than
-    ``max_length`` (the raw length, plus what the short-leg merge added)."""
+    ``max_length`` (the raw length, plus what the short-leg merge added; inf with a radius)."""
     if not world.path_free(path):
         raise SmoothingError("smoothed path leaves free space (internal check failed)")
     clearance = world.path_clearance(path)
@@ -269,38 +271,128 @@ def round_corners(world: World, path: np.ndarray, radius: float,
                   arc_step_deg: float = 15.0) -> tuple[np.ndarray, float]:
     """Replace each corner by a tangent arc of ``radius``, sampled every ``arc_step_deg``.
 
-    A taut path touches the obstacles at its corners, and an arc tangent to both legs cuts
-    inside the corner by radius * (1 / cos(turn / 2) - 1), into the obstacle. So each corner is
-    first pushed outward along its bisector by up to that depth (the vehicle swings wide
-    round the obstacle, as a fixed-wing must); only if no push frees the arc is the radius
-    halved (down to radius / 16, then the corner stays sharp). Each arc is limited to half
-    of the following leg so that neighbouring arcs never overlap. Returns the path and the
-    smallest radius flown (inf when no corner needed rounding).
+    The rounded path is the fillet of a polyline of corners: each arc is tangent to the two
+    legs of its corner, so arcs and legs join without a kink. A taut path touches the
+    obstacles at its corners, and an arc tangent to both legs cuts inside the corner by
+    radius * (1 / cos(turn / 2) - 1), into the obstacle. So, corner by corner, the corner is
+    first pushed outward along its bisector by up to three times that depth (the vehicle
+    swings wide round the obstacle, as a fixed-wing must), alone or with the next and/or the
+    previous corner pushed outward too (at an S-bend the leg between two corners that wrap
+    obstacles on opposite sides would otherwise swing into one of them); only if no push
+    frees the arc is the radius reduced: halved until an arc fits
+    (down to radius / 16, then the corner stays sharp), then the largest radius that fits is
+    narrowed down. An arc uses at most what the previous arc left of its incoming leg and
+    half of its outgoing one. Every choice is checked on the stretch of path it changes.
+    Returns the path and the smallest radius flown (inf when no corner needed rounding,
+    0 when one stays sharp).
     """
     pts = merge_short_turns(world, np.array(path, float), radius)
-    out = [pts[0]]
-    min_r = math.inf
-    for k in range(1, len(pts) - 1):
-        arc, used, corner = _fillet(world, out[-1], pts[k], pts[k + 1], radius, arc_step_deg)
-        pts[k] = corner  # a pushed corner changes the next corner's incoming leg
-        out.extend(arc)
-        min_r = min(min_r, used)
-    out.append(pts[-1])
-    return dedupe(np.asarray(out)), min_r
+    n = len(pts)
+    radii = np.zeros(n)
+    turning = np.zeros(n, bool)
+    for k in range(1, n - 1):
+        turn = _turn(pts[k - 1], pts[k], pts[k + 1])
+        if turn is None or abs(turn) < 1e-6:
+            continue
+        turning[k] = True
+        found = _round_corner(world, pts, radii, k, radius, arc_step_deg)
+        if found is not None:
+            pts, radii = found
+    out = _filleted(pts, radii, arc_step_deg, 0, n - 1)
+    if out is None:  # cannot happen: every corner was fitted with its final neighbours
+        return dedupe(pts), 0.0
+    return dedupe(out), float(radii[turning].min()) if turning.any() else math.inf
 
 
-def round_within_length(world: World, path: np.ndarray, radius: float, max_length: float,
-                        arc_step_deg: float = 15.0) -> tuple[np.ndarray, float]:
-    """Round corners with the largest of radius, radius/2, ... (four tries) whose path is no
-    longer than ``max_length``; swinging wide round a taut corner adds length, so a raw path
-    that was already nearly taut may keep sharp corners (reported as radius 0)."""
+def _round_corner(world: World, pts: np.ndarray, radii: np.ndarray, k: int, radius: float, step_deg: float):
+    """The corners and radii with corner k rounded by the largest radius that fits (see
+    round_corners), or None where it stays sharp."""
+    n = len(pts)
+    turn0 = abs(_turn(pts[k - 1], pts[k], pts[k + 1]))
+    out_c = _outward(pts[k - 1], pts[k], pts[k + 1])
+    # The neighbours that may be pushed along with the corner: the next one, and the previous
+    # one (already rounded) when it has a corner of its own, each outward of its own turn.
+    out_n = out_p = None
+    turn_n = turn_p = 0.0
+    if k + 2 < n:
+        t = _turn(pts[k], pts[k + 1], pts[k + 2])
+        if t is not None and abs(t) >= 1e-6:
+            out_n, turn_n = _outward(pts[k], pts[k + 1], pts[k + 2]), abs(t)
+    if k >= 2:
+        t = _turn(pts[k - 2], pts[k - 1], pts[k])
+        if t is not None and abs(t) >= 1e-6:
+            out_p, turn_p = _outward(pts[k - 2], pts[k - 1], pts[k]), abs(t)
+    modes = [(p, q) for p in (False, True) for q in (False, True)  # (push previous, push next)
+             if (out_p is not None or not p) and (out_n is not None or not q)]
+
+    def attempt(r: float):
+        depth = r * (1.0 / math.cos(turn0 / 2) - 1.0)
+        depth_n = r * (1.0 / math.cos(turn_n / 2) - 1.0)
+        depth_p = max(r, radii[k - 1]) * (1.0 / math.cos(turn_p / 2) - 1.0)
+        for push in (0.0, 0.5, 1.0, 1.5, 2.0, 3.0):
+            for push_prev, push_next in (modes[:1] if push == 0.0 else modes):
+                trial, tr = pts.copy(), radii.copy()
+                trial[k] = pts[k] + out_c * push * depth
+                if push_next:
+                    trial[k + 1] = pts[k + 1] + out_n * push * depth_n
+                if push_prev:
+                    trial[k - 1] = pts[k - 1] + out_p * push * depth_p
+                tr[k] = r
+                # the stretch the choice changes: from where the arc two (three) corners back
+                # ends, to the next corner (or the one after it, when the next one moved)
+                window = _filleted(trial, tr, step_deg, max(k - (3 if push_prev else 2), 0),
+                                   k + 2 if push_next else k + 1)
+                if window is not None and world.path_free(window) and \
+                        world.path_clearance(window) >= world.inflation - CLEARANCE_TOL:
+                    return trial, tr
+        return None
+
     r = radius
-    for _ in range(4):
-        rounded, used = round_corners(world, path, r, arc_step_deg)
-        if path_length(rounded) <= max_length:
-            return rounded, used
+    found = None
+    while r >= radius / 16:
+        found = attempt(r)
+        if found is not None:
+            break
         r /= 2
-    return path, 0.0
+    if found is not None and r < radius:
+        lo_r, hi_r = r, 2 * r
+        for _ in range(3):
+            mid = math.sqrt(lo_r * hi_r)
+            better = attempt(mid)
+            if better is not None:
+                lo_r, found = mid, better
+            else:
+                hi_r = mid
+    return found
+
+
+def _filleted(pts: np.ndarray, radii: np.ndarray, step_deg: float, lo: int, hi: int) -> np.ndarray | None:
+    """The path from corner ``lo`` (from where its arc ends) to corner ``hi`` (sharp), each
+    corner between with radii > 0 replaced by its arc; None where arcs do not fit their legs
+    (two arcs share a leg; an arc before an interior ``hi`` may use half of its leg)."""
+    n = len(pts)
+    tangent = np.zeros(hi + 1)
+    turns = {}
+    for j in range(max(lo, 1), min(hi, n - 2) + 1):
+        if radii[j] > 0 and j < hi:
+            t = _turn(pts[j - 1], pts[j], pts[j + 1])
+            if t is not None and abs(t) >= 1e-6:
+                turns[j] = t
+                tangent[j] = radii[j] * math.tan(abs(t) / 2)
+    legs = np.linalg.norm(np.diff(pts[lo:hi + 1], axis=0), axis=1)
+    use = tangent[lo:hi] + tangent[lo + 1:hi + 1]
+    if hi < n - 1:
+        use[-1] = 2 * tangent[hi - 1]  # leave the undecided corner hi half of its leg
+    if np.any(use > legs * (1 + 1e-12)):
+        return None
+    out = [pts[lo] + (pts[lo + 1] - pts[lo]) / legs[0] * tangent[lo]] if tangent[lo] > 0 else [pts[lo]]
+    for j in range(lo + 1, hi):
+        if j in turns:
+            out.extend(_arc(pts[j - 1], pts[j], pts[j + 1], radii[j], turns[j], tangent[j], step_deg))
+        else:
+            out.append(pts[j])
+    out.append(pts[hi])
+    return np.asarray(out)
 
 
 def merge_short_turns(world: World, path: np.ndarray, radius: float) -> np.ndarray:
@@ -561,27 +653,6 @@ def _line_intersection(a0: np.ndarray, a1: np.ndarray, b0: np.ndarray, b1: np.nd
     return a0 + ta * da
 
 
-def _fillet(world: World, prev_pt: np.ndarray, corner: np.ndarray, nxt: np.ndarray, radius: float,
-            step_deg: float) -> tuple[list[np.ndarray], float, np.ndarray]:
-    """Arc points, radius used and (possibly pushed) corner for one corner of the path."""
-    turn0 = _turn(prev_pt, corner, nxt)
-    if turn0 is None or abs(turn0) < 1e-6:
-        return [corner], math.inf, corner
-    r = radius
-    while r >= radius / 16:
-        depth = r * (1.0 / math.cos(abs(turn0) / 2) - 1.0)
-        for push in (0.0, 0.5, 1.0, 1.5, 2.0, 3.0):
-            c = corner + _outward(prev_pt, corner, nxt) * push * depth
-            arc = _arc(prev_pt, c, nxt, r, step_deg)
-            if arc is None:
-                continue
-            candidate = np.vstack([prev_pt, arc, nxt])
-            if world.path_free(candidate) and world.path_clearance(candidate) >= world.inflation - CLEARANCE_TOL:
-                return list(arc), r, c
-        r /= 2
-    return [corner], 0.0, corner
-
-
 def _turn(a: np.ndarray, c: np.ndarray, b: np.ndarray) -> float | None:
     """Signed heading change at c (radians, left positive), None for degenerate legs."""
     u, v = c - a, b - c
@@ -599,18 +670,12 @@ def _outward(a: np.ndarray, c: np.ndarray, b: np.ndarray) -> np.ndarray:
     return -inside / norm if norm > 1e-12 else np.zeros(2)
 
 
-def _arc(a: np.ndarray, c: np.ndarray, b: np.ndarray, r: float, step_deg: float) -> np.ndarray | None:
-    """Waypoints of the arc of radius r tangent to legs a-c and c-b, or None if it does not fit
-    (it may use all of the incoming leg, which already ends where the previous arc did, but
-    only half of the outgoing one)."""
-    turn = _turn(a, c, b)
-    if turn is None or abs(turn) < 1e-6:
-        return None
-    lu, lv = np.linalg.norm(c - a), np.linalg.norm(b - c)
-    u, v = (c - a) / lu, (b - c) / lv
-    t = r * math.tan(abs(turn) / 2)
-    if t > lu or t > lv / 2:
-        return None
+def _arc(a: np.ndarray, c: np.ndarray, b: np.ndarray, r: float, turn: float, t: float,
+         step_deg: float) -> np.ndarray:
+    """Waypoints of the arc of radius r tangent to legs a-c and c-b (turning by ``turn``, with
+    tangent points ``t`` from the corner)."""
+    u = (c - a) / np.linalg.norm(c - a)
+    v = (b - c) / np.linalg.norm(b - c)
     p0, p1 = c - u * t, c + v * t
     normal = np.array([-u[1], u[0]]) * (1.0 if turn > 0 else -1.0)
     centre = p0 + normal * r

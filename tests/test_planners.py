@@ -405,7 +405,7 @@ def test_gap_just_wide_enough_is_found_by_every_planner():
                                      SmoothOptions(max_leg=2.5), SmoothOptions(turn_radius=6.0, max_leg=4.0)],
                          ids=["r3", "r15", "leg2.5", "r6-leg4"])
 @pytest.mark.parametrize("cid", CONFIG_IDS)
-def test_rounding_and_leg_splitting_keep_safety_and_never_lengthen(paper, runs, cid, options):
+def test_rounding_and_leg_splitting_keep_safety(paper, runs, cid, options):
     s, w = paper
     name, params = CONFIGS[CONFIG_IDS.index(cid)]
     base = runs[cid].results
@@ -413,15 +413,16 @@ def test_rounding_and_leg_splitting_keep_safety_and_never_lengthen(paper, runs, 
     for r, b, q in zip(run.results, base, s.queries):
         assert np.array_equal(r.path, b.path)
         ind.assert_safe(s, r.smoothed, q.start, q.goal, f"{cid} {options}")
-        # never longer than the raw path, but for the short-leg merge (rounding may swing wide
-        # of a taut corner, but no more)
-        assert r.smoothed_length_m <= r.length_m + r.merge_added_m + 1e-9, (r.query, r.smoothed_length_m, r.length_m)
         legs = np.linalg.norm(np.diff(r.smoothed, axis=0), axis=1)
         if options.max_leg:
             assert legs.max() <= options.max_leg * (1 + 1e-9)
         if options.turn_radius:
-            assert r.min_turn_radius_m is None or 0 <= r.min_turn_radius_m <= options.turn_radius
-            assert "min_turn_radius_m" in r.to_json() or r.min_turn_radius_m is None
+            # the radius is honoured (nearly always in full: see test_smoothing_quality.py),
+            # taut planners included, at the price of swinging a little wide of the corners:
+            # a longer path is accepted
+            assert 0.75 * options.turn_radius <= r.min_turn_radius_m <= options.turn_radius
+            assert r.to_json()["min_turn_radius_m"] == pytest.approx(r.min_turn_radius_m)
+            assert r.smoothed_length_m <= 1.05 * r.length_m
         else:
             # splitting only inserts points on the legs
             assert r.smoothed_length_m == pytest.approx(b.smoothed_length_m, rel=1e-9)
