@@ -98,7 +98,7 @@ def test_ratios_to_the_optimum_are_never_below_one(doc):
         assert r["optimum_m"] == best
         assert r["ratio"] == pytest.approx(r["length_m"] / best)
         assert r["ratio"] >= 1 - 1e-9 and r["smoothed_ratio"] >= 1 - 1e-9
-        assert r["smoothed_length_m"] <= r["length_m"] + 1e-9
+        assert r["smoothed_length_m"] <= r["length_m"] * (1 + 1e-3) + 1e-9  # the short-leg merge adds <= 0.1 %
         assert r["smoothed_length_m"] >= ANCHOR_OPTIMUM[r["query"]] - 1e-3  # an independent lower bound
 
 

@@ -163,8 +163,10 @@ def check_map(scenario, seed, tally, bounds_check=False):
                     bad = ind.violations(scenario, path, r.start, r.goal)
                     if bad:
                         problems.append(f"{tag} {what}: {bad}")
-                if r.smoothed_length_m > r.length_m + 1e-9:
-                    problems.append(f"{tag}: smoothed {r.smoothed_length_m} longer than raw {r.length_m}")
+                # only the short-leg merge may add length, at most 0.1 % of the path
+                if r.smoothed_length_m > r.length_m + r.merge_added_m + 1e-9 or r.merge_added_m > 1e-3 * r.length_m:
+                    problems.append(f"{tag}: smoothed {r.smoothed_length_m} longer than raw {r.length_m} "
+                                    f"+ merge {r.merge_added_m}")
                 if not generous.connects(r.start, r.goal):
                     problems.append(f"{tag}: found a path where even the generous reference has none")
             else:
