@@ -134,6 +134,22 @@ def test_param_takes_effect(tmp_path):
     assert json.loads(proc.stdout)["results"][0]["roadmap"]["nodes"] == 300
 
 
+def test_turn_radius_and_min_leg_take_effect(tmp_path):
+    """--turn-radius is reported as flown (the tightest turn the waypoints ask for); --min-leg 0
+    keeps every vertex of the rounded obstacle corners, the default merges short legs."""
+    base = ("plan", "--planner", "visibility", "--query", "0", "--json", "--no-figures")
+    proc = mavplan(*base, "--turn-radius", "10", "--out", tmp_path / "r")
+    assert proc.returncode == 0, proc.stderr
+    r = json.loads(proc.stdout)["results"][0]
+    assert r["min_turn_radius_m"] == pytest.approx(10.0, abs=1e-6)
+    assert "tightest turn 10.0 m" in proc.stderr and "allows no wider" not in proc.stderr
+    merged = json.loads(mavplan(*base, "--out", tmp_path / "m").stdout)["results"][0]
+    every = json.loads(mavplan(*base, "--min-leg", "0", "--out", tmp_path / "e").stdout)["results"][0]
+    assert len(merged["smoothed"]) < len(every["smoothed"])
+    assert every["smoothed_length_m"] == pytest.approx(every["length_m"], rel=1e-9)
+    assert every["length_m"] < merged["smoothed_length_m"] <= every["length_m"] * (1 + 1e-3)
+
+
 def test_no_path_exits_3_with_the_reason(tmp_path):
     scenario = write_scenario(tmp_path / "walled.yaml", WALLED_IN,
                               [{"start": [10, 10], "goal": [70, 70]}, {"start": [10, 10], "goal": [90, 10]}])
@@ -157,8 +173,10 @@ def test_no_path_exits_3_with_the_reason(tmp_path):
     ["--query", "7"],
     ["--query", "first"],
     ["--turn-radius", "-1"],
+    ["--min-leg", "-1"],
+    ["--max-leg", "inf"],
 ], ids=["planner", "param-value", "param-name", "param-form", "param-planner", "query-range", "query-text",
-        "turn-radius"])
+        "turn-radius", "min-leg", "max-leg"])
 def test_bad_input_is_one_line_and_exit_2(tmp_path, args):
     out = tmp_path / "o"
     proc = mavplan("plan", "--no-figures", "--out", out, *args)

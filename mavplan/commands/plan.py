@@ -39,6 +39,9 @@ def register(sub) -> None:
     p.add_argument("--turn-radius", type=float, default=None, metavar="M",
                    help="round corners with arcs of this minimum turn radius, m")
     p.add_argument("--max-leg", type=float, default=None, metavar="M", help="split legs longer than this, m")
+    p.add_argument("--min-leg", type=float, default=SmoothOptions.min_leg, metavar="M",
+                   help="merge runs of legs shorter than this round a corner into fewer waypoints, adding at "
+                        f"most 0.1 %% to the length; 0: off (default: {SmoothOptions.min_leg:g})")
     p.add_argument("--no-figures", action="store_true", help="do not draw figures")
     add_mission_arguments(p)
     p.set_defaults(func=run)
@@ -75,10 +78,12 @@ def run(args: argparse.Namespace) -> int:
         if planner not in names:
             raise MavplanError(f"--param {planner}.*: planner {planner!r} is not being run (running: {', '.join(names)})")
     for label, value in (("--turn-radius", args.turn_radius), ("--max-leg", args.max_leg)):
-        if value is not None and not value > 0:
+        if value is not None and not (value > 0 and math.isfinite(value)):
             raise MavplanError(f"{label}: must be a positive number of metres, got {value}")
+    if not (args.min_leg >= 0 and math.isfinite(args.min_leg)):
+        raise MavplanError(f"--min-leg: must be 0 (off) or a positive number of metres, got {args.min_leg}")
     queries = choose_queries(args.query, len(scenario.queries))
-    smoothing = SmoothOptions(turn_radius=args.turn_radius, max_leg=args.max_leg)
+    smoothing = SmoothOptions(turn_radius=args.turn_radius, max_leg=args.max_leg, min_leg=args.min_leg or None)
     out_dir = Path(args.out) if args.out else Path("out") / safe_name(scenario.name)
     atomic.check_writable_dir(out_dir, "--out" if args.out else "output directory")
     options = mission_options_from_args(args)
@@ -108,7 +113,8 @@ def run(args: argparse.Namespace) -> int:
         if r.found:
             info(f"{r.planner:>10} query {r.query}: {r.length_m:8.2f} m raw, {r.smoothed_length_m:8.2f} m smoothed, "
                  f"clearance {f'{r.min_clearance_m:.2f} m' if math.isfinite(r.min_clearance_m) else 'n/a (no obstacles)'}, "
-                 f"build {1e3 * r.build_s:.1f} ms, query {1e3 * r.query_s:.1f} ms, smooth {1e3 * r.smooth_s:.1f} ms")
+                 f"build {1e3 * r.build_s:.1f} ms, query {1e3 * r.query_s:.1f} ms, smooth {1e3 * r.smooth_s:.1f} ms"
+                 + _turn_note(args.turn_radius, r.min_turn_radius_m))
         else:
             info(f"{r.planner:>10} query {r.query}: no path ({r.reason})")
     if removed:
@@ -121,6 +127,14 @@ def run(args: argparse.Namespace) -> int:
         more = f"; {len(failures) - 1} other paths do not fit either" if len(failures) > 1 else ""
         raise MavplanError(f"{failures[0][1]}{more}; the paths are in {out_dir / 'result.json'}")
     return 3 if any(not r.found for r in results) else 0
+
+
+def _turn_note(asked: float | None, flown: float | None) -> str:
+    """With --turn-radius: the tightest turn the waypoints ask for, and whether it falls short."""
+    if asked is None or flown is None:
+        return ""
+    short = " (the geometry allows no wider turn there)" if flown < asked - 1e-6 else ""
+    return f", tightest turn {flown:.1f} m{short}"
 
 
 def mission_stem(out_dir: Path, planner: str, query: int) -> Path:
