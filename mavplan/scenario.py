@@ -227,6 +227,8 @@ class _Parser:
             self.fail(fld, f"a polygon needs at least 3 distinct points, got {len(pts)}")
         arr = np.asarray(pts, float)
         poly = Polygon(arr)
+        if np.linalg.matrix_rank(arr - arr.mean(axis=0), tol=1e-9 * max(1.0, float(np.abs(arr).max()))) < 2:
+            self.fail(fld, "all its points lie on one line: the polygon has no area")
         if not poly.is_valid:
             self.fail(fld, f"invalid polygon: {explain_validity(poly)}")
         if poly.area <= 0:
@@ -427,6 +429,8 @@ class _GeoJsonReader:
             self.fail(fld, f"a polygon needs at least 3 distinct points, got {len(pts)}")
         arr = np.asarray(pts, float)
         poly = Polygon(arr)
+        if np.linalg.matrix_rank(arr - arr.mean(axis=0), tol=1e-9 * max(1.0, float(np.abs(arr).max()))) < 2:
+            self.fail(fld, "all its points lie on one line: the polygon has no area")
         if not poly.is_valid:
             self.fail(fld, f"invalid polygon: {explain_validity(poly)}")
         return arr

@@ -362,7 +362,7 @@ BAD_CASES = [
     ("polygon-bowtie", {"s.yaml": setp(BASE, ("obstacles", 1, "polygon"), BOWTIE)}, "s.yaml",
      "obstacles[1].polygon", "self-intersection"),
     ("polygon-collinear", {"s.yaml": setp(BASE, ("obstacles", 1, "polygon"), [[10, 10], [20, 20], [30, 30]])},
-     "s.yaml", "obstacles[1].polygon", "invalid polygon"),
+     "s.yaml", "obstacles[1].polygon", "all its points lie on one line"),
     ("area-bowtie", {"s.yaml": setp(BASE, ("area",), [[0, 0], [100, 100], [100, 0], [0, 100]])}, "s.yaml",
      "area", "self-intersection"),
     ("geojson-bowtie", gj_geom({"type": "Polygon", "coordinates": [ring(*BOWTIE)]}), GJ,

@@ -29,7 +29,8 @@ def run(args: argparse.Namespace) -> int:
     print(f"vehicle  wingspan {v.wingspan:g} m, altitude {v.altitude:g} m above home, speed {v.speed:g} m/s, "
           f"autopilot {v.autopilot}")
     n_circ = sum(isinstance(ob, CircleObstacle) for ob in scenario.obstacles)
-    print(f"obstacles {len(scenario.obstacles)} ({n_circ} circles, {len(scenario.obstacles) - n_circ} polygons)")
+    n_poly = len(scenario.obstacles) - n_circ
+    print(f"obstacles {len(scenario.obstacles)} ({_count(n_circ, 'circle')}, {_count(n_poly, 'polygon')})")
     print(f"free space {100 * world.free_fraction:.1f} % of the area (obstacles and boundary grown by "
           f"{world.inflation:g} m)")
     if scenario.rally:
@@ -43,3 +44,7 @@ def run(args: argparse.Namespace) -> int:
         print(f"query {i}  ({q.start[0]:.1f}, {q.start[1]:.1f}) -> ({q.goal[0]:.1f}, {q.goal[1]:.1f})  "
               f"straight line {d:.1f} m {state}")
     return 0
+
+
+def _count(n: int, noun: str) -> str:
+    return f"{n} {noun}" + ("" if n == 1 else "s")
