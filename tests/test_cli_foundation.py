@@ -61,7 +61,7 @@ def test_check_default_scenario_from_any_directory(batch):
     assert proc.returncode == 0, proc.stderr
     assert proc.stderr == ""
     assert "scenario paper (<builtin>/paper.yaml)" in proc.stdout
-    assert "obstacles 3 (1 circles, 2 polygons)" in proc.stdout
+    assert "obstacles 3 (1 circle, 2 polygons)" in proc.stdout
     assert re.search(r"free space \d+\.\d %", proc.stdout)
     assert len(re.findall(r"^query \d", proc.stdout, flags=re.M)) == 5
 
