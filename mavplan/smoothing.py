@@ -47,6 +47,9 @@ class SmoothingError(MavplanError):
     """The smoother could not produce a path it can vouch for (never silently unsafe)."""
 
 
+MIN_ARC_RADIUS = 0.5  # m: below this a corner is left sharp rather than rounded ever tighter
+
+
 @dataclass(frozen=True)
 class SmoothOptions:
     shortcut: bool = True
@@ -90,6 +93,10 @@ def smooth(world: World, path: np.ndarray, options: SmoothOptions = SmoothOption
         merged = unmerged if checked is None else merge_short_legs(
             world, unmerged, options.min_leg, max_added=options.merge_budget * before, checked=checked)
         added = 0.0 if merged is unmerged else max(0.0, path_length(merged) - before)
+        if added > options.merge_budget * before + 1e-12:
+            # The budget is spread over the runs by estimates; when a long --min-leg lets runs
+            # span whole legs the total can still exceed it: then no merge rather than more.
+            merged, added = unmerged, 0.0
         try:
             path = _round_and_verify(world, merged, options, raw_length + added, report)
         except SmoothingError:
@@ -280,7 +287,8 @@ def round_corners(world: World, path: np.ndarray, radius: float,
     previous corner pushed outward too (at an S-bend the leg between two corners that wrap
     obstacles on opposite sides would otherwise swing into one of them); only if no push
     frees the arc is the radius reduced: halved until an arc fits
-    (down to radius / 16, then the corner stays sharp), then the largest radius that fits is
+    (down to radius / 16 or MIN_ARC_RADIUS, whichever is smaller; then the corner stays sharp),
+    then the largest radius that fits is
     narrowed down. An arc uses at most what the previous arc left of its incoming leg and
     half of its outgoing one. Every choice is checked on the stretch of path it changes.
     Returns the path and the smallest radius flown (inf when no corner needed rounding,
@@ -349,14 +357,17 @@ def _round_corner(world: World, pts: np.ndarray, radii: np.ndarray, k: int, radi
 
     r = radius
     found = None
-    while r >= radius / 16:
+    # However large the request, keep halving down to a small absolute radius: a bigger
+    # request must never end in a sharper corner than a smaller one would.
+    floor = min(radius / 16, MIN_ARC_RADIUS)
+    while r >= floor:
         found = attempt(r)
         if found is not None:
             break
         r /= 2
     if found is not None and r < radius:
         lo_r, hi_r = r, 2 * r
-        for _ in range(3):
+        for _ in range(6):
             mid = math.sqrt(lo_r * hi_r)
             better = attempt(mid)
             if better is not None:

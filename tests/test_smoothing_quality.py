@@ -271,3 +271,26 @@ def test_turn_radius_on_a_large_map():
         ind.assert_safe(s, r.smoothed, r.start, r.goal, f"q{r.query}")
         assert r.min_turn_radius_m == pytest.approx(50.0)
         assert flyable_radius(r.smoothed) >= 50.0 * (1 - 1e-6)
+
+
+@pytest.mark.parametrize("radius", [200.0, 1000.0])
+def test_a_larger_turn_radius_never_leaves_corners_sharp(radius):
+    """Asking for more than fits narrows the radius corner by corner; it must not give up and
+    leave a corner sharp (0 m) where a smaller request gets a real turn."""
+    s = load_scenario()
+    w = World.from_scenario(s)
+    for r in plan_scenario(s, w, "visibility", smoothing=SmoothOptions(turn_radius=radius)):
+        ind.assert_safe(s, r.smoothed, r.start, r.goal, f"q{r.query}")
+        assert 1.0 <= r.min_turn_radius_m <= radius, r.min_turn_radius_m
+        assert flyable_radius(r.smoothed) >= r.min_turn_radius_m * (1 - 1e-6)
+
+
+@pytest.mark.parametrize("min_leg", [1.0, 30.0, 50.0, 200.0])
+def test_merge_budget_holds_for_any_min_leg(min_leg):
+    """A long --min-leg makes runs that span whole legs; the 0.1 % cap still holds."""
+    s = load_scenario()
+    w = World.from_scenario(s)
+    for r in plan_scenario(s, w, "visibility", smoothing=SmoothOptions(min_leg=min_leg)):
+        ind.assert_safe(s, r.smoothed, r.start, r.goal, f"q{r.query}")
+        assert r.smoothed_length_m <= r.length_m * (1 + 1e-3) + 1e-9
+        assert r.merge_added_m == pytest.approx(r.smoothed_length_m - r.length_m, abs=1e-9)
