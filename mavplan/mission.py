@@ -546,9 +546,10 @@ def build_mission(scenario: Scenario, path_xy: np.ndarray, options: MissionOptio
         planned.append(MissionItem(seq=0, frame=frame, command=MAV.MAV_CMD_NAV_WAYPOINT, param4=nan,
                                    x=float(la), y=float(lo), z=alt))
     if options.end == "rtl":
-        if len(path) > 1 and not _world(scenario, world).segments_free(path[-1:], path[:1])[0]:
-            # RTL flies straight home; when that line crosses an obstacle or leaves the area,
-            # come back along the planned path (free by construction) and return from there.
+        if len(path) > 1 and not _straight_return_free(scenario, _world(scenario, world), path):
+            # RTL flies straight home (or to a nearer rally point); when that line crosses an
+            # obstacle or leaves the area, come back along the planned path (free by
+            # construction) and return from there, where home is the nearest.
             for la, lo in zip(lat[-2::-1], lon[-2::-1]):
                 planned.append(MissionItem(seq=0, frame=frame, command=MAV.MAV_CMD_NAV_WAYPOINT, param4=nan,
                                            x=float(la), y=float(lo), z=alt))
@@ -568,6 +569,18 @@ def build_mission(scenario: Scenario, path_xy: np.ndarray, options: MissionOptio
                                hover_speed=float(vehicle.speed))
     check_mission(mission, limits, where)
     return mission
+
+
+def _straight_return_free(scenario: Scenario, world: "World", path: np.ndarray) -> bool:
+    """Whether RTL from the path's end flies a free straight line. ArduPilot and PX4 return to
+    the nearest of home and the rally points, so every rally point nearer than home counts."""
+    end, home = path[-1], path[0]
+    targets = [home]
+    if scenario.rally:
+        rally = np.asarray(scenario.rally, float).reshape(-1, 2)
+        targets += list(rally[np.linalg.norm(rally - end, axis=1) <= np.linalg.norm(home - end)])
+    to = np.asarray(targets, float)
+    return bool(world.segments_free(np.repeat(end[None], len(to), 0), to).all())
 
 
 def _world(scenario: Scenario, world: "World | None") -> "World":

@@ -22,7 +22,7 @@ from mavplan.mission import (
     check_mission, fence_shapes, home_item,
 )
 from mavplan.pipeline import plan_scenario
-from mavplan.scenario import CircleObstacle, PolygonObstacle, Scenario, load_scenario
+from mavplan.scenario import CircleObstacle, PolygonObstacle, Scenario, load_scenario, parse_scenario
 from mavplan.world import World
 
 M = mavutil.mavlink
@@ -349,3 +349,24 @@ def test_from_float_mission_item():
     it = MissionItem.from_mavlink(msg)
     assert (it.seq, it.x, it.y, it.z) == (4, -35.5, 149.25, 30.0)
     assert it.x_int == -355000000
+
+
+def test_rtl_to_a_nearer_rally_point_counts_as_the_return(paper):
+    """Autopilots return to the nearest of home and the rally points: when the line to a rally
+    point nearer than home is blocked, the mission flies the path back first."""
+    doc = {"name": "rally", "origin": {"lat": -35.363262, "lon": 149.165237, "alt": 584.0},
+           "area": [[0, 0], [100, 0], [100, 100], [0, 100]], "vehicle": {"wingspan": 2.0},
+           "obstacles": [{"polygon": [[40, 30], [60, 30], [60, 70], [40, 70]]}],
+           "queries": [{"start": [90, 10], "goal": [70, 80]}]}
+    path = np.array([[90.0, 10.0], [70.0, 80.0]])
+    assert not indep.violations(parse_scenario(doc), path)  # the way out, and straight home, are free
+    plain = build_mission(parse_scenario(doc), path, MissionOptions(end="rtl", speed_item=False))
+    assert len(located(plain.planned_items(), M.MAV_CMD_NAV_WAYPOINT)) == 2
+    with_rally = parse_scenario({**doc, "rally": [[30, 45]]})  # nearer than home, behind the block
+    assert indep.violations(with_rally, np.array([[70.0, 80.0], [30.0, 45.0]]))
+    m = build_mission(with_rally, path, MissionOptions(end="rtl", speed_item=False))
+    wps = located(m.planned_items(), M.MAV_CMD_NAV_WAYPOINT)
+    assert len(wps) == 3 and m.planned_items()[-1].command == M.MAV_CMD_NAV_RETURN_TO_LAUNCH
+    far_rally = parse_scenario({**doc, "rally": [[95, 95]]})  # nearer, and the line to it is free
+    assert len(located(build_mission(far_rally, path, MissionOptions(end="rtl")).planned_items(),
+                       M.MAV_CMD_NAV_WAYPOINT)) == 2
