@@ -158,8 +158,9 @@ def test_failed_query_removes_only_its_own_old_mission_files(tmp_path, capsys):
                          [{"start": [10, 10], "goal": [70, 70]}, {"start": [10, 10], "goal": [90, 10]}])
     out = tmp_path / "out"
     out.mkdir()
-    old = ["prm_q0.plan", "prm_q0.waypoints", "prm_q0.geojson", "prm_q0.kml"]
-    kept = ["prm_q0.plan.bak", "voronoi_q0.plan", "prm_q10.plan", "notes.txt", "prm_q1.kml"]
+    # the failed query's files, and those of a planner and a query this run did not plan
+    old = ["prm_q0.plan", "prm_q0.waypoints", "prm_q0.geojson", "prm_q0.kml", "voronoi_q0.plan", "prm_q10.plan"]
+    kept = ["prm_q0.plan.bak", "notes.txt", "prm_q1.kml"]
     for name in old + kept:
         (out / name).write_text("from an earlier run")
     code, err = run(capsys, "plan", scen, "--out", out, "--no-figures")
@@ -167,7 +168,7 @@ def test_failed_query_removes_only_its_own_old_mission_files(tmp_path, capsys):
     names = sorted(p.name for p in out.iterdir())
     assert names == sorted(kept + ["prm_q1.plan", "prm_q1.waypoints", "prm_q1.geojson", "result.json"])
     assert (out / "prm_q1.kml").read_text() == "from an earlier run"  # not a format of this run, not a failure
-    assert "removed 4 mission files of an earlier run" in err
+    assert "removed 6 mission files of an earlier run" in err
 
 
 # --------------------------------------------------------------------------- mission limits

@@ -150,6 +150,19 @@ def test_turn_radius_and_min_leg_take_effect(tmp_path):
     assert every["length_m"] < merged["smoothed_length_m"] <= every["length_m"] * (1 + 1e-3)
 
 
+def test_a_rerun_leaves_no_mission_files_it_did_not_plan(tmp_path):
+    """Mission files of planners or queries a rerun did not plan would look current (and may
+    cross obstacles added since): they are removed; other files are left alone."""
+    out = tmp_path / "o"
+    assert mavplan("plan", "--planner", "all", "--query", "0", "--out", out, "--no-figures").returncode == 0
+    assert {p.name for p in out.glob("*_q0.plan")} == {"prm_q0.plan", "voronoi_q0.plan", "visibility_q0.plan"}
+    (out / "notes.plan").write_text("mine")
+    proc = mavplan("plan", "--planner", "prm", "--query", "1", "--out", out, "--no-figures")
+    assert proc.returncode == 0, proc.stderr
+    assert {p.name for p in out.glob("*.plan")} == {"prm_q1.plan", "notes.plan"}
+    assert "removed 9 mission files of an earlier run" in proc.stderr
+
+
 def test_no_path_exits_3_with_the_reason(tmp_path):
     scenario = write_scenario(tmp_path / "walled.yaml", WALLED_IN,
                               [{"start": [10, 10], "goal": [70, 70]}, {"start": [10, 10], "goal": [90, 10]}])

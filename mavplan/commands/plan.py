@@ -6,6 +6,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import re
 import sys
 from pathlib import Path
 from typing import Any
@@ -105,9 +106,10 @@ def run(args: argparse.Namespace) -> int:
     atomic.write_text(out_dir / "result.json", json.dumps(doc, indent=1) + "\n")
     written.append(out_dir / "result.json")
     # Mission files of an earlier run for a query that has none now would look current.
+    # So would those of planners or queries this run did not plan at all.
     failed = {(r.planner, r.query) for r, _ in failures}
-    removed = remove_stale_mission_files(out_dir, [(r.planner, r.query) for r in results
-                                                   if not r.found or (r.planner, r.query) in failed])
+    current = {(r.planner, r.query) for r in results if r.found and (r.planner, r.query) not in failed}
+    removed = remove_stale_mission_files(out_dir, sorted(mission_files_in(out_dir) - current))
 
     for r in results:
         if r.found:
@@ -118,7 +120,8 @@ def run(args: argparse.Namespace) -> int:
         else:
             info(f"{r.planner:>10} query {r.query}: no path ({r.reason})")
     if removed:
-        info(f"removed {len(removed)} mission files of an earlier run: {', '.join(p.name for p in removed)}")
+        names = ", ".join(p.name for p in removed[:6]) + (f" and {len(removed) - 6} more" if len(removed) > 6 else "")
+        info(f"removed {len(removed)} mission files of an earlier run that this one did not plan: {names}")
     info(f"wrote {len(written)} files to {out_dir}/")
     if args.json:
         json.dump(doc, sys.stdout, indent=1)
@@ -140,6 +143,19 @@ def _turn_note(asked: float | None, flown: float | None) -> str:
 def mission_stem(out_dir: Path, planner: str, query: int) -> Path:
     """Where `mavplan plan` writes a path's mission files: DIR/PLANNER_qN.plan and so on."""
     return out_dir / f"{planner}_q{query}"
+
+
+def mission_files_in(out_dir: Path) -> set[tuple[str, int]]:
+    """The (planner, query) pairs that have mavplan-named mission files in ``out_dir``."""
+    pattern = re.compile(rf"^({'|'.join(map(re.escape, available()))})_q(\d+)"
+                         rf"({'|'.join(map(re.escape, SUFFIXES.values()))})$")
+    found = set()
+    if out_dir.is_dir():
+        for entry in out_dir.iterdir():
+            m = pattern.match(entry.name)
+            if m and (entry.is_file() or entry.is_symlink()):
+                found.add((m.group(1), int(m.group(2))))
+    return found
 
 
 def remove_stale_mission_files(out_dir: Path, which: list[tuple[str, int]]) -> list[Path]:
