@@ -26,9 +26,12 @@ from mavplan.scenario import CircleObstacle, Scenario
 
 ARC_QUAD_SEGS = 16  # segments per quarter circle of every arc
 CIRCLE_SEGMENTS = 4 * ARC_QUAD_SEGS
-# Extra distance (m) added to every inflation so that floating-point rounding in the
-# polygon construction can never put a free path a hair inside the true inflated shape.
-SAFETY_EPS = 1e-6
+# Extra distance (m) added to every inflation. Floating-point rounding in the polygon
+# construction needs 1e-6 m; the mission's coordinates need more: MISSION_ITEM_INT and .plan
+# readers carry whole 1e-7 degrees, and rounding to them moves a waypoint by up to 0.8 cm
+# (half of 1.1 cm north, half of up to 1.1 cm east). 1 cm keeps a flown waypoint at least a
+# wingspan from every obstacle after that rounding.
+SAFETY_EPS = 0.01
 BROAD_PHASE_MIN = 512  # segment batches at least this large use the distance-field broad phase
 
 

@@ -87,9 +87,10 @@ def test_json_has_every_run_and_metadata(doc):
 def test_optimum_matches_the_anchors(doc):
     # The anchors wrap arcs from inside (vertices on the arc); the world wraps them from outside
     # (circumscribed 64-gons, 1/cos(pi/64) = 1.0012 times the radius: 1.7 cm on the 14 m inflated
-    # circle), so ours may be a little longer, never shorter.
+    # circle), and keep 1 cm more than the wingspan (SAFETY_EPS, for coordinate rounding), so
+    # ours may be a little longer, never shorter.
     for o, anchor in zip(doc["optimum"], ANCHOR_OPTIMUM):
-        assert anchor - 1e-3 <= o["length_m"] <= anchor + 0.02
+        assert anchor - 1e-3 <= o["length_m"] <= anchor + 0.04
 
 
 def test_ratios_to_the_optimum_are_never_below_one(doc):
@@ -329,4 +330,4 @@ def test_reused_out_keeps_nothing_stale_and_a_failed_write_changes_nothing(tmp_p
 def test_results_on_stdout_and_the_worker_count_that_ran(tmp_path, capsys):
     assert run_cli("--planners", "visibility", "--runs", "1", "--workers", "8", "--out", str(tmp_path / "o")) == 0
     out = capsys.readouterr().out
-    assert "optimum q0: 111.89" in out and "5 runs with 5 worker(s)" in out
+    assert "optimum q0: 111.9" in out and "5 runs with 5 worker(s)" in out

@@ -370,3 +370,15 @@ def test_rtl_to_a_nearer_rally_point_counts_as_the_return(paper):
     far_rally = parse_scenario({**doc, "rally": [[95, 95]]})  # nearer, and the line to it is free
     assert len(located(build_mission(far_rally, path, MissionOptions(end="rtl")).planned_items(),
                        M.MAV_CMD_NAV_WAYPOINT)) == 2
+
+
+@pytest.mark.parametrize("planner", ["prm", "visibility"])
+def test_waypoints_keep_the_wingspan_after_rounding_to_whole_1e7_degrees(paper, planner):
+    """MISSION_ITEM_INT (and QGroundControl) carry whole 1e-7 degrees: rounding moves a waypoint
+    by up to 0.8 cm, and the flown legs must still keep a wingspan from every raw obstacle."""
+    world = World.from_scenario(paper)
+    for r in plan_scenario(paper, world, planner):
+        m = build_mission(paper, r.smoothed, MissionOptions(end="land", speed_item=False), world=world)
+        wps = located(m.planned_items(), M.MAV_CMD_NAV_WAYPOINT)
+        flown = independent_to_local(paper.origin, [w.x_int * 1e-7 for w in wps], [w.y_int * 1e-7 for w in wps])
+        assert indep.clearance(paper, flown) >= paper.vehicle.wingspan, (planner, r.query)

@@ -20,7 +20,7 @@ from mavplan.planners import available, get_planner
 from mavplan.planners.base import PlannerError
 from mavplan.scenario import load_scenario, parse_scenario
 from mavplan.smoothing import SmoothOptions, round_corners, smooth, split_legs
-from mavplan.world import World
+from mavplan.world import SAFETY_EPS, World
 
 # Exact optimum per query of the paper scenario (planner anchors, obstacles grown by 2 m).
 OPTIMUM = [111.892, 67.868, 100.181, 93.218, 91.458]
@@ -145,7 +145,8 @@ def test_visibility_is_the_optimum(paper, runs, references):
         hi, _ = cons.shortest(q.start, q.goal)
         lo, _ = gen.shortest(q.start, q.goal)
         assert lo - 1e-9 <= r.length_m, "shorter than the true optimum: cuts a corner"
-        assert abs(r.length_m - hi) <= 1e-4 * hi, (r.query, r.length_m, hi)
+        # the model keeps SAFETY_EPS more than the wingspan: up to that much per radian turned
+        assert abs(r.length_m - hi) <= 1e-4 * hi + 2 * math.pi * SAFETY_EPS, (r.query, r.length_m, hi)
         # an optimal path cannot be shortened: smoothing only merges its short legs
         assert r.smoothed_length_m >= r.length_m - 1e-9
         assert r.smoothed_length_m == pytest.approx(r.length_m + r.merge_added_m, rel=1e-9)

@@ -214,7 +214,7 @@ def test_merge_of_one_corner_is_as_the_formula_says():
         assert 0 < added <= 1.05 * 2.0 * (2 * k * math.tan(math.pi / 4 / k) - math.pi / 2)
     # the fewest corners: one, at the meeting point of the two straight legs
     one = merge_short_legs(w, path, 2.0, max_turn=math.radians(170), fewest=True)
-    assert len(one) == 3 and np.allclose(one[1], [62.0, 38.0], atol=1e-2)
+    assert len(one) == 3 and np.allclose(one[1], [62.0, 38.0], atol=2e-2)  # 1 cm of it: SAFETY_EPS
 
 
 def test_merge_falls_back_where_a_new_corner_would_not_be_free():

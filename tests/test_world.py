@@ -23,7 +23,7 @@ from hypothesis import strategies as st
 from shapely.geometry import LineString, Point, Polygon
 
 from mavplan.scenario import CircleObstacle, PolygonObstacle, load_scenario
-from mavplan.world import ARC_QUAD_SEGS, CIRCLE_SEGMENTS, World
+from mavplan.world import ARC_QUAD_SEGS, CIRCLE_SEGMENTS, SAFETY_EPS, World
 
 # Largest growth factor the model may apply to a distance: circles become circumscribed
 # polygons; buffers are scaled so that their chords clear the true arcs, and GEOS, before
@@ -96,8 +96,9 @@ class Map:
         return np.where(shapely.contains(self.area, pts), out, -np.inf)
 
     def surely_free(self, geom) -> bool:
-        """Farther from everything than the most the model may grow it by."""
-        w = self.wingspan
+        """Farther from everything than the most the model may grow it by (the wingspan plus its
+        declared margin, SAFETY_EPS, times the polygon approximation's growth)."""
+        w = self.wingspan + SAFETY_EPS
         for c, r in self.circles:
             if geom.distance(Point(c)) <= (r + w) * CIRCLE_GROWTH + TOL:
                 return False
@@ -288,7 +289,7 @@ def test_clearance_without_obstacles_is_infinite():
     world = World(Polygon([(0, 0), (10, 0), (10, 10), (0, 10)]), [], 1.0)
     assert np.all(np.isinf(world.clearance(np.array([[5, 5], [1, 1]]))))
     assert math.isinf(world.path_clearance(np.array([[2, 2], [8, 8]])))
-    assert world.free.area == pytest.approx(64.0, rel=1e-3)
+    assert world.free.area == pytest.approx((10 - 2 * (1 + SAFETY_EPS)) ** 2, rel=1e-3)
 
 
 def test_clearance_known_values():
