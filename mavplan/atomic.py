@@ -84,7 +84,10 @@ def atomic_path(target: str | Path) -> Iterator[Path]:
     os.close(fd)
     tmp_path = Path(tmp)
     try:
-        yield tmp_path
+        try:
+            yield tmp_path
+        except OSError as exc:  # writing the temporary file failed: a full disk, a quota...
+            raise OutputError(f"{label}: cannot write ({_reason(exc)})") from None
         # mkstemp makes the file owner-only; give it the permissions open() would have.
         umask = os.umask(0)
         os.umask(umask)

@@ -90,3 +90,18 @@ def test_check_writable_dir(tmp_path):
         atomic.check_writable_dir(tmp_path / "afile", "--out")
     with pytest.raises(atomic.OutputError, match=r"cannot be created, .*afile is a file"):
         atomic.check_writable_dir(tmp_path / "afile" / "sub", "--out")
+
+
+def test_a_failed_write_is_a_one_line_error_and_leaves_nothing(tmp_path):
+    """What a full disk looks like from inside the write: an OSError, reported by name."""
+    import errno
+
+    from mavplan.atomic import OutputError, atomic_path
+
+    target = tmp_path / "x.plan"
+    with pytest.raises(OutputError) as info:
+        with atomic_path(target) as tmp:
+            tmp.write_text("partial")
+            raise OSError(errno.ENOSPC, "No space left on device")
+    assert str(target) in str(info.value) and "No space left on device" in str(info.value)
+    assert list(tmp_path.iterdir()) == []
