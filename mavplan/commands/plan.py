@@ -78,9 +78,12 @@ def run(args: argparse.Namespace) -> int:
     for planner in overrides:
         if planner not in names:
             raise MavplanError(f"--param {planner}.*: planner {planner!r} is not being run (running: {', '.join(names)})")
-    for label, value in (("--turn-radius", args.turn_radius), ("--max-leg", args.max_leg)):
-        if value is not None and not (value > 0 and math.isfinite(value)):
-            raise MavplanError(f"{label}: must be a positive number of metres, got {value}")
+    # Beyond these a request cannot be flown anyway, and would only cost memory and time.
+    for label, value, low, high in (("--turn-radius", args.turn_radius, 0.0, 1e4),
+                                    ("--max-leg", args.max_leg, 0.1, 1e6)):
+        if value is not None and not (low < value <= high if low == 0 else low <= value <= high):
+            span = f"more than 0 and at most {high:,.0f} m" if low == 0 else f"{low:g} to {high:,.0f} m"
+            raise MavplanError(f"{label}: must be {span}, got {value}")
     if not (args.min_leg >= 0 and math.isfinite(args.min_leg)):
         raise MavplanError(f"--min-leg: must be 0 (off) or a positive number of metres, got {args.min_leg}")
     queries = choose_queries(args.query, len(scenario.queries))
