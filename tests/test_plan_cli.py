@@ -142,7 +142,7 @@ def test_turn_radius_and_min_leg_take_effect(tmp_path):
     assert proc.returncode == 0, proc.stderr
     r = json.loads(proc.stdout)["results"][0]
     assert r["min_turn_radius_m"] == pytest.approx(10.0, abs=1e-6)
-    assert "tightest turn 10.0 m" in proc.stderr and "allows no wider" not in proc.stderr
+    assert "tightest turn 10 m" in proc.stderr and "allows no wider" not in proc.stderr
     merged = json.loads(mavplan(*base, "--out", tmp_path / "m").stdout)["results"][0]
     every = json.loads(mavplan(*base, "--min-leg", "0", "--out", tmp_path / "e").stdout)["results"][0]
     assert len(merged["smoothed"]) < len(every["smoothed"])

@@ -20,7 +20,7 @@ from mavplan.formats import SUFFIXES
 from mavplan.pipeline import PlannerRun, result_document, run_planner
 from mavplan.planners import available
 from mavplan.plotting import planner_figure
-from mavplan.smoothing import SmoothOptions
+from mavplan.smoothing import MIN_ARC_RADIUS, SmoothOptions
 
 
 def register(sub) -> None:
@@ -79,11 +79,11 @@ def run(args: argparse.Namespace) -> int:
         if planner not in names:
             raise MavplanError(f"--param {planner}.*: planner {planner!r} is not being run (running: {', '.join(names)})")
     # Beyond these a request cannot be flown anyway, and would only cost memory and time.
-    for label, value, low, high in (("--turn-radius", args.turn_radius, 0.0, 1e4),
+    # (Arcs tighter than MIN_ARC_RADIUS would be centimetre legs: leave such corners sharp.)
+    for label, value, low, high in (("--turn-radius", args.turn_radius, MIN_ARC_RADIUS, 1e4),
                                     ("--max-leg", args.max_leg, 0.1, 1e6)):
-        if value is not None and not (low < value <= high if low == 0 else low <= value <= high):
-            span = f"more than 0 and at most {high:,.0f} m" if low == 0 else f"{low:g} to {high:,.0f} m"
-            raise MavplanError(f"{label}: must be {span}, got {value}")
+        if value is not None and not low <= value <= high:
+            raise MavplanError(f"{label}: must be {low:g} to {high:,.0f} m, got {value}")
     if not (args.min_leg >= 0 and math.isfinite(args.min_leg)):
         raise MavplanError(f"--min-leg: must be 0 (off) or a positive number of metres, got {args.min_leg}")
     queries = choose_queries(args.query, len(scenario.queries))
@@ -140,7 +140,7 @@ def _turn_note(asked: float | None, flown: float | None) -> str:
     if asked is None or flown is None:
         return ""
     short = " (the geometry allows no wider turn there)" if flown < asked - 1e-6 else ""
-    return f", tightest turn {flown:.1f} m{short}"
+    return f", tightest turn {flown:.3g} m{short}"
 
 
 def mission_stem(out_dir: Path, planner: str, query: int) -> Path:
