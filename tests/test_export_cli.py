@@ -200,3 +200,18 @@ def test_mission_arguments_for_plan():
         p.parse_args(["--formats", "plan,gpx"])
     with pytest.raises(argparse.ArgumentTypeError, match="unknown format gpx"):
         parse_formats("gpx")
+
+
+def test_export_never_overwrites_its_own_input(tmp_path, capsys):
+    src = result_file(tmp_path)
+    before = src.read_text()
+    code, err = run(["export", str(src), "-o", str(src), "--format", "plan"], capsys)
+    assert code == 2 and "is the input file itself" in err and len(err.strip().splitlines()) == 1
+    assert src.read_text() == before
+
+
+@pytest.mark.parametrize("ref", ["<builtin>/../../../etc/passwd", "<builtin>/.hidden.yaml"])
+def test_builtin_scenario_references_stay_inside_the_package(tmp_path, capsys, ref):
+    code, err = run(["export", str(result_file(tmp_path, scenario_file=ref)), "-o", str(tmp_path / "x.plan")],
+                    capsys)
+    assert code == 2 and "no built-in scenario" in err and not (tmp_path / "x.plan").exists()

@@ -58,7 +58,9 @@ def output_format(output: str, given: str | None) -> str:
 
 def run(args: argparse.Namespace) -> int:
     fmt = output_format(args.output, args.format)
-    real_target(args.output)  # a FIFO, directory or device as -o fails before any planning
+    target = real_target(args.output)  # a FIFO, directory or device as -o fails before any planning
+    if Path(args.source).exists() and target.resolve() == Path(args.source).resolve():
+        raise MavplanError(f"-o {args.output}: is the input file itself; write the mission somewhere else")
     options = mission_options_from_args(args)
     scenario, world, smoothed = load_path(args)
     mission = build_checked_mission(scenario, world, smoothed, options, f"{scenario.file}: mission")
@@ -176,6 +178,8 @@ def _scenario_location(result_path: Path, ref: str) -> str | None:
     """"<builtin>/paper.yaml" -> None (the built-in default), other refs -> a path."""
     if ref.startswith(BUILTIN_PREFIX):
         name = ref[len(BUILTIN_PREFIX):]
+        if Path(name).name != name or name.startswith("."):  # a name inside the package, no path
+            raise MavplanError(f"{result_path}: scenario_file: no built-in scenario {name!r}")
         if name == DEFAULT_SCENARIO:
             return None
         builtin = builtin_scenario_path(name)
