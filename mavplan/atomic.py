@@ -88,11 +88,13 @@ def atomic_path(target: str | Path) -> Iterator[Path]:
             yield tmp_path
         except OSError as exc:  # writing the temporary file failed: a full disk, a quota...
             raise OutputError(f"{label}: cannot write ({_reason(exc)})") from None
-        # mkstemp makes the file owner-only; give it the permissions open() would have.
+        # mkstemp makes the file owner-only: give it the permissions of the file it replaces,
+        # or those open() would give a new one.
         umask = os.umask(0)
         os.umask(umask)
         try:
-            os.chmod(tmp_path, 0o666 & ~umask)
+            mode = stat.S_IMODE(real.stat().st_mode) if real.is_file() else 0o666 & ~umask
+            os.chmod(tmp_path, mode)
             os.replace(tmp_path, real)
         except OSError as exc:
             raise OutputError(f"{label}: cannot write ({_reason(exc)})") from None

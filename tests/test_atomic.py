@@ -105,3 +105,13 @@ def test_a_failed_write_is_a_one_line_error_and_leaves_nothing(tmp_path):
             raise OSError(errno.ENOSPC, "No space left on device")
     assert str(target) in str(info.value) and "No space left on device" in str(info.value)
     assert list(tmp_path.iterdir()) == []
+
+
+def test_replacing_a_file_keeps_its_permissions(tmp_path):
+    from mavplan.atomic import write_text
+
+    target = tmp_path / "private.plan"
+    target.write_text("old")
+    os.chmod(target, 0o600)
+    write_text(target, "new")
+    assert target.read_text() == "new" and stat.S_IMODE(target.stat().st_mode) == 0o600
