@@ -174,3 +174,12 @@ def test_growth_log_axes_carry_several_labels(figure):
         assert len(xlabels) >= 2 and len(ylabels) >= 3, (ax.get_xlabel(), ax.get_ylabel(), xlabels, ylabels)
         assert not any("$" in t for t in xlabels + ylabels)  # plain numbers, no 10^x mathtext
     assert fig._suptitle.get_text().startswith("growth: 60 m square, 1 query, median of 1 run")
+
+
+def test_growth_without_memory_draws_no_memory_axes(figure):
+    g = run_grid(["prm"], nodes=[100, 300], points=[80, 240], obstacles=[2, 6], area_m=60.0, queries=1, runs=1,
+                 memory=False)
+    fig = figure(growth_figure(g, growth_rows(g)))
+    memory_axes = [ax for ax in fig.axes if not ax.axison]
+    assert len(memory_axes) == 2
+    assert all("not measured" in " ".join(t.get_text() for t in ax.texts) for ax in memory_axes)

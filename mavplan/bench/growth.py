@@ -177,6 +177,12 @@ def growth_figure(g: Growth, rows: Sequence[dict[str, Any]], target: Path | None
             axes[1, col].xaxis.set_major_locator(FixedLocator(counts))
             axes[1, col].xaxis.set_major_formatter(FuncFormatter(lambda v, _pos: f"{v:g}"))
             axes[1, col].xaxis.set_minor_formatter(NullFormatter())
+    if not any(r["peak_mem_mib_median"] is not None for r in rows):  # --no-memory: say so, draw no axes
+        for ax in axes[:, 1]:
+            ax.cla()
+            ax.set_axis_off()
+            ax.text(0.5, 0.5, "peak memory not measured (--no-memory)", ha="center", va="center",
+                    transform=ax.transAxes, fontsize=9, color="0.4")
     for row in axes:  # both columns of a row draw the same lines: one legend, outside the data
         handles, labels = row[0].get_legend_handles_labels()
         if handles:
