@@ -32,13 +32,14 @@ def parse_formats(text: str) -> tuple[str, ...]:
     return names
 
 
-def _count(text: str) -> int:
+def whole_number(text: str) -> int:
+    """An argparse type: an integer >= 0 (item limits; seeds, as numpy takes no negative ones)."""
     try:
         value = int(text)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
+        raise argparse.ArgumentTypeError(f"invalid int value: {text!r}") from None
     if value < 0:
-        raise argparse.ArgumentTypeError(f"must not be negative, got {value}")
+        raise argparse.ArgumentTypeError(f"must be a whole number >= 0, got {value}")
     return value
 
 
@@ -57,13 +58,13 @@ def add_mission_arguments(parser: argparse.ArgumentParser, *, with_formats: bool
                         "(default: raw)")
     g.add_argument("--speed-item", action=argparse.BooleanOptionalAction, default=True, dest="speed_item",
                    help="add DO_CHANGE_SPEED with the vehicle's speed after takeoff (default: yes)")
-    g.add_argument("--max-items", type=_count, default=None, metavar="N",
+    g.add_argument("--max-items", type=whole_number, default=None, metavar="N",
                    help="mission items the autopilot stores (default: 500)")
-    g.add_argument("--max-fence-items", type=_count, default=None, metavar="N",
+    g.add_argument("--max-fence-items", type=whole_number, default=None, metavar="N",
                    help="fence items the autopilot stores (default: 255 ArduPilot, 64 PX4; older ArduPilot boards: 84)")
-    g.add_argument("--max-fence-vertices", type=_count, default=None, metavar="N", dest="max_fence_vertices",
+    g.add_argument("--max-fence-vertices", type=whole_number, default=None, metavar="N", dest="max_fence_vertices",
                    help="vertices one fence polygon may have (default: 255 ArduPilot, 64 PX4)")
-    g.add_argument("--max-rally-items", type=_count, default=None, metavar="N",
+    g.add_argument("--max-rally-items", type=whole_number, default=None, metavar="N",
                    help="rally points the autopilot stores (default: 10 ArduPilot, 8 PX4)")
     if with_formats:
         g.add_argument("--formats", type=parse_formats, default=DEFAULT_FORMATS, metavar="LIST",

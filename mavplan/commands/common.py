@@ -1,5 +1,5 @@
 """What several commands share: loading a scenario with its world, printing to stderr, safe
-file names, seeds, and mission limits checked with messages that say which flag helps."""
+file names, and mission limits checked with messages that say which flag helps."""
 
 from __future__ import annotations
 
@@ -25,17 +25,6 @@ _NO_LIMIT = 2 ** 31 - 1
 def add_scenario_argument(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("scenario", nargs="?", default=None,
                         help="scenario file (YAML or JSON); default: the built-in paper scenario")
-
-
-def seed_value(text: str) -> int:
-    """``--seed``: a whole number >= 0 (numpy's generators take no negative seeds)."""
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"invalid int value: {text!r}") from None
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"must be a whole number >= 0, got {value}")
-    return value
 
 
 def safe_name(name: str) -> str:

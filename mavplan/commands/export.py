@@ -11,9 +11,9 @@ import numpy as np
 import shapely
 
 from mavplan.atomic import real_target, write_text
-from mavplan.commands.common import build_checked_mission, info, load_world, seed_value
+from mavplan.commands.common import build_checked_mission, info, load_world
 from mavplan.errors import MavplanError, NoPathError
-from mavplan.export import add_mission_arguments, mission_options_from_args
+from mavplan.export import add_mission_arguments, mission_options_from_args, whole_number
 from mavplan.formats import FORMATS, SUFFIXES, format_for_path, render
 from mavplan.scenario import DEFAULT_SCENARIO, Scenario, builtin_scenario_path
 from mavplan.world import World
@@ -36,7 +36,7 @@ def register(sub) -> None:
     p.add_argument("--planner", default=None, metavar="NAME",
                    help="planner to run on a scenario (default prm), or whose result to take from a result.json")
     p.add_argument("--query", type=int, default=0, metavar="N", help="query index (default 0)")
-    p.add_argument("--seed", type=seed_value, default=0, metavar="S",
+    p.add_argument("--seed", type=whole_number, default=0, metavar="S",
                    help="random seed when planning, a whole number >= 0 (default 0)")
     add_mission_arguments(p, with_formats=False)
     p.set_defaults(func=run)

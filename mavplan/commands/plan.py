@@ -13,9 +13,9 @@ from typing import Any
 
 from mavplan import atomic
 from mavplan.commands.common import (add_scenario_argument, build_checked_mission, check_fence_fits, info, load_world,
-                                     safe_name, seed_value)
+                                     safe_name)
 from mavplan.errors import MavplanError
-from mavplan.export import add_mission_arguments, mission_options_from_args, write_mission_files
+from mavplan.export import add_mission_arguments, mission_options_from_args, whole_number, write_mission_files
 from mavplan.formats import SUFFIXES
 from mavplan.pipeline import PlannerRun, result_document, run_planner
 from mavplan.planners import available
@@ -31,7 +31,7 @@ def register(sub) -> None:
     p.add_argument("--planner", default="prm",
                    help=f"planner name or 'all' (available: {', '.join(available())}; default: prm)")
     p.add_argument("--query", default="all", help="query index, or 'all' (default)")
-    p.add_argument("--seed", type=seed_value, default=0, help="random seed, a whole number >= 0 (default: 0)")
+    p.add_argument("--seed", type=whole_number, default=0, help="random seed, a whole number >= 0 (default: 0)")
     p.add_argument("--out", default=None,
                    help="output directory (default: out/<scenario name>/, the name made safe as a file name)")
     p.add_argument("--json", action="store_true", help="also print result.json to stdout (and nothing else there)")
