@@ -25,6 +25,7 @@ import time
 import shapely
 
 from mavplan.bench import ScenarioSource, ompl_comparison, run_bench
+from mavplan.bench.ompl import space_information
 from mavplan.scenario import load_scenario
 from mavplan.world import World
 
@@ -49,12 +50,7 @@ def scalar_checker_build(milestones: int, repeat: int = 3) -> float:
     free = shapely.from_wkb(shapely.to_wkb(world.free))  # an unprepared copy
     times = []
     for _ in range(repeat):
-        space = ob.RealVectorStateSpace(2)
-        bounds = ob.RealVectorBounds(2)
-        x0, y0, x1, y1 = world.area.bounds
-        bounds.setLow(0, x0), bounds.setLow(1, y0), bounds.setHigh(0, x1), bounds.setHigh(1, y1)
-        space.setBounds(bounds)
-        si = ob.SpaceInformation(space)
+        _space, _bounds, si = space_information(ob, world)
         si.setStateValidityChecker(lambda s: free.contains(shapely.Point(s[0], s[1])))
         si.setStateValidityCheckingResolution(0.01)
         si.setup()

@@ -110,16 +110,22 @@ def default_milestones(scenario: Scenario) -> int:
     return int(planner_params(scenario, "prm").get("nodes", DEFAULT_MILESTONES))
 
 
+def space_information(ob: ModuleType, world: World):
+    """A 2-D RealVectorStateSpace bounded by the world's area, and a SpaceInformation over it
+    (with no validity checker yet); the three objects, which must be kept alive together."""
+    space = ob.RealVectorStateSpace(2)
+    bounds = ob.RealVectorBounds(2)
+    x0, y0, x1, y1 = world.area.bounds
+    bounds.setLow(0, x0), bounds.setLow(1, y0), bounds.setHigh(0, x1), bounds.setHigh(1, y1)
+    space.setBounds(bounds)
+    return space, bounds, ob.SpaceInformation(space)
+
+
 class _Space:
     """One OMPL SpaceInformation over a world: bounds, validity checker and motion validator."""
 
     def __init__(self, ob: ModuleType, world: World, p: OmplParams):
-        space = ob.RealVectorStateSpace(2)
-        bounds = ob.RealVectorBounds(2)
-        x0, y0, x1, y1 = world.area.bounds
-        bounds.setLow(0, x0), bounds.setLow(1, y0), bounds.setHigh(0, x1), bounds.setHigh(1, y1)
-        space.setBounds(bounds)
-        si = ob.SpaceInformation(space)
+        space, bounds, si = space_information(ob, world)
         free = world.free  # prepared: a scalar test is one GEOS call
         si.setStateValidityChecker(lambda s: bool(shapely.intersects_xy(free, s[0], s[1])))
         if p.motion == "exact":
