@@ -297,7 +297,11 @@ def test_skip_connected_builds_a_forest(paper, runs):
 
 def test_default_max_edge_connects_the_paper_roadmap(runs):
     planner = runs["prm"].planner
-    assert 1.0 < planner.max_edge < 20.0
+    # the PRM* radius, gamma * sqrt(log n / n), gamma = 2 sqrt(1.5 |free| / pi): 8.2 m here
+    gamma = 2.0 * math.sqrt(1.5 * planner.world.free.area / math.pi)
+    n = planner.params.nodes
+    assert planner.max_edge == pytest.approx(gamma * math.sqrt(math.log(n) / n), rel=1e-12)
+    assert planner.max_edge == pytest.approx(8.23, abs=0.05)
     rm = planner.roadmap
     n_comp, _ = _components(len(rm.nodes), rm.edges)
     assert n_comp <= 5

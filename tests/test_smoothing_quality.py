@@ -281,7 +281,8 @@ def test_a_larger_turn_radius_never_leaves_corners_sharp(radius):
     w = World.from_scenario(s)
     for r in plan_scenario(s, w, "visibility", smoothing=SmoothOptions(turn_radius=radius)):
         ind.assert_safe(s, r.smoothed, r.start, r.goal, f"q{r.query}")
-        assert 1.0 <= r.min_turn_radius_m <= radius, r.min_turn_radius_m
+        assert r.min_turn_radius_m >= 1.0, r.min_turn_radius_m  # never a corner left sharp (0 m)
+        assert r.min_turn_radius_m <= radius
         assert flyable_radius(r.smoothed) >= r.min_turn_radius_m * (1 - 1e-6)
 
 

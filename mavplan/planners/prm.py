@@ -20,7 +20,7 @@ as weight, so it is computed with scipy's minimum spanning tree instead of a Pyt
 ``max_edge``: the paper's "edges shorter than 1 m" cannot connect 1500 nodes in a 100 m square
 (the mean node spacing is about 2.3 m). The default is the PRM* connection radius of Karaman &
 Frazzoli (2011), r = gamma * sqrt(log(n) / n) with gamma = 2 * sqrt(1.5 * |free| / pi), which
-keeps the roadmap connected with high probability as n grows (8.4 m for the paper scenario).
+keeps the roadmap connected with high probability as n grows (8.2 m for the paper scenario).
 """
 
 from __future__ import annotations
