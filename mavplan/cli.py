@@ -17,7 +17,7 @@ from importlib import import_module
 from mavplan import __version__
 from mavplan.errors import MavplanError
 
-COMMANDS = ("check", "show", "plan", "planners", "export", "bench")
+COMMANDS = ("check", "show", "plan", "planners", "export", "bench", "upload", "download", "clear", "sim")
 USAGE_ERROR = 2
 BROKEN_PIPE = 128 + 13  # 128 + SIGPIPE
 

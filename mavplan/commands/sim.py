@@ -1,0 +1,136 @@
+"""`mavplan sim`: a simulated vehicle that speaks MAVLink like PX4 or ArduPilot, with faults."""
+
+from __future__ import annotations
+
+import argparse
+
+from mavplan.commands.mavlink_common import mavlink_id, positive_seconds
+
+
+def probability(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a probability from 0 to 1, got {text!r}") from None
+    if not 0.0 <= value <= 1.0:
+        raise argparse.ArgumentTypeError(f"a probability is 0 to 1, got {text}")
+    return value
+
+
+def item_seq(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected an item number, got {text!r}") from None
+    if not 0 <= value < 65536:
+        raise argparse.ArgumentTypeError(f"an item number is 0 to 65535, got {value}")
+    return value
+
+
+def reject_spec(text: str) -> tuple[int, int]:
+    """``NO_SPACE@3`` (or ``MAV_MISSION_NO_SPACE@3``, or ``4@3``) -> (seq 3, result 4)."""
+    from mavplan.mavlink.dialect import MAV
+
+    name, sep, seq = text.partition("@")
+    if not sep:
+        raise argparse.ArgumentTypeError(f"expected RESULT@SEQ, e.g. NO_SPACE@3, got {text!r}")
+    results = {e.name.replace("MAV_MISSION_", ""): v for v, e in MAV.enums["MAV_MISSION_RESULT"].items()
+               if not e.name.endswith("ENUM_END")}
+    key = name.strip().upper().replace("MAV_MISSION_", "")
+    if key.isdigit() and int(key) in results.values():
+        code = int(key)
+    elif key in results:
+        code = results[key]
+    else:
+        raise argparse.ArgumentTypeError(f"unknown MAV_MISSION_RESULT {name!r} (one of {', '.join(results)})")
+    if code == MAV.MAV_MISSION_ACCEPTED:
+        raise argparse.ArgumentTypeError("ACCEPTED is not a rejection")
+    return item_seq(seq), code
+
+
+def home_spec(text: str):
+    from mavplan.frame import GeoPoint
+
+    parts = text.split(",")
+    try:
+        lat, lon, alt = (float(p) for p in parts[:3]) if len(parts) in (3, 4) else (None, None, None)
+    except ValueError:
+        lat = None
+    if lat is None or not (-90 <= lat <= 90 and -180 <= lon <= 180 and -1000 < alt < 10000):
+        raise argparse.ArgumentTypeError(f"expected LAT,LON,ALT (degrees, metres AMSL), got {text!r}")
+    return GeoPoint(lat, lon, alt)
+
+
+def register(sub) -> None:
+    p = sub.add_parser(
+        "sim", help="run a simulated vehicle that serves the MAVLink mission protocol like PX4 or ArduPilot",
+        description="A MAVLink vehicle on --listen: it heartbeats once a second and serves uploads, downloads "
+                    "and clears of missions, fences and rally points the way the chosen autopilot does, "
+                    "including its faults. Every fault is reproducible from --seed. Stop it with Ctrl-C.")
+    p.add_argument("--listen", required=True, metavar="URL",
+                   help="pymavlink connection string to serve on: udpin:HOST:PORT (answers whoever speaks first), "
+                        "tcpin:HOST:PORT, udpout:HOST:PORT")
+    p.add_argument("--autopilot", choices=("ardupilot", "px4"), default="ardupilot",
+                   help="whose behaviour on the wire to follow (default: ardupilot)")
+    p.add_argument("--sysid", type=mavlink_id, default=1, help="its MAVLink system id (default: 1)")
+    p.add_argument("--capacity", type=item_seq, default=None, metavar="N",
+                   help="mission items it stores (default: ArduPilot SITL's 650, PX4 SITL's 10000)")
+    p.add_argument("--frame", choices=("copter", "plane"), default="copter", help="airframe (default: copter)")
+    p.add_argument("--home", type=home_spec, default=None, metavar="LAT,LON,ALT",
+                   help="home position (default: ArduPilot SITL's CMAC, -35.363262,149.165237,584)")
+    p.add_argument("--speedup", type=positive_seconds, default=1.0, metavar="N",
+                   help="simulation time runs N times faster than the wall clock (default: 1)")
+    g = p.add_argument_group("faults (both directions)")
+    g.add_argument("--drop", type=probability, default=0.0, metavar="P", help="lose each message with probability P")
+    g.add_argument("--duplicate", type=probability, default=0.0, metavar="P", help="deliver a message twice")
+    g.add_argument("--reorder", type=probability, default=0.0, metavar="P",
+                   help="hold a message back behind the next one")
+    g.add_argument("--delay-ms", type=float, default=0.0, metavar="M", help="deliver every message M ms late")
+    g.add_argument("--reject", type=reject_spec, action="append", default=[], metavar="RESULT@SEQ",
+                   help="answer upload item SEQ with MISSION_ACK RESULT, e.g. NO_SPACE@3 (repeatable)")
+    g.add_argument("--stall-at", type=item_seq, default=None, metavar="SEQ",
+                   help="stop taking part in the first upload that reaches item SEQ")
+    g.add_argument("--vanish-at", type=item_seq, default=None, metavar="SEQ",
+                   help="go silent (no heartbeat, nothing) when an upload reaches item SEQ")
+    g.add_argument("--seed", type=int, default=0, metavar="S", help="random seed for the faults (default: 0)")
+    g.add_argument("--signing-key", default=None, metavar="HEX|FILE",
+                   help="require MAVLink 2 signing with this key, and sign what it sends")
+    p.add_argument("--duration", type=positive_seconds, default=None, metavar="S",
+                   help="stop after S seconds (default: run until interrupted)")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from mavplan.commands.mavlink_common import info
+    from mavplan.errors import MavplanError
+    from mavplan.mavlink.server import TransferFaults
+    from mavplan.mavlink.signing import parse_key
+    from mavplan.mavlink.sim import DEFAULT_HOME, LinkFaults, SimConfig, SimVehicle
+
+    try:
+        faults = LinkFaults(args.drop, args.duplicate, args.reorder, args.delay_ms)
+    except ValueError as exc:
+        raise MavplanError(str(exc)) from None
+    key = parse_key(args.signing_key) if args.signing_key is not None else None
+    config = SimConfig(autopilot=args.autopilot, sysid=args.sysid, capacity=args.capacity, link=faults,
+                       transfer=TransferFaults(reject=dict(args.reject), stall_at=args.stall_at,
+                                               vanish_at=args.vanish_at),
+                       signing_key=key, seed=args.seed, speedup=args.speedup, home=args.home or DEFAULT_HOME,
+                       plane=args.frame == "plane")
+    try:
+        sim = SimVehicle(args.listen, config)
+    except OSError as exc:
+        raise MavplanError(f"--listen {args.listen}: cannot listen there ({exc.strerror or exc})") from None
+    except ValueError as exc:
+        raise MavplanError(f"--listen {args.listen}: not a connection string pymavlink understands ({exc})") \
+            from None
+    info(f"mavplan sim: {args.autopilot} {args.frame}, system {args.sysid}, on {args.listen}"
+         + (f", faults: drop {args.drop:g}, duplicate {args.duplicate:g}, reorder {args.reorder:g}, "
+            f"delay {args.delay_ms:g} ms, seed {args.seed}" if faults.any else ""))
+    try:
+        sim.serve(args.duration)
+    except KeyboardInterrupt:
+        pass
+    finally:
+        sim.stop()
+    return 0

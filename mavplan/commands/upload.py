@@ -1,0 +1,56 @@
+"""`mavplan upload`: send a mission, its fence and rally points to a vehicle, and verify them."""
+
+from __future__ import annotations
+
+import argparse
+
+from mavplan.commands.mavlink_common import add_connection_arguments
+
+
+def register(sub) -> None:
+    p = sub.add_parser(
+        "upload", help="upload a mission, fence and rally points to a vehicle over MAVLink, and verify them",
+        description="Upload FILE (a .plan, a .waypoints file or a result.json) or a SCENARIO (planned first) to "
+                    "the vehicle at --connect, then download it again and compare item by item. Exit codes: 0 "
+                    "done and verified; 2 bad input; 4 no vehicle, or it stopped answering; 5 the vehicle "
+                    "refused; 6 the vehicle holds something other than what was sent.")
+    from mavplan.commands.mission_source import add_source_arguments
+
+    add_source_arguments(p)
+    add_connection_arguments(p)
+    g = p.add_argument_group("upload")
+    g.add_argument("--verify", action=argparse.BooleanOptionalAction, default=True,
+                   help="download what was uploaded and compare it item by item (default: yes)")
+    g.add_argument("--on-fail", choices=("keep", "clear"), default="keep", dest="on_fail",
+                   help="after a failed upload: keep what the vehicle holds, or clear that list (an ArduPilot "
+                        "vehicle holds a mix of old and new items after a failed mission upload) (default: keep)")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from mavplan.commands.mavlink_common import (TransferProgress, info, open_vehicle, report, selected_types,
+                                                 timing_from_args)
+    from mavplan.commands.mission_source import load_source
+    from mavplan.errors import MavplanError
+    from mavplan.mavlink.operations import upload
+    from mavplan.mavlink.results import TYPE_NAMES
+
+    source = load_source(args)  # input errors (exit 2) before any connection
+    types = selected_types(args.type, source.types)
+    if any(t not in source.types for t in types):
+        missing = ", ".join(TYPE_NAMES[t] for t in types if t not in source.types)
+        raise MavplanError(f"{source.label}: a {source.kind} file holds only the mission, not the {missing} "
+                           "(--type mission, or use a .plan)")
+    timing = timing_from_args(args)
+    link, vehicle = open_vehicle(args)
+    progress = TransferProgress()
+    try:
+        mission = source.for_vehicle(vehicle.flavour)
+        counts = ", ".join(f"{len(mission.items(t))} {TYPE_NAMES[t]}" for t in types)
+        info(f"uploading {counts} items from {source.label}")
+        results = upload(link, mission, types, verify=args.verify, timing=timing, on_fail=args.on_fail,
+                         progress=progress)
+    finally:
+        progress.end()
+        link.close()
+    return report(results, args.json, "uploaded")

@@ -1,0 +1,384 @@
+"""A MAVLink connection to one vehicle: pymavlink's transports and framing, mavplan's loop.
+
+:func:`connect` opens any pymavlink connection string (``udpin:``, ``udpout:``, ``udp:``,
+``tcp:``, ``tcpin:``, a serial device with ``,BAUD``) with pymavlink's ``mavutil``, speaking
+MAVLink 2. From then on a ground-station HEARTBEAT goes out once a second, as QGroundControl
+sends it: some vehicles (MAVSDK's mission server on a ``udpin`` port, PX4's links before
+their first peer) say nothing until the ground station speaks. :meth:`Link.wait_vehicle`
+finds the vehicle by its HEARTBEAT - the autopilot component, not a camera or a gimbal - and
+:meth:`Link.run` drives a sans-I/O protocol machine (:mod:`mavplan.mavlink.transfer`) with
+received messages and the clock until it is done.
+
+pymavlink's own TCP classes print to stdout on connection retries and reconnect silently
+when the peer goes away; a tool whose stdout carries JSON and that must notice a lost link
+cannot have either, so TCP sockets are read and written here directly (framing, parsing and
+signing stay pymavlink's).
+"""
+
+from __future__ import annotations
+
+import errno
+import select
+import socket
+import threading
+import time
+from dataclasses import dataclass, field
+from typing import Callable, Iterable
+
+from mavplan.mavlink.dialect import GCS_COMPONENT, GCS_SYSTEM, MAV, use_mavlink2
+from mavplan.mavlink.results import Failure, MavlinkError, TransferResult
+from mavplan.mavlink.signing import Signing
+
+HEARTBEAT_INTERVAL_S = 1.0
+# A vehicle whose heartbeat has not been heard for this long is gone (QGC's vehicle-lost
+# timeout is 3.5 s of missed 1 Hz heartbeats; MAVSDK's heartbeat timeout is 3 s).
+HEARTBEAT_LOST_S = 3.5
+AUTOPILOT_NAMES = {MAV.MAV_AUTOPILOT_ARDUPILOTMEGA: "ardupilot", MAV.MAV_AUTOPILOT_PX4: "px4"}
+# HEARTBEATs of these MAV_TYPEs are not a vehicle's autopilot.
+NOT_AUTOPILOT_TYPES = frozenset({
+    MAV.MAV_TYPE_GCS, MAV.MAV_TYPE_ONBOARD_CONTROLLER, MAV.MAV_TYPE_GIMBAL, MAV.MAV_TYPE_ADSB, MAV.MAV_TYPE_CAMERA,
+    MAV.MAV_TYPE_ANTENNA_TRACKER, MAV.MAV_TYPE_CHARGING_STATION, MAV.MAV_TYPE_FLARM, MAV.MAV_TYPE_SERVO,
+    MAV.MAV_TYPE_ODID, MAV.MAV_TYPE_BATTERY, MAV.MAV_TYPE_PARACHUTE, MAV.MAV_TYPE_LOG, MAV.MAV_TYPE_OSD,
+    MAV.MAV_TYPE_IMU, MAV.MAV_TYPE_GPS, MAV.MAV_TYPE_WINCH,
+})
+FIXED_WING_TYPES = frozenset({MAV.MAV_TYPE_FIXED_WING, MAV.MAV_TYPE_FLAPPING_WING, MAV.MAV_TYPE_KITE})
+
+
+@dataclass
+class Vehicle:
+    """The vehicle a link talks to, from its HEARTBEAT."""
+
+    system: int
+    component: int
+    autopilot: int  # MAV_AUTOPILOT
+    mav_type: int  # MAV_TYPE
+    first_seen: float  # link clock (time.monotonic)
+    last_heartbeat: float
+    signs: bool = False  # its messages carry MAVLink 2 signatures
+    heartbeat: object = None  # the latest HEARTBEAT message
+
+    @property
+    def flavour(self) -> str:
+        """"ardupilot", "px4", or "generic" for any other autopilot (MAVSDK's server, say)."""
+        return AUTOPILOT_NAMES.get(self.autopilot, "generic")
+
+    @property
+    def is_plane(self) -> bool:
+        return self.mav_type in FIXED_WING_TYPES
+
+    @property
+    def target(self) -> tuple[int, int]:
+        return self.system, self.component
+
+    def describe(self) -> str:
+        name = {"ardupilot": "ArduPilot", "px4": "PX4"}.get(self.flavour, f"autopilot {self.autopilot}")
+        kind = MAV.enums["MAV_TYPE"][self.mav_type].name if self.mav_type in MAV.enums["MAV_TYPE"] else self.mav_type
+        return f"{name} {kind} (system {self.system}, component {self.component})"
+
+
+class _Transport:
+    """Bytes in and out of a pymavlink connection; raises ConnectionError when the peer is gone."""
+
+    def __init__(self, conn):
+        from pymavlink import mavutil
+
+        self.conn = conn
+        self.tcp = isinstance(conn, mavutil.mavtcp)
+        self.tcp_listen = isinstance(conn, mavutil.mavtcpin)
+        self.sock: socket.socket | None = conn.port if self.tcp else None
+
+    def fileno(self) -> int:
+        if self.tcp_listen:
+            return self.sock.fileno() if self.sock is not None else self.conn.listen.fileno()
+        return self.sock.fileno() if self.sock is not None else self.conn.fd
+
+    def read(self) -> bytes:
+        if self.tcp_listen and self.sock is None:
+            try:
+                self.sock, _ = self.conn.listen.accept()
+            except (BlockingIOError, OSError):
+                return b""
+            self.sock.setblocking(False)
+            self.sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+        if self.sock is not None:
+            try:
+                data = self.sock.recv(65536)
+            except BlockingIOError:
+                return b""
+            except OSError as exc:
+                raise ConnectionError(f"connection lost ({exc.strerror or exc})") from None
+            if not data:
+                if self.tcp_listen:  # the ground station went away: wait for the next one
+                    self.sock.close()
+                    self.sock = None
+                    return b""
+                raise ConnectionError("the vehicle closed the TCP connection")
+            return data
+        data = self.conn.recv(65536)  # UDP: one datagram (n is ignored); serial: what is there
+        return bytes(data) if data else b""
+
+    def write(self, buf: bytes) -> None:
+        if self.sock is not None:
+            view = memoryview(buf)
+            while view:
+                try:
+                    n = self.sock.send(view)
+                except BlockingIOError:
+                    select.select([], [self.sock], [], 1.0)
+                    continue
+                except OSError as exc:
+                    if self.tcp_listen:
+                        self.sock.close()
+                        self.sock = None
+                        return
+                    raise ConnectionError(f"connection lost ({exc.strerror or exc})") from None
+                view = view[n:]
+            return
+        if self.tcp_listen:
+            return  # nobody connected yet
+        self.conn.write(buf)
+
+    def close(self) -> None:
+        try:
+            if self.sock is not None and self.tcp_listen:
+                self.sock.close()
+            self.conn.close()
+        except OSError:
+            pass
+
+
+class Link:
+    """One MAVLink connection: send, receive, find the vehicle, and run protocol machines."""
+
+    def __init__(self, conn, url: str, signing: Signing | None = None, heartbeat: bool = True):
+        self.url = url
+        self.transport = _Transport(conn)
+        self.mav = conn.mav
+        self.mav.file = self  # pymavlink's MAVLink.send() writes through self.write
+        self.mav.robust_parsing = True
+        self.own_system = conn.source_system
+        self.own_component = conn.source_component
+        self.signing = signing
+        if signing is not None:
+            signing.apply(conn)
+        self.vehicle: Vehicle | None = None
+        self.heard: dict[tuple[int, int], object] = {}  # (sys, comp) -> latest HEARTBEAT
+        self.observers: list[Callable[[object, float], None]] = []
+        self.closed = False
+        self._lock = threading.Lock()
+        self._pending: list = []
+        self._heartbeat_thread: threading.Thread | None = None
+        if heartbeat:
+            self._heartbeat_thread = threading.Thread(target=self._heartbeats, name="mavplan-heartbeat", daemon=True)
+            self._heartbeat_thread.start()
+
+    # ------------------------------------------------------------------ sending
+    def write(self, buf: bytes) -> None:  # called by pymavlink's MAVLink.send
+        self.transport.write(buf)
+
+    def send(self, msg) -> None:
+        with self._lock:
+            self.mav.send(msg)
+
+    def send_all(self, msgs: Iterable) -> None:
+        for m in msgs:
+            self.send(m)
+
+    def _heartbeats(self) -> None:
+        while not self.closed:
+            try:
+                with self._lock:
+                    self.mav.heartbeat_send(MAV.MAV_TYPE_GCS, MAV.MAV_AUTOPILOT_INVALID, 0, 0, MAV.MAV_STATE_ACTIVE)
+            except (ConnectionError, OSError):
+                pass  # the reader notices a lost link and says so
+            deadline = time.monotonic() + HEARTBEAT_INTERVAL_S
+            while not self.closed and time.monotonic() < deadline:
+                time.sleep(0.05)
+
+    # ------------------------------------------------------------------ receiving
+    def receive(self, timeout: float) -> list:
+        """Messages that arrive within ``timeout`` seconds (returns as soon as some have)."""
+        if self._pending:
+            out, self._pending = self._pending, []
+            return out
+        end = time.monotonic() + max(timeout, 0.0)
+        while True:
+            left = end - time.monotonic()
+            ready, _, _ = select.select([self.transport], [], [], max(left, 0.0))
+            if ready:
+                msgs = self._read_available()
+                if msgs:
+                    return msgs
+            if time.monotonic() >= end:
+                return []
+
+    def _read_available(self) -> list:
+        out = []
+        for _ in range(64):
+            data = self.transport.read()
+            if not data:
+                break
+            parsed = self.mav.parse_buffer(data)
+            if parsed:
+                now = time.monotonic()
+                for m in parsed:
+                    if m.get_type() == "BAD_DATA":
+                        continue
+                    self._note(m, now)
+                    out.append(m)
+        return out
+
+    def _note(self, msg, now: float) -> None:
+        if msg.get_type() == "HEARTBEAT":
+            key = (msg.get_srcSystem(), msg.get_srcComponent())
+            self.heard[key] = msg
+            v = self.vehicle
+            if v is not None and key == v.target:
+                v.last_heartbeat = now
+                v.heartbeat = msg
+                v.signs = v.signs or bool(msg.get_signed())
+        for observer in self.observers:
+            observer(msg, now)
+
+    # ------------------------------------------------------------------ the vehicle
+    def wait_vehicle(self, timeout: float, system: int | None = None, component: int | None = None) -> Vehicle:
+        """The first autopilot heard (of ``system``/``component`` when given); waits up to ``timeout`` s."""
+        end = time.monotonic() + timeout
+        while True:
+            for m in self.receive(max(0.0, min(0.2, end - time.monotonic()))):
+                if m.get_type() != "HEARTBEAT":
+                    continue
+                sysid, compid = m.get_srcSystem(), m.get_srcComponent()
+                if system is not None and sysid != system:
+                    continue
+                if component is not None and compid != component:
+                    continue
+                if component is None and (m.autopilot == MAV.MAV_AUTOPILOT_INVALID or m.type in NOT_AUTOPILOT_TYPES):
+                    continue
+                now = time.monotonic()
+                self.vehicle = Vehicle(sysid, compid, int(m.autopilot), int(m.type), now, now,
+                                       signs=bool(m.get_signed()), heartbeat=m)
+                return self.vehicle
+            if time.monotonic() >= end:
+                raise MavlinkError(self._no_vehicle_message(timeout, system, component), Failure.NO_VEHICLE)
+
+    def _no_vehicle_message(self, timeout: float, system: int | None, component: int | None) -> str:
+        want = "an autopilot" if system is None else f"system {system}" + (
+            f" component {component}" if component is not None else "")
+        heard = sorted(self.heard)
+        parts = [f"no heartbeat from {want} on {self.url} within {timeout:g} s"]
+        if heard:
+            parts.append("heard only " + ", ".join(f"{s}/{c} ({_type_name(self.heard[(s, c)].type)})" for s, c in heard))
+        signing = self.mav.signing
+        if self.signing is not None and signing.reject_count:
+            if signing.badsig_count:
+                parts.append(f"{signing.badsig_count} messages had a signature that does not match the key "
+                             "(wrong --signing-key?)")
+            unsigned = signing.reject_count - signing.badsig_count
+            if unsigned > 0:
+                parts.append(f"{unsigned} unsigned messages were refused (--allow-unsigned accepts them)")
+        return "; ".join(parts)
+
+    def vehicle_silent_for(self) -> float:
+        return time.monotonic() - self.vehicle.last_heartbeat if self.vehicle else 0.0
+
+    # ------------------------------------------------------------------ running a protocol machine
+    def run(self, machine, progress: Callable[[object], None] | None = None) -> TransferResult:
+        """Drive ``machine`` (a :class:`~mavplan.mavlink.transfer.Transfer`) until it is done."""
+        if self.vehicle is None:
+            raise RuntimeError("wait_vehicle() first")
+        machine.own_system = self.own_system
+        try:
+            self.send_all(machine.start(time.monotonic()))
+            while not machine.done:
+                wait = machine.deadline - time.monotonic()
+                for m in self.receive(min(max(wait, 0.0), 0.5)):
+                    self.send_all(machine.handle(m, time.monotonic()))
+                    if machine.done:
+                        break
+                self.send_all(machine.poll(time.monotonic()))
+                if progress is not None:
+                    progress(machine)
+        except ConnectionError as exc:
+            return _lost(machine, str(exc))
+        result = machine.result
+        if not result.ok and result.failure is Failure.TIMEOUT and self.vehicle_silent_for() > HEARTBEAT_LOST_S:
+            result.failure = Failure.LINK_LOST
+            result.error += f"; the link is lost: no heartbeat from the vehicle for {self.vehicle_silent_for():.1f} s"
+        elif not result.ok and result.failure is Failure.TIMEOUT:
+            hint = self.signing_hint()
+            if hint:
+                result.error += f"; {hint}"
+        return result
+
+    def signing_hint(self) -> str:
+        """Why a vehicle that heartbeats may still ignore us, as far as signing tells."""
+        v = self.vehicle
+        if v is not None and v.signs and self.signing is None:
+            return "the vehicle signs its messages and may ignore unsigned ones: give --signing-key"
+        s = self.mav.signing
+        if self.signing is not None and s.badsig_count:
+            return f"{s.badsig_count} of the vehicle's messages had a signature that does not match the key"
+        return ""
+
+    def close(self) -> None:
+        self.closed = True
+        if self._heartbeat_thread is not None:
+            self._heartbeat_thread.join(timeout=1.0)
+        self.transport.close()
+
+    def __enter__(self) -> "Link":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+
+def _type_name(mav_type: int) -> str:
+    entry = MAV.enums["MAV_TYPE"].get(mav_type)
+    return entry.name.replace("MAV_TYPE_", "").lower() if entry is not None else str(mav_type)
+
+
+def _lost(machine, why: str) -> TransferResult:
+    machine._finish(time.monotonic(), False, getattr(machine, "count", 0) or 0, Failure.LINK_LOST,
+                    f"the link is lost during the {machine.type_name} {machine.operation}: {why}")
+    return machine.result
+
+
+def connect(url: str, source_system: int = GCS_SYSTEM, source_component: int = GCS_COMPONENT,
+            signing: Signing | None = None, timeout: float = 10.0, heartbeat: bool = True) -> Link:
+    """Open ``url`` (a pymavlink connection string). A TCP peer that is not listening yet is
+    tried again until ``timeout`` (SITL takes a moment to open its port)."""
+    use_mavlink2()
+    from pymavlink import mavutil
+
+    end = time.monotonic() + timeout
+    while True:
+        try:
+            conn = mavutil.mavlink_connection(url, source_system=source_system, source_component=source_component,
+                                              retries=0, autoreconnect=False)
+            break
+        except ConnectionRefusedError:
+            if time.monotonic() >= end:
+                raise MavlinkError(f"{url}: connection refused (nothing is listening there) for {timeout:g} s",
+                                   Failure.NO_VEHICLE) from None
+            time.sleep(0.2)
+        except OSError as exc:
+            if exc.errno == errno.EADDRINUSE:
+                raise MavlinkError(f"{url}: the address is already in use (another program listens there)",
+                                   Failure.NO_VEHICLE) from None
+            raise MavlinkError(f"{url}: cannot open the connection ({exc.strerror or exc})", Failure.NO_VEHICLE) \
+                from None
+        except ValueError as exc:
+            raise MavlinkError(f"{url}: not a connection string pymavlink understands ({exc})", Failure.NO_VEHICLE) \
+                from None
+        except ImportError:
+            raise MavlinkError(f"{url}: serial devices need the pyserial package (pip install pyserial)",
+                               Failure.NO_VEHICLE) from None
+        except Exception as exc:  # noqa: BLE001 - pyserial and friends raise their own types
+            raise MavlinkError(f"{url}: cannot open the connection ({exc.__class__.__name__}: {exc})",
+                               Failure.NO_VEHICLE) from None
+    return Link(conn, url, signing=signing, heartbeat=heartbeat)
+
+
+__all__ = ["Link", "Vehicle", "connect", "HEARTBEAT_LOST_S"]

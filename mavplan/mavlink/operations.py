@@ -1,0 +1,160 @@
+"""Upload, download, verify and clear missions, fences and rally points: the library API.
+
+Each function takes a :class:`~mavplan.mavlink.link.Link` whose vehicle has been found
+(:meth:`Link.wait_vehicle`) and returns :class:`~mavplan.mavlink.results.TransferResult`s;
+the commands (`mavplan upload`, `download`, `clear`) and `mavplan fly` are thin layers over
+them::
+
+    link = connect("udpin:127.0.0.1:14540")
+    link.wait_vehicle(timeout=10)
+    results = upload(link, mission)          # mission, fence and rally, each verified
+    held = download(link)                    # a Mission as the vehicle holds it
+
+An upload is only a success after the vehicle's MISSION_ACK ACCEPTED and, when verifying, a
+download that matches it. An empty list is never sent as MISSION_COUNT 0 (MAVSDK's server
+hangs on it, and it is what MISSION_CLEAR_ALL is for): it is cleared instead.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import Callable, Iterable, Sequence
+
+from mavplan.frame import GeoPoint
+from mavplan.mavlink.link import Link
+from mavplan.mavlink.results import Failure, MavlinkError, TYPE_NAMES, TransferResult
+from mavplan.mavlink.transfer import Clear, Download, Timing, Upload
+from mavplan.mavlink.verify import compare
+from mavplan.mission import FENCE, MISSION, RALLY, Mission, MissionItem
+
+ALL_TYPES = (MISSION, FENCE, RALLY)
+Progress = Callable[[object], None]
+
+
+def upload(link: Link, mission: Mission, types: Sequence[int] = ALL_TYPES, verify: bool = True,
+           timing: Timing = Timing(), on_fail: str = "keep", progress: Progress | None = None) -> list[TransferResult]:
+    """Upload the chosen lists in turn (mission, fence, rally), stopping at the first failure.
+
+    ``on_fail="clear"`` clears a list whose upload failed, so that an ArduPilot vehicle is not
+    left with part of a new mission mixed with its old one.
+    """
+    vehicle = _vehicle(link)
+    results = []
+    for mtype in types:
+        items = mission.items(mtype)
+        if items:
+            result = link.run(Upload(items, mtype, vehicle.target, timing, vehicle_seen_at=vehicle.first_seen),
+                              progress)
+        else:
+            result = _as_upload(clear_one(link, mtype, timing))
+        if result.ok and verify:
+            _verify(link, result, items, mtype, timing, progress)
+        if not result.ok:
+            _after_failure(link, result, mtype, on_fail, timing)
+            results.append(result)
+            break
+        results.append(result)
+    return results
+
+
+def _as_upload(cleared: TransferResult) -> TransferResult:
+    out = dataclasses.replace(cleared, operation="upload", items=0)
+    out.notes = [*cleared.notes, "nothing to send: the vehicle's list was cleared"]
+    return out
+
+
+def _verify(link: Link, result: TransferResult, items: Sequence[MissionItem], mtype: int, timing: Timing,
+            progress: Progress | None) -> None:
+    vehicle = _vehicle(link)
+    down = link.run(Download(mtype, vehicle.target, timing), progress)
+    result.verify_s = down.elapsed_s
+    result.retries += down.retries
+    if not down.ok:
+        result.ok, result.failure = False, down.failure
+        result.error = f"the upload was accepted, but the verifying download failed: {down.error}"
+        return
+    held = down.received
+    expected = list(items)
+    if not expected and vehicle.flavour == "ardupilot" and mtype == MISSION:
+        held = held[1:]  # an empty ArduPilot mission still holds home at seq 0
+    mismatch = compare(expected, held, vehicle.flavour, vehicle.is_plane, mtype)
+    if mismatch is not None:
+        result.ok, result.failure = False, Failure.MISMATCH
+        result.error = mismatch.describe(TYPE_NAMES[mtype])
+
+
+def _after_failure(link: Link, result: TransferResult, mtype: int, on_fail: str, timing: Timing) -> None:
+    """Say what the vehicle holds now, and clear it when asked to."""
+    vehicle = _vehicle(link)
+    name = TYPE_NAMES[mtype]
+    if result.failure is Failure.MISMATCH:
+        held = f"the vehicle holds a {name} that differs from the one sent"
+    elif result.failure is Failure.REFUSED and result.at_item is None and result.operation == "upload":
+        held = f"the vehicle keeps its previous {name} (it refused before changing anything)"
+    elif vehicle.flavour == "px4" or (vehicle.flavour == "ardupilot" and mtype == FENCE):
+        held = f"the vehicle keeps its previous {name} (it stores a new one only when the upload completes)"
+    elif vehicle.flavour == "ardupilot":
+        started = result.at_item is not None
+        held = (f"the vehicle now {'holds' if started else 'may hold'} a partial {name}: ArduPilot cuts its {name} "
+                "to the new length at MISSION_COUNT and writes each item as it arrives")
+    else:
+        held = f"what the vehicle holds of the {name} is not known"
+    if on_fail == "clear" and result.failure is not Failure.LINK_LOST:
+        cleared = clear_one(link, mtype, timing)
+        held = f"the {name} was cleared (--on-fail clear)" if cleared.ok else \
+            f"{held}; clearing it failed too: {cleared.error}"
+    elif on_fail != "clear" and "partial" in held:
+        held += "; --on-fail clear clears it"
+    result.error = f"{result.error}; {held}"
+
+
+def download(link: Link, types: Sequence[int] = ALL_TYPES, timing: Timing = Timing(),
+             progress: Progress | None = None) -> tuple[Mission, list[TransferResult]]:
+    """The vehicle's lists as a Mission (in its flavour), and one result per list."""
+    vehicle = _vehicle(link)
+    results = []
+    lists: dict[int, list[MissionItem]] = {MISSION: [], FENCE: [], RALLY: []}
+    for mtype in types:
+        result = link.run(Download(mtype, vehicle.target, timing), progress)
+        results.append(result)
+        if not result.ok:
+            break
+        lists[mtype] = list(result.received)
+    return mission_from_download(vehicle.flavour, lists), results
+
+
+def mission_from_download(flavour: str, lists: dict[int, list[MissionItem]]) -> Mission:
+    """A Mission from downloaded lists; ArduPilot's seq 0 gives the home position."""
+    autopilot = "px4" if flavour == "px4" else "ardupilot" if flavour == "ardupilot" else "px4"
+    items = lists.get(MISSION, [])
+    if flavour == "ardupilot" and items:
+        h = items[0]
+        home = GeoPoint(h.x, h.y, h.z)
+    else:
+        first = next((it for it in items if it.x or it.y), None)
+        home = GeoPoint(first.x, first.y, 0.0) if first is not None else GeoPoint(0.0, 0.0, 0.0)
+    return Mission(autopilot, home, list(items), list(lists.get(FENCE, [])), list(lists.get(RALLY, [])))
+
+
+def clear_one(link: Link, mtype: int, timing: Timing = Timing()) -> TransferResult:
+    return link.run(Clear(mtype, _vehicle(link).target, timing))
+
+
+def clear(link: Link, types: Iterable[int] = ALL_TYPES, timing: Timing = Timing()) -> list[TransferResult]:
+    """Clear each list in turn, stopping at the first failure."""
+    results = []
+    for mtype in types:
+        result = clear_one(link, mtype, timing)
+        results.append(result)
+        if not result.ok:
+            break
+    return results
+
+
+def _vehicle(link: Link):
+    if link.vehicle is None:
+        raise MavlinkError("no vehicle: call wait_vehicle() first", Failure.NO_VEHICLE)
+    return link.vehicle
+
+
+__all__ = ["upload", "download", "clear", "clear_one", "mission_from_download", "ALL_TYPES"]

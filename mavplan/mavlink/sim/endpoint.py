@@ -1,0 +1,211 @@
+"""The simulated vehicle's MAVLink endpoint: a socket, a clock, faults, and the vehicle's parts.
+
+:class:`SimVehicle` listens on a pymavlink connection string, sends HEARTBEAT once a second
+of simulation time with the flavour's MAV_AUTOPILOT, and hands what it receives to the
+mission protocol (:class:`~mavplan.mavlink.server.MissionServer`). Faults (drop, duplicate,
+reorder, delay) apply to both directions and come from ``seed``. Simulation time runs at
+``speedup`` times the wall clock, and every vehicle timer (heartbeat, re-requests, protocol
+time-outs) counts simulation time, as SITL's do.
+
+The endpoint is only the wire: what the vehicle stores lives in a
+:class:`~mavplan.mavlink.server.MissionStore`, and its protocol rules in the server.
+"""
+
+from __future__ import annotations
+
+import math
+import select
+import threading
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from mavplan.frame import GeoPoint
+from mavplan.mavlink.dialect import MAV, use_mavlink2
+from mavplan.mavlink.link import _Transport
+from mavplan.mavlink.server import FLAVOURS, MissionServer, MissionStore, TransferFaults
+from mavplan.mavlink.signing import Signing
+from mavplan.mavlink.sim.faults import FaultyChannel, LinkFaults
+
+# ArduPilot SITL's default home (CMAC, Tools/autotest/locations.txt; ../run-sitl's default).
+DEFAULT_HOME = GeoPoint(-35.363262, 149.165237, 584.0)
+HEARTBEAT_PERIOD_S = 1.0  # simulation time
+# Unsigned messages each autopilot lets through when signing is on: PX4's allowlist
+# (HEARTBEAT, RADIO_STATUS, ADSB_VEHICLE, COLLISION); ArduPilot's accept_unsigned_callback
+# (RADIO_STATUS, RADIO) on links other than the first serial port.
+UNSIGNED_ALLOWED = {
+    "px4": frozenset({MAV.MAVLINK_MSG_ID_HEARTBEAT, MAV.MAVLINK_MSG_ID_RADIO_STATUS,
+                      MAV.MAVLINK_MSG_ID_ADSB_VEHICLE, MAV.MAVLINK_MSG_ID_COLLISION}),
+    "ardupilot": frozenset({MAV.MAVLINK_MSG_ID_RADIO_STATUS, MAV.MAVLINK_MSG_ID_RADIO}),
+}
+
+
+@dataclass
+class SimConfig:
+    autopilot: str = "ardupilot"  # "ardupilot" | "px4"
+    sysid: int = 1
+    capacity: int | None = None  # mission items it stores (default: the flavour's)
+    link: LinkFaults = field(default_factory=LinkFaults)
+    transfer: TransferFaults = field(default_factory=TransferFaults)
+    signing_key: bytes | None = None
+    seed: int = 0
+    speedup: float = 1.0
+    home: GeoPoint = DEFAULT_HOME
+    plane: bool = False
+    boot_not_ready_s: float | None = None  # ArduPilot's NO_SPACE after boot (None: the flavour's 2 s)
+
+    def __post_init__(self) -> None:
+        if self.autopilot not in FLAVOURS:
+            raise ValueError(f"autopilot must be one of {', '.join(FLAVOURS)}, got {self.autopilot!r}")
+        if not 1 <= self.sysid <= 255:
+            raise ValueError(f"system id must be 1 to 255, got {self.sysid}")
+        if not (self.speedup > 0 and math.isfinite(self.speedup)):
+            raise ValueError(f"speedup must be a positive number, got {self.speedup}")
+
+
+class SimVehicle:
+    """A MAVLink vehicle on ``url`` that serves the mission protocol like PX4 or ArduPilot."""
+
+    def __init__(self, url: str, config: SimConfig = SimConfig()):
+        use_mavlink2()
+        from pymavlink import mavutil
+
+        self.url = url
+        self.config = config
+        flavour = FLAVOURS[config.autopilot]
+        if config.boot_not_ready_s is not None:
+            from dataclasses import replace
+
+            flavour = replace(flavour, boot_not_ready_s=config.boot_not_ready_s)
+        self.flavour = flavour
+        self.conn = mavutil.mavlink_connection(url, source_system=config.sysid, source_component=1,
+                                               input=True, retries=0)
+        self.transport = _Transport(self.conn)
+        self.mav = self.conn.mav
+        self.mav.file = self
+        self.mav.robust_parsing = True
+        if config.signing_key is not None:
+            Signing(config.signing_key, allow=UNSIGNED_ALLOWED[config.autopilot], link_id=1).apply(self.conn)
+        rng = np.random.default_rng(config.seed)
+        seeds = rng.integers(0, 2**63 - 1, size=2)
+        self.inbound = FaultyChannel(config.link, np.random.default_rng(int(seeds[0])))
+        self.outbound = FaultyChannel(config.link, np.random.default_rng(int(seeds[1])))
+        self.store = MissionStore(flavour, config.home, plane=config.plane)
+        self.server = MissionServer(flavour, self.store, sysid=config.sysid, faults=config.transfer,
+                                    capacity=config.capacity)
+        self._t0 = time.monotonic()
+        self._next_heartbeat = 0.0
+        self._stop = threading.Event()
+        self._thread: threading.Thread | None = None
+        self.received = 0
+        self.handled_types: dict[str, int] = {}
+
+    # ------------------------------------------------------------------ time
+    def sim_time(self, wall: float | None = None) -> float:
+        return ((time.monotonic() if wall is None else wall) - self._t0) * self.config.speedup
+
+    def _wall(self, sim: float) -> float:
+        return self._t0 + sim / self.config.speedup
+
+    # ------------------------------------------------------------------ output
+    def write(self, buf: bytes) -> None:  # pymavlink's MAVLink.send writes here
+        self.outbound.push(bytes(buf), time.monotonic())
+
+    def send(self, msgs) -> None:
+        for m in msgs:
+            self.mav.send(m)
+
+    def _flush(self, now: float) -> None:
+        for buf in self.outbound.due(now):
+            try:
+                self.transport.write(buf)
+            except (ConnectionError, OSError):
+                pass  # a ground station that went away; the next one is served
+
+    # ------------------------------------------------------------------ the loop
+    def step(self, timeout: float) -> None:
+        """Wait up to ``timeout`` s for input or a timer, and do what is due."""
+        now = time.monotonic()
+        sim = self.sim_time(now)
+        if self.server.vanished:
+            self._drain_input()
+            time.sleep(min(timeout, 0.05))
+            return
+        if sim >= self._next_heartbeat:
+            self._next_heartbeat = sim + HEARTBEAT_PERIOD_S
+            self.mav.send(self.heartbeat())
+        due = min(self._wall(self._next_heartbeat), self._wall(self.server.deadline) if math.isfinite(
+            self.server.deadline) else math.inf, self.inbound.next_due, self.outbound.next_due)
+        wait = max(0.0, min(timeout, due - now))
+        ready, _, _ = select.select([self.transport], [], [], wait)
+        now = time.monotonic()
+        if ready:
+            for m in self._read():
+                self.inbound.push(m, now)
+        for m in self.inbound.due(now):
+            self._dispatch(m, self.sim_time(now))
+        self.send(self.server.poll(self.sim_time(now)))
+        self._flush(time.monotonic())
+
+    def _read(self) -> list:
+        out = []
+        for _ in range(64):
+            try:
+                data = self.transport.read()
+            except ConnectionError:
+                break
+            if not data:
+                break
+            for m in self.mav.parse_buffer(data) or ():
+                if m.get_type() != "BAD_DATA":
+                    out.append(m)
+        return out
+
+    def _drain_input(self) -> None:
+        ready, _, _ = select.select([self.transport], [], [], 0)
+        if ready:
+            self._read()
+
+    def _dispatch(self, msg, sim_now: float) -> None:
+        self.received += 1
+        kind = msg.get_type()
+        self.handled_types[kind] = self.handled_types.get(kind, 0) + 1
+        self.send(self.server.handle(msg, sim_now))
+
+    def heartbeat(self):
+        flavour = self.config.autopilot
+        # Idle on the ground: ArduCopter STABILIZE (custom mode 0); PX4 AUTO.LOITER (Hold),
+        # main mode 4 in bits 16-23 and sub mode 3 in bits 24-31 (px4_custom_mode.h).
+        custom = 0 if flavour == "ardupilot" else (4 << 16) | (3 << 24)
+        mav_type = MAV.MAV_TYPE_FIXED_WING if self.config.plane else MAV.MAV_TYPE_QUADROTOR
+        return MAV.MAVLink_heartbeat_message(mav_type, self.flavour.mav_autopilot,
+                                             MAV.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, custom,
+                                             MAV.MAV_STATE_STANDBY, 3)
+
+    def serve(self, duration: float | None = None) -> None:
+        """Run until :meth:`stop` (or for ``duration`` wall seconds)."""
+        end = math.inf if duration is None else time.monotonic() + duration
+        while not self._stop.is_set() and time.monotonic() < end:
+            self.step(0.05)
+
+    def start(self) -> "SimVehicle":
+        """Serve in a background thread (for tests and scripts in one process)."""
+        self._thread = threading.Thread(target=self.serve, name="mavplan-sim", daemon=True)
+        self._thread.start()
+        return self
+
+    def stop(self) -> None:
+        self._stop.set()
+        if self._thread is not None:
+            self._thread.join(timeout=2.0)
+        self.transport.close()
+
+    def __enter__(self) -> "SimVehicle":
+        return self.start()
+
+    def __exit__(self, *exc) -> None:
+        self.stop()
+
+
+__all__ = ["SimVehicle", "SimConfig", "DEFAULT_HOME"]
