@@ -9,10 +9,8 @@ finds the vehicle by its HEARTBEAT - the autopilot component, not a camera or a 
 :meth:`Link.run` drives a sans-I/O protocol machine (:mod:`mavplan.mavlink.transfer`) with
 received messages and the clock until it is done.
 
-pymavlink's own TCP classes print to stdout on connection retries and reconnect silently
-when the peer goes away; a tool whose stdout carries JSON and that must notice a lost link
-cannot have either, so TCP sockets are read and written here directly (framing, parsing and
-signing stay pymavlink's).
+Bytes go in and out through :mod:`mavplan.mavlink.transport`; framing, parsing and signing
+are pymavlink's.
 """
 
 from __future__ import annotations
@@ -28,6 +26,7 @@ from typing import Callable, Iterable
 from mavplan.mavlink.dialect import GCS_COMPONENT, GCS_SYSTEM, MAV, use_mavlink2
 from mavplan.mavlink.results import Failure, MavlinkError, TransferResult
 from mavplan.mavlink.signing import Signing
+from mavplan.mavlink.transport import transport_for
 
 HEARTBEAT_INTERVAL_S = 1.0
 # A vehicle whose heartbeat has not been heard for this long is gone (QGC's vehicle-lost
@@ -76,83 +75,12 @@ class Vehicle:
         return f"{name} {kind} (system {self.system}, component {self.component})"
 
 
-class _Transport:
-    """Bytes in and out of a pymavlink connection; raises ConnectionError when the peer is gone."""
-
-    def __init__(self, conn):
-        from pymavlink import mavutil
-
-        self.conn = conn
-        self.tcp = isinstance(conn, mavutil.mavtcp)
-        self.tcp_listen = isinstance(conn, mavutil.mavtcpin)
-        self.sock: socket.socket | None = conn.port if self.tcp else None
-
-    def fileno(self) -> int:
-        if self.tcp_listen:
-            return self.sock.fileno() if self.sock is not None else self.conn.listen.fileno()
-        return self.sock.fileno() if self.sock is not None else self.conn.fd
-
-    def read(self) -> bytes:
-        if self.tcp_listen and self.sock is None:
-            try:
-                self.sock, _ = self.conn.listen.accept()
-            except (BlockingIOError, OSError):
-                return b""
-            self.sock.setblocking(False)
-            self.sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
-        if self.sock is not None:
-            try:
-                data = self.sock.recv(65536)
-            except BlockingIOError:
-                return b""
-            except OSError as exc:
-                raise ConnectionError(f"connection lost ({exc.strerror or exc})") from None
-            if not data:
-                if self.tcp_listen:  # the ground station went away: wait for the next one
-                    self.sock.close()
-                    self.sock = None
-                    return b""
-                raise ConnectionError("the vehicle closed the TCP connection")
-            return data
-        data = self.conn.recv(65536)  # UDP: one datagram (n is ignored); serial: what is there
-        return bytes(data) if data else b""
-
-    def write(self, buf: bytes) -> None:
-        if self.sock is not None:
-            view = memoryview(buf)
-            while view:
-                try:
-                    n = self.sock.send(view)
-                except BlockingIOError:
-                    select.select([], [self.sock], [], 1.0)
-                    continue
-                except OSError as exc:
-                    if self.tcp_listen:
-                        self.sock.close()
-                        self.sock = None
-                        return
-                    raise ConnectionError(f"connection lost ({exc.strerror or exc})") from None
-                view = view[n:]
-            return
-        if self.tcp_listen:
-            return  # nobody connected yet
-        self.conn.write(buf)
-
-    def close(self) -> None:
-        try:
-            if self.sock is not None and self.tcp_listen:
-                self.sock.close()
-            self.conn.close()
-        except OSError:
-            pass
-
-
 class Link:
     """One MAVLink connection: send, receive, find the vehicle, and run protocol machines."""
 
     def __init__(self, conn, url: str, signing: Signing | None = None, heartbeat: bool = True):
         self.url = url
-        self.transport = _Transport(conn)
+        self.transport = transport_for(conn)
         self.mav = conn.mav
         self.mav.file = self  # pymavlink's MAVLink.send() writes through self.write
         self.mav.robust_parsing = True
@@ -218,7 +146,7 @@ class Link:
             data = self.transport.read()
             if not data:
                 break
-            parsed = self.mav.parse_buffer(data)
+            parsed = decode_datagram(self.mav, data) if self.transport.datagrams else self.mav.parse_buffer(data)
             if parsed:
                 now = time.monotonic()
                 for m in parsed:
@@ -332,6 +260,30 @@ class Link:
 
     def __exit__(self, *exc) -> None:
         self.close()
+
+
+def frame_length(data: bytes) -> int:
+    """The length of the MAVLink frame at the start of ``data`` (0 if it does not start one)."""
+    if len(data) < 8:
+        return 0
+    if data[0] == 0xFD:  # MAVLink 2: 10 header bytes, payload, 2 CRC bytes, 13 signature bytes if flagged
+        return 12 + data[1] + (13 if data[2] & 0x01 else 0)
+    if data[0] == 0xFE:
+        return 8 + data[1]
+    return 0
+
+
+def decode_datagram(mav, data: bytes) -> list:
+    """The messages of one UDP datagram. A datagram that is exactly one frame (the usual case)
+    goes straight to pymavlink's ``decode``, skipping the byte-stream parser's buffering; any
+    other goes through ``parse_buffer``. Both check CRC and signature the same way."""
+    if frame_length(data) == len(data):
+        try:
+            return [mav.decode(bytearray(data))]
+        except Exception:  # noqa: BLE001 - pymavlink raises MAVError and struct errors on bad frames
+            mav.total_receive_errors += 1
+            return []
+    return mav.parse_buffer(data) or []
 
 
 def _type_name(mav_type: int) -> str:

@@ -194,16 +194,18 @@ class MissionServer:
 
     @property
     def deadline(self) -> float:
-        if self.vanished:
+        """The simulation time of the next re-request or time-out (inf when none is pending)."""
+        up, dl = self.upload, self.download
+        if self.vanished or (up is None and dl is None):
             return math.inf
-        times = []
-        if self.upload is not None:
-            times.append(self.upload.last_receive + self.flavour.protocol_timeout_s)
-            if not self.upload.stalled:
-                times.append(self.upload.last_request + self.flavour.retry_s)
-        if self.download is not None and self.flavour.name == "px4":
-            times.append(self.download.last_receive + self.flavour.protocol_timeout_s)
-        return min(times, default=math.inf)
+        t = math.inf
+        if up is not None:
+            t = up.last_receive + self.flavour.protocol_timeout_s
+            if not up.stalled:
+                t = min(t, up.last_request + self.flavour.retry_s)
+        if dl is not None and self.flavour.name == "px4":
+            t = min(t, dl.last_receive + self.flavour.protocol_timeout_s)
+        return t
 
     def poll(self, now: float) -> list:
         out: list = []
@@ -235,9 +237,9 @@ class MissionServer:
 
     def _request(self, up: _Upload, now: float):
         up.last_request = now
-        name = "MISSION_REQUEST_INT" if (self.flavour.name == "px4" and self.int_mode) else "MISSION_REQUEST"
-        return message(name, target_system=up.partner[0], target_component=up.partner[1], seq=up.seq,
-                       mission_type=up.mission_type)
+        cls = MAV.MAVLink_mission_request_int_message if (self.flavour.name == "px4" and self.int_mode) \
+            else MAV.MAVLink_mission_request_message
+        return cls(up.partner[0], up.partner[1], up.seq, up.mission_type)
 
     def _on_mission_count(self, msg, partner, now) -> list:
         mtype, count = int(msg.mission_type), int(msg.count)
@@ -398,6 +400,18 @@ class MissionServer:
         dl = self.download
         if dl is not None and dl.partner == partner and int(msg.mission_type) == dl.mission_type:
             self.download = None  # the ground station's end of a download
+            return []
+        up = self.upload
+        if up is not None and up.partner == partner and self.flavour.name == "px4":
+            # PX4 handle_mission_ack in GETLIST: UNSUPPORTED means "not in that mode": switch
+            # between MISSION_REQUEST and MISSION_REQUEST_INT and ask again (MAVSDK answers a
+            # MISSION_REQUEST from a non-ArduPilot vehicle that way); CANCELLED ends the upload.
+            code = int(msg.type)
+            if code == MAV.MAV_MISSION_UNSUPPORTED:
+                self.int_mode = not self.int_mode
+                return [self._request(up, now)]
+            if code == MAV.MAV_MISSION_OPERATION_CANCELLED:
+                self.upload = None
         return []
 
     def _on_mission_clear_all(self, msg, partner, now) -> list:

@@ -23,7 +23,8 @@ import numpy as np
 
 from mavplan.frame import GeoPoint
 from mavplan.mavlink.dialect import MAV, use_mavlink2
-from mavplan.mavlink.link import _Transport
+from mavplan.mavlink.link import decode_datagram
+from mavplan.mavlink.transport import transport_for
 from mavplan.mavlink.server import FLAVOURS, MissionServer, MissionStore, TransferFaults
 from mavplan.mavlink.signing import Signing
 from mavplan.mavlink.sim.faults import FaultyChannel, LinkFaults
@@ -81,7 +82,7 @@ class SimVehicle:
         self.flavour = flavour
         self.conn = mavutil.mavlink_connection(url, source_system=config.sysid, source_component=1,
                                                input=True, retries=0)
-        self.transport = _Transport(self.conn)
+        self.transport = transport_for(self.conn)
         self.mav = self.conn.mav
         self.mav.file = self
         self.mav.robust_parsing = True
@@ -94,59 +95,71 @@ class SimVehicle:
         self.store = MissionStore(flavour, config.home, plane=config.plane)
         self.server = MissionServer(flavour, self.store, sysid=config.sysid, faults=config.transfer,
                                     capacity=config.capacity)
+        self._faulty = config.link.any
+        self._fds = [self.transport]
         self._t0 = time.monotonic()
         self._next_heartbeat = 0.0
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
         self.received = 0
-        self.handled_types: dict[str, int] = {}
 
     # ------------------------------------------------------------------ time
     def sim_time(self, wall: float | None = None) -> float:
         return ((time.monotonic() if wall is None else wall) - self._t0) * self.config.speedup
 
-    def _wall(self, sim: float) -> float:
-        return self._t0 + sim / self.config.speedup
-
     # ------------------------------------------------------------------ output
     def write(self, buf: bytes) -> None:  # pymavlink's MAVLink.send writes here
-        self.outbound.push(bytes(buf), time.monotonic())
+        if self._faulty:
+            self.outbound.push(bytes(buf), time.monotonic())
+        else:
+            self._write_now(buf)
+
+    def _write_now(self, buf: bytes) -> None:
+        try:
+            self.transport.write(buf)
+        except (ConnectionError, OSError):
+            pass  # a ground station that went away; the next one is served
 
     def send(self, msgs) -> None:
         for m in msgs:
             self.mav.send(m)
 
-    def _flush(self, now: float) -> None:
-        for buf in self.outbound.due(now):
-            try:
-                self.transport.write(buf)
-            except (ConnectionError, OSError):
-                pass  # a ground station that went away; the next one is served
-
     # ------------------------------------------------------------------ the loop
     def step(self, timeout: float) -> None:
         """Wait up to ``timeout`` s for input or a timer, and do what is due."""
         now = time.monotonic()
-        sim = self.sim_time(now)
-        if self.server.vanished:
+        sim = (now - self._t0) * self.config.speedup
+        server = self.server
+        if server.vanished:
             self._drain_input()
             time.sleep(min(timeout, 0.05))
             return
         if sim >= self._next_heartbeat:
             self._next_heartbeat = sim + HEARTBEAT_PERIOD_S
             self.mav.send(self.heartbeat())
-        due = min(self._wall(self._next_heartbeat), self._wall(self.server.deadline) if math.isfinite(
-            self.server.deadline) else math.inf, self.inbound.next_due, self.outbound.next_due)
-        wait = max(0.0, min(timeout, due - now))
-        ready, _, _ = select.select([self.transport], [], [], wait)
+        due = min(self._next_heartbeat, server.deadline)
+        due = self._t0 + due / self.config.speedup if due != math.inf else math.inf
+        if self._faulty:
+            due = min(due, self.inbound.next_due, self.outbound.next_due)
+        ready, _, _ = select.select(self._fds, [], [], max(0.0, min(timeout, due - now)))
         now = time.monotonic()
+        sim = (now - self._t0) * self.config.speedup
         if ready:
-            for m in self._read():
-                self.inbound.push(m, now)
-        for m in self.inbound.due(now):
-            self._dispatch(m, self.sim_time(now))
-        self.send(self.server.poll(self.sim_time(now)))
-        self._flush(time.monotonic())
+            msgs = self._read()
+            if self._faulty:
+                for m in msgs:
+                    self.inbound.push(m, now)
+            else:
+                for m in msgs:
+                    self._dispatch(m, sim)
+        if self._faulty:
+            for m in self.inbound.due(now):
+                self._dispatch(m, sim)
+        if server.deadline <= sim:
+            self.send(server.poll(sim))
+        if self._faulty:
+            for buf in self.outbound.due(time.monotonic()):
+                self._write_now(buf)
 
     def _read(self) -> list:
         out = []
@@ -157,9 +170,12 @@ class SimVehicle:
                 break
             if not data:
                 break
-            for m in self.mav.parse_buffer(data) or ():
+            parsed = decode_datagram(self.mav, data) if self.transport.datagrams else self.mav.parse_buffer(data)
+            for m in parsed or ():
                 if m.get_type() != "BAD_DATA":
                     out.append(m)
+            if self.transport.datagrams:
+                break  # one datagram per wake-up: select says at once if there is another
         return out
 
     def _drain_input(self) -> None:
@@ -169,9 +185,8 @@ class SimVehicle:
 
     def _dispatch(self, msg, sim_now: float) -> None:
         self.received += 1
-        kind = msg.get_type()
-        self.handled_types[kind] = self.handled_types.get(kind, 0) + 1
-        self.send(self.server.handle(msg, sim_now))
+        for out in self.server.handle(msg, sim_now):
+            self.mav.send(out)
 
     def heartbeat(self):
         flavour = self.config.autopilot
