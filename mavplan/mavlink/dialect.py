@@ -56,7 +56,7 @@ def message(name: str, src: tuple[int, int] | None = None, **fields: Any):
 
 def stamp(msg, system: int, component: int):
     """Give a message a header from (system, component): what decoding a received one does."""
-    msg._header = MAV.MAVLink_header(msg.id, 0, 0, system, component)
+    msg._header = MAV.MAVLink_header(msg.id, srcSystem=system, srcComponent=component)
     return msg
 
 
