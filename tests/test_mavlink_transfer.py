@@ -162,8 +162,8 @@ def test_silence_mid_upload_is_a_timeout_at_the_next_item():
     u.handle(req(1), 0.02)
     while not u.done:
         u.poll(u.deadline)
-    assert u.result.failure is Failure.TIMEOUT and u.result.at_item == 2
-    assert "timeout at mission item 2 of 4" in u.result.error
+    assert u.result.failure is Failure.TIMEOUT and u.result.at_item == 1
+    assert "timeout at mission item 1 of 4" in u.result.error and "items 0 to 1" in u.result.error
 
 
 def test_the_last_item_is_resent_while_waiting_for_the_ack():

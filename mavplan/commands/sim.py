@@ -92,6 +92,9 @@ def register(sub) -> None:
                    help="stop taking part in the first upload that reaches item SEQ")
     g.add_argument("--vanish-at", type=item_seq, default=None, metavar="SEQ",
                    help="go silent (no heartbeat, nothing) when an upload reaches item SEQ")
+    g.add_argument("--corrupt-at", type=item_seq, default=None, metavar="SEQ",
+                   help="store upload item SEQ with its latitude 1e-5 degrees off, as a faulty vehicle would "
+                        "(a verifying download then differs)")
     g.add_argument("--seed", type=int, default=0, metavar="S", help="random seed for the faults (default: 0)")
     g.add_argument("--signing-key", default=None, metavar="HEX|FILE",
                    help="require MAVLink 2 signing with this key, and sign what it sends")
@@ -114,7 +117,7 @@ def run(args: argparse.Namespace) -> int:
     key = parse_key(args.signing_key) if args.signing_key is not None else None
     config = SimConfig(autopilot=args.autopilot, sysid=args.sysid, capacity=args.capacity, link=faults,
                        transfer=TransferFaults(reject=dict(args.reject), stall_at=args.stall_at,
-                                               vanish_at=args.vanish_at),
+                                               vanish_at=args.vanish_at, corrupt_at=args.corrupt_at),
                        signing_key=key, seed=args.seed, speedup=args.speedup, home=args.home or DEFAULT_HOME,
                        plane=args.frame == "plane")
     try:

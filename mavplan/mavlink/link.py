@@ -26,6 +26,7 @@ from typing import Callable, Iterable
 from mavplan.mavlink.dialect import GCS_COMPONENT, GCS_SYSTEM, MAV, use_mavlink2
 from mavplan.mavlink.results import Failure, MavlinkError, TransferResult
 from mavplan.mavlink.signing import Signing
+from mavplan.mavlink.transfer import RoundTrip
 from mavplan.mavlink.transport import transport_for
 
 HEARTBEAT_INTERVAL_S = 1.0
@@ -55,6 +56,23 @@ class Vehicle:
     last_heartbeat: float
     signs: bool = False  # its messages carry MAVLink 2 signatures
     heartbeat: object = None  # the latest HEARTBEAT message
+    heartbeat_interval: float = 1.0  # seconds between its heartbeats, as heard (SITL sends faster when sped up)
+
+    heartbeats: int = 1
+
+    def heard(self, now: float) -> None:
+        gap = now - self.last_heartbeat
+        if 0.0 < gap < 5.0:
+            first = self.heartbeats == 1
+            self.heartbeat_interval = gap if first else 0.8 * self.heartbeat_interval + 0.2 * gap
+        self.heartbeats += 1
+        self.last_heartbeat = now
+
+    @property
+    def lost_after(self) -> float:
+        """Silence that means the link is lost: HEARTBEAT_LOST_S of 1 Hz heartbeats, scaled to the
+        rate this vehicle really sends at (a SITL at speedup 10 heartbeats ten times a second)."""
+        return max(HEARTBEAT_LOST_S * min(self.heartbeat_interval, 1.0), 0.3)
 
     @property
     def flavour(self) -> str:
@@ -90,6 +108,7 @@ class Link:
         if signing is not None:
             signing.apply(conn)
         self.vehicle: Vehicle | None = None
+        self.rtt = RoundTrip()
         self.heard: dict[tuple[int, int], object] = {}  # (sys, comp) -> latest HEARTBEAT
         self.observers: list[Callable[[object, float], None]] = []
         self.closed = False
@@ -162,9 +181,9 @@ class Link:
             self.heard[key] = msg
             v = self.vehicle
             if v is not None and key == v.target:
-                v.last_heartbeat = now
+                v.heard(now)
                 v.heartbeat = msg
-                v.signs = v.signs or bool(msg.get_signed())
+                v.signs = v.signs or _is_signed(msg)
         for observer in self.observers:
             observer(msg, now)
 
@@ -185,7 +204,7 @@ class Link:
                     continue
                 now = time.monotonic()
                 self.vehicle = Vehicle(sysid, compid, int(m.autopilot), int(m.type), now, now,
-                                       signs=bool(m.get_signed()), heartbeat=m)
+                                       signs=_is_signed(m), heartbeat=m)
                 return self.vehicle
             if time.monotonic() >= end:
                 raise MavlinkError(self._no_vehicle_message(timeout, system, component), Failure.NO_VEHICLE)
@@ -216,6 +235,7 @@ class Link:
         if self.vehicle is None:
             raise RuntimeError("wait_vehicle() first")
         machine.own_system = self.own_system
+        machine.timer.rtt = self.rtt  # round trips measured by earlier transfers on this link
         try:
             self.send_all(machine.start(time.monotonic()))
             while not machine.done:
@@ -230,7 +250,7 @@ class Link:
         except ConnectionError as exc:
             return _lost(machine, str(exc))
         result = machine.result
-        if not result.ok and result.failure is Failure.TIMEOUT and self.vehicle_silent_for() > HEARTBEAT_LOST_S:
+        if not result.ok and result.failure is Failure.TIMEOUT and self.vehicle_silent_for() > self.vehicle.lost_after:
             result.failure = Failure.LINK_LOST
             result.error += f"; the link is lost: no heartbeat from the vehicle for {self.vehicle_silent_for():.1f} s"
         elif not result.ok and result.failure is Failure.TIMEOUT:
@@ -260,6 +280,12 @@ class Link:
 
     def __exit__(self, *exc) -> None:
         self.close()
+
+
+def _is_signed(msg) -> bool:
+    """Whether a received message carried a MAVLink 2 signature (checked or not)."""
+    header = msg.get_header()
+    return bool(getattr(header, "incompat_flags", 0) & MAV.MAVLINK_IFLAG_SIGNED)
 
 
 def frame_length(data: bytes) -> int:

@@ -49,6 +49,8 @@ def upload(link: Link, mission: Mission, types: Sequence[int] = ALL_TYPES, verif
             result = _as_upload(clear_one(link, mtype, timing))
         if result.ok and verify:
             _verify(link, result, items, mtype, timing, progress)
+        elif result.unacknowledged and verify:
+            _check_unacknowledged(link, result, items, mtype, timing, progress)
         if not result.ok:
             _after_failure(link, result, mtype, on_fail, timing)
             results.append(result)
@@ -81,6 +83,21 @@ def _verify(link: Link, result: TransferResult, items: Sequence[MissionItem], mt
     if mismatch is not None:
         result.ok, result.failure = False, Failure.MISMATCH
         result.error = mismatch.describe(TYPE_NAMES[mtype])
+
+
+def _check_unacknowledged(link: Link, result: TransferResult, items: Sequence[MissionItem], mtype: int,
+                          timing: Timing, progress: Progress | None) -> None:
+    """Every item went out but the final ACK did not come (ArduPilot never repeats it): a
+    download decides. Only a download that matches item for item turns this into success."""
+    unverified = dataclasses.replace(result, ok=True, failure=None, error=None, notes=list(result.notes))
+    _verify(link, unverified, items, mtype, timing, progress)
+    result.verify_s, result.retries = unverified.verify_s, unverified.retries
+    if unverified.ok:
+        result.ok, result.failure, result.error = True, None, None
+        result.notes.append("the vehicle's final MISSION_ACK was lost; the verifying download shows it holds the "
+                            f"whole {TYPE_NAMES[mtype]}")
+    elif unverified.failure is Failure.MISMATCH:
+        result.failure, result.error = Failure.MISMATCH, f"{result.error}; {unverified.error}"
 
 
 def _after_failure(link: Link, result: TransferResult, mtype: int, on_fail: str, timing: Timing) -> None:

@@ -85,6 +85,7 @@ class TransferResult:
     error: str | None = None
     result_code: int | None = None  # the MAV_MISSION_RESULT that ended it, if one did
     at_item: int | None = None  # the item a failed upload stopped at
+    unacknowledged: bool = False  # every item was sent, but no final ACK came
     received: list = field(default_factory=list)  # MissionItems of a download
     notes: list[str] = field(default_factory=list)  # what is worth telling but is not an error
 

@@ -76,6 +76,7 @@ class TransferFaults:
     reject: dict[int, int] = field(default_factory=dict)  # upload seq -> MAV_MISSION_RESULT to answer with
     stall_at: int | None = None  # stop taking part in the upload that reaches this seq (once)
     vanish_at: int | None = None  # the whole vehicle goes silent when an upload reaches this seq (once)
+    corrupt_at: int | None = None  # store this upload seq with its latitude 1e-5 degrees off (a vehicle bug)
 
 
 class MissionStore:
@@ -324,6 +325,8 @@ class MissionServer:
             if px4:
                 self._text("IGN MISSION_ITEM: Invalid item")
             return [self._ack(partner, up.mission_type, result)]
+        if self.faults.corrupt_at == it.seq:
+            it = it.replace(x=it.x + 1e-5)
         if self.flavour.name == "ardupilot" and up.mission_type in (MISSION, RALLY):
             self.store.put(up.mission_type, it)  # written at once: a later failure leaves it there
         else:

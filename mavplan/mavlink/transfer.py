@@ -25,7 +25,7 @@ Timing, as the ground stations users trust do it:
 - before a wait counts as a retry, the last message is re-sent early, after
   ``first_retry_s`` (QGC's ``_retryTimeoutMilliseconds = 250``, the spec's item timeout) or,
   once replies have been timed, after four round trips (at least ``min_retry_s``), doubling
-  each time. On a fast link a lost message then costs milliseconds instead of the vehicle's
+  each time up to ``first_retry_s``. On a fast link a lost message then costs milliseconds instead of the vehicle's
   own re-request interval (250 ms on PX4, 1 s on ArduPilot), and on a slow one it costs no
   more than QGC's behaviour. Round trips are not sampled from re-sent messages (Karn).
 
@@ -71,7 +71,7 @@ class Timing:
     timeout_s: float = 1.5
     retries: int = 5
     first_retry_s: float = 0.25
-    min_retry_s: float = 0.02
+    min_retry_s: float = 0.005
     boot_grace_s: float = 5.0
 
     def __post_init__(self) -> None:
@@ -81,11 +81,11 @@ class Timing:
             raise ValueError(f"retries must be 0 or more, got {self.retries}")
 
 
-class RetryTimer:
-    """Round-trip estimate (RFC 6298's smoothed RTT and variance) and the early re-send times."""
+class RoundTrip:
+    """Smoothed round-trip time and its variance (RFC 6298). One per link: every transfer on
+    it starts from what the previous ones measured."""
 
-    def __init__(self, timing: Timing):
-        self.timing = timing
+    def __init__(self) -> None:
         self.srtt: float | None = None
         self.rttvar = 0.0
 
@@ -96,11 +96,27 @@ class RetryTimer:
             self.rttvar = 0.75 * self.rttvar + 0.25 * abs(self.srtt - rtt)
             self.srtt = 0.875 * self.srtt + 0.125 * rtt
 
+
+class RetryTimer:
+    """When to re-send early: four round trips (at least ``min_retry_s``), or ``first_retry_s``
+    before any round trip has been timed."""
+
+    def __init__(self, timing: Timing, rtt: RoundTrip | None = None):
+        self.timing = timing
+        self.rtt = rtt or RoundTrip()
+
+    @property
+    def srtt(self) -> float | None:
+        return self.rtt.srtt
+
+    def sample(self, rtt: float) -> None:
+        self.rtt.sample(rtt)
+
     def first_interval(self) -> float:
-        t = self.timing
-        if self.srtt is None:
+        t, srtt = self.timing, self.rtt.srtt
+        if srtt is None:
             return min(t.first_retry_s, t.timeout_s)
-        rto = max(4 * self.srtt, self.srtt + 4 * self.rttvar)
+        rto = max(4 * srtt, srtt + 4 * self.rtt.rttvar)
         return min(max(rto, t.min_retry_s), t.first_retry_s, t.timeout_s)
 
 
@@ -167,8 +183,9 @@ class Transfer(ABC):
                 return []
             self._wait_start = now
             self._interval = self.timer.first_interval()
+            self._on_retry(now)
         else:
-            self._interval *= 2
+            self._interval = min(2 * self._interval, max(self.timing.first_retry_s, self._interval))
         self._next_resend = min(now + self._interval, self._wait_start + self.timing.timeout_s)
         self.resends += len(self._resend)
         self._clean = False
@@ -182,6 +199,9 @@ class Transfer(ABC):
 
     def _statustext(self, text: str, now: float) -> list:
         return []
+
+    def _on_retry(self, now: float) -> None:
+        """A whole wait went unanswered; a machine may change what it re-sends (``self._resend``)."""
 
     @abstractmethod
     def _give_up(self, now: float) -> None: ...
@@ -351,17 +371,27 @@ class Upload(Transfer):
                          f"this one has {self.count}", result_code=NO_SPACE)
         return []
 
+    def _on_retry(self, now: float) -> None:
+        if self._sent_max == self.count - 1:
+            # Every item went out and a whole wait passed without the final ACK. ArduPilot sends
+            # it once and never again (a repeated last item after the transfer is not answered),
+            # so a lost ACK cannot be asked for: stop here and let a download tell
+            # (operations.upload does, when verifying).
+            self._give_up(now)
+
     def _give_up(self, now: float) -> None:
         if self._sent_max < 0:
             error = f"no answer to MISSION_COUNT ({self.type_name}, {self.count} items) after {self._silence()}"
         elif self._sent_max == self.count - 1:
-            error = (f"the vehicle asked for all {self.count} {self.type_name} items but sent no MISSION_ACK "
-                     f"after {self._silence()}")
+            waited = now - self._wait_start + self.timing.timeout_s * self._retries_used
+            error = (f"the vehicle asked for all {self.count} {self.type_name} items but no MISSION_ACK came "
+                     f"within {waited:.3g} s")
         else:
-            error = (f"timeout at {self.type_name} item {self._sent_max + 1} of {self.count}: the vehicle stopped "
-                     f"asking for items ({self._silence()})")
+            error = (f"timeout at {self.type_name} item {self._sent_max} of {self.count}: the vehicle asked for "
+                     f"items 0 to {self._sent_max}, then stopped asking ({self._silence()})")
         self._finish(now, False, self.count, Failure.TIMEOUT, error,
-                     at_item=self._sent_max + 1 if self._sent_max >= 0 else None)
+                     at_item=self._sent_max if self._sent_max >= 0 else None,
+                     unacknowledged=self._sent_max == self.count - 1)
 
 
 class Download(Transfer):
@@ -374,6 +404,7 @@ class Download(Transfer):
         self.count: int | None = None
         self.received: list[MissionItem] = []
         self.float_items = 0
+        self.restarts = 0
 
     def start(self, now: float) -> list:
         self.started_at = now
@@ -381,6 +412,17 @@ class Download(Transfer):
 
     def _request(self, now: float) -> list:
         return self._expect(now, [self._msg("MISSION_REQUEST_INT", seq=len(self.received))])
+
+    def _on_retry(self, now: float) -> None:
+        # PX4 drops a download after 5 s without a request (MAVLINK_MISSION_PROTOCOL_TIMEOUT_DEFAULT;
+        # 0.5 s of wall time at SITL speedup 10) and then ignores requests, and serves only
+        # the next item or the one before: after a whole silent wait, start again from the list.
+        if self.count is not None:
+            self.restarts += 1
+            self.count = None
+            self.received = []
+            self.float_items = 0
+            self._resend = [self._msg("MISSION_REQUEST_LIST")]
 
     def _handle(self, kind: str, msg, now: float) -> list:
         if kind == "MISSION_COUNT":
@@ -451,4 +493,4 @@ class Clear(Transfer):
                      f"no answer to MISSION_CLEAR_ALL ({self.type_name}) after {self._silence()}")
 
 
-__all__ = ["Timing", "RetryTimer", "Transfer", "Upload", "Download", "Clear"]
+__all__ = ["Timing", "RoundTrip", "RetryTimer", "Transfer", "Upload", "Download", "Clear"]

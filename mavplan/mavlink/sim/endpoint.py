@@ -145,7 +145,12 @@ class SimVehicle:
         now = time.monotonic()
         sim = (now - self._t0) * self.config.speedup
         if ready:
+            peers = self._peer_count()
             msgs = self._read()
+            if self._peer_count() > peers:
+                # A new ground station: greet it now rather than at the next 1 Hz heartbeat, so
+                # that it finds the vehicle at once (a real one's phase is arbitrary).
+                self.mav.send(self.heartbeat())
             if self._faulty:
                 for m in msgs:
                     self.inbound.push(m, now)
@@ -160,6 +165,9 @@ class SimVehicle:
         if self._faulty:
             for buf in self.outbound.due(time.monotonic()):
                 self._write_now(buf)
+
+    def _peer_count(self) -> int:
+        return len(getattr(self.transport, "peers", ()))
 
     def _read(self) -> list:
         out = []

@@ -1,0 +1,63 @@
+"""Shared helpers for the MAVLink tests: free ports, a simulated vehicle in a thread, the paper mission."""
+
+from __future__ import annotations
+
+import contextlib
+import socket
+from typing import Iterator
+
+from mavplan.mavlink.link import Link, connect
+from mavplan.mavlink.sim import SimConfig, SimVehicle
+from mavplan.mission import Mission, MissionOptions, build_mission
+
+FAST_BOOT = 0.0  # the tests that are not about ArduPilot's boot-time NO_SPACE skip it
+
+
+def free_udp_port() -> int:
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def free_tcp_port() -> int:
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+@contextlib.contextmanager
+def running_sim(config: SimConfig | None = None, **kw) -> Iterator[tuple[SimVehicle, str]]:
+    """A simulated vehicle serving in a thread; yields it and the URL a ground station connects to."""
+    port = free_udp_port()
+    cfg = config or SimConfig(boot_not_ready_s=FAST_BOOT, **kw)
+    sim = SimVehicle(f"udpin:127.0.0.1:{port}", cfg).start()
+    try:
+        yield sim, f"udpout:127.0.0.1:{port}"
+    finally:
+        sim.stop()
+
+
+@contextlib.contextmanager
+def vehicle_link(url: str, wait: float = 5.0, **kw) -> Iterator[Link]:
+    link = connect(url, **kw)
+    try:
+        link.wait_vehicle(wait)
+        yield link
+    finally:
+        link.close()
+
+
+def paper_mission(autopilot: str = "ardupilot", query: int = 0) -> Mission:
+    """The paper scenario's straight-line-free mission for one query, planned with the visibility graph."""
+    import dataclasses
+
+    from mavplan.pipeline import plan_scenario
+    from mavplan.scenario import load_scenario
+    from mavplan.world import World
+
+    scenario = load_scenario(None)
+    scenario = dataclasses.replace(scenario, vehicle=dataclasses.replace(scenario.vehicle, autopilot=autopilot),
+                                   rally=((50.0, 5.0), (95.0, 95.0)))
+    world = World.from_scenario(scenario)
+    result = plan_scenario(scenario, world, "visibility", queries=[query])[0]
+    return build_mission(scenario, result.smoothed, MissionOptions(), world=world)

@@ -1,0 +1,195 @@
+"""Upload, download, verify and clear over real UDP sockets, against the simulated vehicle in both
+flavours: round trips, the vehicle's refusals and failures, a lossy link, and signing."""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+
+import pytest
+
+from mavplan.formats.qgc_plan import read_plan, write_plan
+from mavplan.mavlink import operations as ops
+from mavplan.mavlink.dialect import MAV
+from mavplan.mavlink.results import Failure
+from mavplan.mavlink.server import TransferFaults
+from mavplan.mavlink.signing import Signing
+from mavplan.mavlink.sim import LinkFaults, SimConfig
+from mavplan.mavlink.transfer import Timing
+from mavplan.mavlink.verify import compare
+from mavplan.mission import FENCE, MISSION, RALLY, Mission, MissionItem
+
+from mavlink_helpers import paper_mission, running_sim, vehicle_link
+
+FLAVOURS = ("ardupilot", "px4")
+QUICK = Timing(timeout_s=0.3, retries=2)
+
+
+def big_mission(autopilot: str, n: int) -> Mission:
+    base = paper_mission(autopilot)
+    wps = [MissionItem(0, MAV.MAV_FRAME_GLOBAL_RELATIVE_ALT, MAV.MAV_CMD_NAV_WAYPOINT, x=-35.3630 + i * 1e-6,
+                       y=149.1652, z=20.0) for i in range(n)]
+    return Mission.assemble(autopilot, base.home, wps)
+
+
+@pytest.mark.parametrize("autopilot", FLAVOURS)
+def test_upload_verify_download_round_trip_through_a_plan_file(autopilot, tmp_path):
+    mission = paper_mission(autopilot)
+    assert mission.fence and len(mission.rally) == 2
+    with running_sim(autopilot=autopilot) as (sim, url), vehicle_link(url) as link:
+        assert link.vehicle.flavour == autopilot
+        results = ops.upload(link, mission)
+        assert [r.ok for r in results] == [True, True, True], [r.error for r in results]
+        assert [r.items for r in results] == [len(mission.mission), len(mission.fence), len(mission.rally)]
+        assert all(r.verify_s is not None and r.elapsed_s > 0 for r in results)
+        held, downs = ops.download(link)
+    assert all(d.ok for d in downs)
+    write_plan(held, tmp_path / "down.plan")
+    again = read_plan(tmp_path / "down.plan")
+    # The file read back holds what the vehicle keeps of every uploaded item.
+    for mtype in (MISSION, FENCE, RALLY):
+        assert compare(mission.items(mtype), again.items(mtype), autopilot, mission_type=mtype) is None
+    # and the simulated vehicle stored exactly those
+    for mtype in (MISSION, FENCE, RALLY):
+        assert compare(mission.items(mtype), sim.store.items(mtype), autopilot, mission_type=mtype) is None
+
+
+@pytest.mark.parametrize("autopilot", FLAVOURS)
+def test_clear_empties_every_list(autopilot):
+    with running_sim(autopilot=autopilot) as (sim, url), vehicle_link(url) as link:
+        assert all(r.ok for r in ops.upload(link, paper_mission(autopilot)))
+        assert all(r.ok for r in ops.clear(link))
+        assert sim.store.lists[FENCE] == [] and sim.store.lists[RALLY] == [] and sim.store.lists[MISSION] == []
+        held, _ = ops.download(link)
+    assert held.planned_items() == [] and held.fence == [] and held.rally == []
+
+
+def test_an_empty_list_is_cleared_not_sent_as_count_zero():
+    with running_sim(autopilot="px4") as (sim, url), vehicle_link(url) as link:
+        ops.upload(link, paper_mission("px4"))
+        no_rally = dataclasses.replace(paper_mission("px4"), rally=[])
+        results = ops.upload(link, no_rally)
+    assert results[2].ok and results[2].items == 0 and sim.store.lists[RALLY] == []
+    assert "cleared" in results[2].notes[-1]
+
+
+def test_px4_refusal_at_item_k_keeps_the_old_mission():
+    first = paper_mission("px4", 0)
+    second = paper_mission("px4", 1)
+    cfg = SimConfig(autopilot="px4", transfer=TransferFaults(reject={3: MAV.MAV_MISSION_INVALID_PARAM5_X}))
+    with running_sim(cfg) as (sim, url), vehicle_link(url) as link:
+        cfg.transfer.reject = {}
+        assert ops.upload(link, first, [MISSION])[0].ok
+        before = sim.store.items(MISSION)
+        cfg.transfer.reject = {3: MAV.MAV_MISSION_INVALID_PARAM5_X}
+        r = ops.upload(link, second, [MISSION])[0]
+    assert not r.ok and r.failure is Failure.REFUSED and r.exit_code == 5 and r.at_item == 3
+    assert "MAV_MISSION_INVALID_PARAM5_X" in r.error and "keeps its previous mission" in r.error
+    assert sim.store.items(MISSION) == before
+
+
+def test_ardupilot_refusal_leaves_a_partial_mission_that_on_fail_clear_removes():
+    first = big_mission("ardupilot", 30)
+    second = paper_mission("ardupilot", 1)
+    assert len(second.mission) < len(first.mission)
+    cfg = SimConfig(autopilot="ardupilot", boot_not_ready_s=0)
+    with running_sim(cfg) as (sim, url), vehicle_link(url) as link:
+        assert ops.upload(link, first, [MISSION])[0].ok
+        cfg.transfer.reject = {4: MAV.MAV_MISSION_INVALID_PARAM7}
+        r = ops.upload(link, second, [MISSION])[0]
+        assert not r.ok and "partial mission" in r.error and "--on-fail clear" in r.error
+        held = sim.store.lists[MISSION]
+        assert len(held) == len(second.mission)  # cut to the new length ...
+        assert held[2].x == pytest.approx(second.mission[2].x)  # ... new items at the front ...
+        assert held[5].x == pytest.approx(first.mission[5].x)  # ... old ones behind
+        r = ops.upload(link, second, [MISSION], on_fail="clear")[0]
+    assert not r.ok and "was cleared (--on-fail clear)" in r.error and sim.store.lists[MISSION] == []
+
+
+def test_no_space_names_the_vehicles_capacity():
+    with running_sim(SimConfig(autopilot="ardupilot", capacity=20, boot_not_ready_s=0)) as (sim, url), \
+            vehicle_link(url) as link:
+        r = ops.upload(link, big_mission("ardupilot", 30), [MISSION])[0]
+    assert r.failure is Failure.REFUSED and r.result_code == MAV.MAV_MISSION_NO_SPACE
+    assert "at most 20" in r.error and "keeps its previous mission" in r.error
+
+
+def test_a_vehicle_that_stalls_gives_a_timeout_at_that_item():
+    cfg = SimConfig(autopilot="px4", transfer=TransferFaults(stall_at=5))
+    with running_sim(cfg) as (sim, url), vehicle_link(url) as link:
+        r = ops.upload(link, big_mission("px4", 10), [MISSION], timing=QUICK)[0]
+    assert r.failure is Failure.TIMEOUT and r.exit_code == 4 and "timeout at mission item 5 of 10" in r.error
+
+
+def test_a_vehicle_that_vanishes_is_a_lost_link():
+    cfg = SimConfig(autopilot="ardupilot", boot_not_ready_s=0, speedup=10, transfer=TransferFaults(vanish_at=4))
+    with running_sim(cfg) as (sim, url), vehicle_link(url) as link:
+        end = time.monotonic() + 0.5
+        while time.monotonic() < end:  # hear a few heartbeats: 10 a second at speedup 10
+            link.receive(0.1)
+        assert link.vehicle.heartbeat_interval < 0.5
+        r = ops.upload(link, big_mission("ardupilot", 10), [MISSION], timing=Timing(timeout_s=0.5, retries=2))[0]
+    assert r.failure is Failure.LINK_LOST and r.exit_code == 4 and "link is lost" in r.error
+
+
+def test_a_verify_mismatch_names_the_item_and_both_values():
+    cfg = SimConfig(autopilot="px4", transfer=TransferFaults(corrupt_at=2))
+    with running_sim(cfg) as (sim, url), vehicle_link(url) as link:
+        r = ops.upload(link, paper_mission("px4"), [MISSION])[0]
+    assert r.failure is Failure.MISMATCH and r.exit_code == 6
+    assert "verify mismatch at mission item 2" in r.error and "latitude sent" in r.error
+
+
+@pytest.mark.parametrize("autopilot", FLAVOURS)
+def test_under_loss_every_upload_is_verified_or_fails_clearly_never_falsely(autopilot):
+    """20 % loss each way plus duplicates and reordering; the full 50-try bar is benchmarks/bench_mavlink.py."""
+    mission = big_mission(autopilot, 100)
+    outcomes = []
+    for seed in range(2):
+        cfg = SimConfig(autopilot=autopilot, boot_not_ready_s=0, speedup=20, seed=seed,
+                        link=LinkFaults(drop=0.2, duplicate=0.05, reorder=0.05))
+        with running_sim(cfg) as (sim, url), vehicle_link(url) as link:
+            r = ops.upload(link, mission, [MISSION])[0]
+            if r.ok:  # never a false success: the vehicle holds exactly this mission
+                assert compare(mission.mission, sim.store.items(MISSION), autopilot) is None
+            else:
+                assert r.error and r.failure is not None
+            outcomes.append(r.ok)
+            held, downs = ops.download(link, [MISSION])
+            if downs[0].ok:
+                assert compare(mission.mission, held.mission, autopilot) is None
+    assert all(outcomes), "the bar is 100 % verified success at this loss rate"
+
+
+KEY = bytes(range(32))
+
+
+def test_signed_vehicle_refuses_unsigned_and_wrongly_signed_uploads_and_keeps_its_mission():
+    cfg = SimConfig(autopilot="px4", signing_key=KEY)
+    mission = paper_mission("px4")
+    with running_sim(cfg) as (sim, url):
+        with vehicle_link(url) as link:  # no key: its heartbeats arrive, our messages are dropped
+            assert link.vehicle.signs
+            r = ops.upload(link, mission, [MISSION], timing=QUICK)[0]
+            assert r.failure is Failure.TIMEOUT and "give --signing-key" in r.error
+        assert sim.store.lists[MISSION] == []
+        from mavplan.mavlink.results import MavlinkError
+
+        with pytest.raises(MavlinkError, match="does not match the key"):
+            with vehicle_link(url, wait=1.5, signing=Signing(bytes(32 * [7]))):
+                pass
+        assert sim.store.lists[MISSION] == []
+        with vehicle_link(url, signing=Signing(KEY)) as link:
+            r = ops.upload(link, mission, [MISSION])[0]
+        assert r.ok and len(sim.store.lists[MISSION]) == len(mission.mission)
+
+
+def test_unsigned_vehicle_is_refused_with_a_key_unless_allowed():
+    from mavplan.mavlink.results import MavlinkError
+
+    with running_sim(autopilot="px4") as (sim, url):
+        with pytest.raises(MavlinkError, match="unsigned messages were refused"):
+            with vehicle_link(url, wait=1.5, signing=Signing(KEY)):
+                pass
+        with vehicle_link(url, signing=Signing(KEY, allow_unsigned=True)) as link:
+            assert link.vehicle is not None
