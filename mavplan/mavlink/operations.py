@@ -43,8 +43,8 @@ def upload(link: Link, mission: Mission, types: Sequence[int] = ALL_TYPES, verif
     for mtype in types:
         items = mission.items(mtype)
         if items:
-            result = link.run(Upload(items, mtype, vehicle.target, timing, vehicle_seen_at=vehicle.first_seen),
-                              progress)
+            result = link.run(Upload(items, mtype, vehicle.target, timing, vehicle_seen_at=vehicle.first_seen,
+                                     reacks_last_item=vehicle.flavour != "ardupilot"), progress)
         else:
             result = _as_upload(clear_one(link, mtype, timing))
         if result.ok and verify:

@@ -14,7 +14,7 @@ Flavour differences it reproduces:
 | item requests | MISSION_REQUEST until an item arrives as MISSION_ITEM_INT, then MISSION_REQUEST_INT | always MISSION_REQUEST |
 | re-request / give up | 250 ms / 5 s ("Operation timeout", no ACK) | 1 s / 8 s (ACK OPERATION_CANCELLED) |
 | item out of sequence | ignored | ACK INVALID_SEQUENCE, transfer stays open |
-| repeated last item after the ACK | ACK ACCEPTED again | ACK INVALID_SEQUENCE (transfer over) |
+| repeated last item after the ACK | ACK ACCEPTED again | ACK ERROR (transfer over) |
 | MISSION_COUNT mid-transfer | repeated at item 0: request again; else ACK ERROR | same partner: restart; other: DENIED |
 | storage | new list swapped in when complete (failed upload keeps the old) | mission and rally truncated at MISSION_COUNT and written item by item (a failed upload leaves a mix); fence swapped in when complete |
 | mission seq 0 | first real item | home, filled in by the vehicle |
@@ -298,8 +298,8 @@ class MissionServer:
                 return [self._ack(partner, it.mission_type, MAV.MAV_MISSION_ACCEPTED)]
             if px4:
                 self._text("IGN MISSION_ITEM: No transfer")
-                return [self._ack(partner, it.mission_type, MAV.MAV_MISSION_ERROR)]
-            return []  # ArduPilot: no transfer, no link to answer on (MissionItemProtocol::handle_mission_item)
+            # ArduCopter 4.6.2 SITL answers an item outside a transfer with ERROR too (measured).
+            return [self._ack(partner, it.mission_type, MAV.MAV_MISSION_ERROR)]
         if up.stalled:
             return []
         if partner != up.partner:

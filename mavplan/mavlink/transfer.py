@@ -257,7 +257,7 @@ class Upload(Transfer):
     operation = "upload"
 
     def __init__(self, items: Sequence[MissionItem], mission_type: int, target: tuple[int, int],
-                 timing: Timing = Timing(), vehicle_seen_at: float | None = None):
+                 timing: Timing = Timing(), vehicle_seen_at: float | None = None, reacks_last_item: bool = True):
         super().__init__(mission_type, target, timing)
         if not items:
             raise ValueError("an upload needs at least one item; clear the list instead of sending a count of 0")
@@ -271,6 +271,7 @@ class Upload(Transfer):
         self._float_mode = False
         self._float_asks = 0
         self._vehicle_seen_at = vehicle_seen_at
+        self._reacks_last_item = reacks_last_item
         self._not_ready_since: float | None = None
         self._zero_capacity = False
         self._stale_nacks = 0
@@ -311,9 +312,16 @@ class Upload(Transfer):
             self._answered(now)
             self._sent_max = seq
             self.progress = (seq, self.count)
-            # The last item is re-sent while waiting for the ACK (PX4 re-acks a repeated last
-            # item, mavlink_mission.cpp handle_mission_item_both); earlier ones are re-sent
-            # only when the vehicle asks again.
+            if seq == self.count - 1 and not self._reacks_last_item:
+                # ArduPilot answers a repeated last item with ERROR once the transfer is over,
+                # and that stale ERROR could land in the next transfer: send it once only and
+                # let the vehicle ask again if it was lost.
+                out = self._expect(now, [self._item_msg(seq)])
+                self._resend = []
+                return out
+            # Re-sent while waiting for the next request or the ACK: PX4 re-acks a repeated last
+            # item (mavlink_mission.cpp handle_mission_item_both); ArduPilot answers a stale
+            # earlier one with INVALID_SEQUENCE and goes on.
             return self._expect(now, [self._item_msg(seq)])
         # The vehicle asks again for an item we sent: it lost it. Answer, and keep waiting.
         self.resends += 1
@@ -405,6 +413,7 @@ class Download(Transfer):
         self.received: list[MissionItem] = []
         self.float_items = 0
         self.restarts = 0
+        self.stale_errors = 0
 
     def start(self, now: float) -> list:
         self.started_at = now
@@ -451,6 +460,12 @@ class Download(Transfer):
                 return [ack, ack]
             return self._request(now)
         if kind == "MISSION_ACK" and int(msg.type) != ACCEPTED:
+            if self.count is None and int(msg.type) == MAV.MAV_MISSION_ERROR:
+                # Before the count, a generic ERROR is an upload's late answer to a stale item
+                # (ArduPilot acks a repeated item with ERROR once its transfer is over), not a
+                # refusal of this download: ArduPilot refuses with DENIED, PX4 stays silent.
+                self.stale_errors += 1
+                return []
             where = "before sending the count" if self.count is None else \
                 f"at item {len(self.received)} of {self.count}"
             self._finish(now, False, self.count or 0, Failure.REFUSED,

@@ -1,0 +1,95 @@
+"""Real autopilots for the tests: ArduPilot SITL (and PX4 SITL) started from their launchers.
+
+``MAVPLAN_SITL`` is the path of an ArduPilot SITL launcher that takes
+``VEHICLE WORKDIR --speedup N --instance I --wipe [--home LAT,LON,ALT,YAW]`` (the one in
+../shared/sitl/run-sitl does); ``MAVPLAN_SITL_URL`` names a SITL that is already running
+instead. ``MAVPLAN_PX4_SITL`` is the path of run-px4-sitl. Where none is set, the tests that
+need one skip and say why.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import signal
+import socket
+import subprocess
+import tempfile
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import pytest
+
+SITL_ENV = "MAVPLAN_SITL"
+SITL_URL_ENV = "MAVPLAN_SITL_URL"
+PX4_ENV = "MAVPLAN_PX4_SITL"
+NOT_SET = (f"{SITL_ENV} is not set: point it at an ArduPilot SITL launcher (../shared/sitl/run-sitl) "
+           f"or set {SITL_URL_ENV} to a running SITL to run the ArduPilot SITL tests")
+
+
+@dataclass
+class RunningSitl:
+    url: str
+    process: subprocess.Popen | None
+    workdir: Path | None
+    speedup: float
+    home: tuple[float, float, float] | None = None
+
+    def stop(self) -> None:
+        if self.process is not None and self.process.poll() is None:
+            self.process.send_signal(signal.SIGTERM)
+            try:
+                self.process.wait(timeout=10)
+            except subprocess.TimeoutExpired:
+                self.process.kill()
+                self.process.wait(timeout=10)
+        if self.workdir is not None:
+            shutil.rmtree(self.workdir, ignore_errors=True)
+
+
+def _tcp_port_free(port: int) -> bool:
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
+        try:
+            s.bind(("127.0.0.1", port))
+        except OSError:
+            return False
+    return True
+
+
+def free_instance(base: int = 5760, first: int = 3, last: int = 60) -> int:
+    """An ArduPilot SITL instance number whose ports (5760 + 10 I and the two after) are free."""
+    start = first + os.getpid() % (last - first)
+    for k in range(last - first):
+        i = first + (start - first + k) % (last - first)
+        if all(_tcp_port_free(base + 10 * i + d) for d in (0, 2, 3)):
+            return i
+    raise RuntimeError("no free SITL instance")
+
+
+def start_ardupilot(vehicle: str = "copter", speedup: float = 10, home: str | None = None) -> RunningSitl:
+    """Launch (or find) an ArduPilot SITL; skip the test when none is configured."""
+    url = os.environ.get(SITL_URL_ENV)
+    if url:
+        return RunningSitl(url, None, None, speedup)
+    launcher = os.environ.get(SITL_ENV)
+    if not launcher:
+        pytest.skip(NOT_SET)
+    if not Path(launcher).exists():
+        pytest.skip(f"{SITL_ENV}={launcher}: no such launcher")
+    instance = free_instance()
+    workdir = Path(tempfile.mkdtemp(prefix=f"mavplan-sitl-{vehicle}-"))
+    args = [launcher, vehicle, str(workdir), "--speedup", f"{speedup:g}", "--instance", str(instance), "--wipe"]
+    if home:
+        args += ["--home", home]
+    proc = subprocess.Popen(args, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+    port = 5760 + 10 * instance
+    end = time.monotonic() + 20
+    while time.monotonic() < end:
+        if proc.poll() is not None:
+            shutil.rmtree(workdir, ignore_errors=True)
+            raise RuntimeError(f"SITL exited at start (code {proc.returncode}): {' '.join(args)}")
+        if not _tcp_port_free(port):
+            break
+        time.sleep(0.05)
+    return RunningSitl(f"tcp:127.0.0.1:{port}", proc, workdir, speedup)

@@ -1,0 +1,185 @@
+"""Upload, download, clear and verify against real ArduCopter 4.6 SITL; and the simulated vehicle's
+ArduPilot flavour held to what the real one does on the wire, message by message."""
+
+from __future__ import annotations
+
+import math
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from mavplan.formats.qgc_plan import read_plan, write_plan
+from mavplan.mavlink import operations as ops
+from mavplan.mavlink.dialect import MAV, message
+from mavplan.mavlink.results import Failure
+from mavplan.mavlink.sim import SimConfig
+from mavplan.mavlink.verify import compare
+from mavplan.mission import FENCE, MISSION, RALLY, Mission, MissionItem
+
+from mavlink_helpers import paper_mission, running_sim, vehicle_link
+
+MISSIONS = Path(__file__).resolve().parent.parent / "missions"
+PROTOCOL = {"MISSION_REQUEST", "MISSION_REQUEST_INT", "MISSION_ACK", "MISSION_COUNT", "MISSION_ITEM",
+            "MISSION_ITEM_INT"}
+
+
+def wps(n: int, lat0: float = -35.3630) -> list[MissionItem]:
+    return [MissionItem(0, MAV.MAV_FRAME_GLOBAL_RELATIVE_ALT, MAV.MAV_CMD_NAV_WAYPOINT, x=lat0 + i * 1e-6,
+                        y=149.1652, z=20.0) for i in range(n)]
+
+
+@pytest.fixture
+def sitl_link(arducopter):
+    with vehicle_link(arducopter.url, wait=20) as link:
+        assert link.vehicle.flavour == "ardupilot"
+        yield link
+
+
+def test_paper_plan_uploads_verifies_and_comes_back_through_a_plan_file(sitl_link, tmp_path):
+    mission = paper_mission("ardupilot")
+    results = ops.upload(sitl_link, mission)
+    assert [r.ok for r in results] == [True, True, True], [r.error for r in results]
+    held, downs = ops.download(sitl_link)
+    assert all(d.ok for d in downs)
+    write_plan(held, tmp_path / "held.plan")
+    again = read_plan(tmp_path / "held.plan")
+    for mtype in (MISSION, FENCE, RALLY):
+        assert compare(mission.items(mtype), again.items(mtype), "ardupilot", mission_type=mtype) is None
+
+
+def test_what_arducopter_keeps_of_each_kind_of_item_is_what_verify_expects(sitl_link):
+    home = paper_mission("ardupilot").home
+    nan = math.nan
+    rel, msn = MAV.MAV_FRAME_GLOBAL_RELATIVE_ALT, MAV.MAV_FRAME_MISSION
+    planned = [
+        MissionItem(0, rel, MAV.MAV_CMD_NAV_TAKEOFF, param1=15, param4=nan, x=-35.3630, y=149.1652, z=12.34),
+        MissionItem(0, msn, MAV.MAV_CMD_DO_CHANGE_SPEED, param1=1, param2=4.5, param3=-1),
+        MissionItem(0, rel, MAV.MAV_CMD_NAV_WAYPOINT, param1=3.5, param2=2.5, param3=1.25, param4=45,
+                    x=-35.3629, y=149.1653, z=20.0),
+        MissionItem(0, rel, MAV.MAV_CMD_NAV_LOITER_TIME, param1=5, param3=-1, param4=1, x=-35.3628, y=149.1654, z=21),
+        MissionItem(0, MAV.MAV_FRAME_GLOBAL, MAV.MAV_CMD_NAV_WAYPOINT, x=-35.3627, y=149.1655, z=604.5),
+        MissionItem(0, rel, MAV.MAV_CMD_NAV_LAND, param4=nan, x=-35.3626, y=149.1656, z=0),
+        MissionItem(0, msn, MAV.MAV_CMD_NAV_RETURN_TO_LAUNCH),
+    ]
+    mission = Mission.assemble("ardupilot", home, planned)
+    r = ops.upload(sitl_link, mission, [MISSION])[0]
+    assert r.ok, r.error
+
+
+def test_too_many_items_is_refused_with_the_vehicles_capacity(sitl_link):
+    mission = Mission.assemble("ardupilot", paper_mission().home, wps(1000))
+    r = ops.upload(sitl_link, mission, [MISSION])[0]
+    assert r.failure is Failure.REFUSED and r.result_code == MAV.MAV_MISSION_NO_SPACE
+    assert "at most" in r.error and "keeps its previous mission" in r.error
+
+
+def test_a_refused_item_leaves_a_partial_mission_and_on_fail_clear_clears_it(sitl_link):
+    home = paper_mission().home
+    assert ops.upload(sitl_link, Mission.assemble("ardupilot", home, wps(12, -35.3630)), [MISSION])[0].ok
+    bad = wps(8, -35.3620)
+    bad[5] = bad[5].replace(x=95.0)  # ArduPilot: MAV_MISSION_INVALID_PARAM5_X
+    r = ops.upload(sitl_link, Mission.assemble("ardupilot", home, bad), [MISSION])[0]
+    assert r.failure is Failure.REFUSED and r.result_code == MAV.MAV_MISSION_INVALID_PARAM5_X and r.at_item == 6
+    assert "partial mission" in r.error
+    held, _ = ops.download(sitl_link, [MISSION])
+    lats = [it.x for it in held.mission[1:]]
+    assert len(lats) == 8 and lats[0] == pytest.approx(-35.3620) and lats[6] == pytest.approx(-35.3630 + 6e-6)
+    r = ops.upload(sitl_link, Mission.assemble("ardupilot", home, bad), [MISSION], on_fail="clear")[0]
+    assert "was cleared" in r.error
+    held, _ = ops.download(sitl_link, [MISSION])
+    assert held.planned_items() == []
+
+
+def test_clear_every_list(sitl_link):
+    assert all(r.ok for r in ops.upload(sitl_link, paper_mission()))
+    assert all(r.ok for r in ops.clear(sitl_link))
+    held, _ = ops.download(sitl_link)
+    assert held.planned_items() == [] and held.fence == [] and held.rally == []
+
+
+def test_mavplan_upload_command_against_sitl(arducopter, tmp_path):
+    r = subprocess.run([sys.executable, "-m", "mavplan", "upload", MISSIONS / "paper.yaml", "--planner", "visibility",
+                        "--connect", arducopter.url, "--json"], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+    assert len(r.stdout.splitlines()) == 3
+    r = subprocess.run([sys.executable, "-m", "mavplan", "download", "--connect", arducopter.url, "-o",
+                        tmp_path / "d.waypoints"], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+
+
+# ---------------------------------------------------------------------------- the sim against the real thing
+
+def _first_reply(link, msg, wait: float, src: int | None = None):
+    """Send ``msg`` and return the first mission-protocol message addressed to us, summarised."""
+    if src is not None:
+        own = link.mav.srcSystem
+        link.mav.srcSystem = src
+    link.send(msg)
+    if src is not None:
+        link.mav.srcSystem = own
+    end = time.monotonic() + wait
+    while time.monotonic() < end:
+        for m in link.receive(0.05):
+            kind = m.get_type()
+            if kind not in PROTOCOL or getattr(m, "target_system", 255) not in (0, src or 255):
+                continue
+            if kind == "MISSION_ACK":
+                return kind, int(m.type), int(m.mission_type)
+            if kind == "MISSION_COUNT":
+                return kind, int(m.count), int(m.mission_type)
+            if kind in ("MISSION_ITEM", "MISSION_ITEM_INT"):
+                return kind, int(m.seq), int(m.frame), int(m.command)
+            return kind, int(m.seq), int(m.mission_type)
+    return None
+
+
+def _script(link) -> list:
+    """One fixed exchange: out-of-sequence and repeated items, a second ground station, downloads
+    past the end, float requests, clears. Returns the vehicle's first reply to each step."""
+    t = link.vehicle.target
+    it = [w.replace(seq=i) for i, w in enumerate(wps(3))]
+    item = lambda i, mtype=MISSION, **kw: it[i].replace(mission_type=mtype, **kw).to_mavlink(t[0], t[1], MAV)
+    fence = [MissionItem(i, MAV.MAV_FRAME_GLOBAL, MAV.MAV_CMD_NAV_FENCE_POLYGON_VERTEX_EXCLUSION, param1=3,
+                         x=-35.3630 + (i == 1) * 1e-4, y=149.1652 + (i == 2) * 1e-4, mission_type=FENCE)
+             for i in range(3)]
+    m = lambda name, **kw: message(name, target_system=t[0], target_component=t[1], **kw)
+    steps = [
+        (m("MISSION_CLEAR_ALL", mission_type=MISSION), 0.5, None),
+        (m("MISSION_COUNT", count=3, mission_type=MISSION), 0.5, None),
+        (item(1), 0.5, None),  # out of sequence
+        (item(0), 0.5, None),
+        (m("MISSION_COUNT", count=3, mission_type=MISSION), 0.5, 254),  # another ground station
+        (item(1), 0.5, None),
+        (m("MISSION_REQUEST_LIST", mission_type=MISSION), 0.5, None),  # during an upload
+        (item(2), 0.5, None),
+        (item(2), 0.15, None),  # repeated after completion
+        (m("MISSION_REQUEST_LIST", mission_type=MISSION), 0.5, None),
+        (m("MISSION_REQUEST_INT", seq=0, mission_type=MISSION), 0.5, None),  # home
+        (m("MISSION_REQUEST", seq=2, mission_type=MISSION), 0.5, None),  # float request
+        (m("MISSION_REQUEST_INT", seq=9, mission_type=MISSION), 0.5, None),  # past the end
+        (m("MISSION_COUNT", count=3, mission_type=FENCE), 0.5, None),
+        (fence[0].to_mavlink(t[0], t[1], MAV), 0.5, None),
+        (fence[1].to_mavlink(t[0], t[1], MAV), 0.5, None),
+        (fence[2].to_mavlink(t[0], t[1], MAV), 0.5, None),
+        (m("MISSION_REQUEST_LIST", mission_type=FENCE), 0.5, None),
+        (m("MISSION_CLEAR_ALL", mission_type=FENCE), 0.5, None),
+        (m("MISSION_CLEAR_ALL", mission_type=MISSION), 0.5, None),
+    ]
+    return [_first_reply(link, msg, wait, src) for msg, wait, src in steps]
+
+
+def test_the_simulated_ardupilot_answers_as_arducopter_does(sitl_link):
+    # past the boot-time NO_SPACE first (mavplan's upload waits it out)
+    assert ops.upload(sitl_link, Mission.assemble("ardupilot", paper_mission().home, wps(1)), [MISSION])[0].ok
+    real = _script(sitl_link)
+    with running_sim(SimConfig(autopilot="ardupilot", boot_not_ready_s=0, speedup=10)) as (sim, url), \
+            vehicle_link(url) as link:
+        simulated = _script(link)
+    assert all(r is not None for i, r in enumerate(real) if i != 8), real
+    for i, (a, b) in enumerate(zip(real, simulated)):
+        if a is not None and a[0] in ("MISSION_ITEM_INT", "MISSION_ITEM") and i == 10:
+            a, b = a[:2], b[:2]  # home: the frame and command of the vehicle's own home item
+        assert a == b, f"step {i}: ArduCopter answered {a}, the sim {b}"
