@@ -161,11 +161,12 @@ class Link:
 
     def _read_available(self) -> list:
         out = []
+        datagrams = self.transport.datagrams
         for _ in range(64):
             data = self.transport.read()
             if not data:
                 break
-            parsed = decode_datagram(self.mav, data) if self.transport.datagrams else self.mav.parse_buffer(data)
+            parsed = decode_datagram(self.mav, data) if datagrams else self.mav.parse_buffer(data)
             if parsed:
                 now = time.monotonic()
                 for m in parsed:
@@ -173,6 +174,8 @@ class Link:
                         continue
                     self._note(m, now)
                     out.append(m)
+            if datagrams and out:
+                break  # answer this one first; select says at once whether another is waiting
         return out
 
     def _note(self, msg, now: float) -> None:

@@ -80,7 +80,9 @@ class TransferFaults:
 
 
 class MissionStore:
-    """The vehicle's stored lists, as its download would return them."""
+    """The vehicle's stored lists. ``lists`` holds the items as they arrived; a download gets
+    them in the form the autopilot rebuilds them in (:func:`stored_form`), as PX4 and ArduPilot
+    rebuild MISSION_ITEM_INT from their own structures when asked."""
 
     def __init__(self, flavour: Flavour, home: GeoPoint, plane: bool = False):
         self.flavour = flavour
@@ -92,17 +94,17 @@ class MissionStore:
 
     def items(self, mission_type: int) -> list[MissionItem]:
         """The list as a download returns it (ArduPilot's mission seq 0 is home)."""
-        items = self.lists[mission_type]
+        kept = [self.keep(it) for it in self.lists[mission_type]]
         if mission_type == MISSION and self.flavour.home_at_seq0:
             home = home_item(self.home).replace(mission_type=MISSION)
-            return [home, *items[1:]] if items else [home]
-        return list(items)
+            return [home, *kept[1:]] if kept else [home]
+        return kept
 
     def keep(self, it: MissionItem) -> MissionItem:
         return stored_form(it, self.flavour.name, self.plane)
 
     def replace_all(self, mission_type: int, items: list[MissionItem]) -> None:
-        self.lists[mission_type] = [self.keep(it) for it in items]
+        self.lists[mission_type] = list(items)
         self.plan_ids[mission_type] += 1
         self.changes += 1
 
@@ -113,11 +115,10 @@ class MissionStore:
     def put(self, mission_type: int, it: MissionItem) -> None:
         """Write one item in place (ArduPilot's replace_item / append_item)."""
         lst = self.lists[mission_type]
-        kept = self.keep(it)
         if it.seq < len(lst):
-            lst[it.seq] = kept
+            lst[it.seq] = it
         else:
-            lst.append(kept)
+            lst.append(it)
         self.changes += 1
 
     def clear(self, mission_type: int) -> None:

@@ -267,6 +267,8 @@ class Upload(Transfer):
             raise ValueError("every item must have the transfer's mission type")
         self.items = list(items)
         self.count = len(items)
+        # Built before MISSION_COUNT goes out: answering a request is then only packing and sending.
+        self._int_msgs = [it.to_mavlink(self.target_system, self.target_component, MAV) for it in self.items]
         self._sent_max = -1  # highest seq sent so far
         self._float_mode = False
         self._float_asks = 0
@@ -287,9 +289,9 @@ class Upload(Transfer):
         return self._msg("MISSION_COUNT", count=self.count)
 
     def _item_msg(self, seq: int):
-        it = self.items[seq]
         if not self._float_mode:
-            return it.to_mavlink(self.target_system, self.target_component, MAV)
+            return self._int_msgs[seq]
+        it = self.items[seq]
         return MAV.MAVLink_mission_item_message(
             self.target_system, self.target_component, it.seq, it.frame, it.command, it.current, it.autocontinue,
             it.param1, it.param2, it.param3, it.param4, it.x, it.y, it.z, it.mission_type)

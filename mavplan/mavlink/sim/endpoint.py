@@ -13,6 +13,7 @@ The endpoint is only the wire: what the vehicle stores lives in a
 
 from __future__ import annotations
 
+import gc
 import math
 import select
 import threading
@@ -208,6 +209,7 @@ class SimVehicle:
 
     def serve(self, duration: float | None = None) -> None:
         """Run until :meth:`stop` (or for ``duration`` wall seconds)."""
+        gc.freeze()  # what exists now lives as long as the vehicle: keep it out of every collection
         end = math.inf if duration is None else time.monotonic() + duration
         while not self._stop.is_set() and time.monotonic() < end:
             self.step(0.05)

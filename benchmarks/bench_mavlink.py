@@ -1,0 +1,220 @@
+"""The MAVLink transfer bars, measured over loopback UDP (see benchmarks/README.md).
+
+  python benchmarks/bench_mavlink.py                 # every section, about 6 minutes
+  python benchmarks/bench_mavlink.py --only mavsdk,sim
+  python benchmarks/bench_mavlink.py --tries 10 --json out.json
+
+Sections:
+- mavsdk: MAVSDK's mission server as the vehicle; mavplan uploads 100 and 1000 items, median of 5,
+  MISSION_COUNT to the final ACK. Bars: 10 ms and 100 ms.
+- sim: `mavplan sim --autopilot px4` in its own process; MAVSDK's client and mavplan's upload
+  the same 1000 items to it in turn, 5 pairs. Bars: mavplan's median at most 1.25 x MAVSDK's;
+  the sim's CPU to serve 1000 items (from /proc, median) under 50 ms.
+- loss: --tries uploads (default 50) of 100 items each to the sim with 20 % loss each way, 5 %
+  duplicates and 5 % reordering, every upload verified by mavplan's own download and the
+  result checked against what the sim really stores (it runs in this process for that).
+  Bars: 100 % verified success, no false success. Then as many downloads, checked the same way.
+  PX4-flavoured at speedup 1 (PX4's real timers), ArduPilot-flavoured at speedup 10
+  (ArduPilot re-requests after 1 s of simulation time; a run at speedup 1 takes 20 minutes).
+Exit status 1 if a bar fails. Run it on an otherwise idle machine: both ends of every
+transfer share its cores.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import statistics
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT / "tests"))
+
+from mavlink_helpers import free_udp_port, running_sim, vehicle_link  # noqa: E402
+
+from mavplan.frame import GeoPoint  # noqa: E402
+from mavplan.mavlink import operations as ops  # noqa: E402
+from mavplan.mavlink.dialect import MAV  # noqa: E402
+from mavplan.mavlink.link import connect  # noqa: E402
+from mavplan.mavlink.sim import LinkFaults, SimConfig  # noqa: E402
+from mavplan.mavlink.transfer import Upload  # noqa: E402
+from mavplan.mavlink.verify import compare  # noqa: E402
+from mavplan.mission import MISSION, Mission, MissionItem  # noqa: E402
+
+PEERS = ROOT / "tests" / "peers"
+PAUSE_S = 0.4  # between transfers: back-to-back transfers measure the other end's leftover work
+
+
+def mission(n: int, autopilot: str = "px4") -> Mission:
+    items = [MissionItem(0, MAV.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, MAV.MAV_CMD_NAV_WAYPOINT, x=-35.3630 + i * 1e-6,
+                         y=149.1652, z=20.0) for i in range(n)]
+    return Mission.assemble(autopilot, GeoPoint(-35.3632, 149.1652, 584.0), items)
+
+
+def rows(items) -> list:
+    return [[it.seq, it.frame, it.command, it.current, it.autocontinue, it.param1, it.param2, it.param3, it.param4,
+             it.x_int, it.y_int, it.z, it.mission_type] for it in items]
+
+
+def cpu_seconds(pid: int) -> float:
+    """CPU time of a process and its threads, in nanoseconds' precision (/proc/PID/task/*/schedstat)."""
+    total = 0
+    for task in Path(f"/proc/{pid}/task").iterdir():
+        try:
+            total += int((task / "schedstat").read_text().split()[0])
+        except (OSError, ValueError):
+            pass
+    return total / 1e9
+
+
+def peer(script: str, *args) -> subprocess.Popen:
+    proc = subprocess.Popen([sys.executable, str(PEERS / script), *map(str, args)], stdin=subprocess.PIPE,
+                            stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
+    hello = json.loads(proc.stdout.readline() or "{}")
+    if not hello.get("ready"):
+        proc.kill()
+        raise SystemExit(f"{script} did not start: {hello}")
+    return proc
+
+
+def ms(values) -> list[float]:
+    return [round(1e3 * v, 1) for v in values]
+
+
+def bench_mavsdk_vehicle(runs: int) -> dict:
+    port = free_udp_port()
+    proc = peer("mavsdk_vehicle.py", port)
+    out = {}
+    try:
+        link = connect(f"udpout:127.0.0.1:{port}")
+        vehicle = link.wait_vehicle(10)
+        for n in (100, 1000):
+            items = mission(n).mission
+            times = []
+            for _ in range(runs):
+                time.sleep(PAUSE_S)
+                r = link.run(Upload(items, MISSION, vehicle.target))
+                proc.stdout.readline()
+                assert r.ok, r.error
+                times.append(r.elapsed_s)
+            out[n] = {"median_s": statistics.median(times), "runs_ms": ms(sorted(times))}
+        link.close()
+    finally:
+        proc.kill()
+    return out
+
+
+def bench_sim(runs: int, n: int = 1000) -> dict:
+    port = free_udp_port()
+    sim = subprocess.Popen([sys.executable, "-m", "mavplan", "sim", "--listen", f"udpin:127.0.0.1:{port}",
+                            "--autopilot", "px4"], stderr=subprocess.DEVNULL)
+    time.sleep(1.0)
+    items = mission(n).mission
+    client = peer("mavsdk_gcs.py", f"udpout://127.0.0.1:{port}")
+    ours, theirs, cpu_ours, cpu_theirs = [], [], [], []
+    try:
+        link = connect(f"udpout:127.0.0.1:{port}")
+        vehicle = link.wait_vehicle(10)
+        for _ in range(runs):
+            time.sleep(PAUSE_S)
+            c = cpu_seconds(sim.pid)
+            client.stdin.write(json.dumps({"op": "upload", "type": "mission", "items": rows(items)}) + "\n")
+            client.stdin.flush()
+            answer = json.loads(client.stdout.readline())
+            cpu_theirs.append(cpu_seconds(sim.pid) - c)
+            assert answer["result"] == "SUCCESS", answer
+            theirs.append(answer["s"])
+            time.sleep(PAUSE_S)
+            c = cpu_seconds(sim.pid)
+            r = link.run(Upload(items, MISSION, vehicle.target))
+            cpu_ours.append(cpu_seconds(sim.pid) - c)
+            assert r.ok, r.error
+            ours.append(r.elapsed_s)
+        link.close()
+    finally:
+        client.kill()
+        sim.terminate()
+        sim.wait(timeout=10)
+    return {"mavsdk_median_s": statistics.median(theirs), "mavplan_median_s": statistics.median(ours),
+            "ratio": statistics.median(ours) / statistics.median(theirs),
+            "sim_cpu_median_s": statistics.median(cpu_theirs + cpu_ours),
+            "mavsdk_runs_ms": ms(theirs), "mavplan_runs_ms": ms(ours),
+            "sim_cpu_ms": ms(cpu_theirs + cpu_ours)}
+
+
+def bench_loss(tries: int, autopilot: str, speedup: float, n: int = 100) -> dict:
+    m = mission(n, autopilot)
+    faults = LinkFaults(drop=0.2, duplicate=0.05, reorder=0.05)
+    up_ok = up_false = down_ok = down_false = 0
+    up_times, down_times, errors = [], [], []
+    for seed in range(tries):
+        cfg = SimConfig(autopilot=autopilot, boot_not_ready_s=0, speedup=speedup, seed=seed, link=faults)
+        with running_sim(cfg) as (sim, url), vehicle_link(url, wait=20) as link:
+            t = time.perf_counter()
+            r = ops.upload(link, m, [MISSION])[0]
+            up_times.append(time.perf_counter() - t)
+            truth = compare(m.mission, sim.store.items(MISSION), autopilot) is None
+            up_ok += r.ok
+            up_false += r.ok and not truth
+            if not r.ok:
+                errors.append(r.error)
+            t = time.perf_counter()
+            held, downs = ops.download(link, [MISSION])
+            down_times.append(time.perf_counter() - t)
+            if downs[0].ok:
+                down_ok += 1
+                down_false += compare(sim.store.items(MISSION), held.mission, autopilot) is not None
+        print(f"  {autopilot} try {seed + 1}/{tries}: upload {'ok' if r.ok else 'FAILED'} "
+              f"{up_times[-1]:.2f} s, download {'ok' if downs[0].ok else 'FAILED'} {down_times[-1]:.2f} s",
+              file=sys.stderr)
+    return {"autopilot": autopilot, "speedup": speedup, "tries": tries, "upload_verified": up_ok,
+            "upload_false_success": up_false, "upload_median_s": statistics.median(up_times),
+            "download_ok": down_ok, "download_false_success": down_false,
+            "download_median_s": statistics.median(down_times), "errors": errors[:5]}
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--only", default="mavsdk,sim,loss")
+    ap.add_argument("--runs", type=int, default=5)
+    ap.add_argument("--tries", type=int, default=50)
+    ap.add_argument("--json", default=None, metavar="FILE")
+    args = ap.parse_args()
+    only = set(args.only.split(","))
+    report: dict = {}
+    bars: list[tuple[str, float, str, bool]] = []
+    if "mavsdk" in only:
+        r = report["mavsdk_vehicle"] = bench_mavsdk_vehicle(args.runs)
+        bars.append(("upload 100 items to MAVSDK's server, median", r[100]["median_s"] * 1e3, "<= 10 ms",
+                     r[100]["median_s"] <= 0.010))
+        bars.append(("upload 1000 items to MAVSDK's server, median", r[1000]["median_s"] * 1e3, "<= 100 ms",
+                     r[1000]["median_s"] <= 0.100))
+    if "sim" in only:
+        r = report["sim"] = bench_sim(args.runs)
+        bars.append(("1000 items to mavplan sim: mavplan / MAVSDK's client", r["ratio"], "<= 1.25", r["ratio"] <= 1.25))
+        bars.append(("mavplan sim CPU to serve 1000 items, median", r["sim_cpu_median_s"] * 1e3, "< 50 ms",
+                     r["sim_cpu_median_s"] < 0.050))
+    if "loss" in only:
+        report["loss"] = []
+        for autopilot, speedup in (("px4", 1.0), ("ardupilot", 10.0)):
+            r = bench_loss(args.tries, autopilot, speedup)
+            report["loss"].append(r)
+            bars.append((f"{autopilot} sim, 20 % loss: verified uploads of {r['tries']}", r["upload_verified"],
+                         f"= {r['tries']}", r["upload_verified"] == r["tries"]))
+            bars.append((f"{autopilot} sim, 20 % loss: false successes", r["upload_false_success"] +
+                         r["download_false_success"], "= 0", r["upload_false_success"] + r["download_false_success"]
+                         == 0))
+    print(json.dumps(report, indent=1))
+    for name, value, limit, ok in bars:
+        print(f"{'PASS' if ok else 'FAIL'}  {name}: {value:.4g} ({limit})")
+    if args.json:
+        Path(args.json).write_text(json.dumps({"report": report, "bars": bars}, indent=1))
+    return 0 if all(ok for *_, ok in bars) else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
