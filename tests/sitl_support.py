@@ -93,3 +93,79 @@ def start_ardupilot(vehicle: str = "copter", speedup: float = 10, home: str | No
             break
         time.sleep(0.05)
     return RunningSitl(f"tcp:127.0.0.1:{port}", proc, workdir, speedup)
+
+
+_PX4_TREE: Path | None = None
+
+
+def px4_launcher() -> Path:
+    """The PX4 launcher to run, with its bin/ folder whole.
+
+    The launcher's rcS calls the module commands (``px4-param``, ...) that PX4's build makes as
+    symbolic links to ``px4``. A copy that lost them (plain 3-byte files, as in a folder copied
+    without links) starts a PX4 that cannot set a parameter. Then the launcher, etc/ and
+    overlay/ are copied to a private folder whose bin/ links every command to the real binary.
+    """
+    global _PX4_TREE
+    launcher = os.environ.get(PX4_ENV)
+    if not launcher:
+        pytest.skip(f"{PX4_ENV} is not set: point it at run-px4-sitl (../shared/sitl/px4/run-px4-sitl) "
+                    "to run the PX4 SITL tests")
+    src = Path(launcher).resolve().parent
+    if not (src / "bin" / "px4").exists():
+        pytest.skip(f"{PX4_ENV}={launcher}: no bin/px4 beside it")
+    probe = src / "bin" / "px4-param"
+    if probe.is_symlink() or os.access(probe, os.X_OK):
+        return Path(launcher)
+    if _PX4_TREE is None:
+        tree = Path(tempfile.mkdtemp(prefix="mavplan-px4-tree-"))
+        for name in ("etc", "overlay"):
+            shutil.copytree(src / name, tree / name, symlinks=True)
+        shutil.copy2(src / Path(launcher).name, tree / Path(launcher).name)
+        (tree / "bin").mkdir()
+        (tree / "bin" / "px4").symlink_to(src / "bin" / "px4")
+        shutil.copy2(src / "bin" / "px4-alias.sh", tree / "bin" / "px4-alias.sh")
+        for cmd in (src / "bin").glob("px4-*"):
+            if cmd.name != "px4-alias.sh":
+                (tree / "bin" / cmd.name).symlink_to("px4")
+        for path in tree.rglob("*"):
+            if not path.is_symlink():
+                path.chmod(path.stat().st_mode | 0o200)
+        _PX4_TREE = tree
+    return _PX4_TREE / Path(launcher).name
+
+
+def free_px4_instance() -> int:
+    """A PX4 instance number whose UDP ports (18570+I, 14580+I, 14540+I) are free; PX4 keeps its
+    own lock per instance number in /tmp, so a busy one fails to start and the next is tried."""
+    for i in list(range(5, 10)) + [1, 2, 3, 4]:
+        ports = (18570 + i, 14580 + i, 14540 + i, 14280 + i, 13030 + i, 19450 + i)
+        ok = True
+        for port in ports:
+            with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+                try:
+                    s.bind(("127.0.0.1", port))
+                except OSError:
+                    ok = False
+                    break
+        if ok and not Path(f"/tmp/px4_lock-{i}").exists():
+            return i
+    raise RuntimeError("no free PX4 instance")
+
+
+def start_px4(speedup: float = 10, home: str | None = None, ulog: bool = False) -> RunningSitl:
+    """PX4 SITL (SIH quadrotor); the API link (udpin 14540+I) is the one to connect to."""
+    launcher = px4_launcher()
+    instance = free_px4_instance()
+    workdir = Path(tempfile.mkdtemp(prefix="mavplan-px4-"))
+    args = [str(launcher), str(workdir), "--instance", str(instance), "--speedup", f"{speedup:g}", "--wipe"]
+    if not ulog:
+        args.append("--no-ulog")
+    if home:
+        args += ["--home", home]
+    proc = subprocess.Popen(args, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+    time.sleep(0.3)
+    if proc.poll() is not None:
+        shutil.rmtree(workdir, ignore_errors=True)
+        raise RuntimeError(f"PX4 SITL exited at start (code {proc.returncode}): {' '.join(args)}")
+    return RunningSitl(f"udpin:127.0.0.1:{14540 + instance}", proc, workdir, speedup)

@@ -74,7 +74,7 @@ def register(sub) -> None:
                    help="whose behaviour on the wire to follow (default: ardupilot)")
     p.add_argument("--sysid", type=mavlink_id, default=1, help="its MAVLink system id (default: 1)")
     p.add_argument("--capacity", type=item_seq, default=None, metavar="N",
-                   help="mission items it stores (default: ArduPilot SITL's 650, PX4 SITL's 10000)")
+                   help="mission items it stores (default: ArduPilot SITL's 650, PX4 SITL's 65534)")
     p.add_argument("--frame", choices=("copter", "plane"), default="copter", help="airframe (default: copter)")
     p.add_argument("--home", type=home_spec, default=None, metavar="LAT,LON,ALT",
                    help="home position (default: ArduPilot SITL's CMAC, -35.363262,149.165237,584)")

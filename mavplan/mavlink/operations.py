@@ -43,7 +43,9 @@ def upload(link: Link, mission: Mission, types: Sequence[int] = ALL_TYPES, verif
     for mtype in types:
         items = mission.items(mtype)
         if items:
-            result = link.run(Upload(items, mtype, vehicle.target, timing, vehicle_seen_at=vehicle.first_seen,
+            # Only ArduPilot answers NO_SPACE while it boots; from others NO_SPACE is final at once.
+            seen = vehicle.first_seen if vehicle.flavour == "ardupilot" else None
+            result = link.run(Upload(items, mtype, vehicle.target, timing, vehicle_seen_at=seen,
                                      reacks_last_item=vehicle.flavour != "ardupilot"), progress)
         else:
             result = _as_upload(clear_one(link, mtype, timing))

@@ -57,9 +57,10 @@ class Flavour:
 
 
 # PX4: MAVLINK_MISSION_RETRY_TIMEOUT_DEFAULT 250 ms, MAVLINK_MISSION_PROTOCOL_TIMEOUT_DEFAULT
-# 5 s (mavlink_mission.h); MAX_COUNT from dataman: DM_KEY_WAYPOINTS_OFFBOARD_0_MAX (SITL
-# board: 10000 items, boards/px4/sitl/default.px4board), fence and safe points 64 / 8.
-PX4 = Flavour("px4", MAV.MAV_AUTOPILOT_PX4, 0.25, 5.0, {MISSION: 10000, FENCE: 64, RALLY: 8})
+# 5 s (mavlink_mission.h); MAX_COUNT per list from dataman. PX4 1.15.4 SITL takes a
+# MISSION_COUNT of up to 65534 mission items, 64 fence items and 32 rally points (measured;
+# flight controllers store far fewer missions items, NUM_MISSION_ITEMS_SUPPORTED).
+PX4 = Flavour("px4", MAV.MAV_AUTOPILOT_PX4, 0.25, 5.0, {MISSION: 65534, FENCE: 64, RALLY: 32})
 # ArduPilot: re-request after 1000 ms + stream slowdown, upload_timeout_ms = 8000
 # (MissionItemProtocol.h). Capacities as ArduCopter 4.6.2 SITL reports them ("Only N items
 # are supported", measured): 650 mission items (home included), 70 fence items, 46 rally
