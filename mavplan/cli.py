@@ -17,7 +17,7 @@ from importlib import import_module
 from mavplan import __version__
 from mavplan.errors import MavplanError
 
-COMMANDS = ("check", "show", "plan", "planners", "export", "bench", "upload", "download", "clear", "sim")
+COMMANDS = ("check", "show", "plan", "planners", "export", "bench", "upload", "download", "clear", "sim", "fly")
 USAGE_ERROR = 2
 BROKEN_PIPE = 128 + 13  # 128 + SIGPIPE
 
@@ -41,9 +41,29 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+# Options whose value may start with a minus sign (a southern latitude): argparse would take
+# "--home -35.36,149.16,584" for two options, so such a value is joined to its option first.
+SIGNED_VALUE_OPTIONS = ("--home",)
+
+
+def _join_signed_values(argv: list[str]) -> list[str]:
+    out: list[str] = []
+    i = 0
+    while i < len(argv):
+        a = argv[i]
+        nxt = argv[i + 1] if i + 1 < len(argv) else ""
+        if a in SIGNED_VALUE_OPTIONS and len(nxt) > 1 and nxt[0] == "-" and (nxt[1].isdigit() or nxt[1] == "."):
+            out.append(f"{a}={nxt}")
+            i += 2
+            continue
+        out.append(a)
+        i += 1
+    return out
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
-    args = parser.parse_args(argv)
+    args = parser.parse_args(_join_signed_values(list(sys.argv[1:] if argv is None else argv)))
     try:
         code = int(args.func(args) or 0)
         sys.stdout.flush()  # a closed pipe shows here, not at interpreter exit

@@ -48,6 +48,17 @@ def reject_spec(text: str) -> tuple[int, int]:
     return item_seq(seq), code
 
 
+def drift_spec(text: str) -> tuple[int, float]:
+    seq, sep, metres = text.partition(":")
+    try:
+        value = (int(seq), float(metres))
+    except ValueError:
+        value = None
+    if not sep or value is None or value[0] < 0 or not 0 < abs(value[1]) < 10000:
+        raise argparse.ArgumentTypeError(f"expected SEQ:METRES, e.g. 5:20, got {text!r}")
+    return value
+
+
 def home_spec(text: str):
     from mavplan.frame import GeoPoint
 
@@ -80,6 +91,16 @@ def register(sub) -> None:
                    help="home position (default: ArduPilot SITL's CMAC, -35.363262,149.165237,584)")
     p.add_argument("--speedup", type=positive_seconds, default=1.0, metavar="N",
                    help="simulation time runs N times faster than the wall clock (default: 1)")
+    f = p.add_argument_group("flying (with --fly)")
+    f.add_argument("--fly", action="store_true",
+                   help="also answer commands (modes, arming, mission start) and fly the uploaded mission")
+    f.add_argument("--refuse-arm", default=None, metavar="REASON", help="refuse every arming, saying REASON")
+    f.add_argument("--vanish-after", type=positive_seconds, default=None, metavar="S",
+                   help="go silent S seconds (simulation time) after arming: a link lost in flight")
+    f.add_argument("--drift", type=drift_spec, default=None, metavar="SEQ:M",
+                   help="when it starts mission item SEQ, be blown M metres to the left of its course")
+    f.add_argument("--ready-after", type=float, default=4.0, metavar="S",
+                   help="GPS fix and pre-arm checks pass S seconds after boot (default: 4)")
     g = p.add_argument_group("faults (both directions)")
     g.add_argument("--drop", type=probability, default=0.0, metavar="P", help="lose each message with probability P")
     g.add_argument("--duplicate", type=probability, default=0.0, metavar="P", help="deliver a message twice")
@@ -109,6 +130,7 @@ def run(args: argparse.Namespace) -> int:
     from mavplan.mavlink.server import TransferFaults
     from mavplan.mavlink.signing import parse_key
     from mavplan.mavlink.sim import DEFAULT_HOME, LinkFaults, SimConfig, SimVehicle
+    from mavplan.mavlink.sim.flight import FlightConfig, FlightFaults
 
     try:
         faults = LinkFaults(args.drop, args.duplicate, args.reorder, args.delay_ms)
@@ -119,7 +141,10 @@ def run(args: argparse.Namespace) -> int:
                        transfer=TransferFaults(reject=dict(args.reject), stall_at=args.stall_at,
                                                vanish_at=args.vanish_at, corrupt_at=args.corrupt_at),
                        signing_key=key, seed=args.seed, speedup=args.speedup, home=args.home or DEFAULT_HOME,
-                       plane=args.frame == "plane")
+                       plane=args.frame == "plane", fly=args.fly,
+                       flight=FlightConfig(plane=args.frame == "plane", ready_s=max(args.ready_after, 0.0),
+                                           faults=FlightFaults(refuse_arm=args.refuse_arm,
+                                                               vanish_after_s=args.vanish_after, drift=args.drift)))
     try:
         sim = SimVehicle(args.listen, config)
     except OSError as exc:

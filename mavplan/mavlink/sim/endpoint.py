@@ -18,7 +18,7 @@ import math
 import select
 import threading
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -29,6 +29,7 @@ from mavplan.mavlink.transport import transport_for
 from mavplan.mavlink.server import FLAVOURS, MissionServer, MissionStore, TransferFaults
 from mavplan.mavlink.signing import Signing
 from mavplan.mavlink.sim.faults import FaultyChannel, LinkFaults
+from mavplan.mavlink.sim.flight import FlightConfig, SimAutopilot
 
 # ArduPilot SITL's default home (CMAC, Tools/autotest/locations.txt; ../run-sitl's default).
 DEFAULT_HOME = GeoPoint(-35.363262, 149.165237, 584.0)
@@ -56,6 +57,8 @@ class SimConfig:
     home: GeoPoint = DEFAULT_HOME
     plane: bool = False
     boot_not_ready_s: float | None = None  # ArduPilot's NO_SPACE after boot (None: the flavour's 2 s)
+    fly: bool = False  # answer commands and fly the mission (mavplan.mavlink.sim.flight)
+    flight: FlightConfig = field(default_factory=FlightConfig)
 
     def __post_init__(self) -> None:
         if self.autopilot not in FLAVOURS:
@@ -77,8 +80,6 @@ class SimVehicle:
         self.config = config
         flavour = FLAVOURS[config.autopilot]
         if config.boot_not_ready_s is not None:
-            from dataclasses import replace
-
             flavour = replace(flavour, boot_not_ready_s=config.boot_not_ready_s)
         self.flavour = flavour
         self.conn = mavutil.mavlink_connection(url, source_system=config.sysid, source_component=1,
@@ -96,6 +97,11 @@ class SimVehicle:
         self.store = MissionStore(flavour, config.home, plane=config.plane)
         self.server = MissionServer(flavour, self.store, sysid=config.sysid, faults=config.transfer,
                                     capacity=config.capacity)
+        self.autopilot: SimAutopilot | None = None
+        if config.fly:
+            flight = config.flight if config.flight.plane == config.plane else replace(config.flight, plane=config.plane)
+            self.autopilot = SimAutopilot(config.autopilot, self.store, config.home, config.sysid, flight)
+            self.server.mission_busy = lambda: self.autopilot.mission_running
         self._faulty = config.link.any
         self._fds = [self.transport]
         self._t0 = time.monotonic()
@@ -131,6 +137,8 @@ class SimVehicle:
         now = time.monotonic()
         sim = (now - self._t0) * self.config.speedup
         server = self.server
+        if self.autopilot is not None and self.autopilot.vanished:
+            server.vanished = True
         if server.vanished:
             self._drain_input()
             time.sleep(min(timeout, 0.05))
@@ -139,6 +147,8 @@ class SimVehicle:
             self._next_heartbeat = sim + HEARTBEAT_PERIOD_S
             self.mav.send(self.heartbeat())
         due = min(self._next_heartbeat, server.deadline)
+        if self.autopilot is not None:
+            due = min(due, sim + 0.05)  # the vehicle moves and streams: wake every 50 ms of sim time
         due = self._t0 + due / self.config.speedup if due != math.inf else math.inf
         if self._faulty:
             due = min(due, self.inbound.next_due, self.outbound.next_due)
@@ -163,6 +173,8 @@ class SimVehicle:
                 self._dispatch(m, sim)
         if server.deadline <= sim:
             self.send(server.poll(sim))
+        if self.autopilot is not None:
+            self.send(self.autopilot.update(sim))
         if self._faulty:
             for buf in self.outbound.due(time.monotonic()):
                 self._write_now(buf)
@@ -194,10 +206,25 @@ class SimVehicle:
 
     def _dispatch(self, msg, sim_now: float) -> None:
         self.received += 1
-        for out in self.server.handle(msg, sim_now):
-            self.mav.send(out)
+        if msg.get_type() == "COMMAND_LONG":
+            out = self._command(msg, sim_now)
+        else:
+            out = self.server.handle(msg, sim_now)
+        for m in out:
+            self.mav.send(m)
+
+    def _command(self, msg, sim_now: float) -> list:
+        if int(msg.target_system) not in (0, self.config.sysid):
+            return []
+        partner = (msg.get_srcSystem(), msg.get_srcComponent())
+        if self.autopilot is None:
+            return [MAV.MAVLink_command_ack_message(int(msg.command), MAV.MAV_RESULT_UNSUPPORTED, 0, 0,
+                                                    partner[0], partner[1])]
+        return self.autopilot.handle_command(msg, partner, sim_now)
 
     def heartbeat(self):
+        if self.autopilot is not None:
+            return self.autopilot.heartbeat()
         flavour = self.config.autopilot
         # Idle on the ground: ArduCopter STABILIZE (custom mode 0); PX4 AUTO.LOITER (Hold),
         # main mode 4 in bits 16-23 and sub mode 3 in bits 24-31 (px4_custom_mode.h).

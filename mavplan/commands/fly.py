@@ -1,0 +1,147 @@
+"""`mavplan fly`: plan from where the vehicle stands, upload, arm, fly every chosen query, and
+report whether the flown track kept the wingspan from every obstacle."""
+
+from __future__ import annotations
+
+import argparse
+
+from mavplan.commands.mavlink_common import add_connection_arguments, positive_seconds
+
+
+def nonnegative_metres(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected metres, got {text!r}") from None
+    if not 0.0 <= value <= 1000.0:
+        raise argparse.ArgumentTypeError(f"must be 0 to 1000 m, got {text}")
+    return value
+
+
+def hold_seconds(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected seconds, got {text!r}") from None
+    if not 0.0 <= value <= 60.0:
+        raise argparse.ArgumentTypeError(f"must be 0 to 60 s, got {text}")
+    return value
+
+
+def register(sub) -> None:
+    p = sub.add_parser(
+        "fly", help="fly a scenario's queries on a vehicle (SITL or mavplan sim) and report the flown track",
+        description="Wait until the vehicle at --connect can arm, plan from where it stands (a transit to each "
+                    "query's start, then the query), upload mission and fence (verified), arm, fly, and follow "
+                    "it to the end. Exit codes: 0 flown and cleared; 2 bad input; 3 no path; 4 no vehicle or "
+                    "link lost; 5 a command or upload refused; 7 the flight was aborted (fence breach, time-out, "
+                    "early disarm); 8 flown, but the track came closer than the wingspan to an obstacle.")
+    p.add_argument("source", metavar="SCENARIO|RESULT", help="a scenario file, or a result.json of mavplan plan")
+    p.add_argument("--planner", default=None, help="planner (default: prm, or the result's first planner)")
+    p.add_argument("--query", default="0", help="query index, or 'all' to fly them in turn (default: 0)")
+    p.add_argument("--seed", type=int, default=0, help="random seed for the planner (default: 0)")
+    p.add_argument("--report", default=None, metavar="DIR",
+                   help="write flight.json, track.geojson and flight.png to DIR")
+    p.add_argument("--log", default=None, metavar="FILE|DIR",
+                   help="take the report's track from the autopilot's own log (.BIN dataflash or .ulg; the newest "
+                        "in DIR) instead of the telemetry")
+    p.add_argument("--margin", type=nonnegative_metres, default=None, metavar="M",
+                   help="plan this far beyond the wingspan, for the vehicle's tracking error (default: 0.25 m "
+                        "for a copter, 5 m for a plane)")
+    p.add_argument("--corner-hold", type=hold_seconds, default=None, metavar="S", dest="corner_hold",
+                   help="stop S seconds at every corner (default: 1 s for a copter, 0 for a plane)")
+    p.add_argument("--flight-timeout", type=positive_seconds, default=None, metavar="S", dest="flight_timeout",
+                   help="give up after S seconds of the vehicle's time (default: twice the estimate plus a minute)")
+    from mavplan.export import add_mission_arguments
+
+    add_mission_arguments(p, with_formats=False)
+    add_connection_arguments(p, with_types=False)
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    import json
+    import sys
+
+    from mavplan.commands.common import load_world
+    from mavplan.commands.export import _result_document, _scenario_location
+    from mavplan.commands.mavlink_common import info, open_vehicle, timing_from_args
+    from mavplan.commands.plan import choose_queries
+    from mavplan.errors import MavplanError
+    from mavplan.export import mission_options_from_args
+    from mavplan.fly.report import build_report, write_report
+    from mavplan.fly.runner import EXIT_CLEARANCE, FlyOptions, fly
+    from mavplan.planners import available
+    from mavplan.atomic import check_writable_dir
+    from pathlib import Path
+
+    source = Path(args.source)
+    if source.suffix.lower() in (".plan", ".waypoints"):
+        raise MavplanError(f"{args.source}: mavplan fly needs the scenario (to plan transits and to prove "
+                           "clearance); give the scenario file or the result.json of mavplan plan")
+    planner = args.planner
+    doc = _result_document(source)
+    location = args.source
+    if doc is not None:
+        ref = doc.get("scenario_file")
+        if not isinstance(ref, str):
+            raise MavplanError(f"{args.source}: scenario_file: missing")
+        location = _scenario_location(source, ref)
+        if planner is None:
+            planner = next((r.get("planner") for r in doc.get("results", []) if isinstance(r, dict)), None)
+    planner = planner or "prm"
+    if planner not in available():
+        raise MavplanError(f"--planner: unknown planner {planner!r} (available: {', '.join(available())})")
+    scenario, world = load_world(location)
+    queries = choose_queries(args.query, len(scenario.queries))
+    if args.report:
+        check_writable_dir(args.report, "--report")
+    if args.log:
+        from mavplan.fly.logs import newest_log
+
+        if not Path(args.log).exists():
+            raise MavplanError(f"--log {args.log}: no such file or directory")
+    options = FlyOptions(planner=planner, queries=queries, mission=mission_options_from_args(args),
+                         margin=args.margin, corner_hold_s=args.corner_hold, timeout_s=args.flight_timeout,
+                         timing=timing_from_args(args), seed=args.seed)
+    tty = sys.stderr.isatty()
+
+    def say(text: str) -> None:
+        if text.startswith("item ") and not tty:
+            return  # progress lines only on a terminal
+        end = "\r" if text.startswith("item ") else "\n"
+        sys.stderr.write(("\r" if tty else "") + f"fly: {text}" + ("   " if tty else "") + end)
+        sys.stderr.flush()
+
+    link, vehicle = open_vehicle(args)
+    try:
+        result = fly(link, scenario, options, say)
+    finally:
+        link.close()
+    track, source_name = None, "telemetry"
+    if args.log:
+        from mavplan.fly.logs import newest_log, read_track
+
+        log = newest_log(args.log)
+        track, source_name = read_track(log), f"log {log}"
+    report = build_report(result, scenario, track, source_name)
+    if args.report and result.plan is not None:
+        written = write_report(report, scenario, result.plan.world, args.report)
+        info(f"wrote {', '.join(str(p) for p in written)}")
+    summary = {k: v for k, v in report.items() if k not in ("track", "planned_path_xy", "statustext")}
+    if args.json:
+        print(json.dumps(summary), flush=True)
+    if not result.ok:
+        info(f"mavplan: error: flight failed: {result.error}"
+             + (f"; {result.safe_action}" if result.safe_action else ""))
+        return result.exit_code
+    closest = report["closest_approach_m"]
+    info(f"flown: {report['distance_m']:.0f} m in {report['flight_time_s']:.0f} s of vehicle time; closest approach "
+         f"{closest:.2f} m (wingspan {report['wingspan_m']:g} m), largest cross-track error "
+         f"{report['max_cross_track_m']:.2f} m; every waypoint reached: {report['all_waypoints_reached']}")
+    if not report["ok"]:
+        why = "not every waypoint was reached" if not report["all_waypoints_reached"] else \
+            f"the track came {closest:.2f} m from {report['closest_approach']['obstacle']}, closer than the wingspan"
+        info(f"mavplan: error: the flight does not pass: {why}")
+        return EXIT_CLEARANCE
+    return 0

@@ -1,0 +1,177 @@
+"""What a scripted flight flies: from where the vehicle stands, through each chosen query, as one
+mission in which every metre is planned.
+
+The vehicle takes off where it stands. If that is the first query's start (within
+``AT_START_M``), the query's path is flown as planned; if it stands elsewhere in free space, a
+transit from there to the start is planned first with the same planner and clearance; with
+several queries, each is preceded by a transit from the previous goal. A vehicle outside the
+free space is refused, with the start as ``LAT,LON,ALT`` for SITL's ``--home``.
+
+Paths are planned with a *tracking margin* on top of the wingspan, and the mission stops the
+vehicle at every corner: a multicopter rounds corners it flies through (ArduCopter's S-curves
+came 1.2 m inside a planned corner on the paper scenario), while one that stops at a corner
+strays only centimetres on the straight legs between. See docs/flying.md for the numbers.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from mavplan.errors import MavplanError
+from mavplan.mission import MAV, Mission, MissionOptions
+from mavplan.scenario import Query, Scenario
+from mavplan.world import World
+
+AT_START_M = 3.0  # a vehicle this close to the start flies the query from where it stands
+CORNER_DEG = 2.0  # turns sharper than this get a stop
+DEFAULT_MARGINS = {"copter": 0.25, "plane": 5.0}  # metres beyond the wingspan (docs/flying.md)
+DEFAULT_CORNER_HOLD_S = 1.0
+
+
+class FlightPlanError(MavplanError):
+    """The flight cannot be planned from where the vehicle is (exit code 2; 3 when no path)."""
+
+
+@dataclass
+class Leg:
+    kind: str  # "transit" | "query" | "return"
+    query: int  # the query it leads to or is
+    path: np.ndarray  # local metres
+    first: int = 0  # index of its first point in the flight path
+    last: int = 0  # index of its last point
+
+
+@dataclass
+class FlightPlan:
+    scenario: Scenario  # as given: its wingspan is what the report holds the flight to
+    planning_scenario: Scenario  # wingspan grown by the margin: what the paths were planned with
+    world: World
+    legs: list[Leg]
+    path: np.ndarray  # the whole flight, local metres, from the take-off point
+    mission: Mission
+    margin: float
+    corner_hold_s: float
+    first_waypoint_seq: int  # mission seq of path point 0
+    queries: list[int] = field(default_factory=list)
+
+    def seq_of_point(self, i: int) -> int:
+        return self.first_waypoint_seq + i
+
+
+def vehicle_xy(scenario: Scenario, lat: float, lon: float) -> np.ndarray:
+    return np.asarray(scenario.frame.to_local(lat, lon), float).reshape(2)
+
+
+def start_as_home(scenario: Scenario, query: Query) -> str:
+    lat, lon = scenario.frame.to_geodetic(np.asarray(query.start, float))
+    return f"{float(lat):.7f},{float(lon):.7f},{scenario.origin.alt:g}"
+
+
+def plan_flight(scenario: Scenario, planner: str, queries: list[int], here_xy: np.ndarray, autopilot: str,
+                options: MissionOptions = MissionOptions(), margin: float | None = None,
+                corner_hold_s: float | None = None, plane: bool = False, seed: int = 0,
+                params: dict | None = None, smoothing=None) -> FlightPlan:
+    """Plan transits and queries from ``here_xy`` (the vehicle, local metres) and build the mission."""
+    from mavplan.pipeline import run_planner
+    from mavplan.smoothing import SmoothOptions
+
+    frame_kind = "plane" if plane else "copter"
+    margin = DEFAULT_MARGINS[frame_kind] if margin is None else margin
+    hold = (0.0 if plane else DEFAULT_CORNER_HOLD_S) if corner_hold_s is None else corner_hold_s
+    vehicle = dataclasses.replace(scenario.vehicle, autopilot=autopilot,
+                                  wingspan=scenario.vehicle.wingspan + margin)
+    planning = dataclasses.replace(scenario, vehicle=vehicle)
+    world = World.from_scenario(planning)
+    here = np.asarray(here_xy, float).reshape(2)
+    first = scenario.queries[queries[0]]
+    if not bool(world.points_free(here[None])[0]):
+        home = start_as_home(scenario, first)
+        raise FlightPlanError(
+            f"{scenario.file}: the vehicle stands at ({here[0]:.1f}, {here[1]:.1f}) m, outside the free space "
+            f"(obstacles grown by the wingspan {scenario.vehicle.wingspan:g} m plus a {margin:g} m tracking margin, "
+            f"and the area): move it to query {queries[0]}'s start, {home} (for SITL: --home {home},0)")
+    # (from, to, kind, query) for every leg, in flying order
+    wanted: list[tuple[np.ndarray, np.ndarray, str, int]] = []
+    at = here
+    for q in queries:
+        start, goal = np.asarray(scenario.queries[q].start, float), np.asarray(scenario.queries[q].goal, float)
+        near = np.hypot(*(start - at)) <= AT_START_M and bool(world.segments_free(at[None], start[None])[0])
+        if not near:
+            wanted.append((at, start, "transit", q))
+        wanted.append((start, goal, "query", q))
+        at = goal
+    if options.end == "rtl" and np.hypot(*(at - here)) > AT_START_M and \
+            not bool(world.segments_free(at[None], here[None])[0]):
+        # RTL flies straight home; where that line is blocked, fly a planned way back first
+        # (shorter than the whole flight in reverse, which is what a mission on its own would do).
+        wanted.append((at, here, "return", queries[-1]))
+    legs_scenario = dataclasses.replace(planning, queries=tuple(Query(tuple(a), tuple(b)) for a, b, _, _ in wanted))
+    run = run_planner(legs_scenario, world, planner, None, seed, params, smoothing or SmoothOptions())
+    legs: list[Leg] = []
+    for (a, b, kind, q), result in zip(wanted, run.results):
+        if not result.found:
+            what = {"transit": f"transit to query {q}'s start", "query": f"path for query {q}",
+                    "return": "way back to the take-off point"}[kind]
+            raise FlightPlanError(f"{scenario.file}: planner {planner} found no {what}: {result.reason}")
+        legs.append(Leg(kind, q, np.asarray(result.smoothed, float)))
+    points = [here]
+    for leg in legs:
+        p = leg.path
+        if np.hypot(*(p[0] - points[-1])) < 1e-6:
+            leg.first = len(points) - 1  # it starts where the previous leg ended
+            p = p[1:]
+        else:
+            leg.first = len(points)
+        points.extend(p)
+        leg.last = len(points) - 1
+    path = np.asarray(points, float)
+    mission = _mission(planning, world, path, options, hold)
+    first_seq = next(i for i, it in enumerate(mission.mission) if it.command == MAV.MAV_CMD_NAV_WAYPOINT
+                     and not (mission.has_home_item and i == 0))
+    return FlightPlan(scenario, planning, world, legs, path, mission, margin, hold, first_seq, list(queries))
+
+
+def _mission(scenario: Scenario, world: World, path: np.ndarray, options: MissionOptions, hold: float) -> Mission:
+    from mavplan.mission import build_mission
+
+    mission = build_mission(scenario, path, options, world=world)
+    if hold <= 0:
+        return mission
+    # Stop at every corner: a hold time makes ArduCopter and PX4 come to rest on the waypoint
+    # instead of rounding the corner towards the obstacle it turns round.
+    turns = corner_turns(path)
+    items = mission.mission
+    first = next(i for i, it in enumerate(items) if it.command == MAV.MAV_CMD_NAV_WAYPOINT
+                 and not (mission.has_home_item and i == 0))
+    for i, turn in enumerate(turns):
+        if turn > math.radians(CORNER_DEG):
+            k = first + i
+            items[k] = items[k].replace(param1=float(hold))
+    # the fly-back for RTL (when there is one) passes the same corners the other way
+    back = [k for k in range(first + len(path), len(items)) if items[k].command == MAV.MAV_CMD_NAV_WAYPOINT]
+    for j, k in enumerate(back):
+        i = len(path) - 2 - j
+        if 0 < i < len(path) - 1 and turns[i] > math.radians(CORNER_DEG):
+            items[k] = items[k].replace(param1=float(hold))
+    return mission
+
+
+def corner_turns(path: np.ndarray) -> np.ndarray:
+    """Heading change at each point of the path (radians; 0 at both ends)."""
+    out = np.zeros(len(path))
+    if len(path) < 3:
+        return out
+    d1 = path[1:-1] - path[:-2]
+    d2 = path[2:] - path[1:-1]
+    a = np.arctan2(d1[:, 1], d1[:, 0])
+    b = np.arctan2(d2[:, 1], d2[:, 0])
+    out[1:-1] = np.abs((b - a + np.pi) % (2 * np.pi) - np.pi)
+    return out
+
+
+__all__ = ["plan_flight", "FlightPlan", "Leg", "FlightPlanError", "vehicle_xy", "start_as_home", "corner_turns",
+           "DEFAULT_MARGINS", "AT_START_M"]

@@ -1,0 +1,294 @@
+"""Fly a planned mission the way a SITL test script would, and record what was flown.
+
+:func:`fly` waits for the vehicle to be ready to arm (GPS fix, ArduPilot's EKF, the pre-arm
+checks: it says which it is still waiting for), plans from where the vehicle stands
+(:mod:`mavplan.fly.plan`), uploads mission, fence and rally points (verified), arms and starts
+the mission the way each autopilot expects, and follows MISSION_CURRENT, MISSION_ITEM_REACHED
+and GLOBAL_POSITION_INT to the end:
+
+- ArduCopter: GUIDED, arm, MAV_CMD_MISSION_START (in AUTO with SITL's throttle at idle a copter
+  never takes off, and disarms 10 s later);
+- ArduPlane: AUTO, then arm (it takes off by itself);
+- PX4: arm, then MAV_CMD_MISSION_START.
+
+A refused command (its COMMAND_ACK in words), a lost link, a fence breach, a disarm before the
+end, or the flight time-out (counted in the vehicle's own time) ends the flight with an error,
+and mavplan then tries to leave the vehicle safe: RTL, or LAND where RTL is refused, or a
+disarm on the ground.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Callable
+
+import numpy as np
+
+from mavplan.mavlink import operations as ops
+from mavplan.mavlink.control import Commander, Sample
+from mavplan.mavlink.dialect import MAV
+from mavplan.mavlink.results import Failure, MavlinkError, TransferResult
+from mavplan.mavlink.transfer import Timing
+from mavplan.mission import MissionOptions
+
+EXIT_FLIGHT_FAILED = 7  # the flight was aborted (fence breach, time-out, disarmed early)
+EXIT_CLEARANCE = 8  # flown to the end, but the track came closer than the wingspan to an obstacle
+
+STREAMS = {  # messages the flight follows, per second of vehicle time
+    MAV.MAVLINK_MSG_ID_GLOBAL_POSITION_INT: 10, MAV.MAVLINK_MSG_ID_SYS_STATUS: 2, MAV.MAVLINK_MSG_ID_GPS_RAW_INT: 2,
+    MAV.MAVLINK_MSG_ID_MISSION_CURRENT: 2, MAV.MAVLINK_MSG_ID_EXTENDED_SYS_STATE: 2,
+    MAV.MAVLINK_MSG_ID_HOME_POSITION: 1,
+}
+ARDUPILOT_STREAMS = {MAV.MAVLINK_MSG_ID_EKF_STATUS_REPORT: 2, MAV.MAVLINK_MSG_ID_FENCE_STATUS: 2}
+# PX4 streams these at up to 50 Hz of simulation time on its links; at high SITL speedups a
+# Python client falls behind them and misses replies, so they are turned off.
+PX4_QUIET = (MAV.MAVLINK_MSG_ID_ATTITUDE, MAV.MAVLINK_MSG_ID_ATTITUDE_QUATERNION, MAV.MAVLINK_MSG_ID_LOCAL_POSITION_NED,
+             MAV.MAVLINK_MSG_ID_ATTITUDE_TARGET, MAV.MAVLINK_MSG_ID_POSITION_TARGET_LOCAL_NED,
+             MAV.MAVLINK_MSG_ID_POSITION_TARGET_GLOBAL_INT, MAV.MAVLINK_MSG_ID_HIGHRES_IMU,
+             MAV.MAVLINK_MSG_ID_SERVO_OUTPUT_RAW, MAV.MAVLINK_MSG_ID_VFR_HUD, MAV.MAVLINK_MSG_ID_ALTITUDE,
+             MAV.MAVLINK_MSG_ID_ESTIMATOR_STATUS, MAV.MAVLINK_MSG_ID_VIBRATION, MAV.MAVLINK_MSG_ID_ODOMETRY,
+             MAV.MAVLINK_MSG_ID_UTM_GLOBAL_POSITION, MAV.MAVLINK_MSG_ID_BATTERY_STATUS,
+             MAV.MAVLINK_MSG_ID_SCALED_IMU, MAV.MAVLINK_MSG_ID_ATTITUDE_QUATERNION,
+             MAV.MAVLINK_MSG_ID_PING, MAV.MAVLINK_MSG_ID_RC_CHANNELS)
+GROUND = MAV.MAV_LANDED_STATE_ON_GROUND
+
+
+@dataclass
+class FlyOptions:
+    planner: str = "prm"
+    queries: list[int] | None = None  # None: the first
+    mission: MissionOptions = field(default_factory=MissionOptions)
+    margin: float | None = None  # tracking margin beyond the wingspan (default: by airframe)
+    corner_hold_s: float | None = None  # stop this long at corners (default: by airframe)
+    timeout_s: float | None = None  # the whole flight, vehicle seconds (default: from the mission)
+    ready_timeout_s: float = 300.0  # vehicle seconds to wait until it can arm
+    timing: Timing = field(default_factory=Timing)
+    seed: int = 0
+    params: dict | None = None
+    smoothing: object = None
+
+
+@dataclass
+class FlightResult:
+    ok: bool
+    error: str | None = None
+    failure: str | None = None  # "refused" | "link_lost" | "timeout" | "fence_breach" | "aborted" | ...
+    exit_code: int = 0
+    plan: object = None  # FlightPlan
+    uploads: list[TransferResult] = field(default_factory=list)
+    track: list[Sample] = field(default_factory=list)
+    reached: dict[int, float] = field(default_factory=dict)
+    texts: list[tuple[float, str]] = field(default_factory=list)
+    armed_at: float | None = None  # vehicle time
+    ended_at: float | None = None
+    safe_action: str | None = None
+    flavour: str = ""
+    vehicle: str = ""
+    home: tuple[float, float, float] | None = None
+    ended_mode: str = ""
+
+
+Progress = Callable[[str], None]
+
+
+class FlightError(MavlinkError):
+    def __init__(self, message: str, failure: str, exit_code: int = EXIT_FLIGHT_FAILED):
+        super().__init__(message, Failure.TIMEOUT)
+        self.kind = failure
+        self.exit_code = exit_code
+
+
+def fly(link, scenario, options: FlyOptions, progress: Progress | None = None) -> FlightResult:
+    """Plan from where the vehicle is, upload, arm, fly and follow the mission to its end."""
+    from mavplan.fly.plan import plan_flight, vehicle_xy
+
+    say = progress or (lambda text: None)
+    vehicle = link.vehicle
+    plane = vehicle.is_plane
+    cmd = Commander(link, vehicle.flavour, plane)
+    t = cmd.telemetry
+    result = FlightResult(False, flavour=vehicle.flavour, vehicle=vehicle.describe())
+    try:
+        streams = dict(STREAMS)
+        if vehicle.flavour == "ardupilot":
+            streams.update(ARDUPILOT_STREAMS)
+        if vehicle.flavour == "px4":
+            streams.update({m: 0 for m in PX4_QUIET})
+        cmd.request_streams(streams)
+        wait_ready(cmd, options.ready_timeout_s, say)
+        here = vehicle_xy(scenario, t.position.lat, t.position.lon)
+        queries = options.queries or [0]
+        plan = plan_flight(scenario, options.planner, queries, here, _autopilot(vehicle.flavour), options.mission,
+                           options.margin, options.corner_hold_s, plane, options.seed, options.params,
+                           options.smoothing)
+        result.plan = plan
+        legs = ", ".join(f"{leg.kind} {leg.query}" for leg in plan.legs)
+        say(f"planned {legs}: {_length(plan.path):.0f} m, {len(plan.mission.mission)} mission items")
+        result.uploads = ops.upload(link, plan.mission, timing=options.timing)
+        failed = next((r for r in result.uploads if not r.ok), None)
+        if failed is not None:
+            raise MavlinkError(f"{failed.type_name} upload failed: {failed.error}", failed.failure)
+        start(cmd)
+        result.armed_at = t.vehicle_time()
+        t.recording = True
+        follow(cmd, plan, options.timeout_s or default_timeout(plan, scenario), say)
+        result.ok = True
+    except MavlinkError as exc:
+        result.error = str(exc)
+        result.failure = getattr(exc, "kind", exc.failure.value)
+        result.exit_code = exc.exit_code
+        if t.armed:
+            result.safe_action = make_safe(cmd, say)
+    finally:
+        result.track = list(t.track)
+        result.reached = dict(t.reached)
+        result.texts = list(t.texts)
+        result.ended_at = t.vehicle_time()
+        result.home = t.home
+        result.ended_mode = cmd.mode_name()
+        if t in link.observers:
+            link.observers.remove(t)
+    return result
+
+
+def _autopilot(flavour: str) -> str:
+    return "px4" if flavour != "ardupilot" else "ardupilot"
+
+
+def _length(path: np.ndarray) -> float:
+    return float(np.sum(np.hypot(*np.diff(path, axis=0).T))) if len(path) > 1 else 0.0
+
+
+def wait_ready(cmd: Commander, timeout_s: float, say: Progress) -> None:
+    """Until the vehicle can arm; says what it is still waiting for when that changes."""
+    t = cmd.telemetry
+    wall_end = time.monotonic() + max(timeout_s, 30.0)  # a vehicle whose clock does not run
+    start_vt = None
+    last = None
+    while True:
+        cmd.pump(0.1)
+        if t.position is not None and start_vt is None:
+            start_vt = t.vehicle_time()
+        missing = t.waiting_for(cmd.flavour)
+        if t.position is None:
+            missing = missing or "its position (GLOBAL_POSITION_INT)"
+        if missing is None:
+            return
+        if missing != last:
+            say(f"waiting for {missing}")
+            last = missing
+        vt = t.vehicle_time()
+        if (start_vt is not None and vt - start_vt > timeout_s) or time.monotonic() > wall_end:
+            raise FlightError(f"the vehicle was not ready to arm after {timeout_s:g} s: still waiting for {missing}",
+                              "not_ready")
+
+
+def start(cmd: Commander) -> None:
+    """Arm and start the mission the way the autopilot expects (see the module docstring)."""
+    if cmd.flavour == "ardupilot" and cmd.plane:
+        cmd.set_mode("AUTO")
+        cmd.arm()
+    elif cmd.flavour == "ardupilot":
+        cmd.set_mode("GUIDED")
+        cmd.arm()
+        cmd.command(MAV.MAV_CMD_MISSION_START, 0, 0)
+    else:
+        cmd.arm()
+        cmd.command(MAV.MAV_CMD_MISSION_START, 0, 0)
+
+
+def default_timeout(plan, scenario) -> float:
+    """Vehicle seconds the flight may take: twice the estimate, plus a minute."""
+    speed = max(scenario.vehicle.speed, 0.5)
+    stops = int(np.sum(np.asarray([it.param1 for it in plan.mission.mission
+                                   if it.command == MAV.MAV_CMD_NAV_WAYPOINT]) > 0))
+    climb = 2 * scenario.vehicle.altitude / 1.5
+    estimate = 2 * _length(plan.path) / speed + stops * (plan.corner_hold_s + 4) + climb + 30
+    return 2 * estimate + 60
+
+
+def follow(cmd: Commander, plan, timeout_s: float, say: Progress) -> None:
+    """Until the mission's end; raises FlightError on a breach, an early disarm or the time-out."""
+    t = cmd.telemetry
+    items = plan.mission.mission
+    last_wp = max(i for i, it in enumerate(items) if it.command == MAV.MAV_CMD_NAV_WAYPOINT)
+    end = items[-1].command
+    started = t.vehicle_time()
+    took_off = False
+    shown = None
+    while True:
+        cmd.pump(0.05)
+        now = t.vehicle_time()
+        if t.position is not None and t.position.alt_rel > 1.0:
+            took_off = True
+        done_wps = last_wp in t.reached or (t.mission_current is not None and t.mission_current > last_wp)
+        breach = fence_breach(t)
+        if breach:
+            raise FlightError(f"fence breach: {breach}", "fence_breach")
+        if took_off and not t.armed:
+            if done_wps and end in (MAV.MAV_CMD_NAV_RETURN_TO_LAUNCH, MAV.MAV_CMD_NAV_LAND):
+                return  # landed and disarmed at the end
+            said = t.last_text(now - 5)
+            raise FlightError(f"the vehicle disarmed before the end of the mission (at item "
+                              f"{t.mission_current} of {len(items)})" + (f': "{said}"' if said else ""), "aborted")
+        if done_wps and end not in (MAV.MAV_CMD_NAV_RETURN_TO_LAUNCH, MAV.MAV_CMD_NAV_LAND):
+            return  # --end none: the vehicle holds at the last waypoint
+        if done_wps and cmd.plane and cmd.mode_name() == "RTL":
+            return  # ArduPlane loiters over home after its RTL; the flight is over
+        if now - started > timeout_s:
+            raise FlightError(f"the flight took longer than {timeout_s:.0f} s of vehicle time (at item "
+                              f"{t.mission_current} of {len(items)})", "timeout")
+        text = _progress_text(t, plan, items)
+        if text != shown:
+            say(text)
+            shown = text
+
+
+def _progress_text(t, plan, items) -> str:
+    cur = t.mission_current
+    if cur is None or t.position is None or not 0 <= cur < len(items):
+        return "starting"
+    it = items[cur]
+    if it.command in (MAV.MAV_CMD_NAV_WAYPOINT, MAV.MAV_CMD_NAV_TAKEOFF, MAV.MAV_CMD_NAV_LAND):
+        here = plan.scenario.frame.to_local(t.position.lat, t.position.lon)
+        there = plan.scenario.frame.to_local(it.x, it.y)
+        togo = float(np.hypot(*(np.asarray(there) - np.asarray(here))))
+        return f"item {cur} of {len(items) - 1}, {togo:.0f} m to go"
+    return f"item {cur} of {len(items) - 1}"
+
+
+def fence_breach(t) -> str | None:
+    if t.fence_breach:
+        return f"FENCE_STATUS breach_status {t.fence_breach}"
+    for _, text in t.texts[-5:]:
+        low = text.lower()
+        if ("fence" in low and ("breach" in low or "violat" in low)) or "geofence" in low and "breach" in low:
+            return f'the vehicle says "{text}"'
+    return None
+
+
+def make_safe(cmd: Commander, say: Progress) -> str:
+    """Leave the vehicle as safe as can be: on the ground, disarm; in the air, RTL (or LAND)."""
+    t = cmd.telemetry
+    try:
+        on_ground = t.landed_state == GROUND or (t.position is not None and t.position.alt_rel < 0.3)
+        if on_ground:
+            cmd.command(MAV.MAV_CMD_COMPONENT_ARM_DISARM, 0.0, timeout=1.0, retries=2)
+            say("disarmed on the ground")
+            return "disarmed"
+        for mode in ("RTL", "LAND"):
+            try:
+                cmd.set_mode(mode)
+                say(f"commanded {mode} to leave the vehicle safe")
+                return mode
+            except MavlinkError:
+                continue
+    except MavlinkError as exc:
+        return f"tried to make it safe, but: {exc}"
+    return "tried RTL and LAND; both were refused"
+
+
+__all__ = ["fly", "FlyOptions", "FlightResult", "wait_ready", "start", "follow", "make_safe",
+           "EXIT_FLIGHT_FAILED", "EXIT_CLEARANCE"]

@@ -1,0 +1,511 @@
+"""The simulated vehicle's flight: modes, arming, commands, and flying the stored mission.
+
+:class:`SimAutopilot` answers COMMAND_LONG the way ArduPilot or PX4 does (modes, arming and its
+refusals, MAV_CMD_MISSION_START, message intervals), flies the mission in the
+:class:`~mavplan.mavlink.server.MissionStore` with a simple kinematic model, and streams
+HEARTBEAT (with the mode), GLOBAL_POSITION_INT, SYS_STATUS, GPS_RAW_INT, MISSION_CURRENT,
+MISSION_ITEM_REACHED, EXTENDED_SYS_STATE, HOME_POSITION and FENCE_STATUS.
+
+It is a test double, not a flight simulator. It models: a copter that climbs, flies straight
+legs at the mission speed with limited acceleration and stops where a waypoint has a hold
+time; a plane at constant airspeed with a minimum turn radius; RTL (straight home, then land;
+a plane loiters over home), LAND, the uploaded geofence (a breach switches to RTL), GPS and
+pre-arm readiness some seconds after boot. It does not model attitude, wind, sensors, EKF
+behaviour, batteries, terrain, or the autopilots' path shaping (S-curves, L1): the tracks it
+flies are the planned polylines, so clearance on real tracks is proved on SITL, not here.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from mavplan.frame import GeoPoint, LocalFrame
+from mavplan.mavlink.dialect import MAV, message
+from mavplan.mission import FENCE, MISSION, POLYGON_COMMANDS, fence_shapes
+
+G = 9.81
+STREAM_DEFAULTS = {  # Hz of simulation time before a ground station asks for anything
+    "ardupilot": {},  # ArduPilot sends almost nothing but HEARTBEAT until streams are requested
+    "px4": {MAV.MAVLINK_MSG_ID_GLOBAL_POSITION_INT: 5, MAV.MAVLINK_MSG_ID_SYS_STATUS: 1,
+            MAV.MAVLINK_MSG_ID_GPS_RAW_INT: 1, MAV.MAVLINK_MSG_ID_MISSION_CURRENT: 1,
+            MAV.MAVLINK_MSG_ID_EXTENDED_SYS_STATE: 1, MAV.MAVLINK_MSG_ID_HOME_POSITION: 0.5},
+}
+PX4_MODES = {"LOITER": (4, 3), "MISSION": (4, 4), "RTL": (4, 5), "LAND": (4, 6), "TAKEOFF": (4, 2),
+             "POSCTL": (3, 0), "MANUAL": (1, 0)}
+COPTER_MODES = {"STABILIZE": 0, "AUTO": 3, "GUIDED": 4, "LOITER": 5, "RTL": 6, "LAND": 9}
+PLANE_MODES = {"MANUAL": 0, "AUTO": 10, "RTL": 11, "LOITER": 12, "GUIDED": 15}
+
+
+@dataclass
+class FlightFaults:
+    refuse_arm: str | None = None  # arming is refused with this reason
+    vanish_after_s: float | None = None  # the link goes silent this long (sim s) after arming
+    drift: tuple[int, float] | None = None  # at mission item SEQ, blown METRES to the left of the course
+
+
+@dataclass
+class FlightConfig:
+    plane: bool = False
+    speed: float = 5.0  # m/s until DO_CHANGE_SPEED
+    accel: float = 2.0  # m/s^2 (copter)
+    climb: float = 2.5  # m/s
+    descend: float = 1.0  # m/s
+    cruise: float = 18.0  # m/s (plane)
+    bank_deg: float = 45.0  # plane bank limit: turn radius v^2 / (g tan(bank))
+    accept_m: float = 0.5  # copter waypoint acceptance radius
+    ready_s: float = 4.0  # GPS fix and pre-arm checks pass this long after boot
+    rtl_alt: float | None = None  # RTL altitude above home (None: keep the current one)
+    faults: FlightFaults = field(default_factory=FlightFaults)
+
+    @property
+    def turn_radius(self) -> float:
+        return self.cruise ** 2 / (G * math.tan(math.radians(self.bank_deg)))
+
+
+class SimAutopilot:
+    """Vehicle state and behaviour; the endpoint feeds it commands and the clock."""
+
+    def __init__(self, flavour: str, store, home: GeoPoint, sysid: int, config: FlightConfig = FlightConfig()):
+        self.flavour = flavour
+        self.store = store
+        self.home = home
+        self.sysid = sysid
+        self.cfg = config
+        self.frame = LocalFrame(home)
+        self.pos = np.zeros(2)  # local metres from home
+        self.alt = 0.0  # above home
+        self.vel = np.zeros(2)
+        self.heading = 0.0  # radians, east = 0 (plane)
+        self.armed = False
+        if flavour == "ardupilot":
+            self.mode = "MANUAL" if config.plane else "STABILIZE"
+        else:
+            self.mode = "LOITER"  # PX4 boots into AUTO.LOITER (Hold)
+        self.landed = True
+        self.mission_running = False
+        self.current = 0  # mission seq being flown
+        self.reached_sent: set[int] = set()
+        self.hold_until: float | None = None
+        self.speed = config.speed if not config.plane else config.cruise
+        self.armed_at: float | None = None
+        self.rates = dict(STREAM_DEFAULTS[flavour])
+        self.next_send: dict[int, float] = {}
+        self.out: list = []
+        self.vanished = False
+        self.fence_breached = 0
+        self.fence_enabled = True
+        self.last_t = 0.0
+        self.rtl_phase = "none"  # "climb" | "return" | "land" | "loiter"
+        self.drifted = False
+        self.completed = False
+
+    # ------------------------------------------------------------------ helpers
+    def _text(self, text: str, severity: int = MAV.MAV_SEVERITY_INFO) -> None:
+        self.out.append(message("STATUSTEXT", severity=severity, text=text.encode()[:50]))
+
+    def custom_mode(self) -> int:
+        if self.flavour == "px4":
+            main, sub = PX4_MODES.get(self.mode, (4, 3))
+            return (main << 16) | (sub << 24)
+        return (PLANE_MODES if self.cfg.plane else COPTER_MODES).get(self.mode, 0)
+
+    def ready(self, now: float) -> bool:
+        return now >= self.cfg.ready_s
+
+    def mission_items(self) -> list:
+        items = self.store.lists[MISSION]
+        return items
+
+    # ------------------------------------------------------------------ commands
+    def handle_command(self, msg, partner, now: float) -> list:
+        cmd = int(msg.command)
+        result = self._command(cmd, [msg.param1, msg.param2, msg.param3, msg.param4, msg.param5, msg.param6,
+                                     msg.param7], now)
+        ack = message("COMMAND_ACK", command=cmd, result=result, target_system=partner[0],
+                      target_component=partner[1])
+        out, self.out = self.out, []
+        # ArduPilot and PX4 both explain a refusal in a STATUSTEXT sent with it
+        return out + [ack] if result != MAV.MAV_RESULT_ACCEPTED else [ack] + out
+
+    def _command(self, cmd: int, p: list[float], now: float) -> int:
+        if cmd == MAV.MAV_CMD_SET_MESSAGE_INTERVAL:
+            msg_id, interval = int(p[0]), p[1]
+            if interval < 0:
+                self.rates.pop(msg_id, None)
+            elif interval > 0:
+                self.rates[msg_id] = 1e6 / interval
+            return MAV.MAV_RESULT_ACCEPTED
+        if cmd == MAV.MAV_CMD_REQUEST_MESSAGE:
+            m = self._stream_message(int(p[0]), now)
+            if m is None:
+                return MAV.MAV_RESULT_UNSUPPORTED
+            self.out.append(m)
+            return MAV.MAV_RESULT_ACCEPTED
+        if cmd == MAV.MAV_CMD_DO_SET_MODE:
+            return self._set_mode(p, now)
+        if cmd == MAV.MAV_CMD_COMPONENT_ARM_DISARM:
+            return self._arm(p[0] > 0.5, p[1] == 21196, now)
+        if cmd == MAV.MAV_CMD_MISSION_START:
+            if not self.mission_items():
+                self._text("Mission: no mission", MAV.MAV_SEVERITY_WARNING)
+                return MAV.MAV_RESULT_FAILED
+            if self.flavour == "ardupilot" and not self.armed:
+                return MAV.MAV_RESULT_FAILED
+            self._enter("AUTO" if self.flavour == "ardupilot" else "MISSION", now)
+            return MAV.MAV_RESULT_ACCEPTED
+        if cmd == MAV.MAV_CMD_NAV_RETURN_TO_LAUNCH:
+            self._enter("RTL", now)
+            return MAV.MAV_RESULT_ACCEPTED
+        if cmd == MAV.MAV_CMD_NAV_LAND:
+            self._enter("LAND", now)
+            return MAV.MAV_RESULT_ACCEPTED
+        return MAV.MAV_RESULT_UNSUPPORTED
+
+    def _set_mode(self, p: list[float], now: float) -> int:
+        if self.flavour == "px4":
+            main, sub = int(p[1]), int(p[2])
+            name = next((n for n, (m, s) in PX4_MODES.items() if m == main and (s == sub or main != 4)), None)
+        else:
+            table = PLANE_MODES if self.cfg.plane else COPTER_MODES
+            name = next((n for n, v in table.items() if v == int(p[1])), None)
+        if name is None:
+            return MAV.MAV_RESULT_UNSUPPORTED if self.flavour == "px4" else MAV.MAV_RESULT_FAILED
+        if name in ("AUTO", "MISSION") and not self.mission_items():
+            self._text("Mission: no mission", MAV.MAV_SEVERITY_WARNING)
+            return MAV.MAV_RESULT_FAILED if self.flavour == "ardupilot" else MAV.MAV_RESULT_DENIED
+        self._enter(name, now)
+        return MAV.MAV_RESULT_ACCEPTED
+
+    def _arm(self, arm: bool, force: bool, now: float) -> int:
+        if not arm:
+            if not self.landed and not force:
+                self._text("Disarm: not landed", MAV.MAV_SEVERITY_WARNING)
+                return MAV.MAV_RESULT_FAILED
+            self._disarm("commanded")
+            return MAV.MAV_RESULT_ACCEPTED
+        if self.armed:
+            return MAV.MAV_RESULT_ACCEPTED
+        reason = self.cfg.faults.refuse_arm
+        if reason is None and not self.ready(now):
+            reason = "Need Position Estimate" if self.flavour == "ardupilot" else "No valid position estimate"
+        if reason is None and self.flavour == "ardupilot" and not self.cfg.plane and self.mode in ("AUTO", "RTL", "LAND"):
+            reason = "Mode not armable"
+        if reason is not None:
+            if self.flavour == "ardupilot":
+                self._text(f"Arm: {reason}", MAV.MAV_SEVERITY_CRITICAL)
+                return MAV.MAV_RESULT_FAILED
+            self._text(f"Arming denied: {reason}", MAV.MAV_SEVERITY_CRITICAL)
+            return MAV.MAV_RESULT_DENIED
+        self.armed = True
+        self.armed_at = now
+        self._text("Arming motors" if self.flavour == "ardupilot" else "Armed by external command")
+        if (self.cfg.plane and self.mode == "AUTO") or self.mode == "MISSION":
+            self._start_mission(now)  # ArduPlane and PX4 start flying when armed in mission mode
+        return MAV.MAV_RESULT_ACCEPTED
+
+    def _disarm(self, why: str) -> None:
+        self.armed = False
+        self.mission_running = False
+        self._text("Disarming motors" if self.flavour == "ardupilot" else f"Disarmed by {why}")
+
+    def _enter(self, mode: str, now: float) -> None:
+        self.mode = mode
+        if mode in ("AUTO", "MISSION"):
+            self._start_mission(now)
+        elif mode == "RTL":
+            self.mission_running = False
+            self.rtl_phase = "return"
+            self._text("Returning to launch" if self.flavour == "px4" else "RTL")
+        elif mode == "LAND":
+            self.mission_running = False
+            self.rtl_phase = "land"
+
+    def _start_mission(self, now: float) -> None:
+        if not self.armed:
+            return  # PX4 and ArduPlane start flying when armed in mission mode
+        self.mission_running = True
+        items = self.mission_items()
+        first = 1 if self.store.flavour.home_at_seq0 else 0
+        if self.current < first or self.current >= len(items):
+            self.current = first
+        self.reached_sent = set()
+        self._text("Executing Mission" if self.flavour == "px4" else f"Mission: {self.current} ")
+
+    # ------------------------------------------------------------------ time steps
+    def update(self, now: float) -> list:
+        dt = max(0.0, min(now - self.last_t, 0.2))
+        self.last_t = now
+        f = self.cfg.faults
+        if f.vanish_after_s is not None and self.armed_at is not None and now - self.armed_at >= f.vanish_after_s:
+            self.vanished = True
+            return []
+        steps = max(1, int(math.ceil(dt / 0.05)))
+        for _ in range(steps):
+            self._step(dt / steps, now)
+        self._check_fence(now)
+        self._streams(now)
+        out, self.out = self.out, []
+        return out
+
+    def _step(self, dt: float, now: float) -> None:
+        if not self.armed or dt <= 0:
+            return
+        if self.mission_running:
+            self._fly_mission(dt, now)
+        elif self.mode == "RTL":
+            self._fly_rtl(dt, now)
+        elif self.mode == "LAND":
+            self._descend(dt)
+        elif self.cfg.plane and not self.landed:
+            self._loiter(self.pos, dt)
+
+    def _fly_mission(self, dt: float, now: float) -> None:
+        items = self.mission_items()
+        if self.current >= len(items):
+            return
+        it = items[self.current]
+        c = it.command
+        if c in (MAV.MAV_CMD_NAV_TAKEOFF, MAV.MAV_CMD_NAV_VTOL_TAKEOFF):
+            self.landed = False
+            target_alt = it.z if it.frame != MAV.MAV_FRAME_GLOBAL else it.z - self.home.alt
+            if self.cfg.plane:
+                self._move_plane(self.pos + 1000 * np.array([math.cos(self.heading), math.sin(self.heading)]), dt)
+            self.alt = min(target_alt, self.alt + self.cfg.climb * dt)
+            if self.alt >= target_alt - 0.1:
+                self._reached(now)
+        elif c == MAV.MAV_CMD_DO_CHANGE_SPEED:
+            if it.param2 > 0:
+                self.speed = float(it.param2)
+            self._reached(now, nav=False)
+        elif c in (MAV.MAV_CMD_NAV_WAYPOINT, MAV.MAV_CMD_NAV_LOITER_TIME, MAV.MAV_CMD_NAV_SPLINE_WAYPOINT):
+            target = self._xy(it)
+            drift = self.cfg.faults.drift
+            if drift and not self.drifted and self.current == drift[0]:
+                self.drifted = True
+                d = target - self.pos
+                n = np.array([-d[1], d[0]]) / max(np.hypot(*d), 1e-9)
+                self.pos = self.pos + drift[1] * n
+            self._alt_towards(it, dt)
+            if self.hold_until is not None:
+                if now >= self.hold_until:
+                    self.hold_until = None
+                    self._reached(now)
+                return
+            if self.cfg.plane:
+                arrived = self._move_plane(target, dt)
+            else:
+                stop = it.param1 > 0 or self._next_nav_is_last_or_end()
+                arrived = self._move_copter(target, dt, stop)
+            if arrived:
+                hold = it.param1 if c == MAV.MAV_CMD_NAV_WAYPOINT and not self.cfg.plane else 0.0
+                if hold > 0:
+                    self.hold_until = now + hold
+                else:
+                    self._reached(now)
+        elif c == MAV.MAV_CMD_NAV_RETURN_TO_LAUNCH:
+            self.mode = "RTL" if self.flavour == "px4" else self.mode  # PX4 switches to AUTO.RTL
+            self._fly_rtl(dt, now, in_mission=True)
+        elif c in (MAV.MAV_CMD_NAV_LAND, MAV.MAV_CMD_NAV_VTOL_LAND):
+            target = self._xy(it)
+            if np.hypot(*(target - self.pos)) > self.cfg.accept_m and not self.cfg.plane:
+                self._move_copter(target, dt, True)
+            else:
+                self._descend(dt)
+                if self.landed:
+                    self._reached(now)
+        else:
+            self._reached(now, nav=False)  # other DO commands: nothing to fly
+
+    def _next_nav_is_last_or_end(self) -> bool:
+        items = self.mission_items()
+        nxt = self.current + 1
+        while nxt < len(items) and items[nxt].command >= 100 and items[nxt].command != MAV.MAV_CMD_DO_LAND_START:
+            nxt += 1
+        return nxt >= len(items) or items[nxt].command in (MAV.MAV_CMD_NAV_RETURN_TO_LAUNCH, MAV.MAV_CMD_NAV_LAND)
+
+    def _reached(self, now: float, nav: bool = True) -> None:
+        seq = self.current
+        if seq not in self.reached_sent:
+            self.reached_sent.add(seq)
+            if nav or self.flavour == "ardupilot":
+                self.out.append(message("MISSION_ITEM_REACHED", seq=seq))
+        self.current += 1
+        items = self.mission_items()
+        if self.current >= len(items):
+            self.mission_running = False
+            self.completed = True
+            self._text("Mission complete" if self.flavour == "px4" else "Mission complete, hovering")
+            if self.cfg.plane:
+                self._enter("RTL", now)
+        self.out.append(self._mission_current())
+
+    def _xy(self, it) -> np.ndarray:
+        return np.asarray(self.frame.to_local(it.x, it.y), float).reshape(2)
+
+    def _alt_towards(self, it, dt: float) -> None:
+        target = it.z if it.frame not in (MAV.MAV_FRAME_GLOBAL, MAV.MAV_FRAME_GLOBAL_INT) else it.z - self.home.alt
+        step = (self.cfg.climb if target > self.alt else self.cfg.descend * 2) * dt
+        self.alt += max(-step, min(step, target - self.alt))
+
+    def _move_copter(self, target: np.ndarray, dt: float, stop: bool) -> bool:
+        d = target - self.pos
+        dist = float(np.hypot(*d))
+        if dist <= self.cfg.accept_m and (not stop or np.hypot(*self.vel) < 0.3):
+            if stop:
+                self.pos, self.vel = target.copy(), np.zeros(2)
+            return True
+        u = d / max(dist, 1e-9)
+        speed = float(np.hypot(*self.vel))
+        want = self.speed if not stop else min(self.speed, math.sqrt(2 * self.cfg.accel * dist))
+        new = min(want, speed + self.cfg.accel * dt) if want > speed else max(want, speed - self.cfg.accel * dt)
+        self.vel = u * new
+        move = min(dist, new * dt)
+        self.pos = self.pos + u * move
+        return False
+
+    def _move_plane(self, target: np.ndarray, dt: float) -> bool:
+        r = self.cfg.turn_radius
+        d = target - self.pos
+        dist = float(np.hypot(*d))
+        want = math.atan2(d[1], d[0])
+        err = (want - self.heading + math.pi) % (2 * math.pi) - math.pi
+        rate = self.speed / r
+        self.heading += max(-rate * dt, min(rate * dt, err))
+        self.vel = self.speed * np.array([math.cos(self.heading), math.sin(self.heading)])
+        self.pos = self.pos + self.vel * dt
+        return dist <= max(2.0 * self.speed * dt, 0.1 * r, 5.0)
+
+    def _loiter(self, centre: np.ndarray, dt: float) -> None:
+        r = self.cfg.turn_radius
+        rel = self.pos - centre
+        ang = math.atan2(rel[1], rel[0]) + self.speed / r * dt
+        self.pos = centre + r * np.array([math.cos(ang), math.sin(ang)])
+        self.heading = ang + math.pi / 2
+
+    def _fly_rtl(self, dt: float, now: float, in_mission: bool = False) -> None:
+        if self.cfg.plane:
+            if np.hypot(*self.pos) > self.cfg.turn_radius * 1.5:
+                self._move_plane(np.zeros(2), dt)
+            else:
+                self._loiter(np.zeros(2), dt)
+            return
+        if self.rtl_phase in ("none", "return") and self.cfg.rtl_alt is not None and self.alt < self.cfg.rtl_alt:
+            self.alt = min(self.cfg.rtl_alt, self.alt + self.cfg.climb * dt)
+            return
+        if np.hypot(*self.pos) > 0.3 and self.rtl_phase != "land":
+            self.rtl_phase = "return"
+            self._move_copter(np.zeros(2), dt, True)
+            return
+        self.rtl_phase = "land"
+        self._descend(dt)
+        if self.landed and in_mission and self.flavour == "ardupilot":
+            self._reached(now)
+
+    def _descend(self, dt: float) -> None:
+        self.vel = np.zeros(2)
+        self.alt = max(0.0, self.alt - self.cfg.descend * dt)
+        if self.alt <= 0.0 and not self.landed:
+            self.landed = True
+            self._text("Landing detected" if self.flavour == "px4" else "Land complete")
+            self._disarm("landing")
+            self.mode = "LOITER" if self.flavour == "px4" else self.mode
+
+    # ------------------------------------------------------------------ fence
+    def _check_fence(self, now: float) -> None:
+        if not self.fence_enabled or not self.armed or self.landed or self.fence_breached:
+            return
+        shapes = self._fence_shapes()
+        if not shapes:
+            return
+        lat, lon = self.frame.to_geodetic(self.pos)
+        import shapely
+
+        p = shapely.Point(float(lon), float(lat))
+        for s in shapes:
+            if s.kind == "polygon":
+                poly = shapely.Polygon([(b, a) for a, b in s.points])
+                inside = poly.contains(p)
+            else:
+                c = np.asarray(self.frame.to_local(*s.center), float).reshape(2)
+                inside = float(np.hypot(*(self.pos - c))) < s.radius
+            if inside != s.inclusion:
+                self.fence_breached = 1
+                self._text("Fence Breach" if self.flavour == "ardupilot" else "Geofence breach: RTL",
+                           MAV.MAV_SEVERITY_CRITICAL)
+                self._enter("RTL", now)
+                return
+
+    def _fence_shapes(self):
+        if not hasattr(self, "_fence_cache") or self._fence_cache[0] is not self.store.lists[FENCE]:
+            try:
+                shapes = fence_shapes(self.store.lists[FENCE])
+            except Exception:  # noqa: BLE001 - a malformed fence is not enforced
+                shapes = []
+            self._fence_cache = (self.store.lists[FENCE], shapes)
+        return self._fence_cache[1]
+
+    # ------------------------------------------------------------------ telemetry
+    def heartbeat(self):
+        base = MAV.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED | (MAV.MAV_MODE_FLAG_SAFETY_ARMED if self.armed else 0)
+        mav_type = MAV.MAV_TYPE_FIXED_WING if self.cfg.plane else MAV.MAV_TYPE_QUADROTOR
+        autopilot = MAV.MAV_AUTOPILOT_PX4 if self.flavour == "px4" else MAV.MAV_AUTOPILOT_ARDUPILOTMEGA
+        state = MAV.MAV_STATE_ACTIVE if self.armed else MAV.MAV_STATE_STANDBY
+        return MAV.MAVLink_heartbeat_message(mav_type, autopilot, base, self.custom_mode(), state, 3)
+
+    def _mission_current(self):
+        n = len(self.mission_items())
+        state = 5 if self.completed else 3 if self.mission_running else 2 if n else 1
+        return message("MISSION_CURRENT", seq=min(self.current, max(n - 1, 0)), total=n, mission_state=state)
+
+    def _streams(self, now: float) -> None:
+        for msg_id, hz in self.rates.items():
+            if hz <= 0:
+                continue
+            due = self.next_send.get(msg_id, 0.0)
+            if now >= due:
+                self.next_send[msg_id] = now + 1.0 / hz
+                m = self._stream_message(msg_id, now)
+                if m is not None:
+                    self.out.append(m)
+
+    def _stream_message(self, msg_id: int, now: float):
+        ms = int(now * 1000)
+        if msg_id == MAV.MAVLINK_MSG_ID_GLOBAL_POSITION_INT:
+            lat, lon = self.frame.to_geodetic(self.pos)
+            return message("GLOBAL_POSITION_INT", time_boot_ms=ms, lat=int(round(float(lat) * 1e7)),
+                           lon=int(round(float(lon) * 1e7)), alt=int((self.home.alt + self.alt) * 1000),
+                           relative_alt=int(self.alt * 1000), vx=int(self.vel[1] * 100), vy=int(self.vel[0] * 100),
+                           vz=0, hdg=int(math.degrees(math.pi / 2 - self.heading) % 360 * 100))
+        if msg_id == MAV.MAVLINK_MSG_ID_SYS_STATUS:
+            ok = self.ready(now) and self.cfg.faults.refuse_arm is None
+            bits = MAV.MAV_SYS_STATUS_PREARM_CHECK
+            present = bits if self.flavour == "ardupilot" else 0  # PX4 sets only the health bit
+            return message("SYS_STATUS", onboard_control_sensors_present=present,
+                           onboard_control_sensors_enabled=present, onboard_control_sensors_health=bits if ok else 0,
+                           load=100, voltage_battery=12600, current_battery=-1, battery_remaining=100)
+        if msg_id == MAV.MAVLINK_MSG_ID_GPS_RAW_INT:
+            lat, lon = self.frame.to_geodetic(self.pos)
+            fix = 3 if now >= min(1.0, self.cfg.ready_s) else 1
+            return message("GPS_RAW_INT", time_usec=int(now * 1e6), fix_type=fix, lat=int(float(lat) * 1e7),
+                           lon=int(float(lon) * 1e7), alt=int((self.home.alt + self.alt) * 1000), eph=100, epv=100,
+                           vel=0, cog=0, satellites_visible=10 if fix >= 3 else 3)
+        if msg_id == MAV.MAVLINK_MSG_ID_EKF_STATUS_REPORT:
+            flags = 0x33F if self.ready(now) else 0xA7
+            return message("EKF_STATUS_REPORT", flags=flags)
+        if msg_id == MAV.MAVLINK_MSG_ID_MISSION_CURRENT:
+            return self._mission_current()
+        if msg_id == MAV.MAVLINK_MSG_ID_EXTENDED_SYS_STATE:
+            landed = MAV.MAV_LANDED_STATE_ON_GROUND if self.landed else MAV.MAV_LANDED_STATE_IN_AIR
+            return message("EXTENDED_SYS_STATE", vtol_state=0, landed_state=landed)
+        if msg_id == MAV.MAVLINK_MSG_ID_HOME_POSITION:
+            return message("HOME_POSITION", latitude=int(self.home.lat * 1e7), longitude=int(self.home.lon * 1e7),
+                           altitude=int(self.home.alt * 1000), q=[1.0, 0.0, 0.0, 0.0])
+        if msg_id == MAV.MAVLINK_MSG_ID_FENCE_STATUS:
+            return message("FENCE_STATUS", breach_status=self.fence_breached, breach_count=self.fence_breached)
+        return None
+
+
+__all__ = ["SimAutopilot", "FlightConfig", "FlightFaults"]
