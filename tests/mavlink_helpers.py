@@ -4,6 +4,9 @@ from __future__ import annotations
 
 import contextlib
 import socket
+import subprocess
+import sys
+import time
 from typing import Iterator
 
 from mavplan.mavlink.link import Link, connect
@@ -61,3 +64,34 @@ def paper_mission(autopilot: str = "ardupilot", query: int = 0) -> Mission:
     world = World.from_scenario(scenario)
     result = plan_scenario(scenario, world, "visibility", queries=[query])[0]
     return build_mission(scenario, result.smoothed, MissionOptions(), world=world)
+
+
+class SimProcess:
+    """`mavplan sim` in its own process on a free UDP port (the way a user runs it)."""
+
+    def __init__(self, *args):
+        self.port = free_udp_port()
+        self.proc = subprocess.Popen([sys.executable, "-m", "mavplan", "sim", "--listen",
+                                      f"udpin:127.0.0.1:{self.port}", *map(str, args)],
+                                     stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        time.sleep(0.2)
+        if self.proc.poll() is not None:
+            raise AssertionError(self.proc.stderr.read())
+
+    @property
+    def url(self) -> str:
+        return f"udpout:127.0.0.1:{self.port}"
+
+    def stop(self) -> None:
+        if self.proc.poll() is None:
+            self.proc.terminate()
+        self.proc.wait(timeout=10)
+
+
+def query_start_home(query: int = 0) -> str:
+    """The paper scenario's query start as LAT,LON,ALT (for --home)."""
+    from mavplan.fly.plan import start_as_home
+    from mavplan.scenario import load_scenario
+
+    scenario = load_scenario(None)
+    return start_as_home(scenario, scenario.queries[query])

@@ -15,7 +15,7 @@ import pytest
 from mavplan.formats.qgc_plan import read_plan
 from mavplan.formats.waypoints import read_waypoints
 
-from mavlink_helpers import free_udp_port
+from mavlink_helpers import SimProcess as Sim, free_udp_port
 
 MISSIONS = Path(__file__).resolve().parent.parent / "missions"
 KEY = "00112233445566778899aabbccddeeff00112233445566778899aabbccddeeff"
@@ -25,27 +25,6 @@ JSON_KEYS = {"ok", "type", "items", "upload_s", "verify_s", "retries", "error"}
 def mavplan(*args, timeout: float = 60) -> subprocess.CompletedProcess:
     return subprocess.run([sys.executable, "-m", "mavplan", *map(str, args)], capture_output=True, text=True,
                           timeout=timeout)
-
-
-class Sim:
-    """`mavplan sim` in its own process, on a free UDP port."""
-
-    def __init__(self, *args):
-        self.port = free_udp_port()
-        self.proc = subprocess.Popen([sys.executable, "-m", "mavplan", "sim", "--listen",
-                                      f"udpin:127.0.0.1:{self.port}", *map(str, args)],
-                                     stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-        time.sleep(0.2)
-        if self.proc.poll() is not None:
-            raise AssertionError(self.proc.stderr.read())
-
-    @property
-    def url(self) -> str:
-        return f"udpout:127.0.0.1:{self.port}"
-
-    def stop(self) -> None:
-        self.proc.terminate()
-        self.proc.wait(timeout=10)
 
 
 @pytest.fixture

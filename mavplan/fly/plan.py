@@ -30,6 +30,10 @@ AT_START_M = 3.0  # a vehicle this close to the start flies the query from where
 CORNER_DEG = 2.0  # turns sharper than this get a stop
 DEFAULT_MARGINS = {"copter": 0.25, "plane": 5.0}  # metres beyond the wingspan (docs/flying.md)
 DEFAULT_CORNER_HOLD_S = 1.0
+# Acceptance radius at a corner stop (NAV_WAYPOINT param2): PX4 switches to the next waypoint,
+# and starts rounding the corner, once within it (its default, NAV_ACC_RAD, is 2 m);
+# ArduCopter ignores it and stops on the point.
+CORNER_ACCEPT_M = 0.3
 
 
 class FlightPlanError(MavplanError):
@@ -150,13 +154,13 @@ def _mission(scenario: Scenario, world: World, path: np.ndarray, options: Missio
     for i, turn in enumerate(turns):
         if turn > math.radians(CORNER_DEG):
             k = first + i
-            items[k] = items[k].replace(param1=float(hold))
+            items[k] = items[k].replace(param1=float(hold), param2=CORNER_ACCEPT_M)
     # the fly-back for RTL (when there is one) passes the same corners the other way
     back = [k for k in range(first + len(path), len(items)) if items[k].command == MAV.MAV_CMD_NAV_WAYPOINT]
     for j, k in enumerate(back):
         i = len(path) - 2 - j
         if 0 < i < len(path) - 1 and turns[i] > math.radians(CORNER_DEG):
-            items[k] = items[k].replace(param1=float(hold))
+            items[k] = items[k].replace(param1=float(hold), param2=CORNER_ACCEPT_M)
     return mission
 
 

@@ -51,7 +51,9 @@ PX4_QUIET = (MAV.MAVLINK_MSG_ID_ATTITUDE, MAV.MAVLINK_MSG_ID_ATTITUDE_QUATERNION
              MAV.MAVLINK_MSG_ID_ESTIMATOR_STATUS, MAV.MAVLINK_MSG_ID_VIBRATION, MAV.MAVLINK_MSG_ID_ODOMETRY,
              MAV.MAVLINK_MSG_ID_UTM_GLOBAL_POSITION, MAV.MAVLINK_MSG_ID_BATTERY_STATUS,
              MAV.MAVLINK_MSG_ID_SCALED_IMU, MAV.MAVLINK_MSG_ID_ATTITUDE_QUATERNION,
-             MAV.MAVLINK_MSG_ID_PING, MAV.MAVLINK_MSG_ID_RC_CHANNELS)
+             MAV.MAVLINK_MSG_ID_PING, MAV.MAVLINK_MSG_ID_RC_CHANNELS, MAV.MAVLINK_MSG_ID_DISTANCE_SENSOR,
+             MAV.MAVLINK_MSG_ID_SCALED_PRESSURE, MAV.MAVLINK_MSG_ID_OPEN_DRONE_ID_LOCATION,
+             MAV.MAVLINK_MSG_ID_OPEN_DRONE_ID_SYSTEM)
 GROUND = MAV.MAV_LANDED_STATE_ON_GROUND
 
 
@@ -167,6 +169,7 @@ def wait_ready(cmd: Commander, timeout_s: float, say: Progress) -> None:
     wall_end = time.monotonic() + max(timeout_s, 30.0)  # a vehicle whose clock does not run
     start_vt = None
     last = None
+    quiet_until = time.monotonic() + 0.5  # the first telemetry takes a moment to arrive
     while True:
         cmd.pump(0.1)
         if t.position is not None and start_vt is None:
@@ -176,7 +179,7 @@ def wait_ready(cmd: Commander, timeout_s: float, say: Progress) -> None:
             missing = missing or "its position (GLOBAL_POSITION_INT)"
         if missing is None:
             return
-        if missing != last:
+        if missing != last and time.monotonic() >= quiet_until:
             say(f"waiting for {missing}")
             last = missing
         vt = t.vehicle_time()
@@ -196,7 +199,8 @@ def start(cmd: Commander) -> None:
         cmd.command(MAV.MAV_CMD_MISSION_START, 0, 0)
     else:
         cmd.arm()
-        cmd.command(MAV.MAV_CMD_MISSION_START, 0, 0)
+        # PX4 checks a new mission after the upload; until then it denies MISSION_START.
+        cmd.command(MAV.MAV_CMD_MISSION_START, 0, 0, patience=3.0)
 
 
 def default_timeout(plan, scenario) -> float:

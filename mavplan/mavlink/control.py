@@ -197,8 +197,25 @@ class Commander:
 
     # ------------------------------------------------------------------ commands
     def command(self, cmd: int, *params: float, timeout: float = 1.5, retries: int = 5,
-                accept_in_progress: bool = True) -> int:
-        """COMMAND_LONG until its COMMAND_ACK; a refusal raises with the result in words."""
+                accept_in_progress: bool = True, patience: float = 0.0) -> int:
+        """COMMAND_LONG until its COMMAND_ACK; a refusal raises with the result in words.
+
+        ``patience`` (wall seconds) keeps asking again while the vehicle answers DENIED or
+        TEMPORARILY_REJECTED: PX4 denies MAV_CMD_MISSION_START until it has checked a mission
+        that has just been uploaded."""
+        give_up = time.monotonic() + patience
+        while True:
+            try:
+                return self._command_once(cmd, params, timeout, retries, accept_in_progress)
+            except MavlinkError as exc:
+                if time.monotonic() >= give_up or getattr(exc, "result", None) not in (
+                        MAV.MAV_RESULT_DENIED, MAV.MAV_RESULT_TEMPORARILY_REJECTED):
+                    raise
+                end = time.monotonic() + 0.2
+                while time.monotonic() < end:
+                    self.pump(0.05)
+
+    def _command_once(self, cmd: int, params, timeout: float, retries: int, accept_in_progress: bool) -> int:
         p = list(params) + [0.0] * (7 - len(params))
         for confirmation in range(retries + 1):
             self.link.send(message("COMMAND_LONG", target_system=self.target[0], target_component=self.target[1],
@@ -216,8 +233,10 @@ class Commander:
                         return result
                     said = self.telemetry.last_text(self.telemetry.vehicle_time() - 2.0)
                     extra = f' (the vehicle says: "{said}")' if said else ""
-                    raise MavlinkError(f"the vehicle refused {command_name(cmd)}: {result_words(result)}{extra}",
+                    err = MavlinkError(f"the vehicle refused {command_name(cmd)}: {result_words(result)}{extra}",
                                        Failure.REFUSED)
+                    err.result = result
+                    raise err
         raise MavlinkError(f"no COMMAND_ACK for {command_name(cmd)} after {retries + 1} tries of {timeout:g} s",
                            Failure.TIMEOUT)
 

@@ -480,7 +480,7 @@ class SimAutopilot:
                            relative_alt=int(self.alt * 1000), vx=int(self.vel[1] * 100), vy=int(self.vel[0] * 100),
                            vz=0, hdg=int(math.degrees(math.pi / 2 - self.heading) % 360 * 100))
         if msg_id == MAV.MAVLINK_MSG_ID_SYS_STATUS:
-            ok = self.ready(now) and self.cfg.faults.refuse_arm is None
+            ok = self.ready(now)  # a refused arm passes the pre-arm checks and fails at arming
             bits = MAV.MAV_SYS_STATUS_PREARM_CHECK
             present = bits if self.flavour == "ardupilot" else 0  # PX4 sets only the health bit
             return message("SYS_STATUS", onboard_control_sensors_present=present,

@@ -1,0 +1,120 @@
+"""`mavplan fly` against the simulated vehicle (`mavplan sim --fly`): whole flights of the paper
+scenario in both autopilot flavours, transits, the report files, and the failures a flight must
+end cleanly on (a refused arm, a link lost in flight, a fence breach, a vehicle outside the
+free space). The clearance of every flown track is checked here independently of the report."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+import shapely
+
+from mavplan.scenario import CircleObstacle, load_scenario
+
+from mavlink_helpers import SimProcess, query_start_home
+
+MISSIONS = Path(__file__).resolve().parent.parent / "missions"
+SPEEDUP = 40
+
+
+def fly(*args, timeout: float = 180) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "mavplan", "fly", *map(str, args)], capture_output=True, text=True,
+                          timeout=timeout)
+
+
+@pytest.fixture
+def sim():
+    started = []
+
+    def start(*args) -> SimProcess:
+        s = SimProcess("--fly", "--speedup", SPEEDUP, "--ready-after", "2", *args)
+        started.append(s)
+        return s
+
+    yield start
+    for s in started:
+        s.stop()
+
+
+def independent_clearance(doc: dict) -> float:
+    """The flown track's distance to the raw obstacles, from flight.json's own samples."""
+    scenario = load_scenario(None)
+    track = [r for r in doc["track"] if r[3] >= 0.5]
+    xy = np.asarray(scenario.frame.to_local(np.array([r[1] for r in track]), np.array([r[2] for r in track])))
+    line = shapely.LineString(xy)
+    out = []
+    for ob in scenario.obstacles:
+        if isinstance(ob, CircleObstacle):
+            out.append(line.distance(shapely.Point(ob.center)) - ob.radius)
+        else:
+            out.append(line.distance(shapely.Polygon(ob.points)))
+    return min(out)
+
+
+@pytest.mark.parametrize("autopilot", ["ardupilot", "px4"])
+def test_every_query_is_flown_and_keeps_the_wingspan(autopilot, sim, tmp_path):
+    s = sim("--autopilot", autopilot, "--home", query_start_home(0))
+    r = fly(MISSIONS / "paper.yaml", "--connect", s.url, "--query", "all", "--planner", "visibility",
+            "--report", tmp_path, "--json")
+    assert r.returncode == 0, r.stderr
+    summary = json.loads(r.stdout)
+    doc = json.loads((tmp_path / "flight.json").read_text())
+    assert summary["ok"] and doc["ok"] and doc["all_waypoints_reached"] and doc["kept_wingspan"]
+    assert [leg["query"] for leg in doc["legs"] if leg["kind"] == "query"] == [0, 1, 2, 3, 4]
+    assert all(leg["reached"] for leg in doc["legs"])
+    assert independent_clearance(doc) >= doc["wingspan_m"]
+    assert doc["closest_approach_m"] == pytest.approx(independent_clearance(doc), abs=1e-3)
+    geo = json.loads((tmp_path / "track.geojson").read_text())
+    flown = next(f for f in geo["features"] if f["properties"]["name"] == "flown track")
+    assert len(flown["geometry"]["coordinates"]) == len(doc["track"])
+    assert (tmp_path / "flight.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert doc["autopilot"] == autopilot and doc["flight_time_s"] > 0 and doc["distance_m"] > 500
+
+
+def test_a_vehicle_away_from_the_start_flies_a_planned_transit_first(sim, tmp_path):
+    s = sim("--autopilot", "px4", "--home", query_start_home(4))  # query 4's start, flying query 2
+    r = fly(MISSIONS / "paper.yaml", "--connect", s.url, "--query", "2", "--report", tmp_path, "--json")
+    assert r.returncode == 0, r.stderr
+    doc = json.loads(r.stdout)
+    assert [(leg["kind"], leg["query"]) for leg in doc["legs"]][:2] == [("transit", 2), ("query", 2)]
+    assert doc["kept_wingspan"]
+
+
+def test_a_vehicle_outside_the_free_space_is_refused_with_the_start_to_use(sim):
+    s = sim()  # the default home, CMAC, is the paper area's corner: outside the free space
+    r = fly(MISSIONS / "paper.yaml", "--connect", s.url)
+    assert r.returncode == 2
+    line = next(ln for ln in r.stderr.splitlines() if ln.startswith("mavplan: error"))
+    assert "outside the free space" in line and f"--home {query_start_home(0)},0" in line
+
+
+def test_a_refused_arm_ends_the_flight_with_the_reason(sim):
+    s = sim("--home", query_start_home(0), "--refuse-arm", "Battery too low")
+    r = fly(MISSIONS / "paper.yaml", "--connect", s.url)
+    assert r.returncode == 5
+    assert "refused MAV_CMD_COMPONENT_ARM_DISARM" in r.stderr and "Battery too low" in r.stderr
+
+
+def test_a_link_lost_in_flight_is_exit_4_and_a_safe_attempt(sim):
+    s = sim("--autopilot", "px4", "--home", query_start_home(0), "--vanish-after", "20")
+    r = fly(MISSIONS / "paper.yaml", "--connect", s.url, "--json")
+    assert r.returncode == 4, r.stderr
+    doc = json.loads(r.stdout)
+    assert doc["failure"] == "link_lost" and "no heartbeat" in doc["error"]
+    assert doc["safe_action"] and "tried" in doc["safe_action"]
+
+
+def test_a_fence_breach_ends_the_flight_and_the_vehicle_returns(sim, tmp_path):
+    # blown 15 m to the left on the leg after the first corner: into obstacles[1], inside its fence
+    s = sim("--autopilot", "ardupilot", "--home", query_start_home(0), "--drift", "5:15")
+    r = fly(MISSIONS / "paper.yaml", "--connect", s.url, "--json", "--report", tmp_path)
+    assert r.returncode == 7, r.stderr
+    doc = json.loads(r.stdout)
+    assert doc["failure"] == "fence_breach" and "fence" in doc["error"].lower()
+    assert doc["safe_action"] == "RTL" and not doc["ok"]
+    assert (tmp_path / "flight.json").exists()
