@@ -48,8 +48,8 @@ def add_mission_arguments(parser: argparse.ArgumentParser, *, with_formats: bool
     g = parser.add_argument_group("mission")
     g.add_argument("--end", choices=ENDS, default="rtl",
                    help="after the last waypoint: rtl (return to launch; when the straight line home "
-                        "is blocked, the mission first flies the path back), land there, or none "
-                        "(default: rtl)")
+                        "is blocked, the mission first flies the path back), land there, loiter there "
+                        "(circle it: for a plane), or none (default: rtl)")
     g.add_argument("--alt-frame", choices=tuple(ALT_FRAMES), default="relative", dest="alt_frame",
                    help="altitude reference: relative to home, amsl (origin.alt + altitude) or above terrain "
                         "(ArduPilot only) (default: relative)")

@@ -36,7 +36,7 @@ FENCE = MAV.MAV_MISSION_TYPE_FENCE
 RALLY = MAV.MAV_MISSION_TYPE_RALLY
 MISSION_TYPE_NAMES = {MISSION: "mission", FENCE: "fence", RALLY: "rally"}
 
-ENDS = ("rtl", "land", "none")
+ENDS = ("rtl", "land", "loiter", "none")
 ALT_FRAMES = {
     "relative": MAV.MAV_FRAME_GLOBAL_RELATIVE_ALT,
     "amsl": MAV.MAV_FRAME_GLOBAL,
@@ -342,6 +342,7 @@ class MissionOptions:
     """What `--end`, `--alt-frame`, `--fence`, `--speed-item` and the `--max-*` flags chose."""
 
     end: str = "rtl"
+    loiter_radius: float = 0.0  # end="loiter": circle radius, m (0: the autopilot's default)
     alt_frame: str = "relative"
     fence: str = "raw"
     speed_item: bool = True
@@ -556,6 +557,12 @@ def build_mission(scenario: Scenario, path_xy: np.ndarray, options: MissionOptio
         # PX4 accepts NAV_RETURN_TO_LAUNCH only with frame MISSION (it is missing from the
         # global-frame branch of parse_mavlink_mission_item and would be MAV_MISSION_UNSUPPORTED).
         planned.append(MissionItem(seq=0, frame=MAV.MAV_FRAME_MISSION, command=MAV.MAV_CMD_NAV_RETURN_TO_LAUNCH))
+    elif options.end == "loiter":
+        # Circle the last path point until told otherwise: how a fixed-wing that has no landing
+        # ends a mission (it cannot hover). param3 is the radius, positive clockwise; 0 takes the
+        # autopilot's default (ArduPlane WP_LOITER_RAD, PX4 NAV_LOITER_RAD).
+        planned.append(MissionItem(seq=0, frame=frame, command=MAV.MAV_CMD_NAV_LOITER_UNLIM, param3=float(
+            options.loiter_radius), param4=nan, x=float(lat[-1]), y=float(lon[-1]), z=alt))
     elif options.end == "land":
         # Land at the last path point; param7 is the "ground level in current frame".
         ground = home.alt if options.alt_frame == "amsl" else 0.0

@@ -88,10 +88,10 @@ class SimProcess:
         self.proc.wait(timeout=10)
 
 
-def query_start_home(query: int = 0) -> str:
-    """The paper scenario's query start as LAT,LON,ALT (for --home)."""
+def query_start_home(query: int = 0, scenario=None) -> str:
+    """A query's start (default: the paper scenario's) as LAT,LON,ALT, for --home."""
     from mavplan.fly.plan import start_as_home
     from mavplan.scenario import load_scenario
 
-    scenario = load_scenario(None)
+    scenario = scenario or load_scenario(None)
     return start_as_home(scenario, scenario.queries[query])

@@ -37,6 +37,12 @@ class RunningSitl:
     home: tuple[float, float, float] | None = None
 
     def stop(self) -> None:
+        self.stop_process()
+        if self.workdir is not None:
+            shutil.rmtree(self.workdir, ignore_errors=True)
+
+    def stop_process(self) -> None:
+        """Stop the autopilot and keep its folder (its logs are read afterwards)."""
         if self.process is not None and self.process.poll() is None:
             self.process.send_signal(signal.SIGTERM)
             try:
@@ -44,8 +50,6 @@ class RunningSitl:
             except subprocess.TimeoutExpired:
                 self.process.kill()
                 self.process.wait(timeout=10)
-        if self.workdir is not None:
-            shutil.rmtree(self.workdir, ignore_errors=True)
 
 
 def _tcp_port_free(port: int) -> bool:

@@ -96,11 +96,9 @@ def run(args: argparse.Namespace) -> int:
     queries = choose_queries(args.query, len(scenario.queries))
     if args.report:
         check_writable_dir(args.report, "--report")
-    if args.log:
-        from mavplan.fly.logs import newest_log
-
-        if not Path(args.log).exists():
-            raise MavplanError(f"--log {args.log}: no such file or directory")
+    if args.log and not (Path(args.log).exists() or Path(args.log).parent.is_dir()):
+        # the autopilot creates its log folder when it arms: its parent must exist now
+        raise MavplanError(f"--log {args.log}: no such file or directory")
     options = FlyOptions(planner=planner, queries=queries, mission=mission_options_from_args(args),
                          margin=args.margin, corner_hold_s=args.corner_hold, timeout_s=args.flight_timeout,
                          timing=timing_from_args(args), seed=args.seed)

@@ -34,6 +34,9 @@ DEFAULT_CORNER_HOLD_S = 1.0
 # and starts rounding the corner, once within it (its default, NAV_ACC_RAD, is 2 m);
 # ArduCopter ignores it and stops on the point.
 CORNER_ACCEPT_M = 0.3
+PLANE_TAKEOFF_ALT_M = 30.0  # a plane's NAV_TAKEOFF goes this high; it climbs on to the cruise altitude en route
+PLANE_TAKEOFF_PITCH_DEG = 15.0  # NAV_TAKEOFF param1, the minimum pitch (ArduPlane)
+PLANE_CLIMB_OUT = 3.0  # waypoints within this many turn radii of the take-off point are left out
 
 
 class FlightPlanError(MavplanError):
@@ -61,6 +64,7 @@ class FlightPlan:
     corner_hold_s: float
     first_waypoint_seq: int  # mission seq of path point 0
     queries: list[int] = field(default_factory=list)
+    skipped_points: int = 0  # leading path points a plane does not fly to (its climb-out)
 
     def seq_of_point(self, i: int) -> int:
         return self.first_waypoint_seq + i
@@ -84,6 +88,20 @@ def plan_flight(scenario: Scenario, planner: str, queries: list[int], here_xy: n
     from mavplan.smoothing import SmoothOptions
 
     frame_kind = "plane" if plane else "copter"
+    if plane:
+        # A plane cannot stop at a corner: plan arcs it can fly at its speed with a 45 degree bank
+        # (r = v^2 / (g tan 45)), and leave the airspeed to the autopilot (AIRSPEED_CRUISE):
+        # a DO_CHANGE_SPEED of the scenario's ground speed would set ArduPlane's minimum ground speed.
+        from mavplan.smoothing import SmoothOptions as _Smooth
+
+        radius = plane_turn_radius(scenario.vehicle.speed)
+        if smoothing is None:
+            smoothing = _Smooth(turn_radius=radius)
+        # ... and end circling the last goal (a plane cannot hover, and RTL would fly straight
+        # home across whatever is in the way); the circle is checked to be free below.
+        end = "loiter" if options.end in ("rtl", "none") else options.end
+        options = dataclasses.replace(options, speed_item=False, end=end,
+                                      loiter_radius=options.loiter_radius or round(1.5 * radius, 1))
     margin = DEFAULT_MARGINS[frame_kind] if margin is None else margin
     hold = (0.0 if plane else DEFAULT_CORNER_HOLD_S) if corner_hold_s is None else corner_hold_s
     vehicle = dataclasses.replace(scenario.vehicle, autopilot=autopilot,
@@ -108,6 +126,12 @@ def plan_flight(scenario: Scenario, planner: str, queries: list[int], here_xy: n
             wanted.append((at, start, "transit", q))
         wanted.append((start, goal, "query", q))
         at = goal
+    if options.end == "loiter":
+        r = options.loiter_radius
+        ring = at + r * np.c_[np.cos(np.linspace(0, 2 * np.pi, 73)), np.sin(np.linspace(0, 2 * np.pi, 73))]
+        if not world.path_free(ring):
+            raise FlightPlanError(f"{scenario.file}: the {r:g} m loiter circle round the last goal "
+                                  f"({at[0]:.0f}, {at[1]:.0f}) is not free: a plane cannot end its mission there")
     if options.end == "rtl" and np.hypot(*(at - here)) > AT_START_M and \
             not bool(world.segments_free(at[None], here[None])[0]):
         # RTL flies straight home; where that line is blocked, fly a planned way back first
@@ -136,7 +160,35 @@ def plan_flight(scenario: Scenario, planner: str, queries: list[int], here_xy: n
     mission = _mission(planning, world, path, options, hold)
     first_seq = next(i for i, it in enumerate(mission.mission) if it.command == MAV.MAV_CMD_NAV_WAYPOINT
                      and not (mission.has_home_item and i == 0))
-    return FlightPlan(scenario, planning, world, legs, path, mission, margin, hold, first_seq, list(queries))
+    skipped = 0
+    if plane:
+        mission, first_seq, skipped = _plane_departure(mission, path, first_seq, plane_turn_radius(
+            scenario.vehicle.speed))
+    plan = FlightPlan(scenario, planning, world, legs, path, mission, margin, hold, first_seq, list(queries))
+    plan.skipped_points = skipped
+    return plan
+
+
+def _plane_departure(mission: Mission, path: np.ndarray, first_seq: int, radius: float):
+    """A plane climbs out straight ahead from its take-off, so waypoints it would have to turn
+    back for - the take-off point itself and any within ``PLANE_CLIMB_OUT`` turn radii of it -
+    are left out, and the take-off goes only to ``PLANE_TAKEOFF_ALT_M`` (the climb continues on
+    the way to the first waypoint kept). The climb-out is straight along the vehicle's heading:
+    point it along the first leg (SITL: the fourth value of --home)."""
+    items = list(mission.mission)
+    takeoff = next(i for i, it in enumerate(items) if it.command == MAV.MAV_CMD_NAV_TAKEOFF)
+    items[takeoff] = items[takeoff].replace(param1=PLANE_TAKEOFF_PITCH_DEG,
+                                            z=min(items[takeoff].z, PLANE_TAKEOFF_ALT_M))
+    reach = PLANE_CLIMB_OUT * radius
+    skip = 0
+    while skip < len(path) - 1 and np.hypot(*(path[skip] - path[0])) < reach:
+        skip += 1
+    drop = set(range(first_seq, first_seq + skip))
+    planned = [it for i, it in enumerate(items) if i not in drop][1 if mission.has_home_item else 0:]
+    out = Mission.assemble(mission.autopilot, mission.home, planned, mission.fence, mission.rally,
+                           cruise_speed=mission.cruise_speed, hover_speed=mission.hover_speed,
+                           vehicle_type=mission.vehicle_type)
+    return out, first_seq - skip, skip  # point i (i >= skip) is item first_seq - skip + i
 
 
 def _mission(scenario: Scenario, world: World, path: np.ndarray, options: MissionOptions, hold: float) -> Mission:
@@ -162,6 +214,11 @@ def _mission(scenario: Scenario, world: World, path: np.ndarray, options: Missio
         if 0 < i < len(path) - 1 and turns[i] > math.radians(CORNER_DEG):
             items[k] = items[k].replace(param1=float(hold), param2=CORNER_ACCEPT_M)
     return mission
+
+
+def plane_turn_radius(speed: float, bank_deg: float = 45.0) -> float:
+    """The tightest turn a plane flies at ``speed`` (m/s) and ``bank_deg``: v^2 / (g tan(bank))."""
+    return speed ** 2 / (9.81 * math.tan(math.radians(bank_deg)))
 
 
 def corner_turns(path: np.ndarray) -> np.ndarray:

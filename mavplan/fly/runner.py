@@ -237,7 +237,13 @@ def follow(cmd: Commander, plan, timeout_s: float, say: Progress) -> None:
             said = t.last_text(now - 5)
             raise FlightError(f"the vehicle disarmed before the end of the mission (at item "
                               f"{t.mission_current} of {len(items)})" + (f': "{said}"' if said else ""), "aborted")
-        if done_wps and end not in (MAV.MAV_CMD_NAV_RETURN_TO_LAUNCH, MAV.MAV_CMD_NAV_LAND):
+        if end == MAV.MAV_CMD_NAV_LOITER_UNLIM and done_wps and t.position is not None:
+            it = items[-1]
+            there = plan.scenario.frame.to_local(it.x, it.y)
+            here = plan.scenario.frame.to_local(t.position.lat, t.position.lon)
+            if float(np.hypot(*(np.asarray(there) - np.asarray(here)))) <= 2.0 * max(it.param3, 50.0):
+                return  # circling the last goal: the flight is over
+        elif done_wps and end not in (MAV.MAV_CMD_NAV_RETURN_TO_LAUNCH, MAV.MAV_CMD_NAV_LAND):
             return  # --end none: the vehicle holds at the last waypoint
         if done_wps and cmd.plane and cmd.mode_name() == "RTL":
             return  # ArduPlane loiters over home after its RTL; the flight is over
