@@ -27,8 +27,12 @@ from mavplan.scenario import Query, Scenario
 from mavplan.world import World
 
 AT_START_M = 3.0  # a vehicle this close to the start flies the query from where it stands
-CORNER_DEG = 2.0  # turns sharper than this get a stop
-DEFAULT_MARGINS = {"copter": 0.25, "plane": 5.0}  # metres beyond the wingspan (docs/flying.md)
+CORNER_DEG = 2.0  # turns sharper than this get a stop: a run of gentle turns round a grown corner adds up
+# Tracking margins beyond the wingspan, from the flights measured on SITL (docs/flying.md):
+# ArduCopter strays at most 0.43 m from legs it flies between stops; PX4 SIH up to 1.44 m;
+# ArduPlane cuts its planned arcs by up to 1.2 m.
+DEFAULT_MARGINS = {("ardupilot", "copter"): 0.25, ("px4", "copter"): 1.5, ("generic", "copter"): 1.5,
+                   ("ardupilot", "plane"): 5.0, ("px4", "plane"): 5.0, ("generic", "plane"): 5.0}
 DEFAULT_CORNER_HOLD_S = 1.0
 # Acceptance radius at a corner stop (NAV_WAYPOINT param2): PX4 switches to the next waypoint,
 # and starts rounding the corner, once within it (its default, NAV_ACC_RAD, is 2 m);
@@ -102,7 +106,7 @@ def plan_flight(scenario: Scenario, planner: str, queries: list[int], here_xy: n
         end = "loiter" if options.end in ("rtl", "none") else options.end
         options = dataclasses.replace(options, speed_item=False, end=end,
                                       loiter_radius=options.loiter_radius or round(1.5 * radius, 1))
-    margin = DEFAULT_MARGINS[frame_kind] if margin is None else margin
+    margin = DEFAULT_MARGINS[(autopilot, frame_kind)] if margin is None else margin
     hold = (0.0 if plane else DEFAULT_CORNER_HOLD_S) if corner_hold_s is None else corner_hold_s
     vehicle = dataclasses.replace(scenario.vehicle, autopilot=autopilot,
                                   wingspan=scenario.vehicle.wingspan + margin)

@@ -93,8 +93,11 @@ def build_report(result, scenario, track: Sequence[Sample] | None = None, track_
             if plan.mission.has_home_item and seq == 0:
                 continue
             nav = it.command < 100 or it.command in (MAV.MAV_CMD_NAV_VTOL_TAKEOFF, MAV.MAV_CMD_NAV_VTOL_LAND)
-            items.append({"seq": seq, "command": command_name(it.command), "reached": seq in result.reached,
-                          "t": result.reached.get(seq), "navigation": nav})
+            # PX4 reports only the latest of the items it reaches in one cycle (two waypoints
+            # close together): an item the mission moved beyond counts as reached, then.
+            t = result.reached.get(seq, result.passed.get(seq))
+            items.append({"seq": seq, "command": command_name(it.command), "reached": t is not None, "t": t,
+                          "reported": seq in result.reached, "navigation": nav})
     waypoints = [i for i in items if i["command"] == "MAV_CMD_NAV_WAYPOINT"]
     all_reached = bool(waypoints) and all(i["reached"] for i in waypoints)
     keeps = closest is None or closest.distance >= wingspan
@@ -138,8 +141,8 @@ def _legs(result, scenario, air, xy, xt) -> list[dict[str, Any]]:
     plan = result.plan
     out = []
     for leg in plan.legs:
-        t0 = result.reached.get(plan.seq_of_point(leg.first))
-        t1 = result.reached.get(plan.seq_of_point(leg.last))
+        t0 = _when(result, plan.seq_of_point(leg.first))
+        t1 = _when(result, plan.seq_of_point(leg.last))
         entry: dict[str, Any] = {"kind": leg.kind, "query": leg.query, "reached": t0 is not None and t1 is not None,
                                  "time_s": (t1 - t0) if t0 is not None and t1 is not None else None}
         if t0 is not None and t1 is not None and len(xy):
@@ -154,6 +157,10 @@ def _legs(result, scenario, air, xy, xt) -> list[dict[str, Any]]:
                 entry["max_cross_track_m"] = _num(float(np.max(xt[sel]))) if len(xt) else None
         out.append(entry)
     return out
+
+
+def _when(result, seq: int) -> float | None:
+    return result.reached.get(seq, result.passed.get(seq))
 
 
 def _num(x: float | None) -> float | None:

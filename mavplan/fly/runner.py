@@ -82,6 +82,7 @@ class FlightResult:
     uploads: list[TransferResult] = field(default_factory=list)
     track: list[Sample] = field(default_factory=list)
     reached: dict[int, float] = field(default_factory=dict)
+    passed: dict[int, float] = field(default_factory=dict)  # seq -> when the mission moved beyond it
     texts: list[tuple[float, str]] = field(default_factory=list)
     armed_at: float | None = None  # vehicle time
     ended_at: float | None = None
@@ -146,6 +147,7 @@ def fly(link, scenario, options: FlyOptions, progress: Progress | None = None) -
     finally:
         result.track = list(t.track)
         result.reached = dict(t.reached)
+        result.passed = dict(t.passed)
         result.texts = list(t.texts)
         result.ended_at = t.vehicle_time()
         result.home = t.home
@@ -227,7 +229,7 @@ def follow(cmd: Commander, plan, timeout_s: float, say: Progress) -> None:
         now = t.vehicle_time()
         if t.position is not None and t.position.alt_rel > 1.0:
             took_off = True
-        done_wps = last_wp in t.reached or (t.mission_current is not None and t.mission_current > last_wp)
+        done_wps = last_wp in t.reached or last_wp in t.passed
         breach = fence_breach(t)
         if breach:
             raise FlightError(f"fence breach: {breach}", "fence_breach")

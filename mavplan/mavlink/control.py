@@ -74,7 +74,8 @@ class Telemetry:
     landed_state: int = 0
     mission_current: int | None = None
     mission_state: int = 0
-    reached: dict[int, float] = field(default_factory=dict)  # seq -> vehicle time first reached
+    reached: dict[int, float] = field(default_factory=dict)  # seq -> vehicle time of its MISSION_ITEM_REACHED
+    passed: dict[int, float] = field(default_factory=dict)  # seq -> vehicle time MISSION_CURRENT first went beyond it
     home: tuple[float, float, float] | None = None  # lat, lon, alt AMSL
     texts: list[tuple[float, str]] = field(default_factory=list)  # (vehicle time, text)
     boot_s: float = 0.0  # the vehicle's clock: latest time_boot_ms seen
@@ -111,7 +112,11 @@ class Telemetry:
         elif kind == "EXTENDED_SYS_STATE":
             self.landed_state = int(msg.landed_state)
         elif kind == "MISSION_CURRENT":
-            self.mission_current = int(msg.seq)
+            seq = int(msg.seq)
+            if self.recording and self.mission_current is not None and seq > self.mission_current:
+                for s in range(self.mission_current, seq):
+                    self.passed.setdefault(s, self.vehicle_time(now))
+            self.mission_current = seq
             self.mission_state = int(getattr(msg, "mission_state", 0) or 0)
         elif kind == "MISSION_ITEM_REACHED":
             self.reached.setdefault(int(msg.seq), self.vehicle_time(now))

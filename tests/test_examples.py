@@ -1,0 +1,33 @@
+"""The example scripts run as a user runs them: against the simulated vehicle, and against ArduCopter SITL."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from sitl_support import NOT_SET, SITL_ENV
+
+EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
+
+
+def run(script: str, tmp_path: Path, timeout: float = 300) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, str(EXAMPLES / script), "--out", str(tmp_path)], capture_output=True,
+                          text=True, timeout=timeout)
+
+
+def test_fly_sim_example(tmp_path):
+    r = run("fly_sim.py", tmp_path)
+    assert r.returncode == 0, r.stdout[-1500:] + r.stderr[-1500:]
+    assert "pass" in r.stdout and (tmp_path / "flight.json").exists() and (tmp_path / "flight.png").exists()
+
+
+def test_fly_sitl_example(tmp_path):
+    if not os.environ.get(SITL_ENV):
+        pytest.skip(NOT_SET)
+    r = run("fly_sitl.py", tmp_path)
+    assert r.returncode == 0, r.stdout[-1500:] + r.stderr[-1500:]
+    assert "from the log" in r.stdout and "pass" in r.stdout
