@@ -17,6 +17,7 @@ from mavplan.mavlink.verify import compare
 from mavplan.mission import FENCE, MISSION, RALLY, Mission, MissionItem
 
 from mavlink_helpers import paper_mission, running_sim, vehicle_link
+from sitl_support import start_px4
 from test_mavlink_sitl import PROTOCOL, wps
 
 
@@ -88,7 +89,16 @@ def test_clear_every_list(px4_link):
     assert held.mission == [] and held.fence == [] and held.rally == []
 
 
+def _drain(link, quiet: float = 0.03) -> None:
+    """Let what is still on its way from the previous step arrive and be dropped."""
+    end = time.monotonic() + quiet
+    while time.monotonic() < end:
+        link.receive(0.02)
+
+
 def _reply(link, msg, wait: float):
+    """The first answer to ``msg``."""
+    _drain(link)
     link.send(msg)
     end = time.monotonic() + wait
     while time.monotonic() < end:
@@ -134,13 +144,19 @@ def _script(link) -> list:
     return [_reply(link, msg, wait) for msg, wait in steps]
 
 
-def test_the_simulated_px4_answers_as_px4_does(px4_link):
-    # PX4 re-requests every 250 ms of simulation time: at speedup 10 that is 25 ms, faster than
-    # a step's wait, so each step takes only the first answer.
-    warm_up = Mission.assemble("px4", paper_mission().home, wps(2))  # both in MISSION_ITEM_INT mode
-    assert ops.upload(px4_link, warm_up, [MISSION])[0].ok
-    real = _script(px4_link)
-    with running_sim(SimConfig(autopilot="px4", speedup=10)) as (sim, url), vehicle_link(url) as link:
+def test_the_simulated_px4_answers_as_px4_does():
+    # At speedup 1 (PX4 re-requests every 250 ms and gives up after 5 s, as on a real vehicle)
+    # each step's first answer is its answer, not a re-request racing it. The protocol needs
+    # no arming, so this PX4 is used as soon as it heartbeats.
+    sitl = start_px4(speedup=1)
+    try:
+        with vehicle_link(sitl.url, wait=30) as link:
+            warm_up = Mission.assemble("px4", paper_mission().home, wps(2))  # both in MISSION_ITEM_INT mode
+            assert ops.upload(link, warm_up, [MISSION])[0].ok
+            real = _script(link)
+    finally:
+        sitl.stop()
+    with running_sim(SimConfig(autopilot="px4", speedup=1)) as (sim, url), vehicle_link(url) as link:
         assert ops.upload(link, warm_up, [MISSION])[0].ok
         simulated = _script(link)
     differences = [f"step {i}: PX4 answered {a}, the sim {b}" for i, (a, b) in enumerate(zip(real, simulated))

@@ -112,8 +112,16 @@ def test_mavplan_upload_command_against_sitl(arducopter, tmp_path):
 
 # ---------------------------------------------------------------------------- the sim against the real thing
 
+def _drain(link, quiet: float = 0.03) -> None:
+    """Let what is still on its way from the previous step arrive and be dropped."""
+    end = time.monotonic() + quiet
+    while time.monotonic() < end:
+        link.receive(0.02)
+
+
 def _first_reply(link, msg, wait: float, src: int | None = None):
     """Send ``msg`` and return the first mission-protocol message addressed to us, summarised."""
+    _drain(link)
     if src is not None:
         own = link.mav.srcSystem
         link.mav.srcSystem = src

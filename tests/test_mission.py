@@ -309,7 +309,7 @@ def test_bad_path_is_one_line_error(paper):
 
 def test_options_are_validated():
     with pytest.raises(MissionError, match="end must be one of"):
-        MissionOptions(end="loiter")
+        MissionOptions(end="hover")
     with pytest.raises(MissionError, match="max_items must be a non-negative"):
         MissionOptions(max_items=-1)
     assert MissionOptions(max_fence_items=7).limits("px4") == Limits(500, 7, 64, 8)
