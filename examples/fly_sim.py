@@ -22,6 +22,7 @@ from mavplan.scenario import load_scenario
 def main() -> int:
     ap = argparse.ArgumentParser()
     ap.add_argument("--autopilot", choices=("ardupilot", "px4"), default="ardupilot")
+    ap.add_argument("--queries", default="all", help="queries to fly: 'all' or a comma-separated list (default: all)")
     ap.add_argument("--out", default="out/fly_sim")
     args = ap.parse_args()
 
@@ -35,7 +36,8 @@ def main() -> int:
     try:
         link = connect(f"udpout:127.0.0.1:{port}")
         link.wait_vehicle(timeout=10)
-        queries = list(range(len(scenario.queries)))
+        queries = list(range(len(scenario.queries))) if args.queries == "all" else \
+            [int(q) for q in args.queries.split(",")]
         result = fly(link, scenario, FlyOptions(planner="visibility", queries=queries), progress=print)
         link.close()
     finally:

@@ -35,6 +35,7 @@ def free_instance() -> int:
 def main() -> int:
     ap = argparse.ArgumentParser()
     ap.add_argument("--speedup", type=float, default=20)
+    ap.add_argument("--queries", default="all", help="queries to fly: 'all' or a comma-separated list (default: all)")
     ap.add_argument("--out", default="out/fly_sitl")
     args = ap.parse_args()
     launcher = os.environ.get("MAVPLAN_SITL")
@@ -52,7 +53,8 @@ def main() -> int:
     try:
         link = connect(f"tcp:127.0.0.1:{5760 + 10 * instance}", timeout=20)
         link.wait_vehicle(timeout=30)
-        queries = list(range(len(scenario.queries)))
+        queries = list(range(len(scenario.queries))) if args.queries == "all" else \
+            [int(q) for q in args.queries.split(",")]
         result = fly(link, scenario, FlyOptions(planner="visibility", queries=queries), progress=print)
         link.close()
         report = build_report(result, scenario, read_track(workdir / "logs"), "dataflash log")

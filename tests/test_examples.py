@@ -15,8 +15,9 @@ EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
 
 
 def run(script: str, tmp_path: Path, timeout: float = 300) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, str(EXAMPLES / script), "--out", str(tmp_path)], capture_output=True,
-                          text=True, timeout=timeout)
+    # Two queries keep the run short; tests/test_fly_sim.py and test_fly_sitl.py fly them all.
+    return subprocess.run([sys.executable, str(EXAMPLES / script), "--out", str(tmp_path), "--queries", "0,1"],
+                          capture_output=True, text=True, timeout=timeout)
 
 
 def test_fly_sim_example(tmp_path):

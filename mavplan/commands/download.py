@@ -44,6 +44,12 @@ def run(args: argparse.Namespace) -> int:
     progress = TransferProgress()
     try:
         mission, results = download(link, types, timing, progress)
+        if vehicle.flavour != "ardupilot" and all(r.ok for r in results):
+            home = vehicle_home(link, vehicle)
+            if home is not None:
+                from mavplan.frame import GeoPoint
+
+                mission.home = GeoPoint(*home)  # a .plan's plannedHomePosition
     finally:
         progress.end()
         link.close()
@@ -53,3 +59,24 @@ def run(args: argparse.Namespace) -> int:
     write_text(args.output, render(fmt, mission))
     info(f"wrote {args.output}")
     return 0
+
+
+def vehicle_home(link, vehicle, wait: float = 1.5):
+    """The vehicle's HOME_POSITION (lat, lon, alt AMSL), asked for with MAV_CMD_REQUEST_MESSAGE;
+    None if it does not answer. ArduPilot's home is its mission's seq 0 instead."""
+    import time
+
+    from mavplan.mavlink.control import Commander
+    from mavplan.mavlink.dialect import MAV
+    from mavplan.mavlink.results import MavlinkError
+
+    cmd = Commander(link, vehicle.flavour, vehicle.is_plane)
+    try:
+        cmd.request_message(MAV.MAVLINK_MSG_ID_HOME_POSITION)
+    except MavlinkError:
+        pass  # some vehicles only stream it; wait for that
+    end = time.monotonic() + wait
+    while cmd.telemetry.home is None and time.monotonic() < end:
+        cmd.pump(0.05)
+    link.observers.remove(cmd.telemetry)
+    return cmd.telemetry.home

@@ -207,7 +207,7 @@ def start(cmd: Commander) -> None:
 
 def default_timeout(plan, scenario) -> float:
     """Vehicle seconds the flight may take: twice the estimate, plus a minute."""
-    speed = max(scenario.vehicle.speed, 0.5)
+    speed = max(plan.planning_scenario.vehicle.speed, 0.5)
     stops = int(np.sum(np.asarray([it.param1 for it in plan.mission.mission
                                    if it.command == MAV.MAV_CMD_NAV_WAYPOINT]) > 0))
     climb = 2 * scenario.vehicle.altitude / 1.5
