@@ -137,7 +137,7 @@ def test_signing_on_the_command_line(sim, tmp_path):
     (["upload", "missions/paper.yaml", "--connect", "udpout:127.0.0.1:9", "--allow-unsigned"], "--signing-key"),
     (["download", "--connect", "udpout:127.0.0.1:9", "-o", "x.kml"], ".plan or .waypoints"),
     (["download", "--connect", "udpout:127.0.0.1:9", "-o", "x.waypoints", "--type", "fence"], "only the mission"),
-    (["sim", "--listen", "udpin:127.0.0.1:1", "--drop", "2"], "probability"),
+    (["sim", "--listen", "udpin:127.0.0.1:1", "--drop", "2"], "--drop: must be 0 to 1"),
     (["sim", "--listen", "udpin:127.0.0.1:1", "--reject", "BOGUS@1"], "unknown MAV_MISSION_RESULT"),
 ])
 def test_input_errors_are_exit_2_before_any_connection(args, message):

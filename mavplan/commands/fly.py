@@ -5,27 +5,8 @@ from __future__ import annotations
 
 import argparse
 
-from mavplan.commands.mavlink_common import add_connection_arguments, positive_seconds
-
-
-def nonnegative_metres(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected metres, got {text!r}") from None
-    if not 0.0 <= value <= 1000.0:
-        raise argparse.ArgumentTypeError(f"must be 0 to 1000 m, got {text}")
-    return value
-
-
-def hold_seconds(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected seconds, got {text!r}") from None
-    if not 0.0 <= value <= 60.0:
-        raise argparse.ArgumentTypeError(f"must be 0 to 60 s, got {text}")
-    return value
+from mavplan.commands.arg_types import hold_seconds, metres, positive_seconds
+from mavplan.commands.mavlink_common import add_connection_arguments
 
 
 def register(sub) -> None:
@@ -45,7 +26,7 @@ def register(sub) -> None:
     p.add_argument("--log", default=None, metavar="FILE|DIR",
                    help="take the report's track from the autopilot's own log (.BIN dataflash or .ulg; the newest "
                         "in DIR) instead of the telemetry")
-    p.add_argument("--margin", type=nonnegative_metres, default=None, metavar="M",
+    p.add_argument("--margin", type=metres, default=None, metavar="M",
                    help="plan this far beyond the wingspan, for the vehicle's tracking error (default: 0.25 m "
                         "for an ArduCopter, 0.75 m for a PX4 multicopter, 5 m for a plane)")
     p.add_argument("--corner-hold", type=hold_seconds, default=None, metavar="S", dest="corner_hold",

@@ -11,38 +11,10 @@ import json
 import sys
 import time
 
+from mavplan.commands.arg_types import mavlink_id, positive_seconds, retry_count
+
 TYPE_CHOICES = ("mission", "fence", "rally", "all")
 DEFAULT_WAIT_S = 10.0
-
-
-def positive_seconds(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number of seconds, got {text!r}") from None
-    if not (value > 0 and value < 1e6):
-        raise argparse.ArgumentTypeError(f"must be more than 0 and less than 1,000,000 s, got {text}")
-    return value
-
-
-def mavlink_id(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a MAVLink id (a whole number), got {text!r}") from None
-    if not 0 <= value <= 255:
-        raise argparse.ArgumentTypeError(f"a MAVLink id is 0 to 255, got {value}")
-    return value
-
-
-def retry_count(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
-    if not 0 <= value <= 100:
-        raise argparse.ArgumentTypeError(f"must be 0 to 100, got {value}")
-    return value
 
 
 def add_connection_arguments(p: argparse.ArgumentParser, with_types: bool = True, default_type: str | None = None) \

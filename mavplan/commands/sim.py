@@ -4,27 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from mavplan.commands.mavlink_common import mavlink_id, positive_seconds
-
-
-def probability(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a probability from 0 to 1, got {text!r}") from None
-    if not 0.0 <= value <= 1.0:
-        raise argparse.ArgumentTypeError(f"a probability is 0 to 1, got {text}")
-    return value
-
-
-def item_seq(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected an item number, got {text!r}") from None
-    if not 0 <= value < 65536:
-        raise argparse.ArgumentTypeError(f"an item number is 0 to 65535, got {value}")
-    return value
+from mavplan.commands.arg_types import item_seq, mavlink_id, positive_seconds, probability
 
 
 def reject_spec(text: str) -> tuple[int, int]:
