@@ -23,8 +23,9 @@ import yaml
 from shapely.geometry import Point, Polygon
 from shapely.validation import explain_validity
 
-from mavplan.errors import ScenarioError, read_text_file
+from mavplan.errors import ScenarioError, check_readable_file, read_text_file
 from mavplan.frame import GeoPoint, LocalFrame
+from mavplan.humanize import number, short_repr
 
 AUTOPILOTS = ("ardupilot", "px4")
 TOP_KEYS = {"name", "origin", "area", "vehicle", "obstacles", "queries", "planners", "rally"}
@@ -35,6 +36,13 @@ DEFAULT_SCENARIO = "paper.yaml"
 # The azimuthal equidistant frame keeps distances from the origin exact; across, its scale
 # error grows as (r/R)^2/6: 4e-5 at 100 km, 0.1 mm on a 2 m wingspan.
 MAX_AREA_REACH_M = 100_000.0
+# Bounds on what one scenario may hold, so that no file (a YAML alias repeated a million
+# times costs a few bytes each) makes the world model exhaust memory or time: every
+# coordinate of the area, obstacles (GeoJSON included), queries and rally points counts.
+MAX_POINTS = 1_000_000
+MAX_OBSTACLES = 100_000
+MAX_QUERIES = 10_000
+MAX_PATH_CHARS = 4096  # PATH_MAX on Linux
 
 
 @dataclass(frozen=True)
@@ -123,13 +131,16 @@ _ScenarioLoader.add_implicit_resolver(
     list("-+0123456789"))
 
 
-def read_document(path: Path, label: str) -> Any:
-    """Parse a YAML or JSON file (JSON is YAML, but JSON files get JSON's error messages)."""
-    text = read_text_file(path, label, ScenarioError)
+def read_document(path: Path, label: str, kind: str = "scenario") -> Any:
+    """Parse a YAML or JSON file (JSON is YAML, but JSON files get JSON's error messages),
+    read with the size limit of its kind (errors.READ_LIMITS)."""
+    text = read_text_file(path, label, ScenarioError, kind=kind)
     try:
         if path.suffix.lower() in (".json", ".geojson"):
             return json.loads(text)
         return yaml.load(text, Loader=_ScenarioLoader)  # noqa: S506 - a SafeLoader subclass
+    except RecursionError:
+        raise ScenarioError(label, "", "lists or mappings nested too deeply to read") from None
     except json.JSONDecodeError as exc:
         raise ScenarioError(label, f"line {exc.lineno} column {exc.colno}", f"malformed JSON: {exc.msg}") from None
     except yaml.YAMLError as exc:
@@ -167,6 +178,7 @@ class _Parser:
         self.label = label
         self.base_dir = base_dir
         self.frame: LocalFrame | None = None
+        self.budget = _PointBudget(label)
 
     def fail(self, fld: str, problem: str) -> None:
         raise ScenarioError(self.label, fld, problem)
@@ -191,11 +203,15 @@ class _Parser:
             self.fail(fld, f"expected a number, got {_type_name(value)}")
         out = float(value)
         if not math.isfinite(out):
-            self.fail(fld, f"must be finite, got {value}")
+            self.fail(fld, f"must be finite, got {number(value)}")
         if positive and out <= 0:
-            self.fail(fld, f"must be positive, got {value}")
-        if lo is not None and out < lo or hi is not None and out > hi:
-            self.fail(fld, f"must be between {lo} and {hi}, got {value}")
+            self.fail(fld, f"must be positive, got {number(value)}")
+        if lo is not None and hi is not None and not lo <= out <= hi:
+            self.fail(fld, f"must be between {number(lo)} and {number(hi)}, got {number(value)}")
+        if lo is not None and hi is None and out < lo:
+            self.fail(fld, f"must be at least {number(lo)}, got {number(value)}")
+        if hi is not None and lo is None and out > hi:
+            self.fail(fld, f"must be at most {number(hi)}, got {number(value)}")
         return out
 
     def geo(self, value: dict, fld: str, alt: bool = False) -> GeoPoint:
@@ -208,6 +224,7 @@ class _Parser:
 
     def point(self, value: Any, fld: str) -> tuple[float, float]:
         """A local [x, y] pair or a geodetic {lat, lon} mapping -> local metres."""
+        self.budget.take(fld)
         if isinstance(value, dict):
             g = self.geo(value, fld)
             assert self.frame is not None
@@ -249,7 +266,7 @@ class _Parser:
         area = self.ring(top["area"], "area")
         reach = float(np.hypot(area[:, 0], area[:, 1]).max())
         if reach > MAX_AREA_REACH_M:
-            self.fail("origin", f"the area reaches {reach / 1000:,.0f} km from the origin; put the origin within "
+            self.fail("origin", f"the area reaches {number(reach / 1000, digits=3)} km from the origin; put the origin within "
                                 f"{MAX_AREA_REACH_M / 1000:g} km of the area, where the local frame keeps distances "
                                 f"exact (latitude and longitude swapped?)")
         vehicle = self.vehicle(top["vehicle"])
@@ -276,6 +293,8 @@ class _Parser:
     def obstacles(self, value: Any, area: Polygon) -> list[Obstacle]:
         if not isinstance(value, list):
             self.fail("obstacles", f"expected a list, got {_type_name(value)}")
+        if len(value) > MAX_OBSTACLES:
+            self.fail("obstacles", f"{len(value):,} obstacles, more than the {MAX_OBSTACLES:,} a scenario may have")
         out: list[Obstacle] = []
         for i, item in enumerate(value):
             fld = f"obstacles[{i}]"
@@ -302,22 +321,31 @@ class _Parser:
                 if outside:
                     self.fail(ob.source, "obstacle lies wholly outside the area")
             out.extend(new)
+            if len(out) > MAX_OBSTACLES:
+                self.fail(fld, f"more than {MAX_OBSTACLES:,} obstacles in the scenario (GeoJSON features "
+                               "included), more than a scenario may have")
         return out
 
     def geojson(self, value: Any, fld: str) -> list[Obstacle]:
         if not isinstance(value, str) or not value:
             self.fail(fld, f"expected a file path, got {_short(value)}")
+        if len(value) > MAX_PATH_CHARS:
+            self.fail(fld, f"a path of {len(value):,} characters, more than the {MAX_PATH_CHARS} a path may have")
         path = Path(value) if Path(value).is_absolute() else self.base_dir / value
-        if not path.is_file():  # the scenario's field is what the user has to fix
-            self.fail(fld, f"{path}: " + ("is a directory, not a file" if path.is_dir() else "file not found"))
-        doc = read_document(path, str(path))
-        found = _GeoJsonReader(str(path), self.frame).obstacles(doc)  # type: ignore[arg-type]
+        try:
+            check_readable_file(path, str(path), ScenarioError, "geojson")
+        except ScenarioError as exc:  # the scenario's field is what the user has to fix
+            self.fail(fld, f"{path}: {exc.problem}")
+        doc = read_document(path, str(path), "geojson")
+        found = _GeoJsonReader(str(path), self.frame, self.budget).obstacles(doc)  # type: ignore[arg-type]
         # Later messages about these obstacles are reported against the scenario file: name the GeoJSON too.
         return [replace(ob, source=f"{fld} ({value}) {ob.source}") for ob in found]
 
     def queries(self, value: Any) -> list[Query]:
         if not isinstance(value, list) or not value:
             self.fail("queries", f"expected a non-empty list of {{start, goal}}, got {_short(value)}")
+        if len(value) > MAX_QUERIES:
+            self.fail("queries", f"{len(value):,} queries, more than the {MAX_QUERIES:,} a scenario may have")
         out = []
         for i, item in enumerate(value):
             fld = f"queries[{i}]"
@@ -346,9 +374,10 @@ class _Parser:
 class _GeoJsonReader:
     """Obstacles from a GeoJSON FeatureCollection in lon/lat (RFC 7946 axis order)."""
 
-    def __init__(self, label: str, frame: LocalFrame):
+    def __init__(self, label: str, frame: LocalFrame, budget: "_PointBudget | None" = None):
         self.label = label
         self.frame = frame
+        self.budget = budget or _PointBudget(label)
 
     def fail(self, fld: str, problem: str) -> None:
         raise ScenarioError(self.label, fld, problem)
@@ -408,13 +437,14 @@ class _GeoJsonReader:
         return float(v)
 
     def lonlat(self, pos: Any, fld: str) -> np.ndarray:
+        self.budget.take(fld, self.label)
         if not isinstance(pos, list) or len(pos) < 2:
             self.fail(fld, f"expected a position [lon, lat], got {_short(pos)}")
         lon, lat = self.num(pos[0], f"{fld}[0]"), self.num(pos[1], f"{fld}[1]")
         if not -180 <= lon <= 180:
-            self.fail(f"{fld}[0]", f"longitude must be between -180 and 180, got {lon}")
+            self.fail(f"{fld}[0]", f"longitude must be between -180 and 180, got {number(lon)}")
         if not -90 <= lat <= 90:
-            self.fail(f"{fld}[1]", f"latitude must be between -90 and 90, got {lat}")
+            self.fail(f"{fld}[1]", f"latitude must be between -90 and 90, got {number(lat)}")
         return self.frame.to_local(lat, lon)
 
     def ring(self, rings: Any, fld: str, outer: Any) -> np.ndarray:
@@ -436,6 +466,22 @@ class _GeoJsonReader:
         return arr
 
 
+class _PointBudget:
+    """Counts the coordinates a scenario (and the GeoJSON files it names) holds, and fails at
+    the first one past MAX_POINTS, before it costs anything."""
+
+    def __init__(self, label: str):
+        self.label = label
+        self.used = 0
+
+    def take(self, fld: str, label: str | None = None) -> None:
+        self.used += 1
+        if self.used > MAX_POINTS:
+            raise ScenarioError(label or self.label, fld, f"more than {MAX_POINTS:,} points in the scenario "
+                                                          "(area, obstacles, GeoJSON files, queries and rally "
+                                                          "points together): simplify the obstacles")
+
+
 def _join(base: str, key: str) -> str:
     return f"{base}.{key}" if base else key
 
@@ -446,5 +492,6 @@ def _type_name(value: Any) -> str:
 
 
 def _short(value: Any) -> str:
-    text = repr(value)
-    return text if len(text) <= 40 else text[:37] + "..."
+    """A value as a message quotes it: at most 40 characters, and never a full repr (a YAML
+    document of nested aliases would be exponentially long)."""
+    return number(value) if isinstance(value, (int, float)) and not isinstance(value, bool) else short_repr(value)

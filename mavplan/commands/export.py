@@ -12,7 +12,7 @@ import shapely
 
 from mavplan.atomic import real_target, write_text
 from mavplan.commands.common import build_checked_mission, info, load_world
-from mavplan.errors import MavplanError, NoPathError
+from mavplan.errors import InputFileError, MavplanError, NoPathError, read_text_file
 from mavplan.export import add_mission_arguments, mission_options_from_args, whole_number
 from mavplan.formats import FORMATS, SUFFIXES, format_for_path, render
 from mavplan.scenario import DEFAULT_SCENARIO, Scenario, builtin_scenario_path
@@ -84,12 +84,14 @@ def load_path(args: argparse.Namespace) -> tuple[Scenario, World, np.ndarray]:
 
 
 def _result_document(path: Path) -> dict | None:
-    """The parsed file if it is a result.json (a JSON object with a "results" key)."""
-    if path.suffix.lower() != ".json" or not path.is_file():
-        return None
+    """The parsed file if it is a result.json (a JSON object with a "results" key), read as
+    every input is: a regular file, within the size limit of a result file."""
+    if path.suffix.lower() != ".json" or not path.exists():
+        return None  # the scenario loader says what is wrong with it
+    text = read_text_file(path, str(path), InputFileError, kind="result")
     try:
-        doc = json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError):
+        doc = json.loads(text)
+    except (json.JSONDecodeError, RecursionError):
         return None  # let the scenario loader report what is wrong with it
     return doc if isinstance(doc, dict) and "results" in doc else None
 

@@ -226,6 +226,8 @@ def loads_plan(text: str, label: str = "<plan>", autopilot: str | None = None) -
         doc = json.loads(text, parse_constant=bad_constant)
     except json.JSONDecodeError as exc:
         raise FormatError(label, f"line {exc.lineno} column {exc.colno}", f"malformed JSON: {exc.msg}") from None
+    except RecursionError:
+        raise FormatError(label, "", "malformed JSON: arrays or objects nested too deeply to read") from None
     top = r.obj(doc, "(top level)")
     file_type = r.key(top, "fileType", "")
     if file_type != PLAN_FILE_TYPE:
@@ -369,7 +371,7 @@ def _read_rally(r: _Reader, value: Any) -> list[MissionItem]:
 
 def read_plan(path: str | Path, autopilot: str | None = None) -> Mission:
     label = str(path)
-    text = read_text_file(Path(path), label, FormatError, encoding="utf-8-sig")
+    text = read_text_file(Path(path), label, FormatError, encoding="utf-8-sig", kind="plan")
     return loads_plan(text, label, autopilot)
 
 

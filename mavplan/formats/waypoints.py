@@ -135,7 +135,7 @@ def _parse_line(line: str, label: str, number: int) -> MissionItem:
 
 def read_waypoints(path: str | Path, autopilot: str = "ardupilot") -> Mission:
     label = str(path)
-    text = read_text_file(Path(path), label, FormatError, encoding="utf-8")
+    text = read_text_file(Path(path), label, FormatError, encoding="utf-8", kind="waypoints")
     return loads_waypoints(text, label, autopilot)
 
 
