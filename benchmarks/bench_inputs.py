@@ -97,6 +97,7 @@ def main() -> int:
             rows.append({"case": label, "exit_codes": sorted(codes), "wall_s_median": wall, "peak_rss_mb": rss,
                          "in_process_s_median": inproc, "message": runs[0][3], "pass": ok})
         startup = statistics.median(run_measured(["check"])[1] for _ in range(args.runs))
+        version = statistics.median(run_measured(["--version"])[1] for _ in range(args.runs))
 
     print(f"{'case':<14} {'exit':>5} {'wall (median)':>14} {'peak RSS':>10} {'in-process':>11}  bar")
     for r in rows:
@@ -104,11 +105,11 @@ def main() -> int:
               f"{r['peak_rss_mb']:>7.1f} MB {1e3 * r['in_process_s_median']:>8.2f} ms  {'PASS' if r['pass'] else 'FAIL'}")
         print(f"{'':<14} {r['message']}")
     print(f"for context: `mavplan check` of the paper scenario takes {startup:.3f} s (median), "
-          f"most of it interpreter start-up and imports")
+          f"and `mavplan --version` (start-up and imports only) {version:.3f} s")
     print(f"bar: exit 2 in < {TIME_BAR_S:g} s with peak RSS < {MEMORY_BAR_MB:g} MB for every case: "
           f"{'PASS' if ok_all else 'FAIL'}   (load average {os.getloadavg()[0]:.2f}, {os.cpu_count()} cores)")
     if args.json:
-        doc = {"cases": rows, "check_paper_s_median": startup, "loadavg_1min": os.getloadavg()[0]}
+        doc = {"cases": rows, "check_paper_s_median": startup, "version_s_median": version, "loadavg_1min": os.getloadavg()[0]}
         text = json.dumps(doc, indent=1)
         if args.json == "-":
             print(text)

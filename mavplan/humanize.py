@@ -58,9 +58,9 @@ def point(xy: Any) -> str:
 
 def size(n: int) -> str:
     """A byte count: "512 bytes", "8 MB", "1.5 GB" (binary multiples, as memory is counted)."""
-    for unit, scale in (("GB", 1 << 30), ("MB", 1 << 20), ("kB", 1 << 10)):
+    for unit, scale in (("TB", 1 << 40), ("GB", 1 << 30), ("MB", 1 << 20), ("kB", 1 << 10)):
         if n >= scale:
-            return f"{n / scale:.3g} {unit}"
+            return f"{number(n / scale, 3)} {unit}"
     return f"{n} bytes"
 
 

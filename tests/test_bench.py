@@ -269,7 +269,7 @@ def test_dask_without_the_package(tmp_path, capsys, monkeypatch):
     (("--size", "50"), "--size"),
     (("--grid", "--grid-nodes", "1k"), "--grid-nodes"),
     (("--grid", "--generate", "5"), "--grid"),
-    (("--param", "prm.nodes=abc"), "--param prm.nodes: expected a number"),
+    (("--param", "prm.nodes=abc"), "--param prm.nodes: expected a whole number"),
     (("--seed", "-5"), "--seed: must be a whole number >= 0"),
     (("--generate", "0", "--size", "12"), "--size: the generated area's side must be 20 to 70,710 m, got 12"),
     (("--generate", "5", "--size", "inf"), "--size"),

@@ -81,9 +81,9 @@ def check_ompl_name(name: str) -> None:
 
 @dataclass(frozen=True)
 class OmplParams:
-    milestones: int | None = param(None, minimum=2, doc="roadmap planners: states grown in the build "
-                                                        "(default: mavplan prm's nodes)")
-    time: float = param(1.0, minimum=1e-3, doc="seconds per query (feasibility planners: at most)")
+    milestones: int | None = param(None, minimum=2, maximum=10_000_000, whole=True,
+                                   doc="roadmap planners: states grown in the build (default: mavplan prm's nodes)")
+    time: float = param(1.0, minimum=1e-3, maximum=3600.0, doc="seconds per query (feasibility planners: at most)")
     motion: str = param("exact", choices=("exact", "discrete"), doc="exact segment tests, or OMPL's sampling")
     resolution: float = param(0.01, minimum=1e-6, maximum=1.0,
                               doc="discrete motion checks: step as a fraction of the space's extent")

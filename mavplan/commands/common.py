@@ -12,7 +12,7 @@ import numpy as np
 from mavplan.errors import MavplanError, ScenarioError
 from mavplan.mission import Mission, MissionOptions, build_mission, fence_shapes
 from mavplan.planners import available, get_planner
-from mavplan.planners.base import parse_params
+from mavplan.planners.base import check_memory, parse_params
 from mavplan.scenario import PolygonObstacle, Scenario, load_scenario
 from mavplan.world import World, check_queries
 
@@ -54,6 +54,15 @@ def check_planner_settings(scenario: Scenario) -> None:
             raise ScenarioError(scenario.file, f"planners.{name}",
                                 f"unknown planner (available: {', '.join(available())})")
         parse_params(get_planner(name), params, f"{scenario.file}: planners.{name}")
+
+
+def check_planner_memory(scenario: Scenario, world: World, name: str, overrides: dict | None) -> None:
+    """Before planning: the merged parameters of a planner fit this machine's memory. The
+    message names --param when the command line set any of them, else the scenario file."""
+    cls = get_planner(name)
+    merged = parse_params(cls, {**scenario.planners.get(name, {}), **(overrides or {})}, f"planners.{name}")
+    where = f"--param {name}" if overrides else f"{scenario.file}: planners.{name}"
+    check_memory(cls, merged, world, where)
 
 
 def build_checked_mission(scenario: Scenario, world: World | None, path_xy: np.ndarray, options: MissionOptions,

@@ -12,13 +12,14 @@ from pathlib import Path
 from typing import Any
 
 from mavplan import atomic
-from mavplan.commands.common import (add_scenario_argument, build_checked_mission, check_fence_fits, info, load_world,
-                                     safe_name)
+from mavplan.commands.common import (add_scenario_argument, build_checked_mission, check_fence_fits,
+                                     check_planner_memory, info, load_world, safe_name)
 from mavplan.errors import MavplanError
 from mavplan.export import add_mission_arguments, mission_options_from_args, whole_number, write_mission_files
 from mavplan.formats import SUFFIXES
 from mavplan.pipeline import PlannerRun, result_document, run_planner
-from mavplan.planners import available
+from mavplan.planners import available, get_planner
+from mavplan.planners.base import parse_params
 from mavplan.plotting import planner_figure
 from mavplan.smoothing import MIN_ARC_RADIUS, SmoothOptions
 
@@ -78,6 +79,9 @@ def run(args: argparse.Namespace) -> int:
     for planner in overrides:
         if planner not in names:
             raise MavplanError(f"--param {planner}.*: planner {planner!r} is not being run (running: {', '.join(names)})")
+    for name in names:  # a bad value or one too large for the memory fails now, not part-way
+        parse_params(get_planner(name), overrides.get(name, {}), f"--param {name}")
+        check_planner_memory(scenario, world, name, overrides.get(name))
     # Beyond these a request cannot be flown anyway, and would only cost memory and time.
     # (Arcs tighter than MIN_ARC_RADIUS would be centimetre legs: leave such corners sharp.)
     for label, value, low, high in (("--turn-radius", args.turn_radius, MIN_ARC_RADIUS, 1e4),

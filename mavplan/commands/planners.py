@@ -5,13 +5,15 @@ from __future__ import annotations
 import argparse
 import dataclasses
 
+from mavplan.humanize import number
 from mavplan.planners import available, get_planner
 
 
 def register(sub) -> None:
     p = sub.add_parser("planners", help="list the planners and their parameters",
                        description="List every registered planner with its parameters, defaults and ranges. "
-                                   "Set parameters in the scenario's `planners:` section or with "
+                                   "Before a build, the memory its parameters need is estimated and refused if "
+                                   "it exceeds what this machine has available. Set parameters in the scenario's `planners:` section or with "
                                    "`mavplan plan --param PLANNER.KEY=VALUE`.")
     p.set_defaults(func=run)
 
@@ -26,9 +28,9 @@ def run(args: argparse.Namespace) -> int:
             if meta.get("choices"):
                 limits.append("one of " + "|".join(map(str, meta["choices"])))
             if meta.get("minimum") is not None:
-                limits.append(f">= {meta['minimum']}")
+                limits.append(f">= {number(meta['minimum'])}")
             if meta.get("maximum") is not None:
-                limits.append(f"<= {meta['maximum']}")
+                limits.append(f"<= {number(meta['maximum'])}")
             default = "auto" if f.default is None else f.default
             extra = f" ({', '.join(limits)})" if limits else ""
             print(f"  {f.name:<15} default {default!s:<8} {meta.get('doc', '')}{extra}")

@@ -11,6 +11,7 @@ the registry and need no edits. Third-party planners can register through the
 from __future__ import annotations
 
 import dataclasses
+import math
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
 from importlib.metadata import entry_points
@@ -19,6 +20,7 @@ from typing import Any, ClassVar
 import numpy as np
 
 from mavplan.errors import MavplanError
+from mavplan.humanize import number, short_repr
 from mavplan.world import World
 
 
@@ -57,10 +59,12 @@ class QueryOutcome:
 
 
 def param(default: Any, *, minimum: float | None = None, maximum: float | None = None,
-          choices: tuple | None = None, doc: str = "") -> Any:
-    """A planner parameter with its default, range and one-line description."""
+          choices: tuple | None = None, doc: str = "", whole: bool = False) -> Any:
+    """A planner parameter with its default, range and one-line description. Every numeric
+    parameter has a ``maximum`` (tests/test_planners.py checks it), so that no value can ask
+    for unbounded work; ``whole`` marks a whole-number parameter whose default is None."""
     return dataclasses.field(default=default, metadata={"minimum": minimum, "maximum": maximum,
-                                                         "choices": choices, "doc": doc})
+                                                         "choices": choices, "doc": doc, "whole": whole})
 
 
 class Planner(ABC):
@@ -79,7 +83,11 @@ class Planner(ABC):
 
     @classmethod
     def from_dict(cls, world: World, values: dict[str, Any] | None = None, where: str = "") -> "Planner":
-        return cls(world, parse_params(cls, values or {}, where or f"planners.{cls.name}"))
+        """A planner for ``world`` with validated parameters that fit the machine's memory."""
+        where = where or f"planners.{cls.name}"
+        params = parse_params(cls, values or {}, where)
+        check_memory(cls, params, world, where)
+        return cls(world, params)
 
     @abstractmethod
     def build(self, rng: np.random.Generator) -> None:
@@ -93,6 +101,51 @@ class Planner(ABC):
     def roadmap(self) -> Roadmap | None:
         """The graph the planner searched, if it has one worth reporting."""
         return None
+
+    @classmethod
+    def memory_estimate(cls, params: Any, world: World) -> "MemoryEstimate | None":
+        """The peak memory a build with these parameters needs (None: small, or not known).
+
+        Measured, not derived: a planner fits its formula to peak-RSS measurements of its
+        builds (benchmarks/bench_params.py checks them) and errs on the high side."""
+        return None
+
+
+@dataclass(frozen=True)
+class MemoryEstimate:
+    """Bytes a build needs, what drives them (for the message), and the one parameter they
+    grow in proportion to, so that a message can say how much of it would fit."""
+
+    bytes: int
+    what: str  # e.g. "nodes=100000000 (with 16 neighbours each)"
+    scale_param: str | None = None  # memory is proportional to this parameter
+    scale_value: float | None = None  # ... whose value here is this
+
+    def fitting(self, budget: int) -> int | None:
+        """The largest value of ``scale_param`` that fits ``budget``, if it scales."""
+        if self.scale_param is None or not self.scale_value or self.bytes <= 0:
+            return None
+        return int(self.scale_value * budget / self.bytes)
+
+
+def check_memory(cls: type[Planner], params: Any, world: World, where: str) -> None:
+    """Refuse parameters whose build would need more memory than this machine can give
+    (resources.memory_budget), before anything is allocated; the message gives the estimate."""
+    from mavplan.humanize import size
+    from mavplan.resources import MEMORY_SHARE, available_memory
+
+    estimate = cls.memory_estimate(params, world)
+    if estimate is None:
+        return
+    available = available_memory()
+    budget = int(MEMORY_SHARE * available)
+    if estimate.bytes <= budget:
+        return
+    fit = estimate.fitting(budget)
+    hint = f"; about {fit:,} {estimate.scale_param} would fit" if fit else ""
+    raise PlannerError(f"{where}: {estimate.what} needs about {size(estimate.bytes)} of memory, more than the "
+                       f"{size(budget)} a build may use here ({MEMORY_SHARE:.0%} of the {size(available)} this "
+                       f"machine has available){hint}")
 
 
 def parse_params(cls: type[Planner], values: dict[str, Any], where: str):
@@ -110,44 +163,64 @@ def parse_params(cls: type[Planner], values: dict[str, Any], where: str):
 def _coerce(f: dataclasses.Field, value: Any, where: str) -> Any:
     default = f.default
     meta = f.metadata
+    whole = isinstance(default, int) and not isinstance(default, bool) or meta.get("whole", False)
     if isinstance(value, str) and not isinstance(default, str):
-        value = _parse_text(value, default, where)
+        value = _parse_text(value, default, whole, where)
     if isinstance(default, bool):
         if not isinstance(value, bool):
-            raise PlannerError(f"{where}: expected true or false, got {value!r}")
-    elif isinstance(default, int) and not isinstance(default, bool):
+            raise PlannerError(f"{where}: expected true or false, got {_quote(value)}")
+    elif whole:
+        if value is None and default is None:
+            return None
+        # 1e3 (YAML or the command line) is the whole number 1000; 1.5 is not a whole number.
         if isinstance(value, bool) or not (isinstance(value, int) or isinstance(value, float) and value.is_integer()):
-            raise PlannerError(f"{where}: expected an integer, got {value!r}")
+            raise PlannerError(f"{where}: expected a whole number, got {_quote(value)}")
         value = int(value)
     elif isinstance(default, float) or default is None and meta.get("minimum") is not None:
         if value is None and default is None:
             return None
-        if isinstance(value, bool) or not isinstance(value, (int, float)) or not np.isfinite(value):
-            raise PlannerError(f"{where}: expected a finite number, got {value!r}")
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(_as_float(value)):
+            raise PlannerError(f"{where}: expected a finite number, got {_quote(value)}")
         value = float(value)
     if meta.get("choices") and value not in meta["choices"]:
-        raise PlannerError(f"{where}: expected one of {', '.join(map(str, meta['choices']))}, got {value!r}")
+        raise PlannerError(f"{where}: expected one of {', '.join(map(str, meta['choices']))}, got {_quote(value)}")
     if meta.get("minimum") is not None and value is not None and value < meta["minimum"]:
-        raise PlannerError(f"{where}: must be at least {meta['minimum']}, got {value!r}")
+        raise PlannerError(f"{where}: must be at least {number(meta['minimum'])}, got {number(value)}")
     if meta.get("maximum") is not None and value is not None and value > meta["maximum"]:
-        raise PlannerError(f"{where}: must be at most {meta['maximum']}, got {value!r}")
+        raise PlannerError(f"{where}: must be at most {number(meta['maximum'])}, got {number(value)}")
     return value
 
 
-def _parse_text(text: str, default: Any, where: str) -> Any:
+def _as_float(value: int | float) -> float:
+    try:
+        return float(value)
+    except OverflowError:  # an int beyond float range
+        return math.inf
+
+
+def _quote(value: Any) -> str:
+    return number(value) if isinstance(value, (int, float)) and not isinstance(value, bool) else short_repr(value)
+
+
+def _parse_text(text: str, default: Any, whole: bool, where: str) -> Any:
     low = text.strip().lower()
     if isinstance(default, bool):
         if low in ("true", "yes", "1", "on"):
             return True
         if low in ("false", "no", "0", "off"):
             return False
-        raise PlannerError(f"{where}: expected true or false, got {text!r}")
+        raise PlannerError(f"{where}: expected true or false, got {short_repr(text)}")
     if low in ("none", "null", "auto") and default is None:
         return None
     try:
-        return int(text) if isinstance(default, int) else float(text)
+        return int(low)
     except ValueError:
-        raise PlannerError(f"{where}: expected a number, got {text!r}") from None
+        pass
+    try:
+        return float(low)
+    except ValueError:
+        raise PlannerError(f"{where}: expected a {'whole number' if whole else 'number'}, "
+                           f"got {short_repr(text)}") from None
 
 
 # ------------------------------------------------------------------------------ registry

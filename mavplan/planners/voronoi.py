@@ -19,7 +19,7 @@ import shapely
 from scipy.spatial import QhullError, Voronoi, cKDTree
 
 from mavplan.graph import Graph
-from mavplan.planners.base import Planner, PlannerError, QueryOutcome, Roadmap, param, register
+from mavplan.planners.base import MemoryEstimate, Planner, PlannerError, QueryOutcome, Roadmap, param, register
 
 
 @register
@@ -29,10 +29,22 @@ class VoronoiPlanner(Planner):
 
     @dataclass(frozen=True)
     class Params:
-        points: int = param(1000, minimum=4, doc="random Voronoi sites (sites: random)")
+        points: int = param(1000, minimum=4, maximum=1_000_000_000, doc="random Voronoi sites (sites: random)")
         sites: str = param("random", choices=("random", "boundary"), doc="random sites, or boundary samples")
-        spacing: float | None = param(None, minimum=1e-3, doc="boundary site spacing, m (default: wingspan / 2)")
-        connect: int = param(8, minimum=1, doc="nearest visible Voronoi vertices joined to start and goal")
+        spacing: float | None = param(None, minimum=1e-3, maximum=1e6,
+                                      doc="boundary site spacing, m (default: wingspan / 2)")
+        connect: int = param(8, minimum=1, maximum=1000, doc="nearest visible Voronoi vertices joined to start and goal")
+
+    @classmethod
+    def memory_estimate(cls, params, world) -> MemoryEstimate:
+        """Peak bytes of a build: ~1,800 per Voronoi site (fitted to peak RSS of 10^5-10^6
+        sites, measured 1,610-1,690). Boundary sites are counted from the outlines' lengths."""
+        if params.sites == "random":
+            return MemoryEstimate(1800 * params.points, f"points={params.points}", "points", params.points)
+        spacing = params.spacing or world.inflation / 2
+        rings = [world.area.exterior] + [ob.polygon().exterior for ob in world.obstacles]
+        sites = sum(max(8, int(np.ceil(ring.length / spacing))) for ring in rings)
+        return MemoryEstimate(1800 * sites, f"sites=boundary with spacing={spacing:g} m ({sites:,} sites)")
 
     def build(self, rng: np.random.Generator) -> None:
         sites = self._boundary_sites() if self.params.sites == "boundary" else self._random_sites(rng)
