@@ -47,6 +47,13 @@ def metres(value: Any) -> str:
     return f"{number(value)} m"
 
 
+def degrees(value: Any) -> str:
+    """A latitude or longitude to 1e-7 degrees (MAVLink's resolution), huge ones briefly."""
+    if isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value) and abs(value) < 1e4:
+        return f"{value:.7f}"
+    return number(value)
+
+
 def point(xy: Any) -> str:
     """A local point: "(12.5, 40)" or "(1e+300, 10)"."""
     try:
@@ -75,4 +82,4 @@ def short_repr(value: Any, limit: int = 40) -> str:
     return text if len(text) <= limit else text[:limit - 3] + "..."
 
 
-__all__ = ["number", "metres", "point", "size", "short_repr"]
+__all__ = ["number", "metres", "degrees", "point", "size", "short_repr"]

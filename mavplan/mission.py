@@ -405,30 +405,49 @@ def check_polygon_size(n: int, limits: Limits, where: str, what: str) -> None:
                                   "--fence raw has fewer vertices than --fence inflated)")
 
 
+# MISSION_ITEM_INT's param1..4 and z are float32: a larger finite double becomes inf on the wire.
+FLOAT32_MAX = 3.4028234663852886e38
+# ArduPilot answers a location item with |z| >= 83000 m with MAV_MISSION_INVALID_PARAM7
+# (AP_Mission::mavlink_int_to_mission_cmd, LOCATION_ALT_MAX_M in libraries/AP_Common/Location.h);
+# PX4 stores the float, but no vehicle flies there: the bound holds for both.
+MAX_ITEM_ALTITUDE_M = 83_000.0
+
+
 def check_item(it: MissionItem, where: str = "mission") -> None:
-    """Finite values, latitude/longitude on the globe, and x/y that fit int32 degE7."""
+    """Finite values that fit their MAVLink fields: params and altitude in float32, an
+    altitude ArduPilot accepts, latitude/longitude on the globe and x/y that fit int32 degE7."""
+    from mavplan.humanize import degrees, number
+
     for name in ("param1", "param2", "param3", "param4"):
-        if math.isinf(getattr(it, name)):
+        value = getattr(it, name)
+        if math.isinf(value):
             raise MissionError(where, f"{it.describe()}: {name} is infinite")
+        if abs(value) > FLOAT32_MAX:
+            raise MissionError(where, f"{it.describe()}: {name} {number(value)} does not fit MAVLink's float32 field")
     if not math.isfinite(it.z):
-        raise MissionError(where, f"{it.describe()}: altitude {it.z!r} is not a finite number")
+        raise MissionError(where, f"{it.describe()}: altitude {number(it.z)} is not a finite number")
+    if is_global(it.frame) and abs(it.z) >= MAX_ITEM_ALTITUDE_M:
+        raise MissionError(where, f"{it.describe()}: altitude {number(it.z)} m is beyond the +-{number(MAX_ITEM_ALTITUDE_M)}"
+                                  " m ArduPilot accepts (MAV_MISSION_INVALID_PARAM7)")
+    if abs(it.z) > FLOAT32_MAX:
+        raise MissionError(where, f"{it.describe()}: z {number(it.z)} does not fit MAVLink's float32 field")
     if is_global(it.frame):
         for name, value, bound in (("latitude", it.x, 90.0), ("longitude", it.y, 180.0)):
             if not math.isfinite(value):
-                raise MissionError(where, f"{it.describe()}: {name} {value!r} is not a finite number")
+                raise MissionError(where, f"{it.describe()}: {name} {number(value)} is not a finite number")
             if abs(value) > bound:
-                raise MissionError(where, f"{it.describe()}: {name} {value:.7f} is outside +-{bound:g} degrees")
+                raise MissionError(where, f"{it.describe()}: {name} {degrees(value)} is outside +-{bound:g} degrees")
             e7 = round(value * 1e7)
             if not INT32_MIN <= e7 <= INT32_MAX:  # unreachable after the bound check; kept as the real contract
-                raise MissionError(where, f"{it.describe()}: {name} {value!r} does not fit int32 degE7")
+                raise MissionError(where, f"{it.describe()}: {name} {number(value)} does not fit int32 degE7")
     else:
         for name, value in (("x", it.x), ("y", it.y)):
             if not math.isfinite(value):
-                raise MissionError(where, f"{it.describe()}: {name} {value!r} is not a finite number")
+                raise MissionError(where, f"{it.describe()}: {name} {number(value)} is not a finite number")
             try:
                 _to_int(value, it.frame)
             except MissionError:
-                raise MissionError(where, f"{it.describe()}: {name} {value!r} does not fit the int32 field") from None
+                raise MissionError(where, f"{it.describe()}: {name} {number(value)} does not fit the int32 field") from None
 
 
 # --------------------------------------------------------------------------- fence shapes

@@ -43,6 +43,24 @@ MAX_POINTS = 1_000_000
 MAX_OBSTACLES = 100_000
 MAX_QUERIES = 10_000
 MAX_PATH_CHARS = 4096  # PATH_MAX on Linux
+# Vehicle and altitude bounds: what goes into a MAVLink field must be something the field and
+# the autopilots accept (mission.check_item checks the items themselves).
+# ArduPilot refuses a mission item with |z| >= LOCATION_ALT_MAX_M = 83000 m
+# (AP_Mission::mavlink_int_to_mission_cmd: MAV_MISSION_INVALID_PARAM7; the Location's alt is
+# a 24-bit field of centimetres, libraries/AP_Common/Location.h).
+MAX_ALTITUDE_M = 83_000.0
+# origin.alt is the ground at home: on Earth, between the Dead Sea shore and Everest, with room.
+ORIGIN_ALT_RANGE_M = (-1_000.0, 10_000.0)
+# Far above any drone; DO_CHANGE_SPEED's float field takes anything, so this is mavplan's bound.
+MAX_SPEED_MS = 100.0
+# Above this, a speed is beyond ArduCopter's WPNAV_SPEED range (@Range 20 2000 cm/s,
+# libraries/AC_WPNav/AC_WPNav.cpp): a warning, the vehicle may fly slower.
+FAST_SPEED_MS = 20.0
+# Above this height over home, a warning: 120 m is the usual legal limit for small drones
+# (EU open category, UK; the US limit is 400 ft, 122 m).
+LEGAL_HEIGHT_M = 120.0
+MAX_WINGSPAN_M = 1_000.0  # the inflation distance; beyond this no area is left to plan in
+MAX_RADIUS_M = 2 * MAX_AREA_REACH_M  # a larger circle covers every area there can be
 
 
 @dataclass(frozen=True)
@@ -168,6 +186,20 @@ def parse_scenario(doc: Any, label: str = "<generated>", base_dir: Path | None =
     return _Parser(label, base_dir or Path.cwd()).scenario(doc, default_name=default_name)
 
 
+def scenario_warnings(scenario: Scenario) -> list[str]:
+    """Legal but doubtful settings, for the commands to print (one line each)."""
+    out = []
+    v = scenario.vehicle
+    if v.altitude > LEGAL_HEIGHT_M:
+        out.append(f"{scenario.file}: vehicle.altitude: {number(v.altitude)} m above home is above "
+                   f"{number(LEGAL_HEIGHT_M)} m, the usual legal limit for small drones (EU and UK 120 m, "
+                   "US 400 ft): fly it only where that is allowed")
+    if v.speed > FAST_SPEED_MS:
+        out.append(f"{scenario.file}: vehicle.speed: {number(v.speed)} m/s is above {number(FAST_SPEED_MS)} m/s, "
+                   "the top of ArduCopter's WPNAV_SPEED range: a multicopter may fly the mission slower")
+    return out
+
+
 # --------------------------------------------------------------------------- validation
 
 
@@ -198,7 +230,7 @@ class _Parser:
                 self.fail(_join(fld, key), "missing required key")
 
     def number(self, value: Any, fld: str, positive: bool = False, lo: float | None = None,
-               hi: float | None = None) -> float:
+               hi: float | None = None, why: str = "") -> float:
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             self.fail(fld, f"expected a number, got {_type_name(value)}")
         out = float(value)
@@ -207,11 +239,11 @@ class _Parser:
         if positive and out <= 0:
             self.fail(fld, f"must be positive, got {number(value)}")
         if lo is not None and hi is not None and not lo <= out <= hi:
-            self.fail(fld, f"must be between {number(lo)} and {number(hi)}, got {number(value)}")
+            self.fail(fld, f"must be between {number(lo)} and {number(hi)}{why}, got {number(value)}")
         if lo is not None and hi is None and out < lo:
-            self.fail(fld, f"must be at least {number(lo)}, got {number(value)}")
+            self.fail(fld, f"must be at least {number(lo)}{why}, got {number(value)}")
         if hi is not None and lo is None and out > hi:
-            self.fail(fld, f"must be at most {number(hi)}, got {number(value)}")
+            self.fail(fld, f"must be at most {number(hi)}{why}, got {number(value)}")
         return out
 
     def geo(self, value: dict, fld: str, alt: bool = False) -> GeoPoint:
@@ -219,7 +251,9 @@ class _Parser:
         self.keys(value, fld, allowed, ("lat", "lon"))
         lat = self.number(value["lat"], _join(fld, "lat"), lo=-90.0, hi=90.0)
         lon = self.number(value["lon"], _join(fld, "lon"), lo=-180.0, hi=180.0)
-        height = self.number(value["alt"], _join(fld, "alt")) if "alt" in value else 0.0
+        lo, hi = ORIGIN_ALT_RANGE_M if alt else (-MAX_ALTITUDE_M, MAX_ALTITUDE_M)
+        why = " m (the ground at home, on Earth)" if alt else " m"
+        height = self.number(value["alt"], _join(fld, "alt"), lo=lo, hi=hi, why=why) if "alt" in value else 0.0
         return GeoPoint(lat, lon, height)
 
     def point(self, value: Any, fld: str) -> tuple[float, float]:
@@ -282,9 +316,12 @@ class _Parser:
         v = self.mapping(value, "vehicle")
         self.keys(v, "vehicle", VEHICLE_KEYS, ("wingspan",))
         merged = {**VEHICLE_DEFAULTS, **v}
-        wingspan = self.number(merged["wingspan"], "vehicle.wingspan", positive=True)
+        wingspan = self.number(merged["wingspan"], "vehicle.wingspan", positive=True, hi=MAX_WINGSPAN_M, why=" m")
         altitude = self.number(merged["altitude"], "vehicle.altitude", positive=True)
-        speed = self.number(merged["speed"], "vehicle.speed", positive=True)
+        if altitude >= MAX_ALTITUDE_M:
+            self.fail("vehicle.altitude", f"must be below {number(MAX_ALTITUDE_M)} m (ArduPilot refuses mission "
+                                          f"items from there up), got {number(altitude)}")
+        speed = self.number(merged["speed"], "vehicle.speed", positive=True, hi=MAX_SPEED_MS, why=" m/s")
         autopilot = merged["autopilot"]
         if autopilot not in AUTOPILOTS:
             self.fail("vehicle.autopilot", f"expected one of {', '.join(AUTOPILOTS)}, got {_short(autopilot)}")
@@ -308,7 +345,7 @@ class _Parser:
                 c = self.mapping(m["circle"], f"{fld}.circle")
                 self.keys(c, f"{fld}.circle", {"center", "radius"}, ("center", "radius"))
                 center = self.point(c["center"], f"{fld}.circle.center")
-                radius = self.number(c["radius"], f"{fld}.circle.radius", positive=True)
+                radius = self.number(c["radius"], f"{fld}.circle.radius", positive=True, hi=MAX_RADIUS_M, why=" m")
                 new: list[Obstacle] = [CircleObstacle(center, radius, f"{fld}.circle")]
             elif kind == "polygon":
                 new = [PolygonObstacle(self.ring(m["polygon"], f"{fld}.polygon"), f"{fld}.polygon")]
@@ -425,7 +462,10 @@ class _GeoJsonReader:
                 self.fail(_join(fld, "properties.radius_m"), "a Point obstacle needs a radius_m property")
             radius = self.num(props["radius_m"], _join(fld, "properties.radius_m"))
             if radius <= 0:
-                self.fail(_join(fld, "properties.radius_m"), f"must be positive, got {props['radius_m']}")
+                self.fail(_join(fld, "properties.radius_m"), f"must be positive, got {number(radius)}")
+            if radius > MAX_RADIUS_M:
+                self.fail(_join(fld, "properties.radius_m"), f"must be at most {number(MAX_RADIUS_M)}, "
+                                                             f"got {number(radius)}")
             xy = self.lonlat(coords, cfld)
             return [CircleObstacle((float(xy[0]), float(xy[1])), radius, cfld)]
         self.fail(_join(gfld, "type"), f"unsupported geometry {_short(gtype)} (use Polygon, MultiPolygon or Point)")

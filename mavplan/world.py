@@ -18,6 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import shapely
+import shapely.ops
 from scipy import ndimage
 from shapely.geometry import MultiPolygon, Polygon
 
@@ -342,17 +343,48 @@ def check_queries(world: World, scenario: Scenario) -> None:
 
 
 def check_endpoint(world: World, file: str, fld: str, xy: tuple[float, float]) -> None:
+    """A start, goal or rally point must be in free space. The message gives the point's real
+    distance and the real limit: the wingspan plus the 1 cm margin, and near a curve the
+    polygon that the planners draw outside it, which reaches a little farther."""
+    from mavplan.humanize import metres, point
+
     if world.points_free(np.asarray([xy]))[0]:
         return
-    where = f"({xy[0]:.2f}, {xy[1]:.2f})"
+    where = point(xy)
+    need = world.inflation + SAFETY_EPS
+    limit = f"the wingspan plus the 1 cm margin ({metres(need)})"
     hit = world.obstacle_containing(xy)
     if hit is not None:
-        src = getattr(world.obstacles[hit], "source", f"obstacles[{hit}]")
-        raise ScenarioError(file, fld, f"{where} is inside {src} grown by the wingspan ({world.inflation:g} m)")
+        ob = world.obstacles[hit]
+        src = getattr(ob, "source", f"obstacles[{hit}]")
+        raw = shapely.Point(ob.center).buffer(ob.radius, quad_segs=64) if isinstance(ob, CircleObstacle) \
+            else ob.polygon()
+        away = _raw_distance(ob, xy)
+        if away <= 0:
+            raise ScenarioError(file, fld, f"{where} is inside {src}")
+        # where the outline passes near the point: its distance from the raw obstacle there
+        outline = world.inflated[hit].exterior
+        near = shapely.ops.nearest_points(outline, shapely.Point(xy))[0]
+        there = float(raw.exterior.distance(near)) if isinstance(ob, CircleObstacle) else float(raw.distance(near))
+        detail = (f"; the planners' outline, a polygon drawn outside the curve, passes {metres(there)} from it "
+                  "there" if there > need + 5e-4 else "")
+        raise ScenarioError(file, fld, f"{where} is inside {src} grown by {limit}: it is {metres(away)} from it"
+                                       f"{detail}")
     if not world.area.contains(shapely.points(xy)):
         raise ScenarioError(file, fld, f"{where} is outside the area")
-    raise ScenarioError(file, fld, f"{where} is closer than the wingspan ({world.inflation:g} m) "
-                                   "to the area boundary or an obstacle")
+    to_edge = float(world.area.exterior.distance(shapely.points(xy)))
+    if to_edge < need:
+        raise ScenarioError(file, fld, f"{where} is {metres(to_edge)} from the area's boundary, closer than "
+                                       f"{limit} (the wingspan: {metres(world.inflation)})")
+    raise ScenarioError(file, fld, f"{where} is closer than the wingspan ({metres(world.inflation)}) plus the 1 cm "
+                                   "margin to the area boundary or an obstacle (where grown obstacles meet)")
+
+
+def _raw_distance(ob, xy) -> float:
+    """Distance from a point to a raw obstacle (negative or 0 inside)."""
+    if isinstance(ob, CircleObstacle):
+        return float(math.hypot(xy[0] - ob.center[0], xy[1] - ob.center[1]) - ob.radius)
+    return float(ob.polygon().distance(shapely.points(xy)))
 
 
 __all__ = ["World", "Corners", "conservative_buffer", "conservative_circle", "check_queries",

@@ -13,7 +13,7 @@ from mavplan.errors import MavplanError, ScenarioError
 from mavplan.mission import Mission, MissionOptions, build_mission, fence_shapes
 from mavplan.planners import available, get_planner
 from mavplan.planners.base import check_memory, parse_params
-from mavplan.scenario import PolygonObstacle, Scenario, load_scenario
+from mavplan.scenario import PolygonObstacle, Scenario, load_scenario, scenario_warnings
 from mavplan.world import World, check_queries
 
 SAFE_NAME_FALLBACK = "scenario"
@@ -41,6 +41,8 @@ def load_world(path: str | None) -> tuple[Scenario, World]:
     check_planner_settings(scenario)
     world = World.from_scenario(scenario)
     check_queries(world, scenario)
+    for line in scenario_warnings(scenario):
+        warn(line)
     return scenario, world
 
 
@@ -124,3 +126,8 @@ def check_fence_fits(scenario: Scenario, world: World, options: MissionOptions) 
 
 def info(message: str) -> None:
     print(message, file=sys.stderr)
+
+
+def warn(message: str) -> None:
+    """A warning: one line on stderr; the command goes on."""
+    print(f"mavplan: warning: {message}", file=sys.stderr)
