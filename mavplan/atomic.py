@@ -8,7 +8,9 @@ in that file's directory, so the rename stays on one file system) and the link i
 kept. A target that exists but is not a regular file (a directory, a FIFO, a device) is
 refused, since renaming over it would silently turn it into a plain file. Problems with
 the target's location (a missing permission, a parent that is a file, a read-only or
-pseudo file system) are :class:`OutputError`: one line, exit code 2.
+pseudo file system) are :class:`OutputError`: one line, exit code 2. A missing directory is
+an error too, never created here: only an output directory the user names as such (`plan
+--out`, `bench --out`) is created, by the command.
 """
 
 from __future__ import annotations
@@ -50,6 +52,13 @@ def real_target(target: str | Path) -> Path:
                 else "a socket" if stat.S_ISSOCK(st.st_mode) else "not a regular file")
         where = "" if real == Path(target).absolute() else f" ({real})"
         raise OutputError(f"{label}: exists and is {kind}{where}; mavplan only writes regular files")
+    if st is None:
+        parent = real.parent
+        if not parent.is_dir():
+            if parent.exists() or any(p.exists() and not p.is_dir() for p in parent.parents):
+                raise OutputError(f"{label}: cannot write: a parent directory is a file")
+            raise OutputError(f"{label}: cannot write: the directory {parent} does not exist "
+                              "(mavplan does not create it; make it first)")
     return real
 
 
@@ -75,7 +84,6 @@ def atomic_path(target: str | Path) -> Iterator[Path]:
     label = str(target)
     real = real_target(target)
     try:
-        real.parent.mkdir(parents=True, exist_ok=True)
         fd, tmp = tempfile.mkstemp(prefix=f".{real.name}.", suffix=".tmp", dir=real.parent)
     except (FileExistsError, NotADirectoryError):
         raise OutputError(f"{label}: cannot write: a parent directory is a file") from None

@@ -152,23 +152,27 @@ def test_plan_and_show_keep_names_inside_the_output_root(tmp_path, capsys, monke
 # --------------------------------------------------------------------------- stale outputs
 
 
-def test_failed_query_removes_only_its_own_old_mission_files(tmp_path, capsys):
+def test_a_rerun_removes_every_file_it_does_not_write_again(tmp_path, capsys):
+    """Files of an earlier run that this one does not write (the failed query's mission files,
+    those of a planner, a query and a format this run did not plan, old figures) would look
+    current: they are removed. Files with other names are left alone."""
     walled = [box(60, 60, 80, 62), box(60, 78, 80, 80), box(60, 60, 62, 80), box(78, 60, 80, 80)]
     scen = scenario_file(tmp_path / "w.yaml", walled,
                          [{"start": [10, 10], "goal": [70, 70]}, {"start": [10, 10], "goal": [90, 10]}])
     out = tmp_path / "out"
     out.mkdir()
-    # the failed query's files, and those of a planner and a query this run did not plan
-    old = ["prm_q0.plan", "prm_q0.waypoints", "prm_q0.geojson", "prm_q0.kml", "voronoi_q0.plan", "prm_q10.plan"]
-    kept = ["prm_q0.plan.bak", "notes.txt", "prm_q1.kml"]
+    old = ["prm_q0.plan", "prm_q0.waypoints", "prm_q0.geojson", "prm_q0.kml", "voronoi_q0.plan", "prm_q10.plan",
+           "prm_q1.kml", "voronoi.png", "prm.png"]
+    kept = ["prm_q0.plan.bak", "notes.txt", "plan.png", "voronoi_q1.plan~"]
     for name in old + kept:
         (out / name).write_text("from an earlier run")
     code, err = run(capsys, "plan", scen, "--out", out, "--no-figures")
     assert code == 3, err
     names = sorted(p.name for p in out.iterdir())
-    assert names == sorted(kept + ["prm_q1.plan", "prm_q1.waypoints", "prm_q1.geojson", "result.json"])
-    assert (out / "prm_q1.kml").read_text() == "from an earlier run"  # not a format of this run, not a failure
-    assert "removed 6 mission files of an earlier run" in err
+    assert names == sorted(kept + ["prm_q1.plan", "prm_q1.waypoints", "prm_q1.geojson",
+                                   "result.json"])
+    assert all((out / name).read_text() == "from an earlier run" for name in kept)
+    assert f"removed {len(old)} files of an earlier run that this one did not write" in err
 
 
 # --------------------------------------------------------------------------- mission limits

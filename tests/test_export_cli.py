@@ -68,6 +68,7 @@ def waypoints_of(path: Path) -> list:
 def test_export_from_result_json(tmp_path, capsys):
     res = result_file(tmp_path)
     out = tmp_path / "out" / "prm.waypoints"
+    out.parent.mkdir()  # export never creates directories
     code, err = run(["export", str(res), "--planner", "prm", "-o", str(out)], capsys)
     assert code == 0, err
     assert "wrote" in err

@@ -553,6 +553,7 @@ def test_an_error_writes_no_file(tmp_path):
 
 def test_write_mission_files_names_and_formats(tmp_path):
     scenario = variant("paper.yaml")
+    (tmp_path / "sub").mkdir()
     files = write_mission_files(scenario, None, zigzag(scenario), tmp_path / "sub" / "visibility_q2",
                                 ("plan", "waypoints", "geojson"), MissionOptions())
     assert [f.name for f in files] == ["visibility_q2.plan", "visibility_q2.waypoints", "visibility_q2.geojson"]

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 from pathlib import Path
 from typing import Any
 
@@ -19,6 +20,7 @@ from mavplan.scenario import DEFAULT_SCENARIO, Scenario, builtin_scenario_path
 from mavplan.world import World
 
 BUILTIN_PREFIX = "<builtin>/"
+STDOUT = "-"
 # A path from result.json must begin and end at its query's start and goal (smoothing keeps them).
 ENDPOINT_TOLERANCE_M = 1e-3
 
@@ -32,7 +34,8 @@ def register(sub) -> None:
     p.add_argument("source", metavar="SCENARIO|RESULT", help="scenario file (YAML/JSON) or result.json")
     p.add_argument("--format", choices=FORMATS, default=None,
                    help="file format (default: from the output file's suffix)")
-    p.add_argument("-o", "--output", required=True, metavar="FILE", help="file to write")
+    p.add_argument("-o", "--output", required=True, metavar="FILE",
+                   help="file to write; '-' writes to stdout (then --format is needed)")
     p.add_argument("--planner", default=None, metavar="NAME",
                    help="planner to run on a scenario (default prm), or whose result to take from a result.json")
     p.add_argument("--query", type=int, default=0, metavar="N", help="query index (default 0)")
@@ -44,6 +47,10 @@ def register(sub) -> None:
 
 def output_format(output: str, given: str | None) -> str:
     """--format, or the one the file name's suffix implies; a suffix of another format is an error."""
+    if output == STDOUT:
+        if given is None:
+            raise MavplanError(f"-o {STDOUT}: writing to stdout needs --format ({', '.join(FORMATS)})")
+        return given
     implied = format_for_path(output)
     if given is None:
         if implied is None:
@@ -58,18 +65,24 @@ def output_format(output: str, given: str | None) -> str:
 
 def run(args: argparse.Namespace) -> int:
     fmt = output_format(args.output, args.format)
-    target = real_target(args.output)  # a FIFO, directory or device as -o fails before any planning
-    if Path(args.source).exists() and target.resolve() == Path(args.source).resolve():
-        raise MavplanError(f"-o {args.output}: is the input file itself; write the mission somewhere else")
+    to_stdout = args.output == STDOUT
+    if not to_stdout:
+        target = real_target(args.output)  # a FIFO, directory, device or missing directory fails before planning
+        if Path(args.source).exists() and target.resolve() == Path(args.source).resolve():
+            raise MavplanError(f"-o {args.output}: is the input file itself; write the mission somewhere else")
     options = mission_options_from_args(args)
     scenario, world, smoothed = load_path(args)
     mission = build_checked_mission(scenario, world, smoothed, options, f"{scenario.file}: mission")
     text = render(fmt, mission, scenario, smoothed)
-    write_text(args.output, text)
-    if fmt == "waypoints":  # the format has no fence or rally section
-        info(f"wrote {args.output} ({fmt}: {len(mission.mission)} mission items)")
+    if to_stdout:
+        sys.stdout.write(text)
     else:
-        info(f"wrote {args.output} ({fmt}: {len(mission.mission)} mission, {len(mission.fence)} fence, "
+        write_text(args.output, text)
+    where = "to stdout" if to_stdout else args.output
+    if fmt == "waypoints":  # the format has no fence or rally section
+        info(f"wrote {where} ({fmt}: {len(mission.mission)} mission items)")
+    else:
+        info(f"wrote {where} ({fmt}: {len(mission.mission)} mission, {len(mission.fence)} fence, "
              f"{len(mission.rally)} rally items)")
     return 0
 

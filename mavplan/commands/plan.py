@@ -17,10 +17,10 @@ from mavplan.commands.common import (add_scenario_argument, build_checked_missio
 from mavplan.errors import MavplanError
 from mavplan.export import add_mission_arguments, mission_options_from_args, whole_number, write_mission_files
 from mavplan.formats import SUFFIXES
+from mavplan.outputset import StagedOutputs
 from mavplan.pipeline import PlannerRun, result_document, run_planner
 from mavplan.planners import available, get_planner
 from mavplan.planners.base import parse_params
-from mavplan.plotting import planner_figure
 from mavplan.smoothing import MIN_ARC_RADIUS, SmoothOptions
 
 
@@ -104,19 +104,20 @@ def run(args: argparse.Namespace) -> int:
     results = [r for run_ in runs for r in run_.results]
     doc = result_document(scenario, args.seed, results)
 
-    written, failures = _write_mission_files(args, scenario, world, results, out_dir, options)
-    if not args.no_figures:
-        for run_ in runs:
-            target = out_dir / f"{run_.results[0].planner if run_.results else 'plan'}.png"
-            planner_figure(scenario, world, run_, target)
-            written.append(target)
-    atomic.write_text(out_dir / "result.json", json.dumps(doc, indent=1) + "\n")
-    written.append(out_dir / "result.json")
-    # Mission files of an earlier run for a query that has none now would look current.
-    # So would those of planners or queries this run did not plan at all.
-    failed = {(r.planner, r.query) for r, _ in failures}
-    current = {(r.planner, r.query) for r in results if r.found and (r.planner, r.query) not in failed}
-    removed = remove_stale_mission_files(out_dir, sorted(mission_files_in(out_dir) - current))
+    # The whole output set is staged and swapped in at once: a failure part-way (a full disk)
+    # leaves the previous set as it was, and files of an earlier run that this one does not
+    # write again (mission files of other planners or queries, figures) are removed, since
+    # they would look current.
+    with StagedOutputs(out_dir, is_plan_output, "--out" if args.out else "output directory") as stage:
+        failures = _write_mission_files(args, scenario, world, results, stage.dir, options)
+        if not args.no_figures:
+            from mavplan.plotting import planner_figure  # matplotlib: only when drawing
+
+            for run_ in runs:
+                planner_figure(scenario, world, run_,
+                               stage.dir / f"{run_.results[0].planner if run_.results else 'plan'}.png")
+        atomic.write_text(stage.dir / "result.json", json.dumps(doc, indent=1) + "\n")
+    written, removed = stage.written, stage.removed
 
     for r in results:
         if r.found:
@@ -128,7 +129,7 @@ def run(args: argparse.Namespace) -> int:
             info(f"{r.planner:>10} query {r.query}: no path ({r.reason})")
     if removed:
         names = ", ".join(p.name for p in removed[:6]) + (f" and {len(removed) - 6} more" if len(removed) > 6 else "")
-        info(f"removed {len(removed)} mission files of an earlier run that this one did not plan: {names}")
+        info(f"removed {len(removed)} files of an earlier run that this one did not write: {names}")
     info(f"wrote {len(written)} files to {out_dir}/")
     if args.json:
         json.dump(doc, sys.stdout, indent=1)
@@ -152,43 +153,20 @@ def mission_stem(out_dir: Path, planner: str, query: int) -> Path:
     return out_dir / f"{planner}_q{query}"
 
 
-def mission_files_in(out_dir: Path) -> set[tuple[str, int]]:
-    """The (planner, query) pairs that have mavplan-named mission files in ``out_dir``."""
-    pattern = re.compile(rf"^({'|'.join(map(re.escape, available()))})_q(\d+)"
-                         rf"({'|'.join(map(re.escape, SUFFIXES.values()))})$")
-    found = set()
-    if out_dir.is_dir():
-        for entry in out_dir.iterdir():
-            m = pattern.match(entry.name)
-            if m and (entry.is_file() or entry.is_symlink()):
-                found.add((m.group(1), int(m.group(2))))
-    return found
+def is_plan_output(name: str) -> bool:
+    """Whether a file name is one `mavplan plan` writes: result.json, PLANNER.png and
+    PLANNER_qN.SUFFIX for the registered planners and mission formats. Only these are removed
+    when a rerun does not write them again."""
+    planners = "|".join(map(re.escape, available()))
+    suffixes = "|".join(map(re.escape, SUFFIXES.values()))
+    return name == "result.json" or re.fullmatch(rf"({planners})(\.png|_q\d+({suffixes}))", name) is not None
 
 
-def remove_stale_mission_files(out_dir: Path, which: list[tuple[str, int]]) -> list[Path]:
-    """Delete DIR/PLANNER_qN.{plan,waypoints,geojson,kml} for the given (planner, query) pairs
-    (mavplan's own names only, in that directory only); returns what was removed."""
-    removed = []
-    for planner, query in which:
-        stem = mission_stem(out_dir, planner, query)
-        for suffix in SUFFIXES.values():
-            path = stem.with_name(stem.name + suffix)
-            if path.is_symlink() or path.is_file():
-                try:
-                    path.unlink()
-                except OSError as exc:
-                    raise atomic.OutputError(f"{path}: cannot remove the mission file of an earlier run "
-                                             f"({exc.strerror or exc.__class__.__name__})") from None
-                removed.append(path)
-    return removed
-
-
-def _write_mission_files(args, scenario, world, results, out_dir: Path, options) -> tuple[list[Path], list]:
+def _write_mission_files(args, scenario, world, results, out_dir: Path, options) -> list:
     """A .plan/.waypoints/.geojson (per --formats) for every path found; paths whose mission
     does not fit the autopilot are returned with the reason instead (their result stays in
     result.json)."""
     formats = getattr(args, "formats", None)
-    written: list[Path] = []
     failures: list[tuple[Any, str]] = []
     for r in results:
         if r.found:
@@ -198,6 +176,5 @@ def _write_mission_files(args, scenario, world, results, out_dir: Path, options)
             except MavplanError as exc:
                 failures.append((r, str(exc)))
                 continue
-            written.extend(write_mission_files(scenario, world, r.smoothed, mission_stem(out_dir, r.planner, r.query),
-                                               formats, options))
-    return written, failures
+            write_mission_files(scenario, world, r.smoothed, mission_stem(out_dir, r.planner, r.query), formats, options)
+    return failures

@@ -3,10 +3,15 @@
 from __future__ import annotations
 
 import argparse
+import sys
+import tempfile
+from pathlib import Path
 
 from mavplan.atomic import real_target
 from mavplan.commands.common import add_scenario_argument, info, load_world, safe_name
 from mavplan.plotting import figure_format, scenario_figure
+
+STDOUT = "-"
 
 
 def register(sub) -> None:
@@ -15,11 +20,20 @@ def register(sub) -> None:
                                    "format follows the file's suffix (.png, .svg, .pdf, .jpg, ...).")
     add_scenario_argument(p)
     p.add_argument("-o", "--output", default=None, metavar="FILE",
-                   help="image file to write (default: <scenario name>.png in the current directory)")
+                   help="image file to write (default: <scenario name>.png in the current directory); "
+                        "'-' writes a PNG to stdout")
     p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
+    if args.output == STDOUT:
+        scenario, world = load_world(args.scenario)
+        with tempfile.TemporaryDirectory(prefix="mavplan-show-") as tmp:
+            figure = Path(tmp) / "figure.png"
+            scenario_figure(scenario, world, figure)
+            sys.stdout.buffer.write(figure.read_bytes())
+        info("wrote a PNG to stdout")
+        return 0
     if args.output is not None:  # a bad suffix or target fails before the scenario is loaded
         figure_format(args.output)
         real_target(args.output)
