@@ -14,6 +14,7 @@ from typing import Sequence
 import numpy as np
 
 from mavplan.atomic import write_text
+from mavplan.fence import DEFAULT_MARGIN_M
 from mavplan.formats import FORMATS, SUFFIXES, render
 from mavplan.mission import ALT_FRAMES, ENDS, FENCE_MODES, MissionOptions, build_mission
 from mavplan.scenario import Scenario
@@ -54,8 +55,12 @@ def add_mission_arguments(parser: argparse.ArgumentParser, *, with_formats: bool
                    help="altitude reference: relative to home, amsl (origin.alt + altitude) or above terrain "
                         "(ArduPilot only) (default: relative)")
     g.add_argument("--fence", choices=FENCE_MODES, default="raw",
-                   help="geofence outline: the raw obstacles, the obstacles grown by the wingspan, or none "
-                        "(default: raw)")
+                   help="geofence: raw, the area and the obstacles, fitted to the autopilot's item limits (every "
+                        "shape contains its obstacles and keeps --fence-margin from the route; the farthest "
+                        "obstacles are left out first), or none (default: raw)")
+    g.add_argument("--fence-margin", type=float, default=DEFAULT_MARGIN_M, metavar="M", dest="fence_margin",
+                   help="distance every fence edge keeps from the path and the return leg, m (default: "
+                        f"{DEFAULT_MARGIN_M:g}, ArduPilot's FENCE_MARGIN default)")
     g.add_argument("--speed-item", action=argparse.BooleanOptionalAction, default=True, dest="speed_item",
                    help="add DO_CHANGE_SPEED with the vehicle's speed after takeoff (default: yes)")
     g.add_argument("--max-items", type=whole_number, default=None, metavar="N",
@@ -82,6 +87,7 @@ def mission_options_from_args(args: argparse.Namespace) -> MissionOptions:
         max_fence_items=getattr(args, "max_fence_items", None),
         max_polygon_vertices=getattr(args, "max_fence_vertices", None),
         max_rally_items=getattr(args, "max_rally_items", None),
+        fence_margin=getattr(args, "fence_margin", DEFAULT_MARGIN_M),
     )
 
 

@@ -19,8 +19,12 @@ DEFAULT_ORIGIN = {"lat": -35.363262, "lon": 149.165237, "alt": 584.0}
 
 
 def generate_document(n_obstacles: int, size: float, n_queries: int = 5, seed: int = 0,
-                      wingspan: float = 2.0, coverage: float = 0.2) -> dict[str, Any]:
-    """A scenario document (the YAML schema as Python data) with random obstacles."""
+                      wingspan: float = 2.0, coverage: float = 0.2, shapes: str = "mixed") -> dict[str, Any]:
+    """A scenario document (the YAML schema as Python data) with random obstacles: circles and
+    convex polygons (``shapes="mixed"``), or rotated rectangles like building footprints
+    (``shapes="rectangles"``)."""
+    if shapes not in ("mixed", "rectangles"):
+        raise ValueError(f"shapes must be mixed or rectangles, got {shapes!r}")
     if n_obstacles < 0 or n_queries < 1:
         raise ValueError("need n_obstacles >= 0 and n_queries >= 1")
     low, high = size_range(wingspan)
@@ -44,7 +48,9 @@ def generate_document(n_obstacles: int, size: float, n_queries: int = 5, seed: i
         for c, r, circle in zip(centre[ok], radius[ok], rng.random(ok.sum()) < 0.35):
             if len(obstacles) == n_obstacles:
                 break
-            if circle:
+            if shapes == "rectangles":
+                obstacles.append({"polygon": _rectangle(rng, c, r)})
+            elif circle:
                 obstacles.append({"circle": {"center": _r(c), "radius": round(float(r), 3)}})
             else:
                 obstacles.append({"polygon": _convex_polygon(rng, c, r)})
@@ -56,9 +62,9 @@ def generate_document(n_obstacles: int, size: float, n_queries: int = 5, seed: i
 
 
 def generate_scenario(n_obstacles: int, size: float, n_queries: int = 5, seed: int = 0,
-                      wingspan: float = 2.0, coverage: float = 0.2) -> Scenario:
+                      wingspan: float = 2.0, coverage: float = 0.2, shapes: str = "mixed") -> Scenario:
     """A validated random Scenario (see generate_document)."""
-    doc = generate_document(n_obstacles, size, n_queries, seed, wingspan, coverage)
+    doc = generate_document(n_obstacles, size, n_queries, seed, wingspan, coverage, shapes)
     return parse_scenario(doc, label=f"<generated {doc['name']}>", default_name=doc["name"])
 
 
@@ -87,6 +93,18 @@ def _convex_polygon(rng: np.random.Generator, centre: np.ndarray, radius: float)
     angles += rng.uniform(0, 2 * math.pi)
     pts = centre + radius * np.c_[np.cos(angles), np.sin(angles)]
     return [_r(p) for p in pts]
+
+
+def _rectangle(rng: np.random.Generator, centre: np.ndarray, radius: float) -> list[list[float]]:
+    """A rotated rectangle inside the circle of ``radius``, 1:1 to 1:3, like a building."""
+    angle = rng.uniform(0, math.pi)
+    aspect = rng.uniform(1.0, 3.0)
+    half_diag = radius * rng.uniform(0.8, 1.0)
+    a = half_diag * aspect / math.hypot(aspect, 1.0)
+    b = half_diag / math.hypot(aspect, 1.0)
+    u = np.array([math.cos(angle), math.sin(angle)])
+    v = np.array([-u[1], u[0]])
+    return [_r(centre + sx * a * u + sy * b * v) for sx, sy in ((1, 1), (-1, 1), (-1, -1), (1, -1))]
 
 
 def _r(p) -> list[float]:

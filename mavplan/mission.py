@@ -42,7 +42,10 @@ ALT_FRAMES = {
     "amsl": MAV.MAV_FRAME_GLOBAL,
     "terrain": MAV.MAV_FRAME_GLOBAL_TERRAIN_ALT,
 }
-FENCE_MODES = ("raw", "inflated", "none")
+# raw: the fitted fence round the raw obstacles (see mavplan.fence); none: no fence. The
+# obstacles grown by the wingspan ("inflated") are gone: the path runs along them, so such a
+# fence could never keep a margin from it.
+FENCE_MODES = ("raw", "none")
 
 FIRMWARE_TYPES = {"ardupilot": MAV.MAV_AUTOPILOT_ARDUPILOTMEGA, "px4": MAV.MAV_AUTOPILOT_PX4}
 
@@ -269,6 +272,9 @@ class Mission:
     cruise_speed: float | None = None
     hover_speed: float | None = None
     vehicle_type: int = DEFAULT_VEHICLE_TYPE
+    # How build_mission fitted the fence (mavplan.fence.FittedFence): what was simplified or
+    # left out. None for missions read from files.
+    fence_report: Any = field(default=None, compare=False, repr=False)
 
     @property
     def firmware_type(self) -> int:
@@ -334,6 +340,7 @@ DEFAULT_LIMITS = {
     "px4": Limits(max_mission_items=500, max_fence_items=64, max_polygon_vertices=64, max_rally_items=8),
     "ardupilot": Limits(max_mission_items=500, max_fence_items=255, max_polygon_vertices=255, max_rally_items=10),
 }
+MAX_FENCE_MARGIN_M = 100.0  # ArduPilot's FENCE_MARGIN @Range 1 10; beyond 100 m no street fits
 MIN_POLYGON_VERTICES = 3  # common.xml MAV_CMD_NAV_FENCE_POLYGON_VERTEX_*: "Minimum of 3 vertices"
 
 
@@ -349,6 +356,7 @@ class MissionOptions:
     max_fence_items: int | None = None
     max_polygon_vertices: int | None = None
     max_rally_items: int | None = None
+    fence_margin: float = 2.0  # m every fence edge keeps from the route (ArduPilot FENCE_MARGIN default)
 
     def __post_init__(self) -> None:
         for name, value, allowed in (("end", self.end, ENDS), ("alt_frame", self.alt_frame, tuple(ALT_FRAMES)),
@@ -359,6 +367,10 @@ class MissionOptions:
             value = getattr(self, name)
             if value is not None and (isinstance(value, bool) or not isinstance(value, int) or value < 0):
                 raise MissionError("options", f"{name} must be a non-negative integer, got {value!r}")
+        if isinstance(self.fence_margin, bool) or not isinstance(self.fence_margin, (int, float)) \
+                or not 0 <= self.fence_margin <= MAX_FENCE_MARGIN_M:
+            raise MissionError("options", f"--fence-margin must be 0 to {MAX_FENCE_MARGIN_M:g} m, "
+                                          f"got {self.fence_margin!r}")
 
     def limits(self, autopilot: str) -> Limits:
         base = DEFAULT_LIMITS[autopilot]
@@ -401,8 +413,7 @@ def check_polygon_size(n: int, limits: Limits, where: str, what: str) -> None:
         raise MissionError(where, f"{what} has {n} vertices; a fence polygon needs at least {MIN_POLYGON_VERTICES}")
     if n > limits.max_polygon_vertices:
         raise MissionError(where, f"{what} has {n} vertices, more than the {limits.max_polygon_vertices} a fence "
-                                  "polygon may have (--max-fence-vertices N if this vehicle takes more; "
-                                  "--fence raw has fewer vertices than --fence inflated)")
+                                  "polygon may have (--max-fence-vertices N if this vehicle takes more)")
 
 
 # MISSION_ITEM_INT's param1..4 and z are float32: a larger finite double becomes inf on the wire.
@@ -582,23 +593,79 @@ def build_mission(scenario: Scenario, path_xy: np.ndarray, options: MissionOptio
                                    x=float(lat[-1]), y=float(lon[-1]), z=ground))
 
     limits = options.limits(autopilot)
-    fence = build_fence(scenario, options, limits, world, where)
+    fitted = fit_mission_fence(scenario, path, options, limits, world, where)
+    fence = fence_items(scenario, fitted)
     rally = build_rally(scenario)
     mission = Mission.assemble(autopilot, home, planned, fence, rally, cruise_speed=float(vehicle.speed),
                                hover_speed=float(vehicle.speed))
+    mission.fence_report = fitted
     check_mission(mission, limits, where)
     return mission
 
 
-def _straight_return_free(scenario: Scenario, world: "World", path: np.ndarray) -> bool:
-    """Whether RTL from the path's end flies a free straight line. ArduPilot and PX4 return to
-    the nearest of home and the rally points, so every rally point nearer than home counts."""
+def mission_route(scenario: Scenario, world: "World | None", path: np.ndarray, end: str):
+    """What the vehicle flies: the path, the straight line of RTL from its end (to home and to
+    every rally point nearer than home, when that line is free; otherwise the mission flies the
+    path back, which is the path), and the rally points themselves."""
+    from mavplan.fence import route_geometry
+
+    lines = [path]
+    if end == "rtl" and len(path) > 1 and _straight_return_free(scenario, _world(scenario, world), path):
+        lines += [np.stack([path[-1], target]) for target in _return_targets(scenario, path)]
+    return route_geometry(lines, list(scenario.rally))
+
+
+def fit_mission_fence(scenario: Scenario, path: np.ndarray | None, options: MissionOptions, limits: Limits,
+                      world: "World | None" = None, where: str = "fence"):
+    """The fence fitted to the autopilot's limits round the route (mavplan.fence), or None
+    with --fence none. Without a path, only the limits and the area are considered."""
+    if options.fence == "none":
+        return None
+    from mavplan.fence import fit_fence, route_geometry
+
+    route = mission_route(scenario, world, path, options.end) if path is not None else route_geometry([])
+    return fit_fence(scenario, route, limits.max_fence_items, limits.max_polygon_vertices, options.fence_margin,
+                     where)
+
+
+def fence_items(scenario: Scenario, fitted) -> list[MissionItem]:
+    """Fence items for a fitted fence: the area as inclusion polygon, then the exclusion
+    polygons, then the exclusion circles (the order a .plan file stores and MAVSDK's importer
+    returns them, so both give the same sequence numbers)."""
+    if fitted is None:
+        return []
+    frame = scenario.frame
+    shapes: list[FenceShape] = []
+
+    def polygon(ring: np.ndarray, inclusion: bool) -> FenceShape:
+        lat, lon = frame.to_geodetic(np.asarray(ring, float))
+        return FenceShape("polygon", inclusion, points=tuple((float(a), float(b)) for a, b in zip(lat, lon)))
+
+    shapes.append(polygon(fitted.inclusion, True))
+    for s in fitted.shapes:
+        if s.kind == "polygon":
+            shapes.append(polygon(s.ring, False))
+        else:
+            lat, lon = frame.to_geodetic(np.asarray(s.center, float))
+            shapes.append(FenceShape("circle", False, center=(float(lat), float(lon)), radius=float(s.radius)))
+    return fence_items_from_shapes(shapes)
+
+
+def _return_targets(scenario: Scenario, path: np.ndarray) -> np.ndarray:
+    """Where RTL from the path's end may go: ArduPilot and PX4 return to the nearest of home
+    and the rally points, so home and every rally point nearer than home."""
     end, home = path[-1], path[0]
     targets = [home]
     if scenario.rally:
         rally = np.asarray(scenario.rally, float).reshape(-1, 2)
         targets += list(rally[np.linalg.norm(rally - end, axis=1) <= np.linalg.norm(home - end)])
-    to = np.asarray(targets, float)
+    return np.asarray(targets, float)
+
+
+def _straight_return_free(scenario: Scenario, world: "World", path: np.ndarray) -> bool:
+    """Whether RTL from the path's end flies a free straight line to every target it may choose."""
+    end = path[-1]
+    to = _return_targets(scenario, path)
     return bool(world.segments_free(np.repeat(end[None], len(to), 0), to).all())
 
 
@@ -623,46 +690,13 @@ def _check_path(path_xy: Any, where: str) -> np.ndarray:
 
 
 def build_fence(scenario: Scenario, options: MissionOptions, limits: Limits, world: "World | None" = None,
-                where: str = "fence") -> list[MissionItem]:
-    """Area as inclusion polygon, obstacles as exclusion polygons and circles (raw or inflated).
-
-    Inflated polygons are World.inflated (the outline the planner kept the vehicle's centre
-    out of); inflated circles are exclusion circles of radius + wingspan. The area goes up
-    as drawn in both modes. The default is raw: planned paths may run along the inflated
-    outlines (their boundary counts as free), so an inflated fence would be breached by any
-    tracking error, and its rounded corners need many more fence items. Order: all
-    polygons, then all circles - the order in which a .plan file stores and MAVSDK's
-    importer returns them, so both give the same sequence numbers.
-    """
-    if options.fence == "none":
-        return []
-    polys: list[FenceShape] = []
-    circles: list[FenceShape] = []
-    polys.append(_polygon_shape(scenario, scenario.area, True, limits, where, "area"))
-    if options.fence == "inflated":
-        world = _world(scenario, world)
-    for i, ob in enumerate(scenario.obstacles):
-        if isinstance(ob, CircleObstacle):
-            radius = ob.radius + (scenario.vehicle.wingspan if options.fence == "inflated" else 0.0)
-            lat, lon = scenario.frame.to_geodetic(np.asarray(ob.center, float))
-            circles.append(FenceShape("circle", False, center=(float(lat), float(lon)), radius=float(radius)))
-        else:
-            assert isinstance(ob, PolygonObstacle)
-            if options.fence == "inflated":
-                assert world is not None
-                ring = np.asarray(world.inflated[i].exterior.coords)[:-1]
-                what = f"{ob.source} grown by the wingspan"
-            else:
-                ring, what = np.asarray(ob.points, float), ob.source
-            polys.append(_polygon_shape(scenario, ring, False, limits, where, what))
-    return fence_items_from_shapes([*polys, *circles])
-
-
-def _polygon_shape(scenario: Scenario, ring: np.ndarray, inclusion: bool, limits: Limits, where: str,
-                   what: str) -> FenceShape:
-    check_polygon_size(len(ring), limits, where, f"fence polygon {what}")
-    lat, lon = scenario.frame.to_geodetic(np.asarray(ring, float))
-    return FenceShape("polygon", inclusion, points=tuple((float(a), float(b)) for a, b in zip(lat, lon)))
+                where: str = "fence", path_xy: np.ndarray | None = None) -> list[MissionItem]:
+    """Fence items: the area as inclusion polygon and the obstacles as exclusion polygons and
+    circles, fitted to ``limits`` round the planned path (mavplan.fence: every shape contains
+    its raw obstacles and keeps ``options.fence_margin`` from the route). Without a path the
+    fence is fitted to the limits alone."""
+    path = None if path_xy is None else _check_path(path_xy, where)
+    return fence_items(scenario, fit_mission_fence(scenario, path, options, limits, world, where))
 
 
 def rally_item(lat: float, lon: float, alt: float) -> MissionItem:
@@ -682,7 +716,7 @@ def build_rally(scenario: Scenario) -> list[MissionItem]:
 
 __all__ = [
     "MissionItem", "Mission", "MissionOptions", "MissionError", "Limits", "DEFAULT_LIMITS", "FenceShape",
-    "build_mission", "build_fence", "build_rally", "rally_item", "check_mission", "check_item", "fence_shapes",
+    "build_mission", "build_fence", "build_rally", "fit_mission_fence", "fence_items", "mission_route", "rally_item", "check_mission", "check_item", "fence_shapes",
     "fence_items_from_shapes", "home_item", "renumber", "command_name", "frame_name", "is_global",
     "MISSION", "FENCE", "RALLY", "ALT_FRAMES", "ENDS", "FENCE_MODES", "FIRMWARE_TYPES", "LOCATION_COMMANDS",
 ]

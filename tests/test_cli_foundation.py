@@ -95,6 +95,7 @@ def test_example_scenarios_are_what_they_claim():
 @pytest.mark.parametrize("scenario", [None, "city.yaml"])
 def test_show_writes_a_png(tmp_path, scenario):
     out = tmp_path / "figs" / "x.png"
+    out.parent.mkdir()  # show never creates directories
     args = ["show"] + ([str(REPO / "missions" / scenario)] if scenario else []) + ["-o", str(out)]
     proc = mavplan_run(*args, cwd=tmp_path)
     assert proc.returncode == 0, proc.stderr

@@ -183,26 +183,33 @@ def many_boxes(n: int) -> list:
     return [box(5 + 9 * (i % 10), 55 + 6 * (i // 10), 7 + 9 * (i % 10), 57 + 6 * (i // 10)) for i in range(n)]
 
 
-def test_a_fence_that_cannot_fit_fails_before_planning(tmp_path, capsys):
+def test_a_fence_over_the_limit_is_fitted_to_it(tmp_path, capsys):
+    """40 boxes need 164 fence items as drawn; with room for 100, the fence is fitted: every
+    shape contains its boxes and keeps 2 m from the route, and the summary says what changed."""
+    from independent_fence import fence_problems
+    from mavplan.scenario import load_scenario
+
     scen = scenario_file(tmp_path / "city.yaml", many_boxes(40), [{"start": [10, 10], "goal": [90, 40]}])
     out = tmp_path / "out"
-    code, err = run(capsys, "plan", scen, "--out", out, "--max-fence-items", "100")
-    line = one_error_line(err)
-    assert code == 2 and str(scen) in line
-    assert "the fence has 164 items, more than the limit of 100 (set by --max-fence-items)" in line
-    assert "--fence none" in line and "--fence raw" not in line and "by default" not in line
-    assert not out.exists()  # failed before planning: nothing written
-    code, err = run(capsys, "plan", scen, "--out", out, "--max-fence-items", "100", "--fence", "none",
-                    "--no-figures")
+    code, err = run(capsys, "plan", scen, "--out", out, "--max-fence-items", "100", "--no-figures")
     assert code == 0, err
+    assert "prm query 0: fence: " in err and "each still containing its obstacles" in err
+    assert fence_problems(out / "prm_q0.plan", load_scenario(scen), 100) == []
 
 
-def test_default_fence_limit_is_named(tmp_path, capsys):
-    scen = scenario_file(tmp_path / "city.yaml", many_boxes(70), [{"start": [10, 10], "goal": [90, 40]}])
-    code, err = run(capsys, "plan", scen, "--out", tmp_path / "out", "--fence", "inflated")
+def test_a_fence_whose_area_cannot_fit_fails_before_planning(tmp_path, capsys):
+    scen = scenario_file(tmp_path / "s.yaml")
+    out = tmp_path / "out"
+    code, err = run(capsys, "plan", scen, "--out", out, "--max-fence-items", "3")
     line = one_error_line(err)
-    assert code == 2 and "more than the limit of 255 (the ardupilot default; --max-fence-items changes it)" in line
-    assert "--fence raw needs fewer items" in line and "--fence none" in line
+    assert code == 2 and line == (f"mavplan: error: {scen}: fence: the area alone needs 4 fence items, more than the "
+                                  "3 the vehicle stores (--max-fence-items); use --fence none")
+    assert not out.exists()  # failed before planning: nothing written
+
+
+def test_the_inflated_fence_is_a_usage_error(capsys):
+    code, err = usage(capsys, "plan", "--fence", "inflated")
+    assert code == 2 and "argument --fence: invalid choice: 'inflated'" in one_error_line(err)
 
 
 def test_a_mission_too_long_keeps_result_json_and_names_the_query(tmp_path, capsys):

@@ -155,7 +155,7 @@ def test_export_plans_a_scenario(tmp_path, capsys):
 @pytest.mark.parametrize("args, message", [
     (["-o", "{tmp}/x.txt"], "cannot tell the format from the file name; use --format"),
     (["-o", "{tmp}/x.plan", "--query", "7"], "there is no query 7"),
-    (["-o", "{tmp}/x.plan", "--fence", "inflated", "--max-fence-items", "84"], "fence has 140 items"),
+    (["-o", "{tmp}/x.plan", "--max-fence-items", "3"], "the area alone needs 4 fence items, more than the 3"),
 ])
 def test_scenario_errors(tmp_path, capsys, args, message):
     args = [a.replace("{tmp}", str(tmp_path)) for a in args]
@@ -191,12 +191,12 @@ def test_mission_arguments_for_plan():
     args = p.parse_args([])
     assert args.formats == DEFAULT_FORMATS == ("plan", "waypoints", "geojson")
     assert mission_options_from_args(args) == MissionOptions()
-    args = p.parse_args(["--formats", "kml,plan,kml", "--end", "none", "--fence", "inflated", "--max-items", "50",
-                         "--max-fence-vertices", "30", "--no-speed-item"])
+    args = p.parse_args(["--formats", "kml,plan,kml", "--end", "none", "--fence", "none", "--max-items", "50",
+                         "--max-fence-vertices", "30", "--no-speed-item", "--fence-margin", "3.5"])
     assert args.formats == ("kml", "plan")
     opts = mission_options_from_args(args)
-    assert (opts.end, opts.fence, opts.max_items, opts.max_polygon_vertices, opts.speed_item) == \
-        ("none", "inflated", 50, 30, False)
+    assert (opts.end, opts.fence, opts.max_items, opts.max_polygon_vertices, opts.speed_item, opts.fence_margin) == \
+        ("none", "none", 50, 30, False, 3.5)
     with pytest.raises(SystemExit):
         p.parse_args(["--formats", "plan,gpx"])
     with pytest.raises(argparse.ArgumentTypeError, match="unknown format gpx"):

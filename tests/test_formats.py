@@ -19,6 +19,7 @@ from pymavlink import mavutil, mavwp
 from pyproj import CRS, Transformer
 
 import independent as indep
+from free_paths import free_polyline
 from mavplan.errors import MavplanError
 from mavplan.export import write_mission_files
 from mavplan.formats import FormatError, render
@@ -129,12 +130,9 @@ def independent_to_local(scenario: Scenario, lat, lon) -> np.ndarray:
     return np.stack([np.atleast_1d(x), np.atleast_1d(y)], axis=-1)
 
 
-def zigzag(scenario: Scenario, n: int = 8) -> np.ndarray:
-    q = scenario.queries[-1]
-    a, b = np.asarray(q.start), np.asarray(q.goal)
-    pts = a + np.linspace(0, 1, n)[:, None] * (b - a)
-    pts[1:-1:2] += 2.5
-    return pts
+def zigzag(scenario: Scenario, n: int = 10) -> np.ndarray:
+    """A collision-free polyline of ``n`` points for the last query (see free_paths)."""
+    return free_polyline(scenario, n, len(scenario.queries) - 1)
 
 
 def variant(name: str, autopilot: str | None = None) -> Scenario:
@@ -148,7 +146,7 @@ def variant(name: str, autopilot: str | None = None) -> Scenario:
 CASES = [
     ("paper.yaml", None, MissionOptions()),
     ("paper.yaml", "px4", MissionOptions(alt_frame="amsl", end="land")),
-    ("paper.yaml", None, MissionOptions(alt_frame="terrain", end="none", speed_item=False, fence="inflated")),
+    ("paper.yaml", None, MissionOptions(alt_frame="terrain", end="none", speed_item=False, fence_margin=1.0)),
     ("paper.yaml", "px4", MissionOptions(fence="none", max_fence_items=300, end="rtl")),
     ("city.yaml", None, MissionOptions(alt_frame="amsl")),
     ("maze.yaml", None, MissionOptions(end="land")),
@@ -208,15 +206,14 @@ def check_fence_geometry(fence: list[MissionItem], case: dict) -> None:
     polys = [s for s in shapes if s.kind == "polygon"]
     circles = [s for s in shapes if s.kind == "circle"]
     expected = [np.asarray(scenario.area)]
-    for i, ob in enumerate(scenario.obstacles):
+    for ob in scenario.obstacles:  # these maps fit the autopilot as drawn: the fence is the raw obstacles
         if isinstance(ob, PolygonObstacle):
-            expected.append(np.asarray(case["world"].inflated[i].exterior.coords)[:-1] if options.fence == "inflated"
-                            else ob.points)
+            expected.append(ob.points)
     assert len(polys) == len(expected)
     for shape, ring in zip(polys, expected):
         back = independent_to_local(scenario, [p[0] for p in shape.points], [p[1] for p in shape.points])
         assert back.shape == ring.shape and float(np.max(np.hypot(*(back - ring).T))) < 0.05
-    grow = scenario.vehicle.wingspan if options.fence == "inflated" else 0.0
+    grow = 0.0
     raw_circles = [o for o in scenario.obstacles if isinstance(o, CircleObstacle)]
     assert len(circles) == len(raw_circles)
     for shape, ob in zip(circles, raw_circles):
@@ -544,9 +541,9 @@ def test_an_error_writes_no_file(tmp_path):
     stem = tmp_path / "prm_q0"
     old = tmp_path / "prm_q0.plan"
     old.write_text("previous plan")
-    with pytest.raises(MavplanError, match="fence has 140 items"):
+    with pytest.raises(MavplanError, match=r"the mission has \d+ items, more than the limit of 5"):
         write_mission_files(scenario, None, zigzag(scenario), stem, ("waypoints", "plan", "kml"),
-                            MissionOptions(fence="inflated", max_fence_items=84))
+                            MissionOptions(max_items=5))
     assert sorted(p.name for p in tmp_path.iterdir()) == ["prm_q0.plan"]
     assert old.read_text() == "previous plan"
 

@@ -15,6 +15,7 @@ from pymavlink.dialects.v20 import common as mav2
 from pyproj import CRS, Transformer
 
 import independent as indep
+from free_paths import free_polyline
 from mavplan.errors import MavplanError
 from mavplan.frame import GeoPoint
 from mavplan.mission import (
@@ -38,15 +39,9 @@ def independent_to_local(origin: GeoPoint, lat, lon) -> np.ndarray:
 
 
 def zigzag(scenario: Scenario, n: int = 7) -> np.ndarray:
-    """A simple hand-made polyline from query 0's start to its goal, with a sideways wiggle."""
-    q = scenario.queries[0]
-    a, b = np.asarray(q.start), np.asarray(q.goal)
-    t = np.linspace(0.0, 1.0, n)
-    d = b - a
-    normal = np.array([-d[1], d[0]]) / np.linalg.norm(d)
-    wiggle = np.where(np.arange(n) % 2 == 1, 3.0, 0.0)
-    wiggle[0] = wiggle[-1] = 0.0
-    return a + t[:, None] * d + wiggle[:, None] * normal
+    """A collision-free polyline of ``n`` points from query 0's start to its goal (the fence
+    must keep off the route, so the route must be a real one)."""
+    return free_polyline(scenario, n, 0)
 
 
 def with_vehicle(scenario: Scenario, **changes) -> Scenario:
@@ -176,7 +171,7 @@ def test_waypoints_back_to_local_metres(any_scenario, alt_frame, frame):
 def test_any_path_in_the_area_round_trips(points):
     scenario = load_scenario(None)
     path = np.asarray(points, float)
-    m = build_mission(scenario, path, MissionOptions(end="none", speed_item=False))
+    m = build_mission(scenario, path, MissionOptions(end="none", speed_item=False, fence="none"))  # any path
     wps = m.planned_items()[1:]
     back = independent_to_local(scenario.origin, [w.x for w in wps], [w.y for w in wps])
     assert np.max(np.hypot(*(back - path).T)) < 0.05
@@ -207,21 +202,11 @@ def test_raw_fence_matches_the_obstacles(any_scenario):
             assert it.param1 >= 3 and it.frame == M.MAV_FRAME_GLOBAL
 
 
-def test_inflated_fence_uses_the_world_outlines(paper):
-    world = World.from_scenario(paper)
-    opts = MissionOptions(fence="inflated")
-    m = build_mission(paper, zigzag(paper), opts, world=world)
-    shapes = fence_shapes(m.fence)
-    polys = [s for s in shapes if s.kind == "polygon"][1:]
-    circles = [s for s in shapes if s.kind == "circle"]
-    poly_idx = [i for i, o in enumerate(paper.obstacles) if isinstance(o, PolygonObstacle)]
-    for shape, i in zip(polys, poly_idx, strict=True):
-        ring = np.asarray(world.inflated[i].exterior.coords)[:-1]
-        assert _ring_close(shape.points, ring, paper.origin)
-    circ = [o for o in paper.obstacles if isinstance(o, CircleObstacle)]
-    assert [c.radius for c in circles] == pytest.approx([o.radius + paper.vehicle.wingspan for o in circ])
-    # without a world, the same outlines are computed from the scenario
-    assert build_mission(paper, zigzag(paper), opts).fence == m.fence
+def test_the_inflated_fence_is_gone(paper):
+    """Paths run along the obstacles grown by the wingspan, so a fence of those outlines could
+    never keep a margin from the path: the fitted raw fence replaces it."""
+    with pytest.raises(MissionError, match="fence must be one of raw, none, got 'inflated'"):
+        MissionOptions(fence="inflated")
 
 
 def test_no_fence(paper):
@@ -249,24 +234,12 @@ def test_item_limit(paper):
     assert len(build_mission(paper, path, MissionOptions(max_items=14, end="land")).mission) == 14
 
 
-def test_fence_item_limit_names_the_way_out(paper):
-    with pytest.raises(MissionError) as err:
-        build_mission(paper, zigzag(paper), MissionOptions(fence="inflated", max_fence_items=84))
-    msg = str(err.value)
-    assert "fence has 140 items" in msg and "--fence none" in msg and "--max-fence-items" in msg and "\n" not in msg
-    assert msg.startswith("<builtin>/paper.yaml: mission:")
-
-
-def test_polygon_vertex_limit(paper):
-    with pytest.raises(MissionError, match=r"obstacles\[1\]\.polygon grown by the wingspan has \d+ vertices"):
-        build_mission(paper, zigzag(paper), MissionOptions(fence="inflated", max_polygon_vertices=40))
-
-
 def test_px4_default_fence_limit(paper):
+    """PX4 stores 64 fence items: a fence that needs more is fitted to them."""
     px4 = with_vehicle(paper, autopilot="px4")
     assert DEFAULT_LIMITS["px4"].max_fence_items == 64
-    with pytest.raises(MissionError, match="limit of 64 for px4"):
-        build_mission(px4, zigzag(px4), MissionOptions(fence="inflated", max_polygon_vertices=255))
+    m = build_mission(px4, zigzag(px4), MissionOptions())  # the paper map fits as drawn
+    assert len(m.fence) <= 64 and m.fence_report.simplified == 0 and not m.fence_report.left_out
 
 
 def test_rally_limit(tmp_path):

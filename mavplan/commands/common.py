@@ -10,10 +10,10 @@ import sys
 import numpy as np
 
 from mavplan.errors import MavplanError, ScenarioError
-from mavplan.mission import Mission, MissionOptions, build_mission, fence_shapes
+from mavplan.mission import Mission, MissionOptions, build_mission
 from mavplan.planners import available, get_planner
 from mavplan.planners.base import check_memory, parse_params
-from mavplan.scenario import PolygonObstacle, Scenario, load_scenario, scenario_warnings
+from mavplan.scenario import Scenario, load_scenario, scenario_warnings
 from mavplan.world import World, check_queries
 
 SAFE_NAME_FALLBACK = "scenario"
@@ -69,10 +69,10 @@ def check_planner_memory(scenario: Scenario, world: World, name: str, overrides:
 
 def build_checked_mission(scenario: Scenario, world: World | None, path_xy: np.ndarray, options: MissionOptions,
                           where: str) -> Mission:
-    """build_mission, with the item limits checked here: the message says which limit was
-    used (a flag's value or the autopilot's default) and what would make the mission fit."""
-    relaxed = dataclasses.replace(options, max_items=_NO_LIMIT, max_fence_items=_NO_LIMIT,
-                                  max_polygon_vertices=_NO_LIMIT, max_rally_items=_NO_LIMIT)
+    """build_mission, with the mission and rally counts checked here: the message says which
+    limit was used (a flag's value or the autopilot's default) and what would make the mission
+    fit. The fence is fitted to its limits by build_mission itself (mavplan.fence)."""
+    relaxed = dataclasses.replace(options, max_items=_NO_LIMIT, max_rally_items=_NO_LIMIT)
     mission = build_mission(scenario, path_xy, relaxed, world=world)
     check_mission_limits(scenario, mission, options, where)
     return mission
@@ -85,43 +85,32 @@ def check_mission_limits(scenario: Scenario, mission: Mission, options: MissionO
     def source(flag: str, given: int | None) -> str:
         return f"set by {flag}" if given is not None else f"the {autopilot} default; {flag} changes it"
 
-    fence_help = {"raw": "--fence none leaves the fence out",
-                  "inflated": "--fence raw needs fewer items, --fence none leaves the fence out",
-                  "none": ""}[options.fence]
     n = len(mission.mission)
     if n > limits.max_mission_items:
         raise MavplanError(f"{where}: the mission has {n} items, more than the limit of {limits.max_mission_items} "
                            f"({source('--max-items', options.max_items)}); use a larger --max-items if the "
                            "vehicle stores more")
-    n = len(mission.fence)
-    if n > limits.max_fence_items:
-        raise MavplanError(f"{where}: the fence has {n} items, more than the limit of {limits.max_fence_items} "
-                           f"({source('--max-fence-items', options.max_fence_items)}); {fence_help}, or use a "
-                           "larger --max-fence-items if the vehicle stores more")
     n = len(mission.rally)
     if n > limits.max_rally_items:
         raise MavplanError(f"{where}: the scenario has {n} rally points, more than the limit of "
                            f"{limits.max_rally_items} ({source('--max-rally-items', options.max_rally_items)}); "
                            "use a larger --max-rally-items if the vehicle stores more")
-    polygons = [s for s in fence_shapes(mission.fence, where) if s.kind == "polygon"]
-    # build_fence writes the area first, then the polygon obstacles in scenario order.
-    names = ["the area", *(ob.source for ob in scenario.obstacles if isinstance(ob, PolygonObstacle))]
-    for i, shape in enumerate(polygons):
-        n = len(shape.points)
-        if n > limits.max_polygon_vertices:
-            what = names[i] if i < len(names) else f"fence polygon at item {shape.first_seq}"
-            raise MavplanError(f"{where}: the fence polygon of {what} has {n} vertices, more than the limit of "
-                               f"{limits.max_polygon_vertices} "
-                               f"({source('--max-fence-vertices', options.max_polygon_vertices)}); "
-                               f"{fence_help}, or use a larger --max-fence-vertices if the vehicle allows it")
 
 
 def check_fence_fits(scenario: Scenario, world: World, options: MissionOptions) -> None:
-    """Before planning: the fence and rally points do not depend on the path, so a fence
-    that cannot fit fails now, not after a long planning run. The shortest possible mission
-    (each query's straight line) is checked too."""
+    """Before planning, what does not depend on the path: the rally points fit, the shortest
+    possible mission (each query's straight line) fits, and the area can be an inclusion
+    fence. (The fence round the obstacles is fitted to the path once it is planned.)"""
     q = scenario.queries[0]
-    build_checked_mission(scenario, world, np.array([q.start, q.goal], float), options, f"{scenario.file}: mission")
+    build_checked_mission(scenario, world, np.array([q.start, q.goal], float),
+                          dataclasses.replace(options, fence="none"), f"{scenario.file}: mission")
+    if options.fence != "none":
+        from mavplan.fence import fit_fence, route_geometry
+
+        limits = options.limits(scenario.vehicle.autopilot)
+        area_only = dataclasses.replace(scenario, obstacles=())
+        fit_fence(area_only, route_geometry([]), limits.max_fence_items, limits.max_polygon_vertices,
+                  options.fence_margin, f"{scenario.file}: fence")
 
 
 def info(message: str) -> None:

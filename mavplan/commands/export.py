@@ -78,6 +78,8 @@ def run(args: argparse.Namespace) -> int:
         sys.stdout.write(text)
     else:
         write_text(args.output, text)
+    if mission.fence_report is not None and (mission.fence_report.simplified or mission.fence_report.left_out):
+        info(mission.fence_report.summary(scenario))
     where = "to stdout" if to_stdout else args.output
     if fmt == "waypoints":  # the format has no fence or rally section
         info(f"wrote {where} ({fmt}: {len(mission.mission)} mission items)")

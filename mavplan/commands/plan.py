@@ -109,7 +109,7 @@ def run(args: argparse.Namespace) -> int:
     # write again (mission files of other planners or queries, figures) are removed, since
     # they would look current.
     with StagedOutputs(out_dir, is_plan_output, "--out" if args.out else "output directory") as stage:
-        failures = _write_mission_files(args, scenario, world, results, stage.dir, options)
+        failures, fences = _write_mission_files(args, scenario, world, results, stage.dir, options)
         if not args.no_figures:
             from mavplan.plotting import planner_figure  # matplotlib: only when drawing
 
@@ -127,6 +127,9 @@ def run(args: argparse.Namespace) -> int:
                  + _turn_note(args.turn_radius, r.min_turn_radius_m))
         else:
             info(f"{r.planner:>10} query {r.query}: no path ({r.reason})")
+    for label, fitted in fences:  # what the fence had to simplify or leave out to fit the autopilot
+        if fitted is not None and (fitted.simplified or fitted.left_out):
+            info(f"{label}: {fitted.summary(scenario)}")
     if removed:
         names = ", ".join(p.name for p in removed[:6]) + (f" and {len(removed) - 6} more" if len(removed) > 6 else "")
         info(f"removed {len(removed)} files of an earlier run that this one did not write: {names}")
@@ -162,19 +165,21 @@ def is_plan_output(name: str) -> bool:
     return name == "result.json" or re.fullmatch(rf"({planners})(\.png|_q\d+({suffixes}))", name) is not None
 
 
-def _write_mission_files(args, scenario, world, results, out_dir: Path, options) -> list:
+def _write_mission_files(args, scenario, world, results, out_dir: Path, options) -> tuple[list, list]:
     """A .plan/.waypoints/.geojson (per --formats) for every path found; paths whose mission
     does not fit the autopilot are returned with the reason instead (their result stays in
-    result.json)."""
+    result.json). Also returns how each mission's fence was fitted."""
     formats = getattr(args, "formats", None)
     failures: list[tuple[Any, str]] = []
+    fences: list[tuple[str, Any]] = []
     for r in results:
         if r.found:
             where = f"{scenario.file}: {r.planner} query {r.query}: mission"
             try:
-                build_checked_mission(scenario, world, r.smoothed, options, where)
+                mission = build_checked_mission(scenario, world, r.smoothed, options, where)
             except MavplanError as exc:
                 failures.append((r, str(exc)))
                 continue
+            fences.append((f"{r.planner:>10} query {r.query}", mission.fence_report))
             write_mission_files(scenario, world, r.smoothed, mission_stem(out_dir, r.planner, r.query), formats, options)
-    return failures
+    return failures, fences
