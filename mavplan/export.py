@@ -20,7 +20,8 @@ from mavplan.mission import ALT_FRAMES, ENDS, FENCE_MODES, MissionOptions, build
 from mavplan.scenario import Scenario
 from mavplan.world import World
 
-DEFAULT_FORMATS = ("plan", "waypoints", "geojson")
+# fence and rally files are written only when the mission has a fence or rally points
+DEFAULT_FORMATS = ("plan", "waypoints", "geojson", "fence", "rally")
 
 
 def parse_formats(text: str) -> tuple[str, ...]:
@@ -99,12 +100,16 @@ def render_mission_files(scenario: Scenario, world: World | None, smoothed_xy: n
     """
     mission = build_mission(scenario, smoothed_xy, options or MissionOptions(), world=world)
     chosen = dict.fromkeys(DEFAULT_FORMATS if formats is None else formats)
-    return {fmt: render(fmt, mission, scenario, np.asarray(smoothed_xy, float)) for fmt in chosen}
+    empty = {"fence": not mission.fence, "rally": not mission.rally}
+    return {fmt: render(fmt, mission, scenario, np.asarray(smoothed_xy, float)) for fmt in chosen
+            if not empty.get(fmt, False)}
 
 
 def write_mission_files(scenario: Scenario, world: World | None, smoothed_xy: np.ndarray, stem: Path,
                         formats: Sequence[str] | None, options: MissionOptions | None) -> list[Path]:
-    """Write stem.plan / .waypoints / .geojson / .kml (those in ``formats``); returns the paths."""
+    """Write stem.plan / .waypoints / .geojson / .kml / .fence.txt / .rally.txt (those in
+    ``formats``; fence and rally files only when there is a fence or are rally points); returns
+    the paths."""
     texts = render_mission_files(scenario, world, smoothed_xy, formats, options)
     stem = Path(stem)
     written = []

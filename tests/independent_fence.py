@@ -143,6 +143,15 @@ def fence_problems(plan_path: Path, scenario: Scenario, max_items: int, margin: 
     return out
 
 
+def fence_clearance(plan_path: Path, scenario: Scenario) -> float:
+    """The smallest distance from the route to any fence edge (exclusion shapes and inclusion)."""
+    f = read_plan_fence(plan_path, scenario)
+    d = [float(f.route.distance(p)) for p in f.polygons]
+    d += [float(f.route.distance(Point(c))) - r for c, r in f.circles]
+    d += [float(f.route.distance(p.exterior)) for p in f.inclusions]
+    return min(d) if d else math.inf
+
+
 def fenced_obstacles_within(plan_path: Path, scenario: Scenario, distance: float) -> tuple[int, int]:
     """(fenced, total) obstacles within ``distance`` of the route: for reports."""
     f = read_plan_fence(plan_path, scenario)
@@ -152,4 +161,4 @@ def fenced_obstacles_within(plan_path: Path, scenario: Scenario, distance: float
     return fenced, len(near)
 
 
-__all__ = ["fence_problems", "read_plan_fence", "fenced_obstacles_within", "math"]
+__all__ = ["fence_problems", "read_plan_fence", "fenced_obstacles_within", "fence_clearance"]

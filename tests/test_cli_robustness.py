@@ -169,7 +169,7 @@ def test_a_rerun_removes_every_file_it_does_not_write_again(tmp_path, capsys):
     code, err = run(capsys, "plan", scen, "--out", out, "--no-figures")
     assert code == 3, err
     names = sorted(p.name for p in out.iterdir())
-    assert names == sorted(kept + ["prm_q1.plan", "prm_q1.waypoints", "prm_q1.geojson",
+    assert names == sorted(kept + ["prm_q1.plan", "prm_q1.waypoints", "prm_q1.geojson", "prm_q1.fence.txt",
                                    "result.json"])
     assert all((out / name).read_text() == "from an earlier run" for name in kept)
     assert f"removed {len(old)} files of an earlier run that this one did not write" in err

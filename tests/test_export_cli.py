@@ -189,7 +189,7 @@ def test_mission_arguments_for_plan():
     p = argparse.ArgumentParser()
     add_mission_arguments(p)
     args = p.parse_args([])
-    assert args.formats == DEFAULT_FORMATS == ("plan", "waypoints", "geojson")
+    assert args.formats == DEFAULT_FORMATS == ("plan", "waypoints", "geojson", "fence", "rally")
     assert mission_options_from_args(args) == MissionOptions()
     args = p.parse_args(["--formats", "kml,plan,kml", "--end", "none", "--fence", "none", "--max-items", "50",
                          "--max-fence-vertices", "30", "--no-speed-item", "--fence-margin", "3.5"])

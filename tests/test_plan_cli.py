@@ -160,7 +160,7 @@ def test_a_rerun_leaves_no_mission_files_it_did_not_plan(tmp_path):
     proc = mavplan("plan", "--planner", "prm", "--query", "1", "--out", out, "--no-figures")
     assert proc.returncode == 0, proc.stderr
     assert {p.name for p in out.glob("*.plan")} == {"prm_q1.plan", "notes.plan"}
-    assert "removed 9 files of an earlier run that this one did not write" in proc.stderr
+    assert "removed 12 files of an earlier run that this one did not write" in proc.stderr  # 3 planners x 4 files
 
 
 def test_no_path_exits_3_with_the_reason(tmp_path):

@@ -21,8 +21,10 @@ if TYPE_CHECKING:  # pragma: no cover
     from mavplan.mission import Mission
     from mavplan.scenario import Scenario
 
-FORMATS = ("plan", "waypoints", "geojson", "kml")
-SUFFIXES = {"plan": ".plan", "waypoints": ".waypoints", "geojson": ".geojson", "kml": ".kml"}
+FORMATS = ("plan", "waypoints", "geojson", "kml", "fence", "rally")
+# fence and rally: QGC WPL 110 files of the fence and rally lists, which .waypoints cannot hold
+SUFFIXES = {"plan": ".plan", "waypoints": ".waypoints", "geojson": ".geojson", "kml": ".kml",
+            "fence": ".fence.txt", "rally": ".rally.txt"}
 CIRCLE_SEGMENTS = 72
 
 
@@ -38,12 +40,10 @@ def check_format(name: str) -> str:
 
 def format_for_path(path: str | Path) -> str | None:
     """The format a file name's suffix implies (``.plan`` -> plan), or None."""
-    suffix = Path(path).suffix.lower()
-    for name, suf in SUFFIXES.items():
-        if suffix == suf:
-            return name
-    if suffix in (".json",):
-        return None
+    name = Path(path).name.lower()
+    for fmt, suf in sorted(SUFFIXES.items(), key=lambda kv: -len(kv[1])):  # ".fence.txt" before ".txt"
+        if name.endswith(suf):
+            return fmt
     return None
 
 
@@ -59,6 +59,10 @@ def render(fmt: str, mission: "Mission", scenario: "Scenario | None" = None,
         from mavplan.formats.waypoints import dumps_waypoints
 
         return dumps_waypoints(mission)
+    if fmt in ("fence", "rally"):
+        from mavplan.formats.waypoints import dumps_fence, dumps_rally
+
+        return dumps_fence(mission) if fmt == "fence" else dumps_rally(mission)
     if fmt == "geojson":
         from mavplan.formats.geojson import dumps_geojson
 

@@ -24,7 +24,7 @@ from mavplan.atomic import write_text
 from mavplan.errors import read_text_file
 from mavplan.formats import FormatError
 from mavplan.frame import GeoPoint
-from mavplan.mission import Mission, MissionItem, home_item, is_global
+from mavplan.mission import Mission, MissionItem, home_item, is_global, renumber
 
 HEADER = "QGC WPL 110"
 FIELDS = ("index", "current", "frame", "command", "param1", "param2", "param3", "param4",
@@ -62,6 +62,55 @@ def dumps_waypoints(mission: Mission) -> str:
                   _fmt(it.x, xy), _fmt(it.y, xy), _fmt(it.z, VALUE_DECIMALS), str(it.autocontinue)]
         lines.append("\t".join(fields))
     return "\n".join(lines) + "\n"
+
+
+def dumps_items(items: list[MissionItem]) -> str:
+    """A fence or rally list as a ``QGC WPL 110`` file: one line per item, from seq 0, no home
+    line. This is what MAVProxy's ``fence load`` / ``rally load`` read (pymavlink's
+    MissionItemProtocol_Fence / _Rally, which fall back to QGC WPL 110 files) and what it
+    writes with ``fence save`` / ``rally save``; Mission Planner saves and loads its fence and
+    rally lists in the same layout. The legacy ``RALLY lat lon alt ...`` format is not written:
+    pymavlink's loader for it multiplies the altitude by 1000 (MissionItemProtocol_Rally.load)."""
+    lines = [HEADER]
+    for i, it in enumerate(items):
+        xy = LATLON_DECIMALS if is_global(it.frame) else VALUE_DECIMALS
+        fields = [str(i), "0", str(it.frame), str(it.command),
+                  _fmt(it.param1, VALUE_DECIMALS), _fmt(it.param2, VALUE_DECIMALS),
+                  _fmt(it.param3, VALUE_DECIMALS), _fmt(it.param4, VALUE_DECIMALS),
+                  _fmt(it.x, xy), _fmt(it.y, xy), _fmt(it.z, VALUE_DECIMALS), str(it.autocontinue)]
+        lines.append("\t".join(fields))
+    return "\n".join(lines) + "\n"
+
+
+def dumps_fence(mission: Mission) -> str:
+    return dumps_items(mission.fence)
+
+
+def dumps_rally(mission: Mission) -> str:
+    return dumps_items(mission.rally)
+
+
+def loads_items(text: str, label: str, mission_type: int) -> list[MissionItem]:
+    """Fence or rally items from a ``QGC WPL 110`` file written by dumps_items (or MAVProxy,
+    or Mission Planner): every line is an item, numbered again from 0."""
+    if text.startswith("\ufeff"):
+        text = text[1:]
+    lines = text.splitlines()
+    if not lines or lines[0].strip() != HEADER:
+        first = lines[0].strip() if lines else ""
+        raise FormatError(label, "line 1", f"expected the header {HEADER!r}, got {first[:40]!r}")
+    items = []
+    for number, line in enumerate(lines[1:], start=2):
+        stripped = line.strip()
+        if stripped and not stripped.startswith("#"):
+            items.append(_parse_line(stripped, label, number))
+    return renumber(items, mission_type)  # as Mission.assemble numbers a fence or rally list
+
+
+def read_items(path: str | Path, mission_type: int) -> list[MissionItem]:
+    label = str(path)
+    return loads_items(read_text_file(Path(path), label, FormatError, encoding="utf-8", kind="waypoints"), label,
+                       mission_type)
 
 
 def write_waypoints(mission: Mission, path: str | Path) -> None:
@@ -139,4 +188,5 @@ def read_waypoints(path: str | Path, autopilot: str = "ardupilot") -> Mission:
     return loads_waypoints(text, label, autopilot)
 
 
-__all__ = ["dumps_waypoints", "write_waypoints", "loads_waypoints", "read_waypoints", "waypoint_lines", "HEADER"]
+__all__ = ["dumps_waypoints", "write_waypoints", "loads_waypoints", "read_waypoints", "waypoint_lines", "HEADER",
+           "dumps_items", "dumps_fence", "dumps_rally", "loads_items", "read_items"]
