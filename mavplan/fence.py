@@ -43,7 +43,7 @@ from shapely.geometry.polygon import orient
 from mavplan.errors import MavplanError
 from mavplan.scenario import CircleObstacle, Scenario
 
-DEFAULT_MARGIN_M = 2.0  # ArduPilot FENCE_MARGIN default (libraries/AC_Fence/AC_Fence.cpp, AC_FENCE_MARGIN_DEFAULT)
+DEFAULT_MARGIN_M = 2.0  # ArduPilot's FENCE_MARGIN default: AC_FENCE_MARGIN_DEFAULT 2.0f (libraries/AC_Fence/AC_Fence.h)
 NEAR_M = 50.0  # obstacles this close to the route must be fenced
 MERGE_NEIGHBOURS = 6  # merges are tried with this many nearest groups
 CIRCLE_HULL_SIDES = 32  # a circle takes part in a merge as its circumscribed 32-gon

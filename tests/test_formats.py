@@ -69,7 +69,11 @@ fields = ("seq", "frame", "command", "current", "autocontinue", "param1", "param
 for line in sys.stdin:
     req = json.loads(line)
     try:
-        data = plugins[req["autopilot"]].import_qgroundcontrol_mission(req["path"])
+        plugin = plugins[req["autopilot"]]
+        if req.get("kind") == "waypoints":
+            data = plugin.import_mission_planner_mission(req["path"])
+        else:
+            data = plugin.import_qgroundcontrol_mission(req["path"])
         out = {k: [[getattr(it, f) for f in fields] for it in getattr(data, k)]
                for k in ("mission_items", "geofence_items", "rally_items")}
     except Exception as exc:
@@ -94,8 +98,8 @@ class MavsdkImporter:
         assert line, "MAVSDK importer exited"
         return json.loads(line)
 
-    def load(self, path: Path, autopilot: str) -> dict[str, list[MissionItem]]:
-        self.proc.stdin.write(json.dumps({"path": str(path), "autopilot": autopilot}) + "\n")
+    def load(self, path: Path, autopilot: str, kind: str = "plan") -> dict[str, list[MissionItem]]:
+        self.proc.stdin.write(json.dumps({"path": str(path), "autopilot": autopilot, "kind": kind}) + "\n")
         self.proc.stdin.flush()
         out = self._read()
         assert "error" not in out, out.get("error")
@@ -266,6 +270,25 @@ def test_home_item_is_added_by_mavsdk_only_for_ardupilot(tmp_path, mavsdk_import
                 assert items[1].command == M.MAV_CMD_NAV_TAKEOFF
             else:
                 assert first.command == M.MAV_CMD_NAV_TAKEOFF
+
+
+@pytest.mark.parametrize("autopilot", ["ardupilot", "px4"])
+def test_mavsdk_imports_waypoints_with_line_0_as_a_waypoint(tmp_path, mavsdk_importer, autopilot):
+    """What docs/missions.md says about MAVSDK's .waypoints importer: it keeps line 0 (home) as
+    a waypoint, and for ArduPilot adds a home of its own in front; the .plan importer does not."""
+    scenario = variant("paper.yaml", autopilot)
+    path = zigzag(scenario)
+    files = write_mission_files(scenario, None, path, tmp_path / "m", ("plan", "waypoints"), MissionOptions())
+    mission = build_mission(scenario, path, MissionOptions())
+    from_wp = mavsdk_importer.load(files[1], autopilot, kind="waypoints")["mission_items"]
+    from_plan = mavsdk_importer.load(files[0], autopilot)["mission_items"]
+    assert len(from_plan) == len(mission.mission)
+    home_line = 1 if autopilot == "ardupilot" else 0
+    assert len(from_wp) == len(mission.mission) + 1
+    line0 = from_wp[home_line]
+    assert line0.command == M.MAV_CMD_NAV_WAYPOINT and line0.frame == M.MAV_FRAME_GLOBAL
+    assert line0.x == pytest.approx(mission.home.lat, abs=2e-7) and line0.z == pytest.approx(mission.home.alt)
+    assert from_wp[home_line + 1].command == M.MAV_CMD_NAV_TAKEOFF
 
 
 def test_plan_follows_qgroundcontrols_reader(written):
