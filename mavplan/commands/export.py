@@ -16,6 +16,7 @@ from mavplan.commands.common import build_checked_mission, info, load_world
 from mavplan.errors import InputFileError, MavplanError, NoPathError, read_text_file
 from mavplan.export import add_mission_arguments, mission_options_from_args, whole_number
 from mavplan.formats import FORMATS, SUFFIXES, format_for_path, render
+from mavplan.humanize import point
 from mavplan.scenario import DEFAULT_SCENARIO, Scenario, builtin_scenario_path
 from mavplan.world import World
 
@@ -175,20 +176,19 @@ def check_path_still_valid(xy: np.ndarray, scenario: Scenario, world: World, whe
     q = scenario.queries[query]
     for name, want, got in (("start", q.start, xy[0]), ("goal", q.goal, xy[-1])):
         if float(np.hypot(*(np.subtract(got, want)))) > ENDPOINT_TOLERANCE_M:
-            raise MavplanError(f"{where}: the path's {name} ({got[0]:.2f}, {got[1]:.2f}) is not the query's {name} "
-                               f"({want[0]:.2f}, {want[1]:.2f}) in {scenario.file} {again}")
+            raise MavplanError(f"{where}: the path's {name} {point(got)} is not the query's {name} "
+                               f"{point(want)} in {scenario.file} {again}")
     inside = shapely.covers(world.area, shapely.points(xy))
     if not np.all(inside):
         k = int(np.argmin(inside))
-        raise MavplanError(f"{where}: point {k} ({xy[k][0]:.6g}, {xy[k][1]:.6g}) is outside the area of "
-                           f"{scenario.file} {again}")
+        raise MavplanError(f"{where}: point {k} {point(xy[k])} is outside the area of {scenario.file} {again}")
     if not world.path_free(xy):
         if len(xy) == 1:
             raise MavplanError(f"{where}: path no longer collision-free against {scenario.file} {again}")
         free = world.segments_free(xy[:-1], xy[1:])
         k = int(np.argmin(free))
         raise MavplanError(f"{where}: path no longer collision-free against {scenario.file} (leg {k} from "
-                           f"({xy[k][0]:.2f}, {xy[k][1]:.2f}) to ({xy[k + 1][0]:.2f}, {xy[k + 1][1]:.2f})) {again}")
+                           f"{point(xy[k])} to {point(xy[k + 1])}) {again}")
 
 
 def _scenario_location(result_path: Path, ref: str) -> str | None:
