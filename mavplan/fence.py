@@ -45,6 +45,9 @@ from mavplan.scenario import CircleObstacle, Scenario
 
 DEFAULT_MARGIN_M = 2.0  # ArduPilot's FENCE_MARGIN default: AC_FENCE_MARGIN_DEFAULT 2.0f (libraries/AC_Fence/AC_Fence.h)
 NEAR_M = 50.0  # obstacles this close to the route must be fenced
+# Beyond this, an obstacle is only ever left out, never simplified or merged: leaving it out
+# costs (NEAR_M / d)^2 = 1/16 of its area per item or less, less than any step would add.
+STEP_REACH_M = 4 * NEAR_M
 MERGE_NEIGHBOURS = 6  # merges are tried with this many nearest groups
 CIRCLE_HULL_SIDES = 32  # a circle takes part in a merge as its circumscribed 32-gon
 TOL = 1e-9  # m
@@ -324,6 +327,9 @@ class _Fitter:
         """Queue every step that involves group ``gid`` (with the versions they depend on)."""
         g = self.groups[gid]
         steps = []
+        if self.distance[gid] > STEP_REACH_M:
+            self.push_drop(gid)
+            return
         if g.kind == "polygon":
             for trial, added in filter(None, (self.fewer_vertices(g), self.as_circle(g))):
                 steps.append((trial, added, g.items - trial.items, (gid,)))
@@ -333,16 +339,20 @@ class _Fitter:
             for trial, added in filter(None, (self.as_outline(g), hull_step, self.as_circle(g))):
                 steps.append((trial, added, g.items - trial.items, (gid,)))
         for other in self.neighbours[gid]:
-            if other in self.groups:
+            if other in self.groups and self.distance[other] <= STEP_REACH_M:
                 for trial, added in self.merged(g, self.groups[other]):
                     steps.append((trial, added, g.items + self.groups[other].items - trial.items, (gid, other)))
         for trial, added, saved, gids in steps:
             if saved > 0:
                 key = tuple((x, self.version[x]) for x in gids)
                 heapq.heappush(self.heap, (max(added, 0.0) / saved, next(self.seq), "step", key, trial))
+        self.push_drop(gid)
+
+    def push_drop(self, gid: int) -> None:
+        """Queue leaving the group out (never for one within NEAR_M of the route)."""
         if not self.required[gid]:
             weight = (NEAR_M / max(self.distance[gid], NEAR_M)) ** 2
-            cost = self.raw_area[gid] * weight / g.items
+            cost = self.raw_area[gid] * weight / self.groups[gid].items
             heapq.heappush(self.heap, (cost, next(self.seq), "drop", ((gid, self.version[gid]),), None))
 
     def run(self) -> None:
