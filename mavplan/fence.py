@@ -407,6 +407,9 @@ def fit_fence(scenario: Scenario, route, max_items: int, max_vertices: int, marg
         gap = float(route.distance(raw[i])) if not route.is_empty else math.inf
         if isinstance(ob, CircleObstacle) and not route.is_empty:
             gap = float(route.distance(Point(ob.center))) - ob.radius  # exact, not the 128-gon's
+        if gap <= 1e-9:
+            raise FenceFitError(f"{where}: the planned route runs through {ob.source}: no fence can keep off it "
+                                "(a path that is not collision-free: plan it again)")
         if gap < margin - 1e-7:
             raise FenceFitError(
                 f"{where}: {ob.source} is {metres(max(gap, 0.0))} from the planned route, so no fence round it can "

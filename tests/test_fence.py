@@ -207,3 +207,30 @@ def test_plan_cli_fence_margin_flag(tmp_path, capsys):
     err = capsys.readouterr().err.strip().splitlines()[-1]
     assert "obstacles[0].polygon is 1.01 m from the planned route" in err and "--fence-margin 1.01 or less" in err
     assert main(["plan", str(path), "--out", str(tmp_path / "o"), "--no-figures", "--fence-margin", "1"]) == 0
+
+
+def test_a_city_block_of_35_buildings_fits_px4():
+    """35 buildings of 4 to 6 vertices (180 items with the area, against PX4's 64), the route
+    along two streets: the buildings next to it are merged along each block, the far ones
+    left out."""
+    obs = []
+    for i in range(7):
+        for j in range(5):
+            x0, y0, w, h = 20 + i * 32, 20 + j * 34, 22, 24
+            if (i + j) % 3 == 0:  # L-shaped
+                ring = [[x0, y0], [x0 + w, y0], [x0 + w, y0 + h / 2], [x0 + w / 2, y0 + h / 2], [x0 + w / 2, y0 + h],
+                        [x0, y0 + h]]
+            elif (i + j) % 3 == 1:  # a cut corner
+                ring = [[x0, y0], [x0 + w, y0], [x0 + w, y0 + h - 5], [x0 + w - 5, y0 + h], [x0, y0 + h]]
+            else:
+                ring = [[x0, y0], [x0 + w, y0], [x0 + w, y0 + h], [x0, y0 + h]]
+            obs.append({"polygon": ring})
+    s = parse_scenario({"name": "block", "origin": ORIGIN, "area": [[0, 0], [260, 0], [260, 210], [0, 210]],
+                        "vehicle": {"wingspan": 2.0, "autopilot": "px4"}, "obstacles": obs,
+                        "queries": [{"start": [5, 5], "goal": [250, 200]}]})
+    assert sum(len(o.points) for o in s.obstacles) + 4 == 180
+    route = route_geometry([np.array([[5, 5], [5, 117], [111, 117], [111, 200], [250, 200]], float)])
+    f = fit_fence(s, route, 64, 64)
+    fenced = check(f, s, route, 64)
+    near = {i for i, ob in enumerate(s.obstacles) if route.distance(Polygon(ob.points)) <= 50}
+    assert near <= fenced and len(fenced) >= 20
