@@ -159,43 +159,48 @@ def test_the_route_includes_the_rally_points():
         build_mission(s, L_PATH, MissionOptions(fence_margin=4.0, end="land"))
 
 
-def city_map(autopilot: str, tmp_path):
+@pytest.fixture(scope="module")
+def city_plan(tmp_path_factory):
+    """A 300-building map on PX4 (64 fence items), planned once by `mavplan plan`. (ArduPilot's
+    255 items are measured by benchmarks/bench_fence.py, on three maps.)"""
+    tmp = tmp_path_factory.mktemp("city")
     doc = generate_document(300, 2000.0, n_queries=1, seed=0, shapes="rectangles")
-    doc["vehicle"]["autopilot"] = autopilot
-    path = tmp_path / f"city-{autopilot}.yaml"
-    path.write_text(yaml.safe_dump(doc))
-    return path
+    doc["vehicle"]["autopilot"] = "px4"
+    scen = tmp / "city.yaml"
+    scen.write_text(yaml.safe_dump(doc))
+    out = tmp / "out"
+    code = main(["plan", str(scen), "--out", str(out), "--no-figures", "--formats", "plan"])
+    return code, scen, out / "prm_q0.plan"
 
 
-@pytest.mark.parametrize("autopilot, limit", [("px4", 64), ("ardupilot", 255)])
-def test_a_map_with_300_buildings_fits_and_is_checked_from_the_plan_file(tmp_path, capsys, autopilot, limit):
-    scen = city_map(autopilot, tmp_path)
-    out = tmp_path / "out"
-    assert main(["plan", str(scen), "--out", str(out), "--no-figures", "--formats", "plan"]) == 0, \
-        capsys.readouterr().err
-    err = capsys.readouterr().err
-    assert "fence: " in err and "left out" in err
+def test_a_map_with_300_buildings_fits_and_is_checked_from_the_plan_file(city_plan):
+    code, scen, plan = city_plan
+    assert code == 0
     scenario = load_scenario(scen)
-    plan = out / "prm_q0.plan"
-    assert fence_problems(plan, scenario, limit, margin=2.0, near=50.0) == []
+    assert fence_problems(plan, scenario, 64, margin=2.0, near=50.0) == []
     fenced, near = fenced_obstacles_within(plan, scenario, 50.0)
     assert near >= 5 and fenced == near
+    fenced_all, total = fenced_obstacles_within(plan, scenario, 1e9)
+    assert total == 300 and near <= fenced_all < total  # the far ones are left out
 
 
-def test_the_independent_check_catches_a_fence_on_the_path(tmp_path, capsys):
-    """A check that cannot fail proves nothing: move a fence vertex onto the path."""
+def test_the_independent_check_catches_a_fence_on_the_path(city_plan, tmp_path):
+    """A check that cannot fail proves nothing: move a fence vertex onto the path, drop an
+    obstacle near it from the fence."""
     import json
 
-    scen = city_map("ardupilot", tmp_path)
-    out = tmp_path / "out"
-    assert main(["plan", str(scen), "--out", str(out), "--no-figures", "--formats", "plan"]) == 0
-    plan = out / "prm_q0.plan"
+    _, scen, plan = city_plan
+    scenario = load_scenario(scen)
     doc = json.loads(plan.read_text())
     wp = next(it for it in doc["mission"]["items"] if it["command"] == 16)
-    doc["geoFence"]["polygons"][1]["polygon"][0] = wp["params"][4:6]
-    plan.write_text(json.dumps(doc))
-    problems = fence_problems(plan, load_scenario(scen), 255)
-    assert any("comes 0.0000 m from the route" in p for p in problems)
+    moved = json.loads(json.dumps(doc))
+    moved["geoFence"]["polygons"][1]["polygon"][0] = wp["params"][4:6]
+    (tmp_path / "moved.plan").write_text(json.dumps(moved))
+    assert any("comes 0.0000 m from the route" in p for p in fence_problems(tmp_path / "moved.plan", scenario, 64))
+    dropped = json.loads(json.dumps(doc))
+    del dropped["geoFence"]["polygons"][1]
+    (tmp_path / "dropped.plan").write_text(json.dumps(dropped))
+    assert any("not fenced" in p for p in fence_problems(tmp_path / "dropped.plan", scenario, 64))
 
 
 def test_plan_cli_fence_margin_flag(tmp_path, capsys):
