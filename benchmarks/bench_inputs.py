@@ -57,6 +57,29 @@ def run_measured(args: list[str]) -> tuple[int, float, float, str]:
     return code, wall, usage.ru_maxrss / 1024, text
 
 
+# What a CLI that imports only the chosen command's module would start: the same main() error
+# handling, one sub-command registered. For context only; the bar is the real command above.
+ONE_COMMAND = r"""
+import argparse, sys
+from importlib import import_module
+from mavplan import cli
+name = sys.argv[1]
+parser = cli.Parser(prog="mavplan")
+sub = parser.add_subparsers(dest="command", parser_class=cli.Parser)
+import_module(f"mavplan.commands.{name}").register(sub)
+cli.build_parser = lambda: parser
+sys.exit(cli.main(sys.argv[1:]))
+"""
+
+
+def run_one_command(args: list[str]) -> tuple[int, float]:
+    import subprocess
+
+    start = time.perf_counter()
+    proc = subprocess.run([sys.executable, "-c", ONE_COMMAND, *args], capture_output=True, timeout=WATCHDOG_S)
+    return proc.returncode, time.perf_counter() - start
+
+
 def in_process(path: str) -> float:
     """Seconds from main() to the error, start-up excluded."""
     from mavplan.cli import main
@@ -92,18 +115,23 @@ def main() -> int:
             wall = statistics.median(r[1] for r in runs)
             rss = max(r[2] for r in runs)
             inproc = statistics.median(in_process(path) for _ in range(args.runs))
+            lazy = [run_one_command(["check", path]) for _ in range(args.runs)]
             ok = codes == {2} and wall < TIME_BAR_S and rss < MEMORY_BAR_MB
             ok_all &= ok
             rows.append({"case": label, "exit_codes": sorted(codes), "wall_s_median": wall, "peak_rss_mb": rss,
-                         "in_process_s_median": inproc, "message": runs[0][3], "pass": ok})
+                         "in_process_s_median": inproc, "one_command_s_median": statistics.median(t for _, t in lazy),
+                         "one_command_exit_codes": sorted({c for c, _ in lazy}), "message": runs[0][3], "pass": ok})
         startup = statistics.median(run_measured(["check"])[1] for _ in range(args.runs))
         version = statistics.median(run_measured(["--version"])[1] for _ in range(args.runs))
 
-    print(f"{'case':<14} {'exit':>5} {'wall (median)':>14} {'peak RSS':>10} {'in-process':>11}  bar")
+    print(f"{'case':<14} {'exit':>5} {'wall (median)':>14} {'peak RSS':>10} {'in-process':>11} {'one command':>12}  bar")
     for r in rows:
         print(f"{r['case']:<14} {','.join(map(str, r['exit_codes'])):>5} {r['wall_s_median']:>12.3f} s "
-              f"{r['peak_rss_mb']:>7.1f} MB {1e3 * r['in_process_s_median']:>8.2f} ms  {'PASS' if r['pass'] else 'FAIL'}")
+              f"{r['peak_rss_mb']:>7.1f} MB {1e3 * r['in_process_s_median']:>8.2f} ms {r['one_command_s_median']:>10.3f} s"
+              f"  {'PASS' if r['pass'] else 'FAIL'}")
         print(f"{'':<14} {r['message']}")
+    print("in-process: from main() to the error; one command: the same with only mavplan.commands.check imported "
+          "(what a CLI that imports the chosen command alone would start), for context")
     print(f"for context: `mavplan check` of the paper scenario takes {startup:.3f} s (median), "
           f"and `mavplan --version` (start-up and imports only) {version:.3f} s")
     print(f"bar: exit 2 in < {TIME_BAR_S:g} s with peak RSS < {MEMORY_BAR_MB:g} MB for every case: "

@@ -26,7 +26,7 @@ from contextlib import redirect_stderr
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).parent))
-from bench_inputs import run_measured  # noqa: E402  (same directory)
+from bench_inputs import run_measured, run_one_command  # noqa: E402  (same directory)
 
 TIME_BAR_S = 1.0
 ARGS = ["plan", "--param", "prm.nodes=100000000", "--no-figures"]
@@ -85,6 +85,8 @@ def main() -> int:
           f"{max(r[2] for r in runs):.0f} MB, refusal in-process {1e3 * inproc:.1f} ms (load_world included)")
     print(f"  {message}")
     startup = statistics.median(run_measured(["--version"])[1] for _ in range(args.runs))
+    one = statistics.median(run_one_command([*ARGS, "--out", out])[1] for _ in range(args.runs))
+    print(f"  for context: the same with only mavplan.commands.plan imported takes {one:.3f} s (median)")
     print(f"  for context: `mavplan --version` (start-up and imports only) takes {startup:.3f} s (median)")
     print(f"bar: exit 2 in < {TIME_BAR_S:g} s with the memory estimate in the message: {'PASS' if ok else 'FAIL'}"
           f"   (load average {os.getloadavg()[0]:.2f}, {os.cpu_count()} cores)")
@@ -110,7 +112,7 @@ def main() -> int:
         print(f"estimates at least 90 % of the measured peak: {'yes' if not low else 'no'}; "
               f"ratios {min(r['ratio'] for r in rows):.2f}..{max(r['ratio'] for r in rows):.2f}" if rows else "")
     if args.json:
-        doc = {"wall_s_median": wall, "version_s_median": startup, "exit_codes": codes, "in_process_s_median": inproc, "message": message,
+        doc = {"wall_s_median": wall, "version_s_median": startup, "one_command_s_median": one, "exit_codes": codes, "in_process_s_median": inproc, "message": message,
                "pass": ok, "estimates": rows, "loadavg_1min": os.getloadavg()[0]}
         text = json.dumps(doc, indent=1)
         print(text) if args.json == "-" else Path(args.json).write_text(text + "\n")

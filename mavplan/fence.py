@@ -38,7 +38,6 @@ import numpy as np
 import shapely
 from scipy.spatial import cKDTree
 from shapely.geometry import LineString, MultiLineString, Point, Polygon
-from shapely.geometry.polygon import orient
 
 from mavplan.errors import MavplanError
 from mavplan.scenario import CircleObstacle, Scenario
@@ -133,10 +132,13 @@ def route_geometry(lines: list[np.ndarray], points: list[tuple[float, float]] = 
 
 
 def _ccw(ring: np.ndarray) -> np.ndarray:
+    """The ring counter-clockwise, without a closing point (shoelace sign, no shapely)."""
     ring = np.asarray(ring, float)
-    if len(ring) >= 2 and np.allclose(ring[0], ring[-1]):
+    if len(ring) >= 2 and ring[0, 0] == ring[-1, 0] and ring[0, 1] == ring[-1, 1]:
         ring = ring[:-1]
-    return np.asarray(orient(Polygon(ring), sign=1.0).exterior.coords)[:-1]
+    x, y = ring[:, 0], ring[:, 1]
+    twice_area = float(np.dot(x, np.roll(y, -1)) - np.dot(np.roll(x, -1), y))
+    return ring if twice_area >= 0 else ring[::-1].copy()
 
 
 def _cross(o: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -188,6 +190,7 @@ class _Fitter:
         self.heap: list = []
         self.ids = itertools.count()
         self.seq = itertools.count()
+        self.items = 0  # the fence items of all groups, kept up to date
 
     # --- measures
     def clearance(self, shape: FenceShape2D) -> float:
@@ -217,12 +220,13 @@ class _Fitter:
         return True
 
     def total(self) -> int:
-        return sum(g.items for g in self.groups.values())
+        return self.items
 
     # --- set-up
     def add(self, shape: FenceShape2D, required: bool, distance: float, raw_area: float) -> int:
         gid = next(self.ids)
         self.groups[gid] = shape
+        self.items += shape.items
         self.version[gid] = 0
         self.required[gid] = required
         self.distance[gid] = distance
@@ -287,7 +291,8 @@ class _Fitter:
                 new[i] = p[i]
                 new = np.delete(new, (i + 1) % n, axis=0)
             trial = FenceShape2D("polygon", shape.members, ring=_ccw(new))
-            if self.valid(trial) and Polygon(trial.ring).covers(Polygon(ring).buffer(-1e-9)):
+            # a superset by construction when simple; checked on the old vertices all the same
+            if self.valid(trial) and float(shapely.distance(Polygon(trial.ring), shapely.points(ring)).max()) <= 1e-7:
                 return trial, added
         return None
 
@@ -376,11 +381,15 @@ class _Fitter:
                 self.neighbours[keep] |= self.neighbours[other]
                 self._remove(other)
             self.neighbours[keep].discard(keep)
+            for other in self.neighbours[keep]:  # the merged group is their neighbour now
+                self.neighbours[other].add(keep)
+            self.items += trial.items - self.groups[keep].items
             self.groups[keep] = trial
             self.version[keep] += 1  # every queued step that involves it is stale now
             self.push(keep)
 
     def _remove(self, gid: int) -> None:
+        self.items -= self.groups[gid].items
         del self.groups[gid]
         for other in self.neighbours.pop(gid):
             if other in self.neighbours:
@@ -403,10 +412,11 @@ def fit_fence(scenario: Scenario, route, max_items: int, max_vertices: int, marg
     raw = [Point(ob.center).buffer(ob.radius, quad_segs=32) if isinstance(ob, CircleObstacle) else Polygon(ob.points)
            for ob in scenario.obstacles]
     fitter = _Fitter(scenario, route, margin, budget, max_vertices, raw)
+    gaps = np.full(len(raw), math.inf) if route.is_empty else shapely.distance(route, np.asarray(raw, dtype=object))
     for i, ob in enumerate(scenario.obstacles):
-        gap = float(route.distance(raw[i])) if not route.is_empty else math.inf
         if isinstance(ob, CircleObstacle) and not route.is_empty:
-            gap = float(route.distance(Point(ob.center))) - ob.radius  # exact, not the 128-gon's
+            gaps[i] = float(route.distance(Point(ob.center))) - ob.radius  # exact, not the 128-gon's
+        gap = float(gaps[i])
         if gap <= 1e-9:
             raise FenceFitError(f"{where}: the planned route runs through {ob.source}: no fence can keep off it "
                                 "(a path that is not collision-free: plan it again)")
@@ -431,9 +441,9 @@ def fit_fence(scenario: Scenario, route, max_items: int, max_vertices: int, marg
             raise FenceFitError(f"{where}: {what}: more vertices than the {max_vertices} a fence polygon may have, "
                                 f"and no simpler shape round it keeps {metres(margin)} from the route or stays "
                                 "clear of the other obstacles; use --fence none")
-        geoms = [raw[i] for i in members]
-        gap = min(float(route.distance(g)) for g in geoms) if not route.is_empty else math.inf
-        fitter.add(shape, gap <= NEAR_M, gap, float(shapely.union_all(geoms).area))
+        gap = min(gaps[i] for i in members)
+        area = raw[members[0]].area if len(members) == 1 else float(shapely.union_all([raw[i] for i in members]).area)
+        fitter.add(shape, gap <= NEAR_M, gap, area)
     fitter.link_neighbours()
     fitter.run()
     if fitter.total() > budget:
