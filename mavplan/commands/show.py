@@ -9,8 +9,6 @@ from pathlib import Path
 
 from mavplan.atomic import real_target
 from mavplan.commands.common import add_scenario_argument, info, load_world, safe_name
-from mavplan.plotting import figure_format, scenario_figure
-
 STDOUT = "-"
 
 
@@ -26,6 +24,8 @@ def register(sub) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from mavplan.plotting import figure_format, scenario_figure  # matplotlib: only when drawing
+
     if args.output == STDOUT:
         scenario, world = load_world(args.scenario)
         with tempfile.TemporaryDirectory(prefix="mavplan-show-") as tmp:
