@@ -14,12 +14,14 @@ from typing import Sequence
 import numpy as np
 
 from mavplan.atomic import write_text
+from mavplan.fence import DEFAULT_MARGIN_M
 from mavplan.formats import FORMATS, SUFFIXES, render
 from mavplan.mission import ALT_FRAMES, ENDS, FENCE_MODES, MissionOptions, build_mission
 from mavplan.scenario import Scenario
 from mavplan.world import World
 
-DEFAULT_FORMATS = ("plan", "waypoints", "geojson")
+# fence and rally files are written only when the mission has a fence or rally points
+DEFAULT_FORMATS = ("plan", "waypoints", "geojson", "fence", "rally")
 
 
 def parse_formats(text: str) -> tuple[str, ...]:
@@ -54,8 +56,12 @@ def add_mission_arguments(parser: argparse.ArgumentParser, *, with_formats: bool
                    help="altitude reference: relative to home, amsl (origin.alt + altitude) or above terrain "
                         "(ArduPilot only) (default: relative)")
     g.add_argument("--fence", choices=FENCE_MODES, default="raw",
-                   help="geofence outline: the raw obstacles, the obstacles grown by the wingspan, or none "
-                        "(default: raw)")
+                   help="geofence: raw, the area and the obstacles, fitted to the autopilot's item limits (every "
+                        "shape contains its obstacles and keeps --fence-margin from the route; the farthest "
+                        "obstacles are left out first), or none (default: raw)")
+    g.add_argument("--fence-margin", type=float, default=DEFAULT_MARGIN_M, metavar="M", dest="fence_margin",
+                   help="distance every fence edge keeps from the path and the return leg, m (default: "
+                        f"{DEFAULT_MARGIN_M:g}, ArduPilot's FENCE_MARGIN default)")
     g.add_argument("--speed-item", action=argparse.BooleanOptionalAction, default=True, dest="speed_item",
                    help="add DO_CHANGE_SPEED with the vehicle's speed after takeoff (default: yes)")
     g.add_argument("--max-items", type=whole_number, default=None, metavar="N",
@@ -82,6 +88,7 @@ def mission_options_from_args(args: argparse.Namespace) -> MissionOptions:
         max_fence_items=getattr(args, "max_fence_items", None),
         max_polygon_vertices=getattr(args, "max_fence_vertices", None),
         max_rally_items=getattr(args, "max_rally_items", None),
+        fence_margin=getattr(args, "fence_margin", DEFAULT_MARGIN_M),
     )
 
 
@@ -93,12 +100,16 @@ def render_mission_files(scenario: Scenario, world: World | None, smoothed_xy: n
     """
     mission = build_mission(scenario, smoothed_xy, options or MissionOptions(), world=world)
     chosen = dict.fromkeys(DEFAULT_FORMATS if formats is None else formats)
-    return {fmt: render(fmt, mission, scenario, np.asarray(smoothed_xy, float)) for fmt in chosen}
+    empty = {"fence": not mission.fence, "rally": not mission.rally}
+    return {fmt: render(fmt, mission, scenario, np.asarray(smoothed_xy, float)) for fmt in chosen
+            if not empty.get(fmt, False)}
 
 
 def write_mission_files(scenario: Scenario, world: World | None, smoothed_xy: np.ndarray, stem: Path,
                         formats: Sequence[str] | None, options: MissionOptions | None) -> list[Path]:
-    """Write stem.plan / .waypoints / .geojson / .kml (those in ``formats``); returns the paths."""
+    """Write stem.plan / .waypoints / .geojson / .kml / .fence.txt / .rally.txt (those in
+    ``formats``; fence and rally files only when there is a fence or are rally points); returns
+    the paths."""
     texts = render_mission_files(scenario, world, smoothed_xy, formats, options)
     stem = Path(stem)
     written = []

@@ -23,8 +23,9 @@ import yaml
 from shapely.geometry import Point, Polygon
 from shapely.validation import explain_validity
 
-from mavplan.errors import ScenarioError, read_text_file
+from mavplan.errors import ScenarioError, check_readable_file, read_text_file
 from mavplan.frame import GeoPoint, LocalFrame
+from mavplan.humanize import number, short_repr
 
 AUTOPILOTS = ("ardupilot", "px4")
 TOP_KEYS = {"name", "origin", "area", "vehicle", "obstacles", "queries", "planners", "rally"}
@@ -35,6 +36,31 @@ DEFAULT_SCENARIO = "paper.yaml"
 # The azimuthal equidistant frame keeps distances from the origin exact; across, its scale
 # error grows as (r/R)^2/6: 4e-5 at 100 km, 0.1 mm on a 2 m wingspan.
 MAX_AREA_REACH_M = 100_000.0
+# Bounds on what one scenario may hold, so that no file (a YAML alias repeated a million
+# times costs a few bytes each) makes the world model exhaust memory or time: every
+# coordinate of the area, obstacles (GeoJSON included), queries and rally points counts.
+MAX_POINTS = 1_000_000
+MAX_OBSTACLES = 100_000
+MAX_QUERIES = 10_000
+MAX_PATH_CHARS = 4096  # PATH_MAX on Linux
+# Vehicle and altitude bounds: what goes into a MAVLink field must be something the field and
+# the autopilots accept (mission.check_item checks the items themselves).
+# ArduPilot refuses a mission item with |z| >= LOCATION_ALT_MAX_M = 83000 m
+# (AP_Mission::mavlink_int_to_mission_cmd: MAV_MISSION_INVALID_PARAM7; the Location's alt is
+# a 24-bit field of centimetres, libraries/AP_Common/Location.h).
+MAX_ALTITUDE_M = 83_000.0
+# origin.alt is the ground at home: on Earth, between the Dead Sea shore and Everest, with room.
+ORIGIN_ALT_RANGE_M = (-1_000.0, 10_000.0)
+# Far above any drone; DO_CHANGE_SPEED's float field takes anything, so this is mavplan's bound.
+MAX_SPEED_MS = 100.0
+# Above this, a speed is beyond ArduCopter's WPNAV_SPEED range (@Range 20 2000 cm/s,
+# libraries/AC_WPNav/AC_WPNav.cpp): a warning, the vehicle may fly slower.
+FAST_SPEED_MS = 20.0
+# Above this height over home, a warning: 120 m is the usual legal limit for small drones
+# (EU open category, UK; the US limit is 400 ft, 122 m).
+LEGAL_HEIGHT_M = 120.0
+MAX_WINGSPAN_M = 1_000.0  # the inflation distance; beyond this no area is left to plan in
+MAX_RADIUS_M = 2 * MAX_AREA_REACH_M  # a larger circle covers every area there can be
 
 
 @dataclass(frozen=True)
@@ -123,13 +149,16 @@ _ScenarioLoader.add_implicit_resolver(
     list("-+0123456789"))
 
 
-def read_document(path: Path, label: str) -> Any:
-    """Parse a YAML or JSON file (JSON is YAML, but JSON files get JSON's error messages)."""
-    text = read_text_file(path, label, ScenarioError)
+def read_document(path: Path, label: str, kind: str = "scenario") -> Any:
+    """Parse a YAML or JSON file (JSON is YAML, but JSON files get JSON's error messages),
+    read with the size limit of its kind (errors.READ_LIMITS)."""
+    text = read_text_file(path, label, ScenarioError, kind=kind)
     try:
         if path.suffix.lower() in (".json", ".geojson"):
             return json.loads(text)
         return yaml.load(text, Loader=_ScenarioLoader)  # noqa: S506 - a SafeLoader subclass
+    except RecursionError:
+        raise ScenarioError(label, "", "lists or mappings nested too deeply to read") from None
     except json.JSONDecodeError as exc:
         raise ScenarioError(label, f"line {exc.lineno} column {exc.colno}", f"malformed JSON: {exc.msg}") from None
     except yaml.YAMLError as exc:
@@ -157,6 +186,20 @@ def parse_scenario(doc: Any, label: str = "<generated>", base_dir: Path | None =
     return _Parser(label, base_dir or Path.cwd()).scenario(doc, default_name=default_name)
 
 
+def scenario_warnings(scenario: Scenario) -> list[str]:
+    """Legal but doubtful settings, for the commands to print (one line each)."""
+    out = []
+    v = scenario.vehicle
+    if v.altitude > LEGAL_HEIGHT_M:
+        out.append(f"{scenario.file}: vehicle.altitude: {number(v.altitude)} m above home is above "
+                   f"{number(LEGAL_HEIGHT_M)} m, the usual legal limit for small drones (EU and UK 120 m, "
+                   "US 400 ft): fly it only where that is allowed")
+    if v.speed > FAST_SPEED_MS:
+        out.append(f"{scenario.file}: vehicle.speed: {number(v.speed)} m/s is above {number(FAST_SPEED_MS)} m/s, "
+                   "the top of ArduCopter's WPNAV_SPEED range: a multicopter may fly the mission slower")
+    return out
+
+
 # --------------------------------------------------------------------------- validation
 
 
@@ -167,6 +210,7 @@ class _Parser:
         self.label = label
         self.base_dir = base_dir
         self.frame: LocalFrame | None = None
+        self.budget = _PointBudget(label)
 
     def fail(self, fld: str, problem: str) -> None:
         raise ScenarioError(self.label, fld, problem)
@@ -186,16 +230,20 @@ class _Parser:
                 self.fail(_join(fld, key), "missing required key")
 
     def number(self, value: Any, fld: str, positive: bool = False, lo: float | None = None,
-               hi: float | None = None) -> float:
+               hi: float | None = None, why: str = "") -> float:
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             self.fail(fld, f"expected a number, got {_type_name(value)}")
         out = float(value)
         if not math.isfinite(out):
-            self.fail(fld, f"must be finite, got {value}")
+            self.fail(fld, f"must be finite, got {number(value)}")
         if positive and out <= 0:
-            self.fail(fld, f"must be positive, got {value}")
-        if lo is not None and out < lo or hi is not None and out > hi:
-            self.fail(fld, f"must be between {lo} and {hi}, got {value}")
+            self.fail(fld, f"must be positive, got {number(value)}")
+        if lo is not None and hi is not None and not lo <= out <= hi:
+            self.fail(fld, f"must be between {number(lo)} and {number(hi)}{why}, got {number(value)}")
+        if lo is not None and hi is None and out < lo:
+            self.fail(fld, f"must be at least {number(lo)}{why}, got {number(value)}")
+        if hi is not None and lo is None and out > hi:
+            self.fail(fld, f"must be at most {number(hi)}{why}, got {number(value)}")
         return out
 
     def geo(self, value: dict, fld: str, alt: bool = False) -> GeoPoint:
@@ -203,11 +251,14 @@ class _Parser:
         self.keys(value, fld, allowed, ("lat", "lon"))
         lat = self.number(value["lat"], _join(fld, "lat"), lo=-90.0, hi=90.0)
         lon = self.number(value["lon"], _join(fld, "lon"), lo=-180.0, hi=180.0)
-        height = self.number(value["alt"], _join(fld, "alt")) if "alt" in value else 0.0
+        lo, hi = ORIGIN_ALT_RANGE_M if alt else (-MAX_ALTITUDE_M, MAX_ALTITUDE_M)
+        why = " m (the ground at home, on Earth)" if alt else " m"
+        height = self.number(value["alt"], _join(fld, "alt"), lo=lo, hi=hi, why=why) if "alt" in value else 0.0
         return GeoPoint(lat, lon, height)
 
     def point(self, value: Any, fld: str) -> tuple[float, float]:
         """A local [x, y] pair or a geodetic {lat, lon} mapping -> local metres."""
+        self.budget.take(fld)
         if isinstance(value, dict):
             g = self.geo(value, fld)
             assert self.frame is not None
@@ -249,7 +300,7 @@ class _Parser:
         area = self.ring(top["area"], "area")
         reach = float(np.hypot(area[:, 0], area[:, 1]).max())
         if reach > MAX_AREA_REACH_M:
-            self.fail("origin", f"the area reaches {reach / 1000:,.0f} km from the origin; put the origin within "
+            self.fail("origin", f"the area reaches {number(reach / 1000, digits=3)} km from the origin; put the origin within "
                                 f"{MAX_AREA_REACH_M / 1000:g} km of the area, where the local frame keeps distances "
                                 f"exact (latitude and longitude swapped?)")
         vehicle = self.vehicle(top["vehicle"])
@@ -265,9 +316,12 @@ class _Parser:
         v = self.mapping(value, "vehicle")
         self.keys(v, "vehicle", VEHICLE_KEYS, ("wingspan",))
         merged = {**VEHICLE_DEFAULTS, **v}
-        wingspan = self.number(merged["wingspan"], "vehicle.wingspan", positive=True)
+        wingspan = self.number(merged["wingspan"], "vehicle.wingspan", positive=True, hi=MAX_WINGSPAN_M, why=" m")
         altitude = self.number(merged["altitude"], "vehicle.altitude", positive=True)
-        speed = self.number(merged["speed"], "vehicle.speed", positive=True)
+        if altitude >= MAX_ALTITUDE_M:
+            self.fail("vehicle.altitude", f"must be below {number(MAX_ALTITUDE_M)} m (ArduPilot refuses mission "
+                                          f"items from there up), got {number(altitude)}")
+        speed = self.number(merged["speed"], "vehicle.speed", positive=True, hi=MAX_SPEED_MS, why=" m/s")
         autopilot = merged["autopilot"]
         if autopilot not in AUTOPILOTS:
             self.fail("vehicle.autopilot", f"expected one of {', '.join(AUTOPILOTS)}, got {_short(autopilot)}")
@@ -276,6 +330,8 @@ class _Parser:
     def obstacles(self, value: Any, area: Polygon) -> list[Obstacle]:
         if not isinstance(value, list):
             self.fail("obstacles", f"expected a list, got {_type_name(value)}")
+        if len(value) > MAX_OBSTACLES:
+            self.fail("obstacles", f"{len(value):,} obstacles, more than the {MAX_OBSTACLES:,} a scenario may have")
         out: list[Obstacle] = []
         for i, item in enumerate(value):
             fld = f"obstacles[{i}]"
@@ -289,7 +345,7 @@ class _Parser:
                 c = self.mapping(m["circle"], f"{fld}.circle")
                 self.keys(c, f"{fld}.circle", {"center", "radius"}, ("center", "radius"))
                 center = self.point(c["center"], f"{fld}.circle.center")
-                radius = self.number(c["radius"], f"{fld}.circle.radius", positive=True)
+                radius = self.number(c["radius"], f"{fld}.circle.radius", positive=True, hi=MAX_RADIUS_M, why=" m")
                 new: list[Obstacle] = [CircleObstacle(center, radius, f"{fld}.circle")]
             elif kind == "polygon":
                 new = [PolygonObstacle(self.ring(m["polygon"], f"{fld}.polygon"), f"{fld}.polygon")]
@@ -302,22 +358,31 @@ class _Parser:
                 if outside:
                     self.fail(ob.source, "obstacle lies wholly outside the area")
             out.extend(new)
+            if len(out) > MAX_OBSTACLES:
+                self.fail(fld, f"more than {MAX_OBSTACLES:,} obstacles in the scenario (GeoJSON features "
+                               "included), more than a scenario may have")
         return out
 
     def geojson(self, value: Any, fld: str) -> list[Obstacle]:
         if not isinstance(value, str) or not value:
             self.fail(fld, f"expected a file path, got {_short(value)}")
+        if len(value) > MAX_PATH_CHARS:
+            self.fail(fld, f"a path of {len(value):,} characters, more than the {MAX_PATH_CHARS} a path may have")
         path = Path(value) if Path(value).is_absolute() else self.base_dir / value
-        if not path.is_file():  # the scenario's field is what the user has to fix
-            self.fail(fld, f"{path}: " + ("is a directory, not a file" if path.is_dir() else "file not found"))
-        doc = read_document(path, str(path))
-        found = _GeoJsonReader(str(path), self.frame).obstacles(doc)  # type: ignore[arg-type]
+        try:
+            check_readable_file(path, str(path), ScenarioError, "geojson")
+        except ScenarioError as exc:  # the scenario's field is what the user has to fix
+            self.fail(fld, f"{path}: {exc.problem}")
+        doc = read_document(path, str(path), "geojson")
+        found = _GeoJsonReader(str(path), self.frame, self.budget).obstacles(doc)  # type: ignore[arg-type]
         # Later messages about these obstacles are reported against the scenario file: name the GeoJSON too.
         return [replace(ob, source=f"{fld} ({value}) {ob.source}") for ob in found]
 
     def queries(self, value: Any) -> list[Query]:
         if not isinstance(value, list) or not value:
             self.fail("queries", f"expected a non-empty list of {{start, goal}}, got {_short(value)}")
+        if len(value) > MAX_QUERIES:
+            self.fail("queries", f"{len(value):,} queries, more than the {MAX_QUERIES:,} a scenario may have")
         out = []
         for i, item in enumerate(value):
             fld = f"queries[{i}]"
@@ -346,9 +411,10 @@ class _Parser:
 class _GeoJsonReader:
     """Obstacles from a GeoJSON FeatureCollection in lon/lat (RFC 7946 axis order)."""
 
-    def __init__(self, label: str, frame: LocalFrame):
+    def __init__(self, label: str, frame: LocalFrame, budget: "_PointBudget | None" = None):
         self.label = label
         self.frame = frame
+        self.budget = budget or _PointBudget(label)
 
     def fail(self, fld: str, problem: str) -> None:
         raise ScenarioError(self.label, fld, problem)
@@ -396,7 +462,10 @@ class _GeoJsonReader:
                 self.fail(_join(fld, "properties.radius_m"), "a Point obstacle needs a radius_m property")
             radius = self.num(props["radius_m"], _join(fld, "properties.radius_m"))
             if radius <= 0:
-                self.fail(_join(fld, "properties.radius_m"), f"must be positive, got {props['radius_m']}")
+                self.fail(_join(fld, "properties.radius_m"), f"must be positive, got {number(radius)}")
+            if radius > MAX_RADIUS_M:
+                self.fail(_join(fld, "properties.radius_m"), f"must be at most {number(MAX_RADIUS_M)}, "
+                                                             f"got {number(radius)}")
             xy = self.lonlat(coords, cfld)
             return [CircleObstacle((float(xy[0]), float(xy[1])), radius, cfld)]
         self.fail(_join(gfld, "type"), f"unsupported geometry {_short(gtype)} (use Polygon, MultiPolygon or Point)")
@@ -408,13 +477,14 @@ class _GeoJsonReader:
         return float(v)
 
     def lonlat(self, pos: Any, fld: str) -> np.ndarray:
+        self.budget.take(fld, self.label)
         if not isinstance(pos, list) or len(pos) < 2:
             self.fail(fld, f"expected a position [lon, lat], got {_short(pos)}")
         lon, lat = self.num(pos[0], f"{fld}[0]"), self.num(pos[1], f"{fld}[1]")
         if not -180 <= lon <= 180:
-            self.fail(f"{fld}[0]", f"longitude must be between -180 and 180, got {lon}")
+            self.fail(f"{fld}[0]", f"longitude must be between -180 and 180, got {number(lon)}")
         if not -90 <= lat <= 90:
-            self.fail(f"{fld}[1]", f"latitude must be between -90 and 90, got {lat}")
+            self.fail(f"{fld}[1]", f"latitude must be between -90 and 90, got {number(lat)}")
         return self.frame.to_local(lat, lon)
 
     def ring(self, rings: Any, fld: str, outer: Any) -> np.ndarray:
@@ -436,6 +506,22 @@ class _GeoJsonReader:
         return arr
 
 
+class _PointBudget:
+    """Counts the coordinates a scenario (and the GeoJSON files it names) holds, and fails at
+    the first one past MAX_POINTS, before it costs anything."""
+
+    def __init__(self, label: str):
+        self.label = label
+        self.used = 0
+
+    def take(self, fld: str, label: str | None = None) -> None:
+        self.used += 1
+        if self.used > MAX_POINTS:
+            raise ScenarioError(label or self.label, fld, f"more than {MAX_POINTS:,} points in the scenario "
+                                                          "(area, obstacles, GeoJSON files, queries and rally "
+                                                          "points together): simplify the obstacles")
+
+
 def _join(base: str, key: str) -> str:
     return f"{base}.{key}" if base else key
 
@@ -446,5 +532,6 @@ def _type_name(value: Any) -> str:
 
 
 def _short(value: Any) -> str:
-    text = repr(value)
-    return text if len(text) <= 40 else text[:37] + "..."
+    """A value as a message quotes it: at most 40 characters, and never a full repr (a YAML
+    document of nested aliases would be exponentially long)."""
+    return number(value) if isinstance(value, (int, float)) and not isinstance(value, bool) else short_repr(value)

@@ -19,6 +19,7 @@ from pymavlink import mavutil, mavwp
 from pyproj import CRS, Transformer
 
 import independent as indep
+from free_paths import free_polyline
 from mavplan.errors import MavplanError
 from mavplan.export import write_mission_files
 from mavplan.formats import FormatError, render
@@ -68,7 +69,11 @@ fields = ("seq", "frame", "command", "current", "autocontinue", "param1", "param
 for line in sys.stdin:
     req = json.loads(line)
     try:
-        data = plugins[req["autopilot"]].import_qgroundcontrol_mission(req["path"])
+        plugin = plugins[req["autopilot"]]
+        if req.get("kind") == "waypoints":
+            data = plugin.import_mission_planner_mission(req["path"])
+        else:
+            data = plugin.import_qgroundcontrol_mission(req["path"])
         out = {k: [[getattr(it, f) for f in fields] for it in getattr(data, k)]
                for k in ("mission_items", "geofence_items", "rally_items")}
     except Exception as exc:
@@ -93,8 +98,8 @@ class MavsdkImporter:
         assert line, "MAVSDK importer exited"
         return json.loads(line)
 
-    def load(self, path: Path, autopilot: str) -> dict[str, list[MissionItem]]:
-        self.proc.stdin.write(json.dumps({"path": str(path), "autopilot": autopilot}) + "\n")
+    def load(self, path: Path, autopilot: str, kind: str = "plan") -> dict[str, list[MissionItem]]:
+        self.proc.stdin.write(json.dumps({"path": str(path), "autopilot": autopilot, "kind": kind}) + "\n")
         self.proc.stdin.flush()
         out = self._read()
         assert "error" not in out, out.get("error")
@@ -129,12 +134,9 @@ def independent_to_local(scenario: Scenario, lat, lon) -> np.ndarray:
     return np.stack([np.atleast_1d(x), np.atleast_1d(y)], axis=-1)
 
 
-def zigzag(scenario: Scenario, n: int = 8) -> np.ndarray:
-    q = scenario.queries[-1]
-    a, b = np.asarray(q.start), np.asarray(q.goal)
-    pts = a + np.linspace(0, 1, n)[:, None] * (b - a)
-    pts[1:-1:2] += 2.5
-    return pts
+def zigzag(scenario: Scenario, n: int = 10) -> np.ndarray:
+    """A collision-free polyline of ``n`` points for the last query (see free_paths)."""
+    return free_polyline(scenario, n, len(scenario.queries) - 1)
 
 
 def variant(name: str, autopilot: str | None = None) -> Scenario:
@@ -148,7 +150,7 @@ def variant(name: str, autopilot: str | None = None) -> Scenario:
 CASES = [
     ("paper.yaml", None, MissionOptions()),
     ("paper.yaml", "px4", MissionOptions(alt_frame="amsl", end="land")),
-    ("paper.yaml", None, MissionOptions(alt_frame="terrain", end="none", speed_item=False, fence="inflated")),
+    ("paper.yaml", None, MissionOptions(alt_frame="terrain", end="none", speed_item=False, fence_margin=1.0)),
     ("paper.yaml", "px4", MissionOptions(fence="none", max_fence_items=300, end="rtl")),
     ("city.yaml", None, MissionOptions(alt_frame="amsl")),
     ("maze.yaml", None, MissionOptions(end="land")),
@@ -208,15 +210,14 @@ def check_fence_geometry(fence: list[MissionItem], case: dict) -> None:
     polys = [s for s in shapes if s.kind == "polygon"]
     circles = [s for s in shapes if s.kind == "circle"]
     expected = [np.asarray(scenario.area)]
-    for i, ob in enumerate(scenario.obstacles):
+    for ob in scenario.obstacles:  # these maps fit the autopilot as drawn: the fence is the raw obstacles
         if isinstance(ob, PolygonObstacle):
-            expected.append(np.asarray(case["world"].inflated[i].exterior.coords)[:-1] if options.fence == "inflated"
-                            else ob.points)
+            expected.append(ob.points)
     assert len(polys) == len(expected)
     for shape, ring in zip(polys, expected):
         back = independent_to_local(scenario, [p[0] for p in shape.points], [p[1] for p in shape.points])
         assert back.shape == ring.shape and float(np.max(np.hypot(*(back - ring).T))) < 0.05
-    grow = scenario.vehicle.wingspan if options.fence == "inflated" else 0.0
+    grow = 0.0
     raw_circles = [o for o in scenario.obstacles if isinstance(o, CircleObstacle)]
     assert len(circles) == len(raw_circles)
     for shape, ob in zip(circles, raw_circles):
@@ -269,6 +270,25 @@ def test_home_item_is_added_by_mavsdk_only_for_ardupilot(tmp_path, mavsdk_import
                 assert items[1].command == M.MAV_CMD_NAV_TAKEOFF
             else:
                 assert first.command == M.MAV_CMD_NAV_TAKEOFF
+
+
+@pytest.mark.parametrize("autopilot", ["ardupilot", "px4"])
+def test_mavsdk_imports_waypoints_with_line_0_as_a_waypoint(tmp_path, mavsdk_importer, autopilot):
+    """What docs/missions.md says about MAVSDK's .waypoints importer: it keeps line 0 (home) as
+    a waypoint, and for ArduPilot adds a home of its own in front; the .plan importer does not."""
+    scenario = variant("paper.yaml", autopilot)
+    path = zigzag(scenario)
+    files = write_mission_files(scenario, None, path, tmp_path / "m", ("plan", "waypoints"), MissionOptions())
+    mission = build_mission(scenario, path, MissionOptions())
+    from_wp = mavsdk_importer.load(files[1], autopilot, kind="waypoints")["mission_items"]
+    from_plan = mavsdk_importer.load(files[0], autopilot)["mission_items"]
+    assert len(from_plan) == len(mission.mission)
+    home_line = 1 if autopilot == "ardupilot" else 0
+    assert len(from_wp) == len(mission.mission) + 1
+    line0 = from_wp[home_line]
+    assert line0.command == M.MAV_CMD_NAV_WAYPOINT and line0.frame == M.MAV_FRAME_GLOBAL
+    assert line0.x == pytest.approx(mission.home.lat, abs=2e-7) and line0.z == pytest.approx(mission.home.alt)
+    assert from_wp[home_line + 1].command == M.MAV_CMD_NAV_TAKEOFF
 
 
 def test_plan_follows_qgroundcontrols_reader(written):
@@ -544,15 +564,16 @@ def test_an_error_writes_no_file(tmp_path):
     stem = tmp_path / "prm_q0"
     old = tmp_path / "prm_q0.plan"
     old.write_text("previous plan")
-    with pytest.raises(MavplanError, match="fence has 140 items"):
+    with pytest.raises(MavplanError, match=r"the mission has \d+ items, more than the limit of 5"):
         write_mission_files(scenario, None, zigzag(scenario), stem, ("waypoints", "plan", "kml"),
-                            MissionOptions(fence="inflated", max_fence_items=84))
+                            MissionOptions(max_items=5))
     assert sorted(p.name for p in tmp_path.iterdir()) == ["prm_q0.plan"]
     assert old.read_text() == "previous plan"
 
 
 def test_write_mission_files_names_and_formats(tmp_path):
     scenario = variant("paper.yaml")
+    (tmp_path / "sub").mkdir()
     files = write_mission_files(scenario, None, zigzag(scenario), tmp_path / "sub" / "visibility_q2",
                                 ("plan", "waypoints", "geojson"), MissionOptions())
     assert [f.name for f in files] == ["visibility_q2.plan", "visibility_q2.waypoints", "visibility_q2.geojson"]

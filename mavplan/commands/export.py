@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 from pathlib import Path
 from typing import Any
 
@@ -12,13 +13,15 @@ import shapely
 
 from mavplan.atomic import real_target, write_text
 from mavplan.commands.common import build_checked_mission, info, load_world
-from mavplan.errors import MavplanError, NoPathError
+from mavplan.errors import InputFileError, MavplanError, NoPathError, read_text_file
 from mavplan.export import add_mission_arguments, mission_options_from_args, whole_number
 from mavplan.formats import FORMATS, SUFFIXES, format_for_path, render
+from mavplan.humanize import point
 from mavplan.scenario import DEFAULT_SCENARIO, Scenario, builtin_scenario_path
 from mavplan.world import World
 
 BUILTIN_PREFIX = "<builtin>/"
+STDOUT = "-"
 # A path from result.json must begin and end at its query's start and goal (smoothing keeps them).
 ENDPOINT_TOLERANCE_M = 1e-3
 
@@ -32,7 +35,8 @@ def register(sub) -> None:
     p.add_argument("source", metavar="SCENARIO|RESULT", help="scenario file (YAML/JSON) or result.json")
     p.add_argument("--format", choices=FORMATS, default=None,
                    help="file format (default: from the output file's suffix)")
-    p.add_argument("-o", "--output", required=True, metavar="FILE", help="file to write")
+    p.add_argument("-o", "--output", required=True, metavar="FILE",
+                   help="file to write; '-' writes to stdout (then --format is needed)")
     p.add_argument("--planner", default=None, metavar="NAME",
                    help="planner to run on a scenario (default prm), or whose result to take from a result.json")
     p.add_argument("--query", type=int, default=0, metavar="N", help="query index (default 0)")
@@ -44,6 +48,10 @@ def register(sub) -> None:
 
 def output_format(output: str, given: str | None) -> str:
     """--format, or the one the file name's suffix implies; a suffix of another format is an error."""
+    if output == STDOUT:
+        if given is None:
+            raise MavplanError(f"-o {STDOUT}: writing to stdout needs --format ({', '.join(FORMATS)})")
+        return given
     implied = format_for_path(output)
     if given is None:
         if implied is None:
@@ -58,18 +66,26 @@ def output_format(output: str, given: str | None) -> str:
 
 def run(args: argparse.Namespace) -> int:
     fmt = output_format(args.output, args.format)
-    target = real_target(args.output)  # a FIFO, directory or device as -o fails before any planning
-    if Path(args.source).exists() and target.resolve() == Path(args.source).resolve():
-        raise MavplanError(f"-o {args.output}: is the input file itself; write the mission somewhere else")
+    to_stdout = args.output == STDOUT
+    if not to_stdout:
+        target = real_target(args.output)  # a FIFO, directory, device or missing directory fails before planning
+        if Path(args.source).exists() and target.resolve() == Path(args.source).resolve():
+            raise MavplanError(f"-o {args.output}: is the input file itself; write the mission somewhere else")
     options = mission_options_from_args(args)
     scenario, world, smoothed = load_path(args)
     mission = build_checked_mission(scenario, world, smoothed, options, f"{scenario.file}: mission")
     text = render(fmt, mission, scenario, smoothed)
-    write_text(args.output, text)
-    if fmt == "waypoints":  # the format has no fence or rally section
-        info(f"wrote {args.output} ({fmt}: {len(mission.mission)} mission items)")
+    if to_stdout:
+        sys.stdout.write(text)
     else:
-        info(f"wrote {args.output} ({fmt}: {len(mission.mission)} mission, {len(mission.fence)} fence, "
+        write_text(args.output, text)
+    if mission.fence_report is not None and (mission.fence_report.simplified or mission.fence_report.left_out):
+        info(mission.fence_report.summary(scenario))
+    where = "to stdout" if to_stdout else args.output
+    if fmt == "waypoints":  # the format has no fence or rally section
+        info(f"wrote {where} ({fmt}: {len(mission.mission)} mission items)")
+    else:
+        info(f"wrote {where} ({fmt}: {len(mission.mission)} mission, {len(mission.fence)} fence, "
              f"{len(mission.rally)} rally items)")
     return 0
 
@@ -84,12 +100,14 @@ def load_path(args: argparse.Namespace) -> tuple[Scenario, World, np.ndarray]:
 
 
 def _result_document(path: Path) -> dict | None:
-    """The parsed file if it is a result.json (a JSON object with a "results" key)."""
-    if path.suffix.lower() != ".json" or not path.is_file():
-        return None
+    """The parsed file if it is a result.json (a JSON object with a "results" key), read as
+    every input is: a regular file, within the size limit of a result file."""
+    if path.suffix.lower() != ".json" or not path.exists():
+        return None  # the scenario loader says what is wrong with it
+    text = read_text_file(path, str(path), InputFileError, kind="result")
     try:
-        doc = json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError):
+        doc = json.loads(text)
+    except (json.JSONDecodeError, RecursionError):
         return None  # let the scenario loader report what is wrong with it
     return doc if isinstance(doc, dict) and "results" in doc else None
 
@@ -158,20 +176,19 @@ def check_path_still_valid(xy: np.ndarray, scenario: Scenario, world: World, whe
     q = scenario.queries[query]
     for name, want, got in (("start", q.start, xy[0]), ("goal", q.goal, xy[-1])):
         if float(np.hypot(*(np.subtract(got, want)))) > ENDPOINT_TOLERANCE_M:
-            raise MavplanError(f"{where}: the path's {name} ({got[0]:.2f}, {got[1]:.2f}) is not the query's {name} "
-                               f"({want[0]:.2f}, {want[1]:.2f}) in {scenario.file} {again}")
+            raise MavplanError(f"{where}: the path's {name} {point(got)} is not the query's {name} "
+                               f"{point(want)} in {scenario.file} {again}")
     inside = shapely.covers(world.area, shapely.points(xy))
     if not np.all(inside):
         k = int(np.argmin(inside))
-        raise MavplanError(f"{where}: point {k} ({xy[k][0]:.6g}, {xy[k][1]:.6g}) is outside the area of "
-                           f"{scenario.file} {again}")
+        raise MavplanError(f"{where}: point {k} {point(xy[k])} is outside the area of {scenario.file} {again}")
     if not world.path_free(xy):
         if len(xy) == 1:
             raise MavplanError(f"{where}: path no longer collision-free against {scenario.file} {again}")
         free = world.segments_free(xy[:-1], xy[1:])
         k = int(np.argmin(free))
         raise MavplanError(f"{where}: path no longer collision-free against {scenario.file} (leg {k} from "
-                           f"({xy[k][0]:.2f}, {xy[k][1]:.2f}) to ({xy[k + 1][0]:.2f}, {xy[k + 1][1]:.2f})) {again}")
+                           f"{point(xy[k])} to {point(xy[k + 1])}) {again}")
 
 
 def _scenario_location(result_path: Path, ref: str) -> str | None:
