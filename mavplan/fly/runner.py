@@ -120,6 +120,7 @@ def fly(link, scenario, options: FlyOptions, progress: Progress | None = None) -
         if vehicle.flavour == "px4":
             streams.update({m: 0 for m in PX4_QUIET})
         cmd.request_streams(streams)
+        configure(cmd, say)
         wait_ready(cmd, options.ready_timeout_s, say)
         here = vehicle_xy(scenario, t.position.lat, t.position.lon)
         queries = options.queries or [0]
@@ -163,6 +164,26 @@ def _autopilot(flavour: str) -> str:
 
 def _length(path: np.ndarray) -> float:
     return float(np.sum(np.hypot(*np.diff(path, axis=0).T))) if len(path) > 1 else 0.0
+
+
+# PX4's RTL_TYPE 2: "Return to a planned mission landing, if available, using the mission path,
+# otherwise return to home via the reverse mission path" (PX4 1.15 parameter reference). Its
+# default, 0, returns in a straight line, which is what crosses obstacles: the planned mission
+# path is free, the line home often is not. RTL_RETURN_ALT and the land parameters are left
+# at PX4's defaults: obstacles here have no height, so climbing does not clear them.
+PX4_PARAMS = {"RTL_TYPE": 2.0}
+
+
+def configure(cmd: Commander, say: Progress) -> None:
+    """Parameters that make the autopilot's own returns follow planned paths."""
+    if cmd.flavour != "px4":
+        return
+    for name, value in PX4_PARAMS.items():
+        try:
+            cmd.set_param(name, value)
+            say(f"set {name} = {value:g} (return along the mission path, not a straight line)")
+        except MavlinkError as exc:
+            say(f"could not set {name}: {exc}")
 
 
 def wait_ready(cmd: Commander, timeout_s: float, say: Progress) -> None:
@@ -290,7 +311,10 @@ def make_safe(cmd: Commander, say: Progress) -> str:
             cmd.command(MAV.MAV_CMD_COMPONENT_ARM_DISARM, 0.0, timeout=1.0, retries=2)
             say("disarmed on the ground")
             return "disarmed"
-        for mode in ("RTL", "LAND"):
+        # ArduCopter's SMART_RTL retraces the path it flew (which was planned), where RTL flies
+        # straight home; PX4's RTL follows the mission path back (RTL_TYPE 2, set above).
+        modes = ("SMART_RTL", "RTL", "LAND") if cmd.flavour == "ardupilot" and not cmd.plane else ("RTL", "LAND")
+        for mode in modes:
             try:
                 cmd.set_mode(mode)
                 say(f"commanded {mode} to leave the vehicle safe")

@@ -206,8 +206,11 @@ class SimVehicle:
 
     def _dispatch(self, msg, sim_now: float) -> None:
         self.received += 1
-        if msg.get_type() == "COMMAND_LONG":
+        kind = msg.get_type()
+        if kind == "COMMAND_LONG":
             out = self._command(msg, sim_now)
+        elif kind == "PARAM_SET" and self.autopilot is not None and int(msg.target_system) == self.config.sysid:
+            out = self.autopilot.handle_param_set(msg, (msg.get_srcSystem(), msg.get_srcComponent()), sim_now)
         else:
             out = self.server.handle(msg, sim_now)
         for m in out:

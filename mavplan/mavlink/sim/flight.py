@@ -101,6 +101,7 @@ class SimAutopilot:
         self.rtl_phase = "none"  # "climb" | "return" | "land" | "loiter"
         self.drifted = False
         self.completed = False
+        self.params: dict[str, float] = {}
 
     # ------------------------------------------------------------------ helpers
     def _text(self, text: str, severity: int = MAV.MAV_SEVERITY_INFO) -> None:
@@ -118,6 +119,15 @@ class SimAutopilot:
     def mission_items(self) -> list:
         items = self.store.lists[MISSION]
         return items
+
+    # ------------------------------------------------------------------ parameters
+    def handle_param_set(self, msg, partner, now: float) -> list:
+        """PARAM_SET: stored and echoed in PARAM_VALUE (no parameter changes the flight here)."""
+        name = msg.param_id if isinstance(msg.param_id, str) else msg.param_id.decode()
+        self.params[name] = float(msg.param_value)
+        return [message("PARAM_VALUE", param_id=name.encode()[:16], param_value=float(msg.param_value),
+                        param_type=int(msg.param_type), param_count=len(self.params),
+                        param_index=list(self.params).index(name))]
 
     # ------------------------------------------------------------------ commands
     def handle_command(self, msg, partner, now: float) -> list:
