@@ -109,10 +109,12 @@ def test_arduplane_flies_a_scenario_sized_for_a_plane(tmp_path):
 
 
 def test_px4_flies_every_query_and_its_ulog_keeps_the_wingspan(tmp_path):
-    sitl = start_px4(speedup=10, home=query_start_home(0), ulog=True)
+    # Speedup 5: at 10 PX4 needs a whole core, falls behind its lockstep on two shared ones
+    # (sensor time-outs) and strays 1-1.5 m from its legs; at 5 it keeps within 1 m.
+    sitl = start_px4(speedup=5, home=query_start_home(0), ulog=True)
     try:
         r = fly(MISSIONS / "paper.yaml", "--connect", sitl.url, "--planner", "visibility", "--query", "all",
-                "--report", tmp_path, "--log", sitl.workdir / "log", "--json", "--wait", "60")
+                "--report", tmp_path, "--log", sitl.workdir / "log", "--json", "--wait", "120")
         assert r.returncode == 0, r.stderr[-2000:]
         doc = json.loads(r.stdout)
         assert doc["track_source"].startswith("log ") and doc["all_waypoints_reached"] and doc["kept_wingspan"]
