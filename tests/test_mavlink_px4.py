@@ -162,3 +162,18 @@ def test_the_simulated_px4_answers_as_px4_does():
     differences = [f"step {i}: PX4 answered {a}, the sim {b}" for i, (a, b) in enumerate(zip(real, simulated))
                    if a != b]
     assert not differences, differences
+
+
+def test_px4_answers_to_out_of_range_items(px4_link):
+    """What PX4 does with items a ground station should never send; mavplan's own checks
+    (mission.check_item) refuse these before any upload."""
+    home = paper_mission("px4").home
+    bad_lat = [w.replace(x=95.0) if i == 1 else w for i, w in enumerate(wps(3))]
+    r = ops.upload(px4_link, Mission.assemble("px4", home, bad_lat), [MISSION])[0]
+    outcome_lat = "accepted" if r.ok else (r.result_code, r.at_item)
+    bad_cmd = [w.replace(command=60000) if i == 1 else w for i, w in enumerate(wps(3))]
+    r2 = ops.upload(px4_link, Mission.assemble("px4", home, bad_cmd), [MISSION])[0]
+    assert r2.failure is Failure.REFUSED and r2.result_code == MAV.MAV_MISSION_UNSUPPORTED and r2.at_item == 1
+    # PX4 1.15 does not range-check latitude on upload (parse_mavlink_mission_item copies it);
+    # the upload is then either refused or, when accepted, verified as stored.
+    assert outcome_lat == "accepted" or outcome_lat[1] == 1
