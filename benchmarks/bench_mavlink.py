@@ -205,6 +205,8 @@ def main() -> int:
             report["loss"].append(r)
             bars.append((f"{autopilot} sim, 20 % loss: verified uploads of {r['tries']}", r["upload_verified"],
                          f"= {r['tries']}", r["upload_verified"] == r["tries"]))
+            bars.append((f"{autopilot} sim, 20 % loss: downloads of {r['tries']} right", r["download_ok"],
+                         f"= {r['tries']}", r["download_ok"] - r["download_false_success"] == r["tries"]))
             bars.append((f"{autopilot} sim, 20 % loss: false successes", r["upload_false_success"] +
                          r["download_false_success"], "= 0", r["upload_false_success"] + r["download_false_success"]
                          == 0))

@@ -350,8 +350,35 @@ def test_download_refused_by_the_vehicle():
     d = Download(MISSION, V)
     d.start(0.0)
     d.handle(count(3), 0.01)
-    d.handle(ack(MAV.MAV_MISSION_ERROR), 0.02)
+    d.handle(ack(MAV.MAV_MISSION_DENIED), 0.02)
     assert d.result.failure is Failure.REFUSED and "item 0 of 3" in d.result.error
+
+
+def test_download_starts_again_after_a_generic_error_in_the_middle():
+    # PX4 drops the transfer with ERROR when a delayed duplicate request arrives out of order.
+    d = Download(MISSION, V)
+    d.start(0.0)
+    want = items(3)
+    d.handle(count(3), 0.01)
+    d.handle(item_msg(want[0]), 0.02)
+    out = d.handle(ack(MAV.MAV_MISSION_ERROR), 0.03)
+    assert kinds(out) == ["MISSION_REQUEST_LIST"] and not d.done
+    out = d.handle(count(3), 0.04)
+    assert kinds(out) == ["MISSION_REQUEST_INT"] and out[0].seq == 0
+    for i, it in enumerate(want):
+        d.handle(item_msg(it), 0.05 + i * 0.01)
+    assert d.result.ok and len(d.result.received) == 3 and d.restarts == 1
+
+
+def test_download_gives_up_after_as_many_errors_as_retries():
+    d = Download(MISSION, V, Timing(retries=2))
+    d.start(0.0)
+    t = 0.0
+    for _ in range(3):
+        t += 0.01
+        d.handle(count(3), t)
+        d.handle(ack(MAV.MAV_MISSION_ERROR), t + 0.005)
+    assert d.result.failure is Failure.REFUSED and d.restarts == 2
 
 
 def test_download_without_an_answer_times_out():

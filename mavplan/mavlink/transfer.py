@@ -415,6 +415,7 @@ class Download(Transfer):
         self.received: list[MissionItem] = []
         self.float_items = 0
         self.restarts = 0
+        self.error_restarts = 0
         self.stale_errors = 0
 
     def start(self, now: float) -> list:
@@ -468,6 +469,17 @@ class Download(Transfer):
                 # refusal of this download: ArduPilot refuses with DENIED, PX4 stays silent.
                 self.stale_errors += 1
                 return []
+            if self.count is not None and int(msg.type) == MAV.MAV_MISSION_ERROR \
+                    and self.error_restarts < self.timing.retries:
+                # PX4 abandons a download with a generic ERROR when a request arrives out of
+                # order ("Req. WP was unexpected": a delayed duplicate on a lossy link). Reading
+                # changes nothing on the vehicle, so start again from the list.
+                self.error_restarts += 1
+                self.restarts += 1
+                self.count = None
+                self.received = []
+                self.float_items = 0
+                return self._expect(now, [self._msg("MISSION_REQUEST_LIST")])
             where = "before sending the count" if self.count is None else \
                 f"at item {len(self.received)} of {self.count}"
             self._finish(now, False, self.count or 0, Failure.REFUSED,
