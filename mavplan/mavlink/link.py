@@ -33,6 +33,7 @@ HEARTBEAT_INTERVAL_S = 1.0
 # A vehicle whose heartbeat has not been heard for this long is gone (QGC's vehicle-lost
 # timeout is 3.5 s of missed 1 Hz heartbeats; MAVSDK's heartbeat timeout is 3 s).
 HEARTBEAT_LOST_S = 3.5
+LOST_FLOOR_S = 1.5  # wall seconds
 AUTOPILOT_NAMES = {MAV.MAV_AUTOPILOT_ARDUPILOTMEGA: "ardupilot", MAV.MAV_AUTOPILOT_PX4: "px4"}
 # HEARTBEATs of these MAV_TYPEs are not a vehicle's autopilot.
 NOT_AUTOPILOT_TYPES = frozenset({
@@ -71,8 +72,9 @@ class Vehicle:
     @property
     def lost_after(self) -> float:
         """Silence that means the link is lost: HEARTBEAT_LOST_S of 1 Hz heartbeats, scaled to the
-        rate this vehicle really sends at (a SITL at speedup 10 heartbeats ten times a second)."""
-        return max(HEARTBEAT_LOST_S * min(self.heartbeat_interval, 1.0), 0.3)
+        rate this vehicle really sends at (a SITL at speedup 10 heartbeats ten times a second), but
+        never under LOST_FLOOR_S: on a busy machine either end may stall that long."""
+        return max(HEARTBEAT_LOST_S * min(self.heartbeat_interval, 1.0), LOST_FLOOR_S)
 
     @property
     def flavour(self) -> str:

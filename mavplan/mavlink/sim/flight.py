@@ -33,6 +33,7 @@ STREAM_DEFAULTS = {  # Hz of simulation time before a ground station asks for an
             MAV.MAVLINK_MSG_ID_GPS_RAW_INT: 1, MAV.MAVLINK_MSG_ID_MISSION_CURRENT: 1,
             MAV.MAVLINK_MSG_ID_EXTENDED_SYS_STATE: 1, MAV.MAVLINK_MSG_ID_HOME_POSITION: 0.5},
 }
+PX4_MISSION_CHECK_S = 0.5  # PX4 denies MISSION_START this long after an upload (its feasibility check)
 PX4_MODES = {"LOITER": (4, 3), "MISSION": (4, 4), "RTL": (4, 5), "LAND": (4, 6), "TAKEOFF": (4, 2),
              "POSCTL": (3, 0), "MANUAL": (1, 0)}
 COPTER_MODES = {"STABILIZE": 0, "AUTO": 3, "GUIDED": 4, "LOITER": 5, "RTL": 6, "LAND": 9}
@@ -102,6 +103,8 @@ class SimAutopilot:
         self.drifted = False
         self.completed = False
         self.params: dict[str, float] = {}
+        self._store_changes = store.changes
+        self.mission_checked_at = 0.0  # PX4: when its check of the newest mission is done
 
     # ------------------------------------------------------------------ helpers
     def _text(self, text: str, severity: int = MAV.MAV_SEVERITY_INFO) -> None:
@@ -159,6 +162,9 @@ class SimAutopilot:
         if cmd == MAV.MAV_CMD_COMPONENT_ARM_DISARM:
             return self._arm(p[0] > 0.5, p[1] == 21196, now)
         if cmd == MAV.MAV_CMD_MISSION_START:
+            self._note_new_mission(now)
+            if self.flavour == "px4" and now < self.mission_checked_at:
+                return MAV.MAV_RESULT_DENIED  # PX4's navigator has not checked the new mission yet
             if not self.mission_items():
                 self._text("Mission: no mission", MAV.MAV_SEVERITY_WARNING)
                 return MAV.MAV_RESULT_FAILED
@@ -173,6 +179,11 @@ class SimAutopilot:
             self._enter("LAND", now)
             return MAV.MAV_RESULT_ACCEPTED
         return MAV.MAV_RESULT_UNSUPPORTED
+
+    def _note_new_mission(self, now: float) -> None:
+        if self.store.changes != self._store_changes:
+            self._store_changes = self.store.changes
+            self.mission_checked_at = now + PX4_MISSION_CHECK_S
 
     def _set_mode(self, p: list[float], now: float) -> int:
         if self.flavour == "px4":
@@ -248,6 +259,7 @@ class SimAutopilot:
     def update(self, now: float) -> list:
         dt = max(0.0, min(now - self.last_t, 0.2))
         self.last_t = now
+        self._note_new_mission(now)
         f = self.cfg.faults
         if f.vanish_after_s is not None and self.armed_at is not None and now - self.armed_at >= f.vanish_after_s:
             self.vanished = True
@@ -285,7 +297,8 @@ class SimAutopilot:
                 self._move_plane(self.pos + 1000 * np.array([math.cos(self.heading), math.sin(self.heading)]), dt)
             self.alt = min(target_alt, self.alt + self.cfg.climb * dt)
             if self.alt >= target_alt - 0.1:
-                self._reached(now)
+                # ArduCopter 4.6 moves on from NAV_TAKEOFF without a MISSION_ITEM_REACHED
+                self._reached(now, report=self.flavour == "px4" or self.cfg.plane)
         elif c == MAV.MAV_CMD_DO_CHANGE_SPEED:
             if it.param2 > 0:
                 self.speed = float(it.param2)
@@ -336,11 +349,11 @@ class SimAutopilot:
             nxt += 1
         return nxt >= len(items) or items[nxt].command in (MAV.MAV_CMD_NAV_RETURN_TO_LAUNCH, MAV.MAV_CMD_NAV_LAND)
 
-    def _reached(self, now: float, nav: bool = True) -> None:
+    def _reached(self, now: float, nav: bool = True, report: bool = True) -> None:
         seq = self.current
         if seq not in self.reached_sent:
             self.reached_sent.add(seq)
-            if nav or self.flavour == "ardupilot":
+            if report and (nav or self.flavour == "ardupilot"):
                 self.out.append(message("MISSION_ITEM_REACHED", seq=seq))
         self.current += 1
         items = self.mission_items()
