@@ -26,12 +26,29 @@ from shapely.validation import explain_validity
 from mavplan.errors import ScenarioError, check_readable_file, read_text_file
 from mavplan.frame import GeoPoint, LocalFrame
 from mavplan.humanize import number, short_repr
+from mavplan.vehicles import (DEFAULT_MAX_BANK_DEG, DEFAULT_VERTICAL_CLEARANCE_M, DEFAULT_VEHICLE_TYPE,
+                              MAX_BANK_RANGE_DEG, VEHICLE_TYPES, flies_as_plane, turn_radius)
 
 AUTOPILOTS = ("ardupilot", "px4")
-TOP_KEYS = {"name", "origin", "area", "vehicle", "obstacles", "queries", "planners", "rally"}
+TOP_KEYS = {"name", "origin", "area", "vehicle", "obstacles", "queries", "planners", "rally", "mission"}
 REQUIRED_TOP = ("origin", "area", "vehicle", "queries")
-VEHICLE_DEFAULTS = {"altitude": 20.0, "speed": 5.0, "autopilot": "ardupilot"}
-VEHICLE_KEYS = {"wingspan", "altitude", "speed", "autopilot"}
+VEHICLE_DEFAULTS = {"altitude": 20.0, "speed": 5.0, "autopilot": "ardupilot", "type": DEFAULT_VEHICLE_TYPE,
+                    "max_bank_deg": DEFAULT_MAX_BANK_DEG, "vertical_clearance": DEFAULT_VERTICAL_CLEARANCE_M}
+VEHICLE_KEYS = {"wingspan", "altitude", "speed", "autopilot", "type", "max_bank_deg", "vertical_clearance"}
+# How a mission ends (as mavplan.mission.ENDS) and the yaw modes a mission may ask for.
+ENDS = ("rtl", "land", "loiter", "none")
+YAW_MODES = ("auto", "path")
+# Per-waypoint settings a scenario's `mission:` section or a query may give.
+MISSION_KEYS = {"speed", "acceptance_radius", "hold", "yaw", "end", "loiter_radius"}
+QUERY_KEYS = {"start", "goal", "alt"} | MISSION_KEYS
+# ArduPilot stores a waypoint's hold time as a uint16 of seconds and its acceptance radius as a
+# uint8 of metres (AP_Mission::mavlink_int_to_mission_cmd; see mavplan.mavlink.storage).
+MAX_HOLD_S = 65_535.0
+MAX_ACCEPTANCE_RADIUS_M = 255.0
+MAX_LOITER_RADIUS_M = 10_000.0
+# OpenStreetMap's building:levels times this is a building's height where it gives no height.
+DEFAULT_LEVEL_HEIGHT_M = 3.0
+OBSTACLE_KEYS = {"circle", "polygon", "geojson", "name", "height_m", "level_height_m"}
 DEFAULT_SCENARIO = "paper.yaml"
 # The azimuthal equidistant frame keeps distances from the origin exact; across, its scale
 # error grows as (r/R)^2/6: 4e-5 at 100 km, 0.1 mm on a 2 m wingspan.
@@ -69,6 +86,20 @@ class Vehicle:
     altitude: float  # m above home
     speed: float  # m/s cruise
     autopilot: str  # "ardupilot" | "px4"
+    type: str = DEFAULT_VEHICLE_TYPE  # "multicopter" | "plane" | "vtol" (mavplan.vehicles)
+    max_bank_deg: float = DEFAULT_MAX_BANK_DEG  # bank limit of a plane's turns
+    # An obstacle whose top is at least this far below the flight altitude does not block.
+    vertical_clearance: float = DEFAULT_VERTICAL_CLEARANCE_M
+
+    @property
+    def is_plane(self) -> bool:
+        """Whether it cruises on a wing (plane or VTOL): turn arcs, no stops at corners."""
+        return flies_as_plane(self.type)
+
+    def turn_radius(self, speed: float | None = None) -> float | None:
+        """The tightest turn a plane or VTOL flies at ``speed`` (default: its cruise speed);
+        None for a multicopter, which stops at corners instead."""
+        return turn_radius(self.speed if speed is None else speed, self.max_bank_deg) if self.is_plane else None
 
 
 @dataclass(frozen=True)
@@ -76,6 +107,7 @@ class CircleObstacle:
     center: tuple[float, float]  # local m
     radius: float  # m
     source: str  # field path, for messages
+    height: float | None = None  # m above the ground at home; None: as high as anything flies
 
     def polygon(self, segments: int = 64) -> Polygon:
         """An inscribed polygon of the raw circle (for drawing and coarse tests only)."""
@@ -87,6 +119,7 @@ class CircleObstacle:
 class PolygonObstacle:
     points: np.ndarray  # (N, 2) local m, no repeated closing point
     source: str
+    height: float | None = None  # m above the ground at home; None: as high as anything flies
 
     def polygon(self) -> Polygon:
         return Polygon(self.points)
@@ -96,9 +129,25 @@ Obstacle = CircleObstacle | PolygonObstacle
 
 
 @dataclass(frozen=True)
+class MissionSettings:
+    """How the mission flies a query, each field None where not given (the scenario's
+    ``mission:`` section, then the command line, then the vehicle's defaults fill it in:
+    mavplan.legs)."""
+
+    speed: float | None = None  # m/s; a DO_CHANGE_SPEED where it changes
+    acceptance_radius: float | None = None  # m, NAV_WAYPOINT param2 (0: the autopilot's default)
+    hold: float | None = None  # s at each waypoint, NAV_WAYPOINT param1
+    yaw: str | float | None = None  # "auto", "path" or a heading in degrees (0 north, clockwise)
+    end: str | None = None  # "rtl" | "land" | "loiter" | "none"
+    loiter_radius: float | None = None  # m, for end "loiter" (0: the autopilot's default)
+
+
+@dataclass(frozen=True)
 class Query:
     start: tuple[float, float]
     goal: tuple[float, float]
+    alt: float | None = None  # m above home: this query's cruise altitude (None: vehicle.altitude)
+    mission: MissionSettings = field(default_factory=MissionSettings)
 
 
 @dataclass(frozen=True)
@@ -113,10 +162,17 @@ class Scenario:
     queries: tuple[Query, ...] = ()
     planners: dict[str, dict[str, Any]] = field(default_factory=dict)
     rally: tuple[tuple[float, float], ...] = ()
+    mission: MissionSettings = field(default_factory=MissionSettings)
 
     @property
     def area_polygon(self) -> Polygon:
         return Polygon(self.area)
+
+    def cruise_altitude(self, query: int | None) -> float:
+        """The altitude (m above home) that query flies at: its own ``alt``, else the vehicle's."""
+        if query is None or self.queries[query].alt is None:
+            return self.vehicle.altitude
+        return float(self.queries[query].alt)  # type: ignore[arg-type]
 
 
 # --------------------------------------------------------------------------- reading files
@@ -194,7 +250,12 @@ def scenario_warnings(scenario: Scenario) -> list[str]:
         out.append(f"{scenario.file}: vehicle.altitude: {number(v.altitude)} m above home is above "
                    f"{number(LEGAL_HEIGHT_M)} m, the usual legal limit for small drones (EU and UK 120 m, "
                    "US 400 ft): fly it only where that is allowed")
-    if v.speed > FAST_SPEED_MS:
+    for i, q in enumerate(scenario.queries):
+        if q.alt is not None and q.alt > LEGAL_HEIGHT_M:
+            out.append(f"{scenario.file}: queries[{i}].alt: {number(q.alt)} m above home is above "
+                       f"{number(LEGAL_HEIGHT_M)} m, the usual legal limit for small drones: fly it only where that "
+                       "is allowed (alt is metres above home, like vehicle.altitude)")
+    if v.speed > FAST_SPEED_MS and not v.is_plane:
         out.append(f"{scenario.file}: vehicle.speed: {number(v.speed)} m/s is above {number(FAST_SPEED_MS)} m/s, "
                    "the top of ArduCopter's WPNAV_SPEED range: a multicopter may fly the mission slower")
     return out
@@ -304,13 +365,15 @@ class _Parser:
                                 f"{MAX_AREA_REACH_M / 1000:g} km of the area, where the local frame keeps distances "
                                 f"exact (latitude and longitude swapped?)")
         vehicle = self.vehicle(top["vehicle"])
+        self.vehicle_value = vehicle
         obstacles = self.obstacles(top.get("obstacles", []) or [], Polygon(area))
         queries = self.queries(top["queries"])
         planners = self.planner_params(top.get("planners", {}) or {})
         rally = self.points_list(top.get("rally", []) or [], "rally")
+        mission = self.mission_settings(top.get("mission", {}) or {}, "mission", vehicle)
         return Scenario(name=name, file=self.label, origin=origin, frame=self.frame, area=area,
                         vehicle=vehicle, obstacles=tuple(obstacles), queries=tuple(queries),
-                        planners=planners, rally=tuple(rally))
+                        planners=planners, rally=tuple(rally), mission=mission)
 
     def vehicle(self, value: Any) -> Vehicle:
         v = self.mapping(value, "vehicle")
@@ -325,7 +388,60 @@ class _Parser:
         autopilot = merged["autopilot"]
         if autopilot not in AUTOPILOTS:
             self.fail("vehicle.autopilot", f"expected one of {', '.join(AUTOPILOTS)}, got {_short(autopilot)}")
-        return Vehicle(wingspan, altitude, speed, autopilot)
+        kind = merged["type"]
+        if kind not in VEHICLE_TYPES:
+            self.fail("vehicle.type", f"expected one of {', '.join(VEHICLE_TYPES)}, got {_short(kind)}")
+        lo, hi = MAX_BANK_RANGE_DEG
+        bank = self.number(merged["max_bank_deg"], "vehicle.max_bank_deg", lo=lo, hi=hi, why=" degrees")
+        clearance = self.number(merged["vertical_clearance"], "vehicle.vertical_clearance", lo=0.0,
+                                hi=MAX_ALTITUDE_M, why=" m")
+        return Vehicle(wingspan, altitude, speed, autopilot, kind, bank, clearance)
+
+    def mission_settings(self, value: Any, fld: str, vehicle: Vehicle, keys: set[str] | None = None,
+                         m: dict | None = None) -> MissionSettings:
+        """The mission keys of a mapping (the ``mission:`` section, or a query's own), checked
+        against what the vehicle can fly."""
+        if m is None:
+            m = self.mapping(value, fld)
+            self.keys(m, fld, MISSION_KEYS)
+        out: dict[str, Any] = {}
+        if "speed" in m:
+            out["speed"] = self.number(m["speed"], _join(fld, "speed"), positive=True, hi=MAX_SPEED_MS, why=" m/s")
+        if "acceptance_radius" in m:
+            out["acceptance_radius"] = self.number(m["acceptance_radius"], _join(fld, "acceptance_radius"), lo=0.0,
+                                                   hi=MAX_ACCEPTANCE_RADIUS_M, why=" m (ArduPilot keeps whole metres "
+                                                                                  "up to 255)")
+        if "hold" in m:
+            out["hold"] = self.number(m["hold"], _join(fld, "hold"), lo=0.0, hi=MAX_HOLD_S,
+                                      why=" s (ArduPilot keeps whole seconds up to 65535)")
+            if out["hold"] > 0 and vehicle.is_plane:
+                self.fail(_join(fld, "hold"), f"a {vehicle.type} cannot hold at a waypoint (it cannot hover in "
+                                              "cruise flight); leave hold out or set it to 0")
+        if "yaw" in m:
+            yaw = m["yaw"]
+            if isinstance(yaw, str):
+                if yaw not in YAW_MODES:
+                    self.fail(_join(fld, "yaw"), f"expected {' or '.join(YAW_MODES)} or a heading in degrees, "
+                                                 f"got {_short(yaw)}")
+                out["yaw"] = yaw
+            else:
+                heading = self.number(yaw, _join(fld, "yaw"), lo=0.0, hi=360.0, why=" degrees")
+                if vehicle.is_plane:
+                    self.fail(_join(fld, "yaw"), f"a {vehicle.type} points along its track in cruise flight: a fixed "
+                                                 "heading cannot be flown; use auto")
+                out["yaw"] = heading % 360.0
+        if "end" in m:
+            end = m["end"]
+            if end not in ENDS:
+                self.fail(_join(fld, "end"), f"expected one of {', '.join(ENDS)}, got {_short(end)}")
+            if end == "none" and vehicle.is_plane:
+                self.fail(_join(fld, "end"), f"a {vehicle.type} cannot stop at its last waypoint (ArduPlane returns "
+                                             "home when a mission ends); use loiter, land or rtl")
+            out["end"] = end
+        if "loiter_radius" in m:
+            out["loiter_radius"] = self.number(m["loiter_radius"], _join(fld, "loiter_radius"), lo=0.0,
+                                               hi=MAX_LOITER_RADIUS_M, why=" m")
+        return MissionSettings(**out)
 
     def obstacles(self, value: Any, area: Polygon) -> list[Obstacle]:
         if not isinstance(value, list):
@@ -337,20 +453,26 @@ class _Parser:
             fld = f"obstacles[{i}]"
             m = self.mapping(item, fld)
             kinds = [k for k in ("circle", "polygon", "geojson") if k in m]
-            self.keys(m, fld, {"circle", "polygon", "geojson", "name"})
+            self.keys(m, fld, OBSTACLE_KEYS)
             if len(kinds) != 1:
                 self.fail(fld, "expected exactly one of circle, polygon, geojson")
             kind = kinds[0]
+            height = self.height(m["height_m"], f"{fld}.height_m") if "height_m" in m else None
+            if "level_height_m" in m and kind != "geojson":
+                self.fail(f"{fld}.level_height_m", "only a geojson entry takes level_height_m (the height of one "
+                                                   "building:levels level)")
             if kind == "circle":
                 c = self.mapping(m["circle"], f"{fld}.circle")
                 self.keys(c, f"{fld}.circle", {"center", "radius"}, ("center", "radius"))
                 center = self.point(c["center"], f"{fld}.circle.center")
                 radius = self.number(c["radius"], f"{fld}.circle.radius", positive=True, hi=MAX_RADIUS_M, why=" m")
-                new: list[Obstacle] = [CircleObstacle(center, radius, f"{fld}.circle")]
+                new: list[Obstacle] = [CircleObstacle(center, radius, f"{fld}.circle", height)]
             elif kind == "polygon":
-                new = [PolygonObstacle(self.ring(m["polygon"], f"{fld}.polygon"), f"{fld}.polygon")]
+                new = [PolygonObstacle(self.ring(m["polygon"], f"{fld}.polygon"), f"{fld}.polygon", height)]
             else:
-                new = self.geojson(m["geojson"], f"{fld}.geojson")
+                level = (self.number(m["level_height_m"], f"{fld}.level_height_m", positive=True, hi=1_000.0, why=" m")
+                         if "level_height_m" in m else DEFAULT_LEVEL_HEIGHT_M)
+                new = self.geojson(m["geojson"], f"{fld}.geojson", height, level)
             for ob in new:
                 # Circles exactly (an inscribed polygon can miss a circle that just reaches in).
                 outside = (area.distance(Point(ob.center)) > ob.radius if isinstance(ob, CircleObstacle)
@@ -363,7 +485,11 @@ class _Parser:
                                "included), more than a scenario may have")
         return out
 
-    def geojson(self, value: Any, fld: str) -> list[Obstacle]:
+    def height(self, value: Any, fld: str) -> float:
+        return self.number(value, fld, positive=True, hi=MAX_ALTITUDE_M, why=" m")
+
+    def geojson(self, value: Any, fld: str, height: float | None = None,
+                level_height: float = DEFAULT_LEVEL_HEIGHT_M) -> list[Obstacle]:
         if not isinstance(value, str) or not value:
             self.fail(fld, f"expected a file path, got {_short(value)}")
         if len(value) > MAX_PATH_CHARS:
@@ -374,9 +500,10 @@ class _Parser:
         except ScenarioError as exc:  # the scenario's field is what the user has to fix
             self.fail(fld, f"{path}: {exc.problem}")
         doc = read_document(path, str(path), "geojson")
-        found = _GeoJsonReader(str(path), self.frame, self.budget).obstacles(doc)  # type: ignore[arg-type]
+        found = _GeoJsonReader(str(path), self.frame, self.budget, level_height).obstacles(doc)  # type: ignore[arg-type]
         # Later messages about these obstacles are reported against the scenario file: name the GeoJSON too.
-        return [replace(ob, source=f"{fld} ({value}) {ob.source}") for ob in found]
+        return [replace(ob, source=f"{fld} ({value}) {ob.source}", height=ob.height if ob.height is not None
+                        else height) for ob in found]
 
     def queries(self, value: Any) -> list[Query]:
         if not isinstance(value, list) or not value:
@@ -387,12 +514,30 @@ class _Parser:
         for i, item in enumerate(value):
             fld = f"queries[{i}]"
             q = self.mapping(item, fld)
-            self.keys(q, fld, {"start", "goal"}, ("start", "goal"))
+            self.keys(q, fld, QUERY_KEYS, ("start", "goal"))
             start, goal = self.point(q["start"], f"{fld}.start"), self.point(q["goal"], f"{fld}.goal")
             if math.dist(start, goal) < 1e-6:
                 self.fail(fld, "start and goal are the same point: there is nothing to plan")
-            out.append(Query(start, goal))
+            out.append(Query(start, goal, self.query_altitude(q, fld),
+                             self.mission_settings(None, fld, self.vehicle_value, m=q)))
         return out
+
+    def query_altitude(self, q: dict, fld: str) -> float | None:
+        """A query's cruise altitude: ``alt`` on the query, its start or its goal (m above home);
+        where more than one is given they must agree."""
+        given = [(f"{fld}.alt", q["alt"])] if "alt" in q else []
+        for end in ("start", "goal"):
+            if isinstance(q[end], dict) and "alt" in q[end]:
+                given.append((f"{fld}.{end}.alt", q[end]["alt"]))
+        values = []
+        for where, value in given:
+            alt = self.number(value, where, positive=True, hi=MAX_ALTITUDE_M - 1e-9,
+                              why=" m above home (ArduPilot refuses items from 83 km up)")
+            values.append((where, alt))
+        if len({v for _, v in values}) > 1:
+            (w1, a1), (w2, a2) = next((a, b) for a in values for b in values if a[1] != b[1])
+            self.fail(fld, f"{w1} ({number(a1)} m) and {w2} ({number(a2)} m) differ: a query flies at one altitude")
+        return values[0][1] if values else None
 
     def planner_params(self, value: Any) -> dict[str, dict[str, Any]]:
         m = self.mapping(value, "planners")
@@ -411,10 +556,12 @@ class _Parser:
 class _GeoJsonReader:
     """Obstacles from a GeoJSON FeatureCollection in lon/lat (RFC 7946 axis order)."""
 
-    def __init__(self, label: str, frame: LocalFrame, budget: "_PointBudget | None" = None):
+    def __init__(self, label: str, frame: LocalFrame, budget: "_PointBudget | None" = None,
+                 level_height: float = DEFAULT_LEVEL_HEIGHT_M):
         self.label = label
         self.frame = frame
         self.budget = budget or _PointBudget(label)
+        self.level_height = level_height
 
     def fail(self, fld: str, problem: str) -> None:
         raise ScenarioError(self.label, fld, problem)
@@ -450,12 +597,13 @@ class _GeoJsonReader:
         gtype = geom.get("type")
         coords = geom.get("coordinates")
         cfld = _join(gfld, "coordinates")
+        height = self.height(props, _join(fld, "properties")) if isinstance(props, dict) else None
         if gtype == "Polygon":
-            return [PolygonObstacle(self.ring(coords, f"{cfld}[0]", outer=coords), cfld)]
+            return [PolygonObstacle(self.ring(coords, f"{cfld}[0]", outer=coords), cfld, height)]
         if gtype == "MultiPolygon":
             if not isinstance(coords, list) or not coords:
                 self.fail(cfld, "expected a list of polygons")
-            return [PolygonObstacle(self.ring(p, f"{cfld}[{i}][0]", outer=p), f"{cfld}[{i}]")
+            return [PolygonObstacle(self.ring(p, f"{cfld}[{i}][0]", outer=p), f"{cfld}[{i}]", height)
                     for i, p in enumerate(coords)]
         if gtype == "Point":
             if not isinstance(props, dict) or "radius_m" not in props:
@@ -467,9 +615,35 @@ class _GeoJsonReader:
                 self.fail(_join(fld, "properties.radius_m"), f"must be at most {number(MAX_RADIUS_M)}, "
                                                              f"got {number(radius)}")
             xy = self.lonlat(coords, cfld)
-            return [CircleObstacle((float(xy[0]), float(xy[1])), radius, cfld)]
+            return [CircleObstacle((float(xy[0]), float(xy[1])), radius, cfld, height)]
         self.fail(_join(gfld, "type"), f"unsupported geometry {_short(gtype)} (use Polygon, MultiPolygon or Point)")
         return []
+
+    def height(self, props: dict, fld: str) -> float | None:
+        """A feature's height in metres: ``height_m``, else OpenStreetMap's ``height`` (metres,
+        a number or text such as "12", "12.5 m"), else ``building:levels`` times the level
+        height; None when it gives none (the obstacle then blocks at every altitude)."""
+        if "height_m" in props:
+            value = self.num(props["height_m"], _join(fld, "height_m"))
+            key = "height_m"
+        elif "height" in props:
+            value = _osm_metres(props["height"])
+            if value is None:
+                self.fail(_join(fld, "height"), f"expected a height in metres (a number, or text like \"12\" or "
+                                                f"\"12.5 m\"), got {_short(props['height'])}")
+            key = "height"
+        elif "building:levels" in props:
+            levels = _osm_metres(props["building:levels"])
+            if levels is None:
+                self.fail(_join(fld, "building:levels"), f"expected a number of levels, got "
+                                                         f"{_short(props['building:levels'])}")
+            value, key = levels * self.level_height, "building:levels"
+        else:
+            return None
+        if not 0 < value < MAX_ALTITUDE_M:  # type: ignore[operator]
+            self.fail(_join(fld, key), f"a height must be positive and below {number(MAX_ALTITUDE_M)} m, "
+                                       f"got {number(value)}")
+        return float(value)  # type: ignore[arg-type]
 
     def num(self, v: Any, fld: str) -> float:
         if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(float(v)):
@@ -520,6 +694,21 @@ class _PointBudget:
             raise ScenarioError(label or self.label, fld, f"more than {MAX_POINTS:,} points in the scenario "
                                                           "(area, obstacles, GeoJSON files, queries and rally "
                                                           "points together): simplify the obstacles")
+
+
+_OSM_NUMBER = re.compile(r"^\s*([0-9]+(?:\.[0-9]+)?)\s*(?:m)?\s*$")
+
+
+def _osm_metres(value: Any) -> float | None:
+    """An OpenStreetMap height or level count: a finite number, or text "12", "12.5", "12 m"."""
+    if isinstance(value, bool):
+        return None
+    if isinstance(value, (int, float)):
+        return float(value) if math.isfinite(value) else None
+    if isinstance(value, str):
+        m = _OSM_NUMBER.match(value)
+        return float(m.group(1)) if m else None
+    return None
 
 
 def _join(base: str, key: str) -> str:

@@ -1,0 +1,92 @@
+"""What each kind of vehicle needs from a mission: the rules for multicopters, planes and VTOLs
+in one place, shared by `mavplan plan` (mavplan.mission) and `mavplan fly` (mavplan.fly).
+
+- **multicopter**: takes off and lands vertically, hovers, stops at corners if asked.
+- **plane**: cannot hover or turn on the spot. It turns no tighter than r = v^2 / (g tan(bank))
+  (the coordinated-turn radius at airspeed v and bank limit ``max_bank_deg``), so its path is
+  planned with arcs of that radius; it takes off climbing straight ahead (NAV_TAKEOFF with a
+  minimum pitch) and ends with a landing sequence (DO_LAND_START, an approach down the end of
+  the planned path at a glide slope the autopilots accept, NAV_LAND) or by circling the goal.
+- **vtol**: takes off and lands vertically (NAV_VTOL_TAKEOFF, NAV_VTOL_LAND) and cruises as a
+  plane in between, with the plane's turn radius.
+
+Importing it costs nothing: the MAV_TYPE numbers are spelled out (the tests check them against
+pymavlink's).
+"""
+
+from __future__ import annotations
+
+import math
+
+VEHICLE_TYPES = ("multicopter", "plane", "vtol")
+DEFAULT_VEHICLE_TYPE = "multicopter"
+DEFAULT_MAX_BANK_DEG = 45.0
+MAX_BANK_RANGE_DEG = (5.0, 80.0)  # beyond 80 degrees no airframe holds its height in a turn
+DEFAULT_VERTICAL_CLEARANCE_M = 10.0
+GRAVITY = 9.80665  # m/s^2, standard gravity
+
+# HEARTBEAT / .plan vehicleType (MAV_TYPE in common.xml): QGroundControl's
+# QGCMAVLink::vehicleClass() reads 2 as a multi-rotor, 1 as fixed wing and 19-25 as VTOL;
+# 22 (VTOL_FIXEDROTOR: separate hover and cruise rotors, a "quadplane") is what PX4's standard
+# VTOL and ArduPlane's QuadPlane report.
+MAV_TYPE_QUADROTOR = 2
+MAV_TYPE_FIXED_WING = 1
+MAV_TYPE_VTOL_FIXEDROTOR = 22
+MAV_TYPES = {"multicopter": MAV_TYPE_QUADROTOR, "plane": MAV_TYPE_FIXED_WING, "vtol": MAV_TYPE_VTOL_FIXEDROTOR}
+
+# --- plane take-off
+# NAV_TAKEOFF param1 is the minimum pitch, whole degrees for ArduPlane (Plane::do_takeoff keeps
+# (int16_t)cmd.p1 * 100 centidegrees and uses 4 degrees for 0); PX4 takes its own
+# FW_TKO_PITCH_MIN (10 degrees by default) instead.
+PLANE_TAKEOFF_PITCH_DEG = 15.0
+# The take-off goes this high above home at most, then the plane climbs on towards the cruise
+# altitude en route. PX4's FeasibilityChecker::checkTakeoff refuses a take-off altitude less
+# than 1 m above the acceptance radius (NAV_ACC_RAD, 10 m by default for fixed wing).
+PLANE_TAKEOFF_ALT_M = 30.0
+PLANE_MIN_TAKEOFF_ALT_M = 12.0
+# The climb the clearance checks assume: the plane is at least s * tan(10 degrees) above home
+# s metres after the start (PX4's FW_TKO_PITCH_MIN default; the take-off pitch asked for is
+# higher, and airframes climb faster than this at cruise).
+PLANE_CLIMB_DEG = 10.0
+
+# --- plane landing
+# The approach descends along the end of the planned path at this glide slope. PX4's
+# FeasibilityChecker::checkFixedWindLandApproach refuses a mission whose last waypoint before
+# NAV_LAND lies steeper above the touchdown than FW_LND_ANG (+0.1 degrees; default 5 degrees,
+# fw_path_navigation_params.c); ArduPlane flies whatever slope it is given.
+LANDING_SLOPE_DEG = 4.5
+# Approach legs are split so that the altitude steps between waypoints stay small: the
+# clearance checks assume the plane may already be at the next waypoint's altitude.
+APPROACH_LEG_M = 25.0
+
+# --- plane ending
+LOITER_RADIUS_FACTOR = 1.5  # a plane that ends circling the goal does so at 1.5 turn radii
+
+
+def turn_radius(speed: float, bank_deg: float = DEFAULT_MAX_BANK_DEG) -> float:
+    """The tightest turn (m) at ``speed`` (m/s) with bank limit ``bank_deg``: v^2 / (g tan(bank))."""
+    return speed ** 2 / (GRAVITY * math.tan(math.radians(bank_deg)))
+
+
+def flies_as_plane(vehicle_type: str) -> bool:
+    """Whether the vehicle cruises on a wing: it needs turn arcs and cannot stop at a corner."""
+    return vehicle_type in ("plane", "vtol")
+
+
+def takeoff_altitude(cruise: float) -> float:
+    """How high a plane's NAV_TAKEOFF climbs before it turns onto the route."""
+    return max(min(cruise, PLANE_TAKEOFF_ALT_M), min(cruise, PLANE_MIN_TAKEOFF_ALT_M))
+
+
+def climb_out_distance(cruise: float) -> float:
+    """Ground distance (m) a plane covers climbing straight ahead to its take-off altitude."""
+    return takeoff_altitude(cruise) / math.tan(math.radians(PLANE_CLIMB_DEG))
+
+
+def approach_distance(cruise: float) -> float:
+    """Ground distance (m) of the glide from the cruise altitude to touchdown."""
+    return cruise / math.tan(math.radians(LANDING_SLOPE_DEG))
+
+
+__all__ = ["VEHICLE_TYPES", "DEFAULT_VEHICLE_TYPE", "MAV_TYPES", "turn_radius", "flies_as_plane",
+           "takeoff_altitude", "climb_out_distance", "approach_distance"]
