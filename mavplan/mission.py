@@ -275,6 +275,10 @@ class Mission:
     # How build_mission fitted the fence (mavplan.fence.FittedFence): what was simplified or
     # left out. None for missions read from files.
     fence_report: Any = field(default=None, compare=False, repr=False)
+    # mission seq of each planned path point's item (-1: not flown to, e.g. a plane's climb-out),
+    # and the vertical profile (mavplan.profile) it was built with; None for missions from files
+    point_seq: Any = field(default=None, compare=False, repr=False)
+    profile: Any = field(default=None, compare=False, repr=False)
 
     @property
     def firmware_type(self) -> int:
@@ -348,7 +352,7 @@ MIN_POLYGON_VERTICES = 3  # common.xml MAV_CMD_NAV_FENCE_POLYGON_VERTEX_*: "Mini
 class MissionOptions:
     """What `--end`, `--alt-frame`, `--fence`, `--speed-item` and the `--max-*` flags chose."""
 
-    end: str = "rtl"
+    end: str | None = None  # None: the query's, the scenario's or the vehicle's default (mavplan.legs)
     loiter_radius: float = 0.0  # end="loiter": circle radius, m (0: the autopilot's default)
     alt_frame: str = "relative"
     fence: str = "raw"
@@ -360,7 +364,7 @@ class MissionOptions:
     fence_margin: float = 2.0  # m every fence edge keeps from the route (ArduPilot FENCE_MARGIN default)
 
     def __post_init__(self) -> None:
-        for name, value, allowed in (("end", self.end, ENDS), ("alt_frame", self.alt_frame, tuple(ALT_FRAMES)),
+        for name, value, allowed in (("end", self.end or "rtl", ENDS), ("alt_frame", self.alt_frame, tuple(ALT_FRAMES)),
                                      ("fence", self.fence, FENCE_MODES)):
             if value not in allowed:
                 raise MissionError("options", f"{name} must be one of {', '.join(allowed)}, got {value!r}")
@@ -534,13 +538,25 @@ def fence_items_from_shapes(shapes: Iterable[FenceShape]) -> list[MissionItem]:
 
 
 def build_mission(scenario: Scenario, path_xy: np.ndarray, options: MissionOptions = MissionOptions(),
-                  world: "World | None" = None) -> Mission:
+                  world: "World | None" = None, query: int | None = None,
+                  legs: Sequence[tuple[int, Any]] | None = None, check_flight: bool = True) -> Mission:
     """Mission, fence and rally for a smoothed path (local metres), checked against the limits.
 
-    Home is the path's first point. ``end="rtl"`` first flies the path back when the straight
-    line home is not free. ``world`` supplies free space and the inflated outlines for
-    ``--fence inflated``; it is built from the scenario when not given.
+    Home is the path's first point. The waypoints fly with the settings of ``query``
+    (mavplan.legs: its altitude, speed, hold, acceptance radius, yaw and end), or, for a path
+    made of several legs (`mavplan fly`), with ``legs``: (first path index, LegSettings) pairs.
+    ``world`` (built from the scenario at the query's altitude when not given) supplies free
+    space, the obstacles that block there (only those are fenced) and the ones flown over;
+    ``check_flight`` checks that what the vehicle flies beyond the path - a plane's climb-out
+    and its loiter circle, the way home - is free, and that no climb or descent passes too low
+    over an obstacle (mavplan.profile); off only for the size checks that commands make before
+    planning.
     """
+    from mavplan.flight_items import flight_items
+    from mavplan.legs import leg_settings
+    from mavplan.profile import vertical_profile
+    from mavplan.vehicles import MAV_TYPES
+
     where = f"{scenario.file}: mission"
     path = _check_path(path_xy, where)
     frame = ALT_FRAMES[options.alt_frame]
@@ -550,89 +566,136 @@ def build_mission(scenario: Scenario, path_xy: np.ndarray, options: MissionOptio
         # See check_mission: PX4 answers terrain frames with MAV_MISSION_UNSUPPORTED_FRAME.
         raise MissionError(where, "PX4 does not accept terrain-relative mission items "
                                   "(MAV_MISSION_UNSUPPORTED_FRAME); use --alt-frame relative or amsl")
+    legs = list(legs) if legs else [(0, leg_settings(scenario, query, options))]
+    starts = np.array([first for first, _ in legs], int)
+    point_legs = [legs[k][1] for k in np.searchsorted(starts, np.arange(len(path)), side="right") - 1]
+    last = point_legs[-1]
+    if last.end == "none" and vehicle.is_plane:
+        raise MissionError(where, f"a {vehicle.type} cannot stop at its last waypoint (ArduPlane returns home when "
+                                  "its mission ends): end with loiter, land or rtl")
+    if world is None:
+        world = _world(scenario, None, min(leg.altitude for _, leg in legs))
     lat, lon = scenario.frame.to_geodetic(path)
     lat, lon = np.atleast_1d(lat), np.atleast_1d(lon)
     # Home is where the vehicle arms: the take-off point, on ground at the origin's altitude
     # (the flat-ground assumption behind a fixed flight altitude).
     home = GeoPoint(float(lat[0]), float(lon[0]), scenario.origin.alt)
-    alt = vehicle.altitude + (home.alt if options.alt_frame == "amsl" else 0.0)
-    nan = math.nan
-
-    planned: list[MissionItem] = []
-    # NAV_TAKEOFF first: ArduCopter will not start AUTO on the ground without it ("Auto: Missing
-    # Takeoff Cmd", ArduCopter/mode_auto.cpp) and PX4's MIS_TKO_LAND_REQ may require one.
-    # param4 yaw NaN = "use the current system yaw heading mode" (common.xml); ArduPilot's
-    # AP_Mission::sanity_check_params allows NaN only in param4 of NAV_WAYPOINT/LAND/TAKEOFF.
-    planned.append(MissionItem(seq=0, frame=frame, command=MAV.MAV_CMD_NAV_TAKEOFF, param4=nan,
-                               x=float(lat[0]), y=float(lon[0]), z=alt))
-    if options.speed_item:
-        # DO_CHANGE_SPEED has no location: frame MISSION. PX4 only parses it in the
-        # MAV_FRAME_MISSION branch of parse_mavlink_mission_item (mavlink_mission.cpp).
-        # param3 throttle -1 = no change (common.xml); no NaN here (ArduPilot would refuse it).
-        planned.append(MissionItem(seq=0, frame=MAV.MAV_FRAME_MISSION, command=MAV.MAV_CMD_DO_CHANGE_SPEED,
-                                   param1=float(MAV.SPEED_TYPE_GROUNDSPEED), param2=float(vehicle.speed),
-                                   param3=-1.0))
-    for la, lo in zip(lat, lon):
-        # p1 hold 0 s, p2 acceptance radius 0 = default, p3 pass radius 0, p4 yaw NaN.
-        planned.append(MissionItem(seq=0, frame=frame, command=MAV.MAV_CMD_NAV_WAYPOINT, param4=nan,
-                                   x=float(la), y=float(lo), z=alt))
-    if options.end == "rtl":
-        if len(path) > 1 and not _straight_return_free(scenario, _world(scenario, world), path):
-            # RTL flies straight home (or to a nearer rally point); when that line crosses an
-            # obstacle or leaves the area, come back along the planned path (free by
-            # construction) and return from there, where home is the nearest.
-            for la, lo in zip(lat[-2::-1], lon[-2::-1]):
-                planned.append(MissionItem(seq=0, frame=frame, command=MAV.MAV_CMD_NAV_WAYPOINT, param4=nan,
-                                           x=float(la), y=float(lo), z=alt))
-        # PX4 accepts NAV_RETURN_TO_LAUNCH only with frame MISSION (it is missing from the
-        # global-frame branch of parse_mavlink_mission_item and would be MAV_MISSION_UNSUPPORTED).
-        planned.append(MissionItem(seq=0, frame=MAV.MAV_FRAME_MISSION, command=MAV.MAV_CMD_NAV_RETURN_TO_LAUNCH))
-    elif options.end == "loiter":
-        # Circle the last path point until told otherwise: how a fixed-wing that has no landing
-        # ends a mission (it cannot hover). param3 is the radius, positive clockwise; 0 takes the
-        # autopilot's default (ArduPlane WP_LOITER_RAD, PX4 NAV_LOITER_RAD).
-        planned.append(MissionItem(seq=0, frame=frame, command=MAV.MAV_CMD_NAV_LOITER_UNLIM, param3=float(
-            options.loiter_radius), param4=nan, x=float(lat[-1]), y=float(lon[-1]), z=alt))
-    elif options.end == "land":
-        # Land at the last path point; param7 is the "ground level in current frame".
-        ground = home.alt if options.alt_frame == "amsl" else 0.0
-        planned.append(MissionItem(seq=0, frame=frame, command=MAV.MAV_CMD_NAV_LAND, param4=nan,
-                                   x=float(lat[-1]), y=float(lon[-1]), z=ground))
+    offset = home.alt if options.alt_frame == "amsl" else 0.0
+    ground = home.alt if options.alt_frame == "amsl" else 0.0
+    point_alt = np.array([leg.altitude for leg in point_legs], float)
+    profile = vertical_profile(vehicle, point_alt, path, last.end)
+    if vehicle.type == "plane":
+        t_lat, t_lon = scenario.frame.to_geodetic(np.asarray(profile.takeoff_xy, float))
+        profile.takeoff_latlon = (float(t_lat), float(t_lon))
+        w_lat, w_lon = scenario.frame.to_geodetic(profile.waypoints)
+        profile.waypoint_latlon = np.c_[np.atleast_1d(w_lat), np.atleast_1d(w_lon)]
+    rtl_back = last.end == "rtl" and len(path) > 1 and check_flight and \
+        not _straight_return_free(scenario, world, path)
+    if check_flight:
+        check_flown(scenario, world, path, profile, last, where)
+    built = flight_items(vehicle.type, autopilot, frame, lat, lon, path, point_legs, offset, ground,
+                         profile, options.speed_item, rtl_back, where)
 
     limits = options.limits(autopilot)
-    fitted = fit_mission_fence(scenario, path, options, limits, world, where)
+    route_path = profile.track if vehicle.type == "plane" else path
+    fitted = fit_mission_fence(scenario, route_path, options, limits, world, where, end=last.end,
+                               loiter=_loiter_ring(path, last, vehicle))
     fence = fence_items(scenario, fitted)
     rally = build_rally(scenario)
-    mission = Mission.assemble(autopilot, home, planned, fence, rally, cruise_speed=float(vehicle.speed),
-                               hover_speed=float(vehicle.speed))
+    mission = Mission.assemble(autopilot, home, built.items, fence, rally, cruise_speed=float(point_legs[0].speed),
+                               hover_speed=float(point_legs[0].speed), vehicle_type=MAV_TYPES[vehicle.type])
     mission.fence_report = fitted
+    offset_seq = 1 if mission.has_home_item else 0
+    mission.point_seq = np.where(built.point_item >= 0, built.point_item + offset_seq, -1)
+    mission.profile = profile
     check_mission(mission, limits, where)
     return mission
 
 
-def mission_route(scenario: Scenario, world: "World | None", path: np.ndarray, end: str):
+def _loiter_ring(path: np.ndarray, leg, vehicle) -> np.ndarray | None:
+    """The circle a vehicle ending with a loiter flies round the goal (None: no loiter, or the
+    autopilot's own radius, which mavplan cannot know)."""
+    if leg.end != "loiter" or not leg.loiter_radius:
+        return None
+    t = np.linspace(0.0, 2 * np.pi, 73)
+    return path[-1] + leg.loiter_radius * np.c_[np.cos(t), np.sin(t)]
+
+
+def check_flown(scenario: Scenario, world: "World", path: np.ndarray, profile, last, where: str) -> None:
+    """What the mission flies besides the planned path must be free too: a plane's straight
+    climb-out and the line from its end to the first waypoint kept, and the loiter circle; and
+    no part of the flight may pass lower over an obstacle it flies over than its top plus the
+    vertical clearance."""
+    from mavplan.humanize import metres, point
+    from mavplan.profile import conflicts
+
+    vehicle = scenario.vehicle
+    if vehicle.type == "plane":
+        track = profile.track
+        if len(profile.waypoints) == 1 and len(path) > 1 and profile.skipped == len(path) - 2:
+            reach = float(np.hypot(*(path[-1] - path[0])))
+            if reach < float(np.hypot(*(profile.takeoff_xy - path[0]))):
+                raise MissionError(where, f"the goal is {metres(reach)} from the start, closer than the "
+                                          f"{metres(float(np.hypot(*(profile.takeoff_xy - path[0]))))} a plane climbs "
+                                          "straight out before it can turn: no plane can fly this query")
+        free = world.segments_free(track[:2], track[1:3])
+        if not free[0]:
+            raise MissionError(where, f"a plane climbs straight out along its first leg for "
+                                      f"{metres(float(np.hypot(*(track[1] - track[0]))))} to its take-off altitude, and "
+                                      f"that line from {point(track[0])} leaves the free space: give the query a start "
+                                      "with a longer first leg, or a lower vehicle.altitude")
+        if not free[1]:
+            raise MissionError(where, f"a plane turns from the end of its climb-out {point(track[1])} towards the "
+                                      f"first waypoint it keeps {point(track[2])}, and that line leaves the free space")
+    ring = _loiter_ring(path, last, vehicle)
+    if ring is not None and vehicle.is_plane and not world.path_free(ring):
+        raise MissionError(where, f"the {metres(last.loiter_radius)} loiter circle round the goal {point(path[-1])} is "
+                                  "not free: set a smaller loiter_radius, or end with land")
+    found = conflicts(world, profile, vehicle.vertical_clearance)
+    if found:
+        c = found[0]
+        ob = world.overflown[c.obstacle]
+        raise MissionError(where, f"the flight passes {point(c.where)} at {metres(c.altitude)} or lower, over "
+                                  f"{ob.source} ({metres(ob.height)} high, so at least {metres(c.needed)} is needed "
+                                  f"with vehicle.vertical_clearance {metres(vehicle.vertical_clearance)})")
+
+
+def mission_route(scenario: Scenario, world: "World | None", path: np.ndarray, end: str,
+                  loiter: np.ndarray | None = None):
     """What the vehicle flies: the path, the straight line of RTL from its end (to home and to
     every rally point nearer than home, when that line is free; otherwise the mission flies the
-    path back, which is the path), and the rally points themselves."""
+    path back, which is the path), the loiter circle, and the rally points themselves."""
     from mavplan.fence import route_geometry
 
     lines = [path]
     if end == "rtl" and len(path) > 1 and _straight_return_free(scenario, _world(scenario, world), path):
         lines += [np.stack([path[-1], target]) for target in _return_targets(scenario, path)]
+    if loiter is not None:
+        lines.append(loiter)
     return route_geometry(lines, list(scenario.rally))
 
 
 def fit_mission_fence(scenario: Scenario, path: np.ndarray | None, options: MissionOptions, limits: Limits,
-                      world: "World | None" = None, where: str = "fence"):
+                      world: "World | None" = None, where: str = "fence", end: str | None = None,
+                      loiter: np.ndarray | None = None):
     """The fence fitted to the autopilot's limits round the route (mavplan.fence), or None
-    with --fence none. Without a path, only the limits and the area are considered."""
+    with --fence none. Without a path, only the limits and the area are considered. Only the
+    obstacles that block in ``world`` are fenced: those flown over are left out."""
     if options.fence == "none":
         return None
     from mavplan.fence import fit_fence, route_geometry
 
-    route = mission_route(scenario, world, path, options.end) if path is not None else route_geometry([])
-    return fit_fence(scenario, route, limits.max_fence_items, limits.max_polygon_vertices, options.fence_margin,
-                     where)
+    end = end or options.end or "rtl"
+    route = mission_route(scenario, world, path, end, loiter) if path is not None else route_geometry([])
+    return fit_fence(fenced_scenario(scenario, world), route, limits.max_fence_items, limits.max_polygon_vertices,
+                     options.fence_margin, where)
+
+
+def fenced_scenario(scenario: Scenario, world: "World | None") -> Scenario:
+    """The scenario with only the obstacles that block in ``world``: what the fence holds."""
+    if world is None or not world.overflown:
+        return scenario
+    return dataclasses.replace(scenario, obstacles=tuple(world.obstacles))
 
 
 def fence_items(scenario: Scenario, fitted) -> list[MissionItem]:
@@ -676,12 +739,12 @@ def _straight_return_free(scenario: Scenario, world: "World", path: np.ndarray) 
     return bool(world.segments_free(np.repeat(end[None], len(to), 0), to).all())
 
 
-def _world(scenario: Scenario, world: "World | None") -> "World":
+def _world(scenario: Scenario, world: "World | None", altitude: float | None = None) -> "World":
     if world is not None:
         return world
     from mavplan.world import World  # local: world imports scenario, not the other way round
 
-    return World.from_scenario(scenario)
+    return World.from_scenario(scenario, altitude=altitude)
 
 
 def _check_path(path_xy: Any, where: str) -> np.ndarray:

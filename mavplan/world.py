@@ -92,14 +92,27 @@ class Corners:
 
 
 class World:
-    """Free space of one scenario for a vehicle of a given inflation distance."""
+    """Free space of one scenario for a vehicle of a given inflation distance.
 
-    def __init__(self, area: Polygon, obstacles: list, inflation: float):
+    ``obstacles`` are the ones that block; ``overflown`` are those low enough to fly over at
+    the altitude this world is for (mavplan.heights). They are not part of free space, but
+    climbs and descents are checked against them (mavplan.profile), and take-off and landing
+    points must keep the wingspan from them too.
+    """
+
+    def __init__(self, area: Polygon, obstacles: list, inflation: float, overflown: list | tuple = (),
+                 blocking_mask: np.ndarray | None = None):
         if inflation <= 0:
             raise ValueError("inflation must be positive")
         self.area = area
         self.inflation = float(inflation)
         self.obstacles = list(obstacles)
+        self.overflown = list(overflown)
+        # one bool per scenario obstacle (blocking or not), in the scenario's order
+        self.blocking_mask = (np.ones(len(self.obstacles), bool) if blocking_mask is None
+                              else np.asarray(blocking_mask, bool))
+        self._overflown_inflated: list | None = None
+        self._overflown_tree: shapely.STRtree | None = None
         grow = self.inflation + SAFETY_EPS
         circles = [o for o in self.obstacles if isinstance(o, CircleObstacle)]
         self.circles = np.array([[c.center[0], c.center[1], c.radius] for c in circles], float).reshape(-1, 3)
@@ -126,9 +139,41 @@ class World:
         self._obstacle_points: np.ndarray | None = None
 
     @classmethod
-    def from_scenario(cls, scenario: Scenario, inflation: float | None = None) -> "World":
-        return cls(scenario.area_polygon, list(scenario.obstacles),
-                   scenario.vehicle.wingspan if inflation is None else inflation)
+    def from_scenario(cls, scenario: Scenario, inflation: float | None = None, altitude: float | None = None,
+                      mask: np.ndarray | None = None) -> "World":
+        """The world at ``altitude`` (default: the vehicle's): the obstacles that block there
+        (mavplan.heights), or those ``mask`` marks."""
+        from mavplan.heights import blocking_mask
+
+        mask = blocking_mask(scenario, altitude) if mask is None else np.asarray(mask, bool)
+        obstacles = [ob for ob, m in zip(scenario.obstacles, mask) if m]
+        overflown = [ob for ob, m in zip(scenario.obstacles, mask) if not m]
+        return cls(scenario.area_polygon, obstacles, scenario.vehicle.wingspan if inflation is None else inflation,
+                   overflown, mask)
+
+    @property
+    def overflown_inflated(self) -> list:
+        """The overflown obstacles grown by the inflation distance, as the blocking ones are."""
+        if self._overflown_inflated is None:
+            grow = self.inflation + SAFETY_EPS
+            self._overflown_inflated = [
+                conservative_circle(o.center, o.radius + grow) if isinstance(o, CircleObstacle)
+                else conservative_buffer(o.polygon(), grow) for o in self.overflown]
+        return self._overflown_inflated
+
+    @property
+    def overflown_tree(self) -> shapely.STRtree | None:
+        if self._overflown_tree is None and self.overflown:
+            self._overflown_tree = shapely.STRtree(self.overflown_inflated)
+        return self._overflown_tree
+
+    def blocking_indices(self) -> np.ndarray:
+        """Scenario indices of the obstacles that block in this world."""
+        return np.flatnonzero(self.blocking_mask)
+
+    def overflown_indices(self) -> np.ndarray:
+        """Scenario indices of the obstacles flown over in this world."""
+        return np.flatnonzero(~self.blocking_mask)
 
     def prepare(self) -> "World":
         """Build the lazily made indexes now (corners, spatial trees, distance field), so
@@ -334,12 +379,49 @@ def reflex_corners(free: Polygon | MultiPolygon) -> Corners:
 
 
 def check_queries(world: World, scenario: Scenario) -> None:
-    """Every start, goal and rally point must be inside the area and outside every inflated obstacle."""
+    """Every start, goal and rally point must be inside the area and outside every inflated
+    obstacle, the ones flown over included: the vehicle takes off and lands there."""
     for i, q in enumerate(scenario.queries):
         for end, xy in (("start", q.start), ("goal", q.goal)):
             check_endpoint(world, scenario.file, f"queries[{i}].{end}", xy)
     for i, xy in enumerate(scenario.rally):  # a vehicle sent to a rally point must be able to reach it
         check_endpoint(world, scenario.file, f"rally[{i}]", xy)
+    if world.overflown:
+        ends = [(f"queries[{i}].{end}", xy) for i, q in enumerate(scenario.queries)
+                for end, xy in (("start", q.start), ("goal", q.goal))] + \
+               [(f"rally[{i}]", xy) for i, xy in enumerate(scenario.rally)]
+        check_ground_points(world, scenario.file, ends)
+
+
+def check_ground_points(world: World, file: str, points: list[tuple[str, tuple[float, float]]]) -> None:
+    """Take-off and landing points keep the wingspan (plus the 1 cm margin) from every obstacle
+    the vehicle flies over: it climbs and descends there."""
+    from mavplan.humanize import metres, point
+
+    if not points or not world.overflown:
+        return
+    xy = np.asarray([p for _, p in points], float).reshape(-1, 2)
+    need = world.inflation + SAFETY_EPS
+    hits: list[tuple[int, int]] = []  # (point, overflown obstacle)
+    circles = [k for k, ob in enumerate(world.overflown) if isinstance(ob, CircleObstacle)]
+    polygons = [k for k, ob in enumerate(world.overflown) if not isinstance(ob, CircleObstacle)]
+    if circles:
+        c = np.array([[*world.overflown[k].center, world.overflown[k].radius] for k in circles])
+        d = np.linalg.norm(xy[:, None, :] - c[None, :, :2], axis=2) - c[None, :, 2]
+        hits += [(int(p), circles[int(k)]) for p, k in zip(*np.nonzero(d < need))]
+    if polygons:
+        tree = shapely.STRtree([world.overflown[k].polygon() for k in polygons])
+        p_idx, k_idx = tree.query(shapely.points(xy), predicate="dwithin", distance=need * (1 - 1e-12))
+        hits += [(int(p), polygons[int(k)]) for p, k in zip(p_idx, k_idx)]
+    if hits:
+        p, k = min(hits)
+        ob = world.overflown[k]
+        fld, at = points[p]
+        d = _raw_distance(ob, at)
+        where = "inside" if d <= 0 else f"{metres(d)} from"
+        raise ScenarioError(file, fld, f"{point(at)} is {where} {ob.source} ({metres(ob.height)} high), closer "
+                                       f"than the wingspan plus the 1 cm margin ({metres(need)}): the vehicle "
+                                       "flies over it, but takes off and lands here")
 
 
 def check_endpoint(world: World, file: str, fld: str, xy: tuple[float, float]) -> None:

@@ -7,7 +7,7 @@ area:
   - {lat: -35.3643266, lon: 149.1679508}
   - {lat: -35.3615325, lon: 149.1680828}
   - {lat: -35.3614694, lon: 149.1636596}
-vehicle: {wingspan: 2.0, altitude: 40.0, speed: 8.0, autopilot: ardupilot}
+vehicle: {wingspan: 2.0, altitude: 20.0, speed: 8.0, autopilot: ardupilot}   # over the buildings up to 10 m high
 obstacles:
   - geojson: city_buildings.geojson   # 7 buildings (one a MultiPolygon, one with a courtyard) and a no-fly zone
   - circle: {center: {lat: -35.3639211, lon: 149.1649799}, radius: 9}   # tree stand

@@ -53,12 +53,21 @@ class RawMap:
     wingspan: float
 
     @classmethod
-    def of(cls, scenario: Scenario) -> "RawMap":
-        circles = [(o.center[0], o.center[1], o.radius) for o in scenario.obstacles
-                   if isinstance(o, CircleObstacle)]
-        polys = tuple(np.asarray(o.points, float) for o in scenario.obstacles if not isinstance(o, CircleObstacle))
+    def of(cls, scenario: Scenario, altitude: float | None = None) -> "RawMap":
+        """The obstacles that block at ``altitude`` (default: the vehicle's), see blocking()."""
+        obstacles = blocking(scenario, altitude)
+        circles = [(o.center[0], o.center[1], o.radius) for o in obstacles if isinstance(o, CircleObstacle)]
+        polys = tuple(np.asarray(o.points, float) for o in obstacles if not isinstance(o, CircleObstacle))
         return cls(np.asarray(scenario.area, float), np.asarray(circles, float).reshape(-1, 3), polys,
                    float(scenario.vehicle.wingspan))
+
+
+def blocking(scenario: Scenario, altitude: float | None = None) -> list:
+    """The obstacles a vehicle at ``altitude`` m above home must go round: those without a
+    height, and those whose top plus the vehicle's vertical clearance reaches above it."""
+    alt = scenario.vehicle.altitude if altitude is None else altitude
+    clearance = scenario.vehicle.vertical_clearance
+    return [o for o in scenario.obstacles if o.height is None or o.height + clearance > alt]
 
 
 def _raw(target) -> RawMap:

@@ -155,7 +155,7 @@ CASES = [
     ("city.yaml", None, MissionOptions(alt_frame="amsl")),
     ("maze.yaml", None, MissionOptions(end="land")),
 ]
-CASE_IDS = [f"{c[0]}-{c[1] or 'file'}-{c[2].alt_frame}-{c[2].end}-{c[2].fence}" for c in CASES]
+CASE_IDS = [f"{c[0]}-{c[1] or 'file'}-{c[2].alt_frame}-{c[2].end or 'default'}-{c[2].fence}" for c in CASES]
 
 
 @pytest.fixture(scope="module", params=range(len(CASES)), ids=CASE_IDS)
@@ -175,7 +175,7 @@ def written(request, tmp_path_factory):
 
 def flown(scenario: Scenario, path: np.ndarray, options: MissionOptions) -> np.ndarray:
     """The waypoints' track: with RTL and no free straight line home, the path back as well."""
-    returns = options.end == "rtl" and bool(indep.violations(scenario, np.array([path[-1], path[0]])))
+    returns = (options.end or "rtl") == "rtl"  # a multicopter returns home by default and bool(indep.violations(scenario, np.array([path[-1], path[0]])))
     return np.concatenate([path, path[-2::-1]]) if returns else path
 
 
@@ -210,7 +210,9 @@ def check_fence_geometry(fence: list[MissionItem], case: dict) -> None:
     polys = [s for s in shapes if s.kind == "polygon"]
     circles = [s for s in shapes if s.kind == "circle"]
     expected = [np.asarray(scenario.area)]
-    for ob in scenario.obstacles:  # these maps fit the autopilot as drawn: the fence is the raw obstacles
+    # these maps fit the autopilot as drawn: the fence is the raw obstacles that block at the
+    # flight altitude (city.yaml flies over its lower buildings)
+    for ob in indep.blocking(scenario):
         if isinstance(ob, PolygonObstacle):
             expected.append(ob.points)
     assert len(polys) == len(expected)
@@ -218,7 +220,7 @@ def check_fence_geometry(fence: list[MissionItem], case: dict) -> None:
         back = independent_to_local(scenario, [p[0] for p in shape.points], [p[1] for p in shape.points])
         assert back.shape == ring.shape and float(np.max(np.hypot(*(back - ring).T))) < 0.05
     grow = 0.0
-    raw_circles = [o for o in scenario.obstacles if isinstance(o, CircleObstacle)]
+    raw_circles = [o for o in indep.blocking(scenario) if isinstance(o, CircleObstacle)]
     assert len(circles) == len(raw_circles)
     for shape, ob in zip(circles, raw_circles):
         assert shape.radius == pytest.approx(ob.radius + grow, abs=1e-4)

@@ -188,8 +188,9 @@ def test_raw_fence_matches_the_obstacles(any_scenario):
     polys = [s for s in shapes if s.kind == "polygon"]
     circles = [s for s in shapes if s.kind == "circle"]
     assert polys[0].inclusion and _ring_close(polys[0].points, any_scenario.area, any_scenario.origin)
-    raw_polys = [o for o in any_scenario.obstacles if isinstance(o, PolygonObstacle)]
-    raw_circles = [o for o in any_scenario.obstacles if isinstance(o, CircleObstacle)]
+    # only the obstacles that block at the flight altitude are fenced (city.yaml flies over some)
+    raw_polys = [o for o in indep.blocking(any_scenario) if isinstance(o, PolygonObstacle)]
+    raw_circles = [o for o in indep.blocking(any_scenario) if isinstance(o, CircleObstacle)]
     assert len(polys) == 1 + len(raw_polys) and len(circles) == len(raw_circles)
     for shape, ob in zip(polys[1:], raw_polys):
         assert not shape.inclusion and _ring_close(shape.points, ob.points, any_scenario.origin)
