@@ -90,6 +90,7 @@ class Vehicle:
     max_bank_deg: float = DEFAULT_MAX_BANK_DEG  # bank limit of a plane's turns
     # An obstacle whose top is at least this far below the flight altitude does not block.
     vertical_clearance: float = DEFAULT_VERTICAL_CLEARANCE_M
+    typed: bool = field(default=False, compare=False)  # whether the file gave the type (`mavplan fly`)
 
     @property
     def is_plane(self) -> bool:
@@ -395,7 +396,7 @@ class _Parser:
         bank = self.number(merged["max_bank_deg"], "vehicle.max_bank_deg", lo=lo, hi=hi, why=" degrees")
         clearance = self.number(merged["vertical_clearance"], "vehicle.vertical_clearance", lo=0.0,
                                 hi=MAX_ALTITUDE_M, why=" m")
-        return Vehicle(wingspan, altitude, speed, autopilot, kind, bank, clearance)
+        return Vehicle(wingspan, altitude, speed, autopilot, kind, bank, clearance, typed="type" in v)
 
     def mission_settings(self, value: Any, fld: str, vehicle: Vehicle, keys: set[str] | None = None,
                          m: dict | None = None) -> MissionSettings:

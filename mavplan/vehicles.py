@@ -63,6 +63,18 @@ APPROACH_LEG_M = 25.0
 LOITER_RADIUS_FACTOR = 1.5  # a plane that ends circling the goal does so at 1.5 turn radii
 
 
+# HEARTBEAT types, by what flies them (common.xml MAV_TYPE)
+_HEARTBEAT_TYPES = {1: "plane", 16: "plane", 17: "plane",  # fixed wing, flapping wing, kite
+                    2: "multicopter", 3: "multicopter", 4: "multicopter", 13: "multicopter", 14: "multicopter",
+                    15: "multicopter", 29: "multicopter", 35: "multicopter",  # quad, coaxial, heli, hexa, octo, tri, ...
+                    **{t: "vtol" for t in range(19, 26)}}
+
+
+def heartbeat_type(mav_type: int) -> str | None:
+    """What a vehicle's HEARTBEAT type says it is: multicopter, plane, vtol, or None (other)."""
+    return _HEARTBEAT_TYPES.get(int(mav_type))
+
+
 def turn_radius(speed: float, bank_deg: float = DEFAULT_MAX_BANK_DEG) -> float:
     """The tightest turn (m) at ``speed`` (m/s) with bank limit ``bank_deg``: v^2 / (g tan(bank))."""
     return speed ** 2 / (GRAVITY * math.tan(math.radians(bank_deg)))

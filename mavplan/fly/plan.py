@@ -43,9 +43,6 @@ DEFAULT_CORNER_HOLD_S = 1.0
 # and starts rounding the corner, once within it (its default, NAV_ACC_RAD, is 2 m);
 # ArduCopter ignores it and stops on the point.
 CORNER_ACCEPT_M = 0.3
-PLANE_TAKEOFF_ALT_M = 30.0  # a plane's NAV_TAKEOFF goes this high; it climbs on to the cruise altitude en route
-PLANE_TAKEOFF_PITCH_DEG = 15.0  # NAV_TAKEOFF param1, the minimum pitch (ArduPlane)
-PLANE_CLIMB_OUT = 3.0  # waypoints within this many turn radii of the take-off point are left out
 
 
 class FlightPlanError(MavplanError):
@@ -71,12 +68,16 @@ class FlightPlan:
     mission: Mission
     margin: float
     corner_hold_s: float
-    first_waypoint_seq: int  # mission seq of path point 0
+    first_waypoint_seq: int  # mission seq of the first path point flown to
     queries: list[int] = field(default_factory=list)
     skipped_points: int = 0  # leading path points a plane does not fly to (its climb-out)
 
     def seq_of_point(self, i: int) -> int:
-        return self.first_waypoint_seq + i
+        """The mission seq of path point i, or of the first point after it that is flown to
+        (a plane leaves out the points of its climb-out)."""
+        seqs = self.mission.point_seq
+        later = [int(s) for s in seqs[i:] if s >= 0]
+        return later[0] if later else self.first_waypoint_seq + i
 
 
 def vehicle_xy(scenario: Scenario, lat: float, lon: float) -> np.ndarray:
@@ -92,34 +93,38 @@ def plan_flight(scenario: Scenario, planner: str, queries: list[int], here_xy: n
                 options: MissionOptions = MissionOptions(), margin: float | None = None,
                 corner_hold_s: float | None = None, plane: bool = False, seed: int = 0,
                 params: dict | None = None, smoothing=None) -> FlightPlan:
-    """Plan transits and queries from ``here_xy`` (the vehicle, local metres) and build the mission."""
+    """Plan transits and queries from ``here_xy`` (the vehicle, local metres) and build the mission.
+
+    ``plane``: plan for a fixed-wing (mavplan.vehicles: turn arcs of the speed and bank limit,
+    the straight climb-out, a loiter or landing at the end), whatever the scenario's type."""
+    from mavplan.legs import leg_settings
     from mavplan.pipeline import run_planner
     from mavplan.smoothing import SmoothOptions
 
-    frame_kind = "plane" if plane else "copter"
-    if plane:
-        # A plane cannot stop at a corner: plan arcs it can fly at its speed with a 45 degree bank
-        # (r = v^2 / (g tan 45)), and leave the airspeed to the autopilot (AIRSPEED_CRUISE):
-        # a DO_CHANGE_SPEED of the scenario's ground speed would set ArduPlane's minimum ground speed.
-        from mavplan.smoothing import SmoothOptions as _Smooth
-
-        radius = plane_turn_radius(scenario.vehicle.speed)
+    kind = "plane" if plane else ("multicopter" if scenario.vehicle.type == "plane" else scenario.vehicle.type)
+    frame_kind = "plane" if kind == "plane" else "copter"
+    base_vehicle = dataclasses.replace(scenario.vehicle, type=kind)
+    if kind == "plane":
+        # A plane cannot stop at a corner: plan arcs it can fly at its speed and bank limit, and
+        # leave the airspeed to the autopilot (AIRSPEED_CRUISE) unless a query sets its own;
+        # end circling the last goal (a plane cannot hover, and RTL would fly straight home
+        # across whatever is in the way), unless told to land.
+        radius = base_vehicle.turn_radius() or 0.0
         if smoothing is None:
-            smoothing = _Smooth(turn_radius=radius)
-        # ... and end circling the last goal (a plane cannot hover, and RTL would fly straight
-        # home across whatever is in the way); the circle is checked to be free below.
-        end = "loiter" if options.end in ("rtl", "none") else options.end
-        options = dataclasses.replace(options, speed_item=False, end=end,
-                                      loiter_radius=options.loiter_radius or round(1.5 * radius, 1))
+            smoothing = SmoothOptions(turn_radius=radius)
+        end = "loiter" if options.end in (None, "rtl", "none") else options.end
+        options = dataclasses.replace(options, speed_item=False, end=end)
     margin = DEFAULT_MARGINS[(autopilot, frame_kind)] if margin is None else margin
-    hold = (0.0 if plane else DEFAULT_CORNER_HOLD_S) if corner_hold_s is None else corner_hold_s
+    hold = (0.0 if kind == "plane" else DEFAULT_CORNER_HOLD_S) if corner_hold_s is None else corner_hold_s
     speed = scenario.vehicle.speed
-    if autopilot == "px4" and not plane:
+    if autopilot == "px4" and kind != "plane":
         speed = min(speed, PX4_COPTER_MAX_SPEED)
-    vehicle = dataclasses.replace(scenario.vehicle, autopilot=autopilot, speed=speed,
+    vehicle = dataclasses.replace(base_vehicle, autopilot=autopilot, speed=speed,
                                   wingspan=scenario.vehicle.wingspan + margin)
     planning = dataclasses.replace(scenario, vehicle=vehicle)
-    world = World.from_scenario(planning)
+    # Every leg is planned at the lowest altitude among the queries flown, where the most
+    # obstacles block: the vehicle changes altitude on the legs between queries.
+    world = World.from_scenario(planning, altitude=min(planning.cruise_altitude(q) for q in queries))
     here = np.asarray(here_xy, float).reshape(2)
     first = scenario.queries[queries[0]]
     if not bool(world.points_free(here[None])[0]):
@@ -138,13 +143,14 @@ def plan_flight(scenario: Scenario, planner: str, queries: list[int], here_xy: n
             wanted.append((at, start, "transit", q))
         wanted.append((start, goal, "query", q))
         at = goal
-    if options.end == "loiter":
-        r = options.loiter_radius
+    final = leg_settings(planning, queries[-1], options)
+    if final.end == "loiter" and final.loiter_radius:
+        r = final.loiter_radius
         ring = at + r * np.c_[np.cos(np.linspace(0, 2 * np.pi, 73)), np.sin(np.linspace(0, 2 * np.pi, 73))]
         if not world.path_free(ring):
             raise FlightPlanError(f"{scenario.file}: the {r:g} m loiter circle round the last goal "
                                   f"({at[0]:.0f}, {at[1]:.0f}) is not free: a plane cannot end its mission there")
-    if options.end == "rtl" and np.hypot(*(at - here)) > AT_START_M and \
+    if final.end == "rtl" and np.hypot(*(at - here)) > AT_START_M and \
             not bool(world.segments_free(at[None], here[None])[0]):
         # RTL flies straight home; where that line is blocked, fly a planned way back first
         # (shorter than the whole flight in reverse, which is what a mission on its own would do).
@@ -152,12 +158,12 @@ def plan_flight(scenario: Scenario, planner: str, queries: list[int], here_xy: n
     legs_scenario = dataclasses.replace(planning, queries=tuple(Query(tuple(a), tuple(b)) for a, b, _, _ in wanted))
     run = run_planner(legs_scenario, world, planner, None, seed, params, smoothing or SmoothOptions())
     legs: list[Leg] = []
-    for (a, b, kind, q), result in zip(wanted, run.results):
+    for (a, b, kind_, q), result in zip(wanted, run.results):
         if not result.found:
             what = {"transit": f"transit to query {q}'s start", "query": f"path for query {q}",
-                    "return": "way back to the take-off point"}[kind]
+                    "return": "way back to the take-off point"}[kind_]
             raise FlightPlanError(f"{scenario.file}: planner {planner} found no {what}: {result.reason}")
-        legs.append(Leg(kind, q, np.asarray(result.smoothed, float)))
+        legs.append(Leg(kind_, q, np.asarray(result.smoothed, float)))
     points = [here]
     for leg in legs:
         p = leg.path
@@ -169,68 +175,46 @@ def plan_flight(scenario: Scenario, planner: str, queries: list[int], here_xy: n
         points.extend(p)
         leg.last = len(points) - 1
     path = np.asarray(points, float)
-    mission = _mission(planning, world, path, options, hold)
-    first_seq = next(i for i, it in enumerate(mission.mission) if it.command == MAV.MAV_CMD_NAV_WAYPOINT
-                     and not (mission.has_home_item and i == 0))
-    skipped = 0
-    if plane:
-        mission, first_seq, skipped = _plane_departure(mission, path, first_seq, plane_turn_radius(
-            scenario.vehicle.speed))
+    # each leg flies with its query's settings (a transit with those of the query it leads to)
+    settings = [(0 if k == 0 else leg.first, leg_settings(planning, leg.query, options)) for k, leg in enumerate(legs)]
+    mission = _mission(planning, world, path, options, hold, settings)
+    seqs = [int(s) for s in mission.point_seq if s >= 0]
+    first_seq = seqs[0] if seqs else 0
     plan = FlightPlan(scenario, planning, world, legs, path, mission, margin, hold, first_seq, list(queries))
-    plan.skipped_points = skipped
+    plan.skipped_points = int(mission.profile.skipped) if mission.profile is not None else 0
     return plan
 
 
-def _plane_departure(mission: Mission, path: np.ndarray, first_seq: int, radius: float):
-    """A plane climbs out straight ahead from its take-off, so waypoints it would have to turn
-    back for - the take-off point itself and any within ``PLANE_CLIMB_OUT`` turn radii of it -
-    are left out, and the take-off goes only to ``PLANE_TAKEOFF_ALT_M`` (the climb continues on
-    the way to the first waypoint kept). The climb-out is straight along the vehicle's heading:
-    point it along the first leg (SITL: the fourth value of --home)."""
-    items = list(mission.mission)
-    takeoff = next(i for i, it in enumerate(items) if it.command == MAV.MAV_CMD_NAV_TAKEOFF)
-    items[takeoff] = items[takeoff].replace(param1=PLANE_TAKEOFF_PITCH_DEG,
-                                            z=min(items[takeoff].z, PLANE_TAKEOFF_ALT_M))
-    reach = PLANE_CLIMB_OUT * radius
-    skip = 0
-    while skip < len(path) - 1 and np.hypot(*(path[skip] - path[0])) < reach:
-        skip += 1
-    drop = set(range(first_seq, first_seq + skip))
-    planned = [it for i, it in enumerate(items) if i not in drop][1 if mission.has_home_item else 0:]
-    out = Mission.assemble(mission.autopilot, mission.home, planned, mission.fence, mission.rally,
-                           cruise_speed=mission.cruise_speed, hover_speed=mission.hover_speed,
-                           vehicle_type=mission.vehicle_type)
-    return out, first_seq - skip, skip  # point i (i >= skip) is item first_seq - skip + i
-
-
-def _mission(scenario: Scenario, world: World, path: np.ndarray, options: MissionOptions, hold: float) -> Mission:
+def _mission(scenario: Scenario, world: World, path: np.ndarray, options: MissionOptions, hold: float,
+             legs) -> Mission:
     from mavplan.mission import build_mission
 
-    mission = build_mission(scenario, path, options, world=world)
+    mission = build_mission(scenario, path, options, world=world, legs=legs)
     if hold <= 0:
         return mission
     # Stop at every corner: a hold time makes ArduCopter and PX4 come to rest on the waypoint
     # instead of rounding the corner towards the obstacle it turns round.
     turns = corner_turns(path)
     items = mission.mission
-    first = next(i for i, it in enumerate(items) if it.command == MAV.MAV_CMD_NAV_WAYPOINT
-                 and not (mission.has_home_item and i == 0))
     for i, turn in enumerate(turns):
-        if turn > math.radians(CORNER_DEG):
-            k = first + i
-            items[k] = items[k].replace(param1=float(hold), param2=CORNER_ACCEPT_M)
+        k = int(mission.point_seq[i])
+        if turn > math.radians(CORNER_DEG) and k >= 0 and items[k].command == MAV.MAV_CMD_NAV_WAYPOINT:
+            items[k] = items[k].replace(param1=max(float(hold), items[k].param1), param2=CORNER_ACCEPT_M)
     # the fly-back for RTL (when there is one) passes the same corners the other way
-    back = [k for k in range(first + len(path), len(items)) if items[k].command == MAV.MAV_CMD_NAV_WAYPOINT]
+    last = int(mission.point_seq[len(path) - 1])
+    back = [k for k in range(last + 1, len(items)) if items[k].command == MAV.MAV_CMD_NAV_WAYPOINT]
     for j, k in enumerate(back):
         i = len(path) - 2 - j
         if 0 < i < len(path) - 1 and turns[i] > math.radians(CORNER_DEG):
-            items[k] = items[k].replace(param1=float(hold), param2=CORNER_ACCEPT_M)
+            items[k] = items[k].replace(param1=max(float(hold), items[k].param1), param2=CORNER_ACCEPT_M)
     return mission
 
 
 def plane_turn_radius(speed: float, bank_deg: float = 45.0) -> float:
-    """The tightest turn a plane flies at ``speed`` (m/s) and ``bank_deg``: v^2 / (g tan(bank))."""
-    return speed ** 2 / (9.81 * math.tan(math.radians(bank_deg)))
+    """The tightest turn a plane flies at ``speed`` (m/s) and ``bank_deg`` (mavplan.vehicles)."""
+    from mavplan.vehicles import turn_radius
+
+    return turn_radius(speed, bank_deg)
 
 
 def corner_turns(path: np.ndarray) -> np.ndarray:

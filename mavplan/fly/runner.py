@@ -110,6 +110,7 @@ def fly(link, scenario, options: FlyOptions, progress: Progress | None = None) -
     say = progress or (lambda text: None)
     vehicle = link.vehicle
     plane = vehicle.is_plane
+    planned = planned_type(scenario, vehicle, say)
     cmd = Commander(link, vehicle.flavour, plane)
     t = cmd.telemetry
     result = FlightResult(False, flavour=vehicle.flavour, vehicle=vehicle.describe())
@@ -125,7 +126,7 @@ def fly(link, scenario, options: FlyOptions, progress: Progress | None = None) -
         here = vehicle_xy(scenario, t.position.lat, t.position.lon)
         queries = options.queries or [0]
         plan = plan_flight(scenario, options.planner, queries, here, _autopilot(vehicle.flavour), options.mission,
-                           options.margin, options.corner_hold_s, plane, options.seed, options.params,
+                           options.margin, options.corner_hold_s, planned == "plane", options.seed, options.params,
                            options.smoothing)
         result.plan = plan
         legs = ", ".join(f"{leg.kind} {leg.query}" for leg in plan.legs)
@@ -156,6 +157,26 @@ def fly(link, scenario, options: FlyOptions, progress: Progress | None = None) -
         if t in link.observers:
             link.observers.remove(t)
     return result
+
+
+def planned_type(scenario, vehicle, say: Progress) -> str:
+    """What to plan for: the scenario's vehicle.type where the file gives one, else what the
+    vehicle's HEARTBEAT says it is. A disagreement is said, and the scenario wins."""
+    from mavplan.errors import MavplanError
+    from mavplan.vehicles import heartbeat_type
+
+    reported = heartbeat_type(vehicle.mav_type)
+    if scenario.vehicle.typed:
+        planned = scenario.vehicle.type
+        if reported is not None and reported != planned:
+            say(f"warning: {scenario.file}: vehicle.type is {planned}, but the vehicle reports itself as a "
+                f"{reported} ({vehicle.describe()}): the mission is planned for a {planned}")
+    else:
+        planned = reported or scenario.vehicle.type
+    if planned == "vtol":
+        raise MavplanError(f"{scenario.file}: mavplan fly does not fly VTOLs (their transitions are not followed); "
+                           "upload the mission of mavplan plan instead")
+    return planned
 
 
 def _autopilot(flavour: str) -> str:
