@@ -48,10 +48,12 @@ def whole_number(text: str) -> int:
 def add_mission_arguments(parser: argparse.ArgumentParser, *, with_formats: bool = True) -> None:
     """The flags that shape a mission (and, for `plan`, which files to write)."""
     g = parser.add_argument_group("mission")
-    g.add_argument("--end", choices=ENDS, default="rtl",
+    g.add_argument("--end", choices=ENDS, default=None,
                    help="after the last waypoint: rtl (return to launch; when the straight line home "
-                        "is blocked, the mission first flies the path back), land there, loiter there "
-                        "(circle it: for a plane), or none (default: rtl)")
+                        "is blocked, a multicopter first flies the path back), land there (a plane: a landing "
+                        "sequence down the end of the path), loiter there (circle it), or none; a query's own "
+                        "end in the scenario wins (default: the scenario's mission.end, else rtl for a "
+                        "multicopter, loiter for a plane, land for a VTOL)")
     g.add_argument("--alt-frame", choices=tuple(ALT_FRAMES), default="relative", dest="alt_frame",
                    help="altitude reference: relative to home, amsl (origin.alt + altitude) or above terrain "
                         "(ArduPilot only) (default: relative)")
@@ -80,7 +82,7 @@ def add_mission_arguments(parser: argparse.ArgumentParser, *, with_formats: bool
 
 def mission_options_from_args(args: argparse.Namespace) -> MissionOptions:
     return MissionOptions(
-        end=getattr(args, "end", "rtl"),
+        end=getattr(args, "end", None),
         alt_frame=getattr(args, "alt_frame", "relative"),
         fence=getattr(args, "fence", "raw"),
         speed_item=getattr(args, "speed_item", True),
@@ -93,12 +95,14 @@ def mission_options_from_args(args: argparse.Namespace) -> MissionOptions:
 
 
 def render_mission_files(scenario: Scenario, world: World | None, smoothed_xy: np.ndarray,
-                         formats: Sequence[str] | None, options: MissionOptions | None) -> dict[str, str]:
+                         formats: Sequence[str] | None, options: MissionOptions | None,
+                         query: int | None = None) -> dict[str, str]:
     """Format name -> file text, for every requested format (nothing is written).
 
-    ``formats`` None means the default set, ``options`` None the default mission options.
+    ``formats`` None means the default set, ``options`` None the default mission options;
+    ``query`` gives the mission its settings (altitude, speed, end: mavplan.legs).
     """
-    mission = build_mission(scenario, smoothed_xy, options or MissionOptions(), world=world)
+    mission = build_mission(scenario, smoothed_xy, options or MissionOptions(), world=world, query=query)
     chosen = dict.fromkeys(DEFAULT_FORMATS if formats is None else formats)
     empty = {"fence": not mission.fence, "rally": not mission.rally}
     return {fmt: render(fmt, mission, scenario, np.asarray(smoothed_xy, float)) for fmt in chosen
@@ -106,11 +110,12 @@ def render_mission_files(scenario: Scenario, world: World | None, smoothed_xy: n
 
 
 def write_mission_files(scenario: Scenario, world: World | None, smoothed_xy: np.ndarray, stem: Path,
-                        formats: Sequence[str] | None, options: MissionOptions | None) -> list[Path]:
+                        formats: Sequence[str] | None, options: MissionOptions | None,
+                        query: int | None = None) -> list[Path]:
     """Write stem.plan / .waypoints / .geojson / .kml / .fence.txt / .rally.txt (those in
     ``formats``; fence and rally files only when there is a fence or are rally points); returns
     the paths."""
-    texts = render_mission_files(scenario, world, smoothed_xy, formats, options)
+    texts = render_mission_files(scenario, world, smoothed_xy, formats, options, query)
     stem = Path(stem)
     written = []
     for fmt, text in texts.items():

@@ -621,6 +621,23 @@ def _loiter_ring(path: np.ndarray, leg, vehicle) -> np.ndarray | None:
     return path[-1] + leg.loiter_radius * np.c_[np.cos(t), np.sin(t)]
 
 
+def _check_turns(vehicle, profile, last, where: str) -> None:
+    """A plane or VTOL cannot turn tighter than its turn radius at the leg's speed: a mission
+    that asks it to is refused (it would overshoot the corner, towards whatever is there)."""
+    from mavplan.humanize import metres, number, point
+    from mavplan.vehicles import flyable_radius
+
+    need = vehicle.turn_radius(last.speed) or 0.0
+    flown = profile.track if vehicle.type == "plane" else profile.waypoints
+    radius, corner = flyable_radius(flown)
+    if radius < need * (1 - 1e-6):
+        raise MissionError(where, f"the path turns near {point(corner)} with a radius of "
+                                  f"{metres(radius)}, tighter than the {metres(need)} a {vehicle.type} turns at "
+                                  f"{number(last.speed)} m/s with a {vehicle.max_bank_deg:g} degree "
+                                  "bank: no planner found a path with room for its turns there (try --planner voronoi "
+                                  "or another planner, or a lower speed)")
+
+
 def check_flown(scenario: Scenario, world: "World", path: np.ndarray, profile, last, where: str) -> None:
     """What the mission flies besides the planned path must be free too: a plane's straight
     climb-out and the line from its end to the first waypoint kept, and the loiter circle; and
@@ -647,6 +664,8 @@ def check_flown(scenario: Scenario, world: "World", path: np.ndarray, profile, l
         if not free[1]:
             raise MissionError(where, f"a plane turns from the end of its climb-out {point(track[1])} towards the "
                                       f"first waypoint it keeps {point(track[2])}, and that line leaves the free space")
+    if vehicle.is_plane:
+        _check_turns(vehicle, profile, last, where)
     ring = _loiter_ring(path, last, vehicle)
     if ring is not None and vehicle.is_plane and not world.path_free(ring):
         raise MissionError(where, f"the {metres(last.loiter_radius)} loiter circle round the goal {point(path[-1])} is "

@@ -12,7 +12,7 @@ import dataclasses
 import math
 import time
 import zlib
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Sequence
 
@@ -56,6 +56,10 @@ class QueryResult:
     # Length the short-leg merge added (m): the smoothed path is at most this much longer than
     # the raw one (without a turn radius), and it is at most 0.1 % of the path by default.
     merge_added_m: float = 0.0
+    # The world it was planned in (which obstacles block: mavplan.heights) and its cruise
+    # altitude, m above home; set by mavplan.planning.
+    world: Any = field(default=None, repr=False, compare=False)
+    altitude_m: float | None = None
 
     def to_json(self) -> dict[str, Any]:
         """The result contract (see README): plain JSON types, local metres."""
@@ -72,6 +76,11 @@ class QueryResult:
             out["reason"] = self.reason
         if self.min_turn_radius_m is not None:
             out["min_turn_radius_m"] = _num(self.min_turn_radius_m)
+        if self.altitude_m is not None:
+            out["altitude_m"] = float(self.altitude_m)
+        if self.world is not None and self.world.overflown:
+            # the scenario's obstacles (by index) that this path goes round; the others it flies over
+            out["blocking"] = [int(i) for i in self.world.blocking_indices()]
         return out
 
 
@@ -152,7 +161,7 @@ def _answer(scenario: Scenario, world: World, planner: Planner, name: str, index
             raise PlannerFault(f"planner {name} returned a path that is not collision-free (query {index})")
         candidate_report = SmoothReport()
         smoothed = smooth(world, raw, smoothing, candidate_report)
-        if best is None or path_length(smoothed) < path_length(best[1]) - 1e-9:
+        if best is None or _better(smoothed, candidate_report, best[1], report, smoothing.turn_radius):
             best, report = (raw, smoothed), candidate_report
     smooth_s = time.perf_counter() - t0
     raw, smoothed = best
@@ -160,6 +169,20 @@ def _answer(scenario: Scenario, world: World, planner: Planner, name: str, index
                        smoothed_length_m=path_length(smoothed), min_clearance_m=world.path_clearance(smoothed),
                        smooth_s=smooth_s, min_turn_radius_m=report.min_turn_radius,
                        merge_added_m=report.merge_added, **common)
+
+
+def _better(path: np.ndarray, rep: SmoothReport, best: np.ndarray, best_rep: SmoothReport,
+            turn_radius: float | None) -> bool:
+    """Whether a smoothed candidate beats the best so far: with a turn radius asked for (a
+    plane), one that flies every turn at that radius first; then the shorter."""
+    if turn_radius:
+        def falls_short(r: SmoothReport) -> bool:
+            return r.min_turn_radius is not None and r.min_turn_radius < turn_radius - 1e-6
+
+        short, best_short = falls_short(rep), falls_short(best_rep)
+        if short != best_short:
+            return not short
+    return path_length(path) < path_length(best) - 1e-9
 
 
 def result_document(scenario: Scenario, seed: int, results: Sequence[QueryResult]) -> dict[str, Any]:

@@ -6,9 +6,11 @@ wingspan from every obstacle) and flies the whole path at its cruise altitude, s
 below that altitude matters. A plane does not:
 
 - It takes off climbing straight ahead along the first leg to its take-off altitude
-  (mavplan.vehicles.takeoff_altitude, reached ``climb_out_distance`` from the start); path
-  points it would have to turn back for (within that distance plus one turn radius of the
-  start) are left out. Its altitude is taken to be at least s * tan(PLANE_CLIMB_DEG) at ground
+  (mavplan.vehicles.takeoff_altitude: lower where the first leg is short, so that the plane
+  can turn where the path does, but never below 12 m), reached ``climb_out_distance`` from the
+  start. Where the first leg is shorter than that, the plane flies on past the first corner,
+  and path points it would have to turn back for (within the climb-out plus one turn radius of
+  the start) are left out; the line from the climb-out's end to the next point is checked. Its altitude is taken to be at least s * tan(PLANE_CLIMB_DEG) at ground
   distance s from the start, up to the cruise altitude.
 - Landing, it glides down the end of the planned path at LANDING_SLOPE_DEG: the approach
   waypoints carry the glide's altitudes (legs longer than APPROACH_LEG_M are split), and the
@@ -66,15 +68,19 @@ def vertical_profile(vehicle, point_alt, path: np.ndarray, end: str) -> Profile:
 def _plane_profile(vehicle, point_alt: np.ndarray, path: np.ndarray, end: str) -> Profile:
     radius = vehicle.turn_radius() or 0.0
     cruise = float(point_alt[0])
-    climb = climb_out_distance(cruise)
-    t_alt = takeoff_altitude(cruise)
     start = path[0]
     first = path[1] - start
-    heading = first / max(float(np.hypot(*first)), 1e-12)
+    first_leg = float(np.hypot(*first))
+    # climb no higher before turning than the first leg leaves room for, turn included
+    t_alt = takeoff_altitude(cruise, first_leg - radius)
+    climb = climb_out_distance(t_alt)
+    heading = first / max(first_leg, 1e-12)
     climb_end = start + heading * climb
-    # leave out the points a plane would turn back for after climbing straight out
+    # Where the first leg is long enough, the plane reaches its take-off altitude on it and
+    # flies the path from there; where it is not, it overshoots the first corner, and leaves
+    # out the points it would have to turn back for (within the climb-out plus a turn radius).
     dist = np.hypot(*(path - start).T)
-    keep = np.flatnonzero(dist >= climb + radius)
+    keep = np.flatnonzero(dist >= (climb if first_leg >= climb else climb + radius))
     k0 = int(keep[0]) if len(keep) else len(path) - 1
     skipped = k0 - 1
     wps = path[k0:]

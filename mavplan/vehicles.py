@@ -80,19 +80,56 @@ def turn_radius(speed: float, bank_deg: float = DEFAULT_MAX_BANK_DEG) -> float:
     return speed ** 2 / (GRAVITY * math.tan(math.radians(bank_deg)))
 
 
+def flyable_radius(path):
+    """The largest turn radius with which a vehicle can fly the polyline corner to corner, and
+    the corner where it is tightest (an (x, y) array; None without corners): each corner turning by theta needs r tan(theta / 2) of
+    both its legs for a tangent arc, and two corners share the leg between them, so leg i allows
+    r <= length_i / (tan(theta_i / 2) + tan(theta_i+1 / 2)). Points in a straight line do not
+    count as corners."""
+    import numpy as np
+
+    p = np.asarray(path, float).reshape(-1, 2)
+    v = np.diff(p, axis=0)
+    keep = np.hypot(*v.T) > 1e-9
+    p = p[np.r_[True, keep]]
+    if len(p) < 3:
+        return math.inf, None
+    v = np.diff(p, axis=0)
+    h = np.arctan2(v[:, 1], v[:, 0])
+    turn = np.abs((np.diff(h) + np.pi) % (2 * np.pi) - np.pi)
+    corner = turn > 1e-9
+    p = np.vstack([p[0], p[1:-1][corner], p[-1]])
+    if len(p) < 3:
+        return math.inf, None
+    v = np.diff(p, axis=0)
+    h = np.arctan2(v[:, 1], v[:, 0])
+    t = np.tan(np.abs((np.diff(h) + np.pi) % (2 * np.pi) - np.pi) / 2)
+    need = np.r_[0.0, t] + np.r_[t, 0.0]
+    with np.errstate(divide="ignore"):
+        allowed = np.hypot(*v.T) / need
+    k = int(np.argmin(allowed))
+    corner_at = p[k + 1] if k + 1 < len(p) - 1 else p[k]  # a corner at one end of the limiting leg
+    return float(allowed[k]), corner_at
+
+
 def flies_as_plane(vehicle_type: str) -> bool:
     """Whether the vehicle cruises on a wing: it needs turn arcs and cannot stop at a corner."""
     return vehicle_type in ("plane", "vtol")
 
 
-def takeoff_altitude(cruise: float) -> float:
-    """How high a plane's NAV_TAKEOFF climbs before it turns onto the route."""
-    return max(min(cruise, PLANE_TAKEOFF_ALT_M), min(cruise, PLANE_MIN_TAKEOFF_ALT_M))
+def takeoff_altitude(cruise: float, straight: float = math.inf) -> float:
+    """How high a plane's NAV_TAKEOFF climbs before it may turn onto the route: PLANE_TAKEOFF_ALT_M
+    (or the cruise altitude, if lower), less where the first ``straight`` metres of the route
+    are all it has to climb out along; never below PLANE_MIN_TAKEOFF_ALT_M (nor the cruise
+    altitude). The climb goes on after the take-off: only where the plane may turn changes."""
+    top = min(cruise, PLANE_TAKEOFF_ALT_M)
+    fits = straight * math.tan(math.radians(PLANE_CLIMB_DEG))
+    return max(min(top, fits), min(cruise, PLANE_MIN_TAKEOFF_ALT_M))
 
 
-def climb_out_distance(cruise: float) -> float:
-    """Ground distance (m) a plane covers climbing straight ahead to its take-off altitude."""
-    return takeoff_altitude(cruise) / math.tan(math.radians(PLANE_CLIMB_DEG))
+def climb_out_distance(altitude: float) -> float:
+    """Ground distance (m) a plane covers climbing straight ahead to ``altitude`` m above home."""
+    return altitude / math.tan(math.radians(PLANE_CLIMB_DEG))
 
 
 def approach_distance(cruise: float) -> float:

@@ -68,12 +68,12 @@ def check_planner_memory(scenario: Scenario, world: World, name: str, overrides:
 
 
 def build_checked_mission(scenario: Scenario, world: World | None, path_xy: np.ndarray, options: MissionOptions,
-                          where: str) -> Mission:
+                          where: str, query: int | None = None, check_flight: bool = True) -> Mission:
     """build_mission, with the mission and rally counts checked here: the message says which
     limit was used (a flag's value or the autopilot's default) and what would make the mission
     fit. The fence is fitted to its limits by build_mission itself (mavplan.fence)."""
     relaxed = dataclasses.replace(options, max_items=_NO_LIMIT, max_rally_items=_NO_LIMIT)
-    mission = build_mission(scenario, path_xy, relaxed, world=world)
+    mission = build_mission(scenario, path_xy, relaxed, world=world, query=query, check_flight=check_flight)
     check_mission_limits(scenario, mission, options, where)
     return mission
 
@@ -103,7 +103,8 @@ def check_fence_fits(scenario: Scenario, world: World, options: MissionOptions) 
     fence. (The fence round the obstacles is fitted to the path once it is planned.)"""
     q = scenario.queries[0]
     build_checked_mission(scenario, world, np.array([q.start, q.goal], float),
-                          dataclasses.replace(options, fence="none"), f"{scenario.file}: mission")
+                          dataclasses.replace(options, fence="none"), f"{scenario.file}: mission", query=0,
+                          check_flight=False)
     if options.fence != "none":
         from mavplan.fence import fit_fence, route_geometry
 

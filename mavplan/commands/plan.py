@@ -18,7 +18,7 @@ from mavplan.errors import MavplanError
 from mavplan.export import add_mission_arguments, mission_options_from_args, whole_number, write_mission_files
 from mavplan.formats import SUFFIXES
 from mavplan.outputset import StagedOutputs
-from mavplan.pipeline import PlannerRun, result_document, run_planner
+from mavplan.pipeline import PlannerRun, result_document
 from mavplan.planners import available, get_planner
 from mavplan.planners.base import parse_params
 from mavplan.smoothing import MIN_ARC_RADIUS, SmoothOptions
@@ -39,7 +39,8 @@ def register(sub) -> None:
     p.add_argument("--param", action="append", default=[], metavar="PLANNER.KEY=VALUE",
                    help="override a planner parameter, e.g. prm.nodes=3000 (repeatable)")
     p.add_argument("--turn-radius", type=float, default=None, metavar="M",
-                   help="round corners with arcs of this minimum turn radius, m")
+                   help="round corners with arcs of this minimum turn radius, m (default for a plane or VTOL: "
+                        "speed^2 / (g tan(vehicle.max_bank_deg)); for a multicopter: none, sharp corners)")
     p.add_argument("--max-leg", type=float, default=None, metavar="M", help="split legs longer than this, m")
     p.add_argument("--min-leg", type=float, default=SmoothOptions.min_leg, metavar="M",
                    help="merge runs of legs shorter than this round a corner into fewer waypoints, adding at "
@@ -98,9 +99,13 @@ def run(args: argparse.Namespace) -> int:
     # Fence and rally points do not depend on the path: if they cannot fit, say so now.
     check_fence_fits(scenario, world, options)
 
+    from mavplan.heights import Worlds
+    from mavplan.planning import plan_queries, query_smoothing
+
+    worlds = Worlds(scenario, world)
     runs: list[PlannerRun] = []
     for name in names:
-        runs.append(run_planner(scenario, world, name, queries, args.seed, overrides.get(name), smoothing))
+        runs.append(plan_queries(scenario, worlds, name, queries, args.seed, overrides.get(name), smoothing, options))
     results = [r for run_ in runs for r in run_.results]
     doc = result_document(scenario, args.seed, results)
 
@@ -124,12 +129,14 @@ def run(args: argparse.Namespace) -> int:
             info(f"{r.planner:>10} query {r.query}: {r.length_m:8.2f} m raw, {r.smoothed_length_m:8.2f} m smoothed, "
                  f"clearance {f'{r.min_clearance_m:.2f} m' if math.isfinite(r.min_clearance_m) else 'n/a (no obstacles)'}, "
                  f"build {1e3 * r.build_s:.1f} ms, query {1e3 * r.query_s:.1f} ms, smooth {1e3 * r.smooth_s:.1f} ms"
-                 + _turn_note(args.turn_radius, r.min_turn_radius_m))
+                 + _turn_note(query_smoothing(scenario, r.query, smoothing, options).turn_radius, r.min_turn_radius_m))
         else:
             info(f"{r.planner:>10} query {r.query}: no path ({r.reason})")
-    for label, fitted in fences:  # what the fence had to simplify or leave out to fit the autopilot
+    from mavplan.mission import fenced_scenario
+
+    for label, fitted, fworld in fences:  # what the fence had to simplify or leave out to fit the autopilot
         if fitted is not None and (fitted.simplified or fitted.left_out):
-            info(f"{label}: {fitted.summary(scenario)}")
+            info(f"{label}: {fitted.summary(fenced_scenario(scenario, fworld))}")
     if removed:
         names = ", ".join(p.name for p in removed[:6]) + (f" and {len(removed) - 6} more" if len(removed) > 6 else "")
         info(f"removed {len(removed)} files of an earlier run that this one did not write: {names}")
@@ -175,11 +182,13 @@ def _write_mission_files(args, scenario, world, results, out_dir: Path, options)
     for r in results:
         if r.found:
             where = f"{scenario.file}: {r.planner} query {r.query}: mission"
+            qworld = r.world or world
             try:
-                mission = build_checked_mission(scenario, world, r.smoothed, options, where)
+                mission = build_checked_mission(scenario, qworld, r.smoothed, options, where, query=r.query)
             except MavplanError as exc:
                 failures.append((r, str(exc)))
                 continue
-            fences.append((f"{r.planner:>10} query {r.query}", mission.fence_report))
-            write_mission_files(scenario, world, r.smoothed, mission_stem(out_dir, r.planner, r.query), formats, options)
+            fences.append((f"{r.planner:>10} query {r.query}", mission.fence_report, qworld))
+            write_mission_files(scenario, qworld, r.smoothed, mission_stem(out_dir, r.planner, r.query), formats,
+                                options, query=r.query)
     return failures, fences

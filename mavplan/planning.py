@@ -1,0 +1,139 @@
+"""Planning a scenario's queries as the vehicle will fly them: each at its own altitude (in the
+world of the obstacles that block there), a plane's with its turn radius, and replanned where
+a plane's climb or glide would pass too low over an obstacle it was meant to fly over.
+
+A plane climbs out after take-off and glides down to land, so near the ends of its path it is
+lower than its cruise altitude. When that puts it within ``vertical_clearance`` of an obstacle
+below the cruise altitude (mavplan.profile), the query is planned again with that obstacle
+blocking too, until no such conflict is left (at most MAX_REPLANS times).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import Any, Sequence
+
+from mavplan.heights import Worlds, has_heights
+from mavplan.legs import leg_settings
+from mavplan.pipeline import PlannerRun, QueryResult, run_planner
+from mavplan.profile import conflicts, vertical_profile
+from mavplan.scenario import Scenario
+from mavplan.smoothing import MIN_ARC_RADIUS, SmoothOptions
+
+MAX_REPLANS = 8
+
+
+def query_smoothing(scenario: Scenario, query: int, smoothing: SmoothOptions, options: Any = None) -> SmoothOptions:
+    """The smoothing for a query: a plane or VTOL without --turn-radius gets the radius of its
+    speed and bank limit (v^2 / (g tan(bank)), mavplan.vehicles)."""
+    if smoothing.turn_radius is not None or not scenario.vehicle.is_plane:
+        return smoothing
+    radius = scenario.vehicle.turn_radius(leg_settings(scenario, query, options).speed) or 0.0
+    return dataclasses.replace(smoothing, turn_radius=max(radius, MIN_ARC_RADIUS))
+
+
+def plan_queries(scenario: Scenario, worlds: Worlds, planner: str, queries: Sequence[int], seed: int = 0,
+                 params: dict[str, Any] | None = None, smoothing: SmoothOptions = SmoothOptions(),
+                 options: Any = None) -> PlannerRun:
+    """One planner's results for ``queries``, each planned in the world of its altitude. The run
+    returned carries the planner built on the vehicle's own altitude (for the figures) where a
+    query flies there, else the first one built."""
+    groups: dict[tuple[bytes, float | None], list[int]] = {}
+    for q in queries:
+        world = worlds.for_query(q)
+        key = (world.blocking_mask.tobytes(), query_smoothing(scenario, q, smoothing, options).turn_radius)
+        groups.setdefault(key, []).append(q)
+    main = worlds.at()
+    runs: list[PlannerRun] = []
+    by_query: dict[int, QueryResult] = {}
+    for qs in groups.values():
+        world = worlds.for_query(qs[0])
+        run = run_planner(scenario, world, planner, qs, seed, params, query_smoothing(scenario, qs[0], smoothing,
+                                                                                       options))
+        runs.append(run)
+        for r in run.results:
+            by_query[r.query] = _clear_of_low_obstacles(scenario, worlds, world, planner, r, seed, params, smoothing,
+                                                        options)
+    chosen = next((run for run in runs if run.results and worlds.for_query(run.results[0].query) is main), runs[0])
+    return PlannerRun(chosen.planner, [by_query[q] for q in queries], chosen.build_s)
+
+
+def _depart_straight(scenario: Scenario, world, planner: str, result: QueryResult, seed: int, params,
+                     smoothing: SmoothOptions, options) -> QueryResult:
+    """A plane climbs straight ahead after take-off (mavplan.profile): where the path turns
+    before it could have climbed out, plan again from a point straight ahead of the start - in
+    the direction of the first leg, of the goal, or up to 90 degrees either side of it - far
+    enough for the climb-out and the turn onto the new path, and round the corner there."""
+    import numpy as np
+
+    from mavplan.graph import path_length
+    from mavplan.scenario import Query
+    from mavplan.smoothing import round_corners
+    from mavplan.vehicles import PLANE_MIN_TAKEOFF_ALT_M, climb_out_distance
+
+    v = scenario.vehicle
+    if v.type != "plane" or not result.found or len(result.smoothed) < 3:
+        return result
+    legs = leg_settings(scenario, result.query, options)
+    radius = query_smoothing(scenario, result.query, smoothing, options).turn_radius or 0.0
+    path = np.asarray(result.smoothed, float)
+    start, goal = path[0], path[-1]
+    need = climb_out_distance(min(legs.altitude, PLANE_MIN_TAKEOFF_ALT_M))
+    first = float(np.hypot(*(path[1] - start)))
+    if first >= need or float(np.hypot(*(goal - start))) < 2 * (need + radius):
+        return result
+    ahead = need + radius  # room for the climb-out and a fillet of up to 90 degrees
+    to_goal = np.arctan2(*(goal - start)[::-1])
+    headings = [np.arctan2(*(path[1] - start)[::-1]), to_goal] + [to_goal + np.radians(a) for a in
+                                                                   (30, -30, 60, -60, 90, -90)]
+    for h in headings:
+        depart = start + ahead * np.array([np.cos(h), np.sin(h)])
+        if not (world.points_free(depart[None])[0] and world.segments_free(start[None], depart[None])[0]):
+            continue
+        sub_scenario = dataclasses.replace(scenario, queries=(Query(tuple(depart), tuple(goal)),))
+        sub = run_planner(sub_scenario, world, planner, [0], seed, params,
+                          dataclasses.replace(query_smoothing(scenario, result.query, smoothing, options),
+                                              turn_radius=None)).results[0]
+        if not sub.found:
+            continue
+        joined, tightest = round_corners(world, np.vstack([start, sub.smoothed]), radius)
+        if not world.path_free(joined) or float(np.hypot(*(joined[1] - start))) < need:
+            continue
+        raw = np.vstack([start, sub.path])
+        return dataclasses.replace(result, path=raw, smoothed=joined, length_m=path_length(raw),
+                                   smoothed_length_m=path_length(joined), min_clearance_m=world.path_clearance(joined),
+                                   min_turn_radius_m=tightest, query_s=result.query_s + sub.query_s,
+                                   smooth_s=result.smooth_s + sub.smooth_s)
+    return result
+
+
+def _clear_of_low_obstacles(scenario: Scenario, worlds: Worlds, world, planner: str, result: QueryResult, seed: int,
+                            params, smoothing: SmoothOptions, options) -> QueryResult:
+    """The result, replanned with more obstacles blocking while the vehicle's climb or glide
+    would pass too low over one of those it flies over."""
+    q = result.query
+    legs = leg_settings(scenario, q, options)
+    # result.json gives the altitude where it matters: obstacles with heights, or query altitudes
+    altitude = legs.altitude if has_heights(scenario) or any(x.alt is not None for x in scenario.queries) else None
+    extra: set[int] = set()
+    for _ in range(MAX_REPLANS):
+        result = _depart_straight(scenario, world, planner, result, seed, params, smoothing, options)
+        result.world = world
+        result.altitude_m = altitude
+        if not result.found:
+            return result
+        profile = vertical_profile(scenario.vehicle, legs.altitude, result.smoothed, legs.end)
+        found = conflicts(world, profile, scenario.vehicle.vertical_clearance)
+        if not found:
+            return result
+        low = world.overflown_indices()
+        extra |= {int(low[c.obstacle]) for c in found}
+        world = worlds.for_query(q, extra)
+        result = run_planner(scenario, world, planner, [q], seed, params,
+                             query_smoothing(scenario, q, smoothing, options)).results[0]
+    result.world = world
+    result.altitude_m = altitude
+    return result
+
+
+__all__ = ["plan_queries", "query_smoothing", "MAX_REPLANS"]
