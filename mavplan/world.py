@@ -23,6 +23,7 @@ from shapely.geometry import MultiPolygon, Polygon
 
 from mavplan.errors import ScenarioError
 from mavplan.scenario import CircleObstacle, Scenario
+from mavplan.sightlines import SightLines
 
 ARC_QUAD_SEGS = 16  # segments per quarter circle of every arc
 CIRCLE_SEGMENTS = 4 * ARC_QUAD_SEGS
@@ -122,6 +123,7 @@ class World:
         self._corners: Corners | None = None
         self._corner_tree: shapely.STRtree | None = None
         self._distance_field: DistanceField | None = None
+        self._sight_lines: SightLines | None = None
         self._obstacle_points: np.ndarray | None = None
 
     @classmethod
@@ -173,6 +175,14 @@ class World:
         if self._distance_field is None:
             self._distance_field = DistanceField(self.free, self.bounds)
         return self._distance_field
+
+    @property
+    def sight_lines(self) -> SightLines:
+        """A grid over the free-space boundary for batches of long segments on large maps
+        (exact: the same answers as segments_free). Built on first use."""
+        if self._sight_lines is None:
+            self._sight_lines = SightLines(self.free)
+        return self._sight_lines
 
     def path_free(self, path: np.ndarray) -> bool:
         path = np.asarray(path, float)
