@@ -56,6 +56,9 @@ class QueryResult:
     # Length the short-leg merge added (m): the smoothed path is at most this much longer than
     # the raw one (without a turn radius), and it is at most 0.1 % of the path by default.
     merge_added_m: float = 0.0
+    # Without a path: "unreachable" (no collision-free path exists at all) or "planner" (one
+    # exists, and the planner's roadmap missed it).
+    no_path_reason: str | None = None
 
     def to_json(self) -> dict[str, Any]:
         """The result contract (see README): plain JSON types, local metres."""
@@ -70,6 +73,7 @@ class QueryResult:
         }
         if not self.found:
             out["reason"] = self.reason
+            out["no_path_reason"] = self.no_path_reason
         if self.min_turn_radius_m is not None:
             out["min_turn_radius_m"] = _num(self.min_turn_radius_m)
         return out
@@ -141,8 +145,9 @@ def _answer(scenario: Scenario, world: World, planner: Planner, name: str, index
     common = dict(query=index, planner=name, start=q.start, goal=q.goal, build_s=build_s, query_s=query_s,
                   roadmap=stats)
     if not outcome.found:
+        kind, reason = explain_no_path(world, planner, start, goal, outcome.reason)
         return QueryResult(found=False, path=None, smoothed=None, length_m=None, smoothed_length_m=None,
-                           min_clearance_m=None, smooth_s=0.0, reason=outcome.reason, **common)
+                           min_clearance_m=None, smooth_s=0.0, reason=reason, no_path_reason=kind, **common)
     report = SmoothReport()
     t0 = time.perf_counter()
     best = None
@@ -160,6 +165,20 @@ def _answer(scenario: Scenario, world: World, planner: Planner, name: str, index
                        smoothed_length_m=path_length(smoothed), min_clearance_m=world.path_clearance(smoothed),
                        smooth_s=smooth_s, min_turn_radius_m=report.min_turn_radius,
                        merge_added_m=report.merge_added, **common)
+
+
+def explain_no_path(world: World, planner: Planner, start: np.ndarray, goal: np.ndarray,
+                    reason: str | None) -> tuple[str, str]:
+    """("unreachable" | "planner", message) for a query the planner found no path for.
+
+    Free space decides, not the planner: if start and goal are in different regions of it, no
+    path exists, and the message names what walls them apart; otherwise the roadmap missed a
+    path, and the message says what to change."""
+    separation = world.regions.separation(start, goal)
+    if separation is not None:
+        return "unreachable", separation.describe(world)
+    advice = f": try {planner.missed_path_advice}" if planner.missed_path_advice else ""
+    return "planner", f"{reason or 'no route found'}; a path exists in free space, so the roadmap missed it{advice}"
 
 
 def result_document(scenario: Scenario, seed: int, results: Sequence[QueryResult]) -> dict[str, Any]:

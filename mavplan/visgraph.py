@@ -179,12 +179,12 @@ def corner_visibility_graph(world: World) -> tuple[np.ndarray, np.ndarray]:
 
     The same edges as :func:`visibility_edges` over all corners, built in about O(candidates):
     bitangent pairs by line-angle bins, boundary edges taken as they are, and the rest checked
-    by the world's sight-line grid (exact, shapely's answer)."""
+    by the world (on large maps its sight-line grid: shapely's answers, faster)."""
     corners = world.corners
     pairs = bitangent_pairs(corners)
     on_boundary = boundary_pairs(corners, pairs)
     rest = pairs[~on_boundary]
-    free = world.sight_lines.segments_free(corners.xy[rest[:, 0]], corners.xy[rest[:, 1]])
+    free = world.segments_free(corners.xy[rest[:, 0]], corners.xy[rest[:, 1]])
     edges = np.concatenate([pairs[on_boundary], rest[free]])
     return edges, np.linalg.norm(corners.xy[edges[:, 0]] - corners.xy[edges[:, 1]], axis=1)
 

@@ -22,6 +22,7 @@ from scipy import ndimage
 from shapely.geometry import MultiPolygon, Polygon
 
 from mavplan.errors import ScenarioError
+from mavplan.regions import FreeRegions
 from mavplan.scenario import CircleObstacle, Scenario
 from mavplan.sightlines import SightLines
 
@@ -34,6 +35,7 @@ CIRCLE_SEGMENTS = 4 * ARC_QUAD_SEGS
 # wingspan from every obstacle after that rounding.
 SAFETY_EPS = 0.01
 BROAD_PHASE_MIN = 512  # segment batches at least this large use the distance-field broad phase
+SIGHT_LINES_MIN_WORK = 50_000  # segments x boundary vertices from which the sight-line grid is faster
 
 
 def circumscribed_radius(radius: float, segments: int) -> float:
@@ -111,6 +113,7 @@ class World:
             for o in self.obstacles
         ]
         eroded = conservative_buffer(area, -grow)
+        self.eroded_area = eroded
         self.blocked = shapely.union_all(self.inflated) if self.inflated else Polygon()
         free = shapely.difference(eroded, self.blocked)
         free = shapely.make_valid(free) if not free.is_valid else free
@@ -119,11 +122,16 @@ class World:
         if self.raw_polygon_union is not None:
             shapely.prepare(self.raw_polygon_union)
         self.bounds = np.asarray(self.free.bounds if not self.free.is_empty else area.bounds, float)
-        self._inflated_tree = shapely.STRtree(self.inflated) if self.inflated else None
+        self.inflated_tree = shapely.STRtree(self.inflated) if self.inflated else None
         self._corners: Corners | None = None
         self._corner_tree: shapely.STRtree | None = None
         self._distance_field: DistanceField | None = None
         self._sight_lines: SightLines | None = None
+        self.boundary_vertices = int(shapely.get_num_coordinates(self.free))
+        # Batches of at least this many segments x boundary vertices go to the sight-line
+        # grid (measured crossover: ~100 segments on the paper map, ~16 with 3,000 vertices).
+        self.sight_lines_min_work: float = SIGHT_LINES_MIN_WORK
+        self._regions: FreeRegions | None = None
         self._obstacle_points: np.ndarray | None = None
 
     @classmethod
@@ -134,7 +142,7 @@ class World:
     def prepare(self) -> "World":
         """Build the lazily made indexes now (corners, spatial trees, distance field), so
         that they are not charged to whichever planner happens to ask first."""
-        _ = self.corners, self.corner_tree, self.obstacle_points, self.distance_field
+        _ = self.corners, self.corner_tree, self.obstacle_points, self.distance_field, self.sight_lines
         return self
 
     # ------------------------------------------------------------------ summary figures
@@ -156,16 +164,24 @@ class World:
         if len(a) == 0:
             return np.zeros(0, bool)
         if len(a) < BROAD_PHASE_MIN:
-            return self._segments_free_exact(a, b)
+            return self._segments_free_checked(a, b)
         # Broad phase: a segment inside a disc of free space is free without building its
-        # geometry; only the rest go to the exact shapely test.
+        # geometry; only the rest go to the exact test.
         free = self.distance_field.certainly_free(a, b)
         unsure = ~free
         if unsure.any():
-            free[unsure] = self._segments_free_exact(a[unsure], b[unsure])
+            free[unsure] = self._segments_free_checked(a[unsure], b[unsure])
         return free
 
+    def _segments_free_checked(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        """The exact test: shapely for small batches on small maps, where its per-call cost is
+        lowest; the sight-line grid (same answers) once segments x boundary vertices is large."""
+        if len(a) * self.boundary_vertices >= self.sight_lines_min_work:
+            return self.sight_lines.segments_free(a, b)
+        return self._segments_free_exact(a, b)
+
     def _segments_free_exact(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        """shapely's covers(), segment by segment in one call: the definition of "free"."""
         lines = shapely.linestrings(np.stack([a, b], axis=1))
         # A zero-length segment is a point; covers() handles it as such.
         return shapely.covers(self.free, lines)
@@ -183,6 +199,17 @@ class World:
         if self._sight_lines is None:
             self._sight_lines = SightLines(self.free)
         return self._sight_lines
+
+    @property
+    def regions(self) -> FreeRegions:
+        """The connected regions of free space (is a goal reachable at all?)."""
+        if self._regions is None:
+            self._regions = FreeRegions(self)
+        return self._regions
+
+    def obstacle_name(self, index: int) -> str:
+        """How messages name an obstacle: the scenario field it came from."""
+        return getattr(self.obstacles[index], "source", f"obstacles[{index}]")
 
     def path_free(self, path: np.ndarray) -> bool:
         path = np.asarray(path, float)
@@ -260,9 +287,9 @@ class World:
 
     def obstacle_containing(self, xy: tuple[float, float]) -> int | None:
         """Index of an inflated obstacle that contains the point (strictly inside), if any."""
-        if self._inflated_tree is None:
+        if self.inflated_tree is None:
             return None
-        hits = self._inflated_tree.query(shapely.points(xy), predicate="within")
+        hits = self.inflated_tree.query(shapely.points(xy), predicate="within")
         return int(hits[0]) if len(hits) else None
 
 
@@ -357,7 +384,7 @@ def check_endpoint(world: World, file: str, fld: str, xy: tuple[float, float]) -
     where = f"({xy[0]:.2f}, {xy[1]:.2f})"
     hit = world.obstacle_containing(xy)
     if hit is not None:
-        src = getattr(world.obstacles[hit], "source", f"obstacles[{hit}]")
+        src = world.obstacle_name(hit)
         raise ScenarioError(file, fld, f"{where} is inside {src} grown by the wingspan ({world.inflation:g} m)")
     if not world.area.contains(shapely.points(xy)):
         raise ScenarioError(file, fld, f"{where} is outside the area")

@@ -77,7 +77,8 @@ def test_check_every_mission(batch, path):
     assert proc.returncode == 0, proc.stderr
     assert proc.stderr == ""
     n = len(load_scenario(path).queries)
-    lines = re.findall(r"^query \d+ .*straight line [\d.]+ m (clear|blocked)$", proc.stdout, flags=re.M)
+    lines = re.findall(r"^query \d+ .*straight line [\d.]+ m (clear|blocked), goal (reachable|unreachable: .+)$",
+                       proc.stdout, flags=re.M)
     assert len(lines) == n
 
 

@@ -3,8 +3,8 @@
 * bitangent pairs by line-angle bins == every corner pair tested (visgraph.all_tangent_pairs);
 * the sight-line grid == shapely's covers(), on random segments and on the awkward ones
   (along boundary edges, through vertices, along grid lines, between collinear corners);
-* the reduced visibility graph == the all-pairs graph, and the planner's lengths == those of a
-  search over the all-pairs graph with every corner linked (today's planner), to 1e-9;
+* the reduced visibility graph == the all-pairs graph, and the planner's lengths == those of
+  the planner on the all-pairs graph (``pairs: all``, the O(corners^2) original), to 1e-9;
 * the planner's paths pass the independent safety check, and on a small map its optimum is
   bracketed by the independent reference.
 The speed bars are measured in benchmarks/bench_exact.py, not here.
@@ -21,12 +21,11 @@ import shapely
 
 import independent as ind
 from mavplan.generate import generate_scenario
-from mavplan.graph import Graph
 from mavplan.pipeline import run_planner
 from mavplan.scenario import load_scenario
 from mavplan.sightlines import SightLines, cells_touched
 from mavplan.visgraph import (all_pairs_corner_visibility_graph, all_tangent_pairs, bitangent_pairs,
-                              corner_nodes, corner_visibility_graph, visibility_edges)
+                              corner_visibility_graph)
 from mavplan.world import SAFETY_EPS, World
 
 BUILTIN = ["paper.yaml", "city.yaml", "maze.yaml"]
@@ -79,46 +78,29 @@ def test_bitangent_pairs_do_not_depend_on_the_binning(bins):
 
 
 def test_reduced_graph_is_the_all_pairs_graph(case):
-    _, world = case
+    scenario, world = case
     n = len(world.corners.xy)
     fast, fast_len = corner_visibility_graph(world)
-    slow, _ = all_pairs_corner_visibility_graph(world)
+    plain = World.from_scenario(scenario)
+    plain.sight_lines_min_work = math.inf
+    slow, _ = all_pairs_corner_visibility_graph(plain)
     np.testing.assert_array_equal(_keys(fast, n), _keys(slow, n))
     np.testing.assert_allclose(fast_len, np.linalg.norm(world.corners.xy[fast[:, 0]] - world.corners.xy[fast[:, 1]],
                                                         axis=1))
 
 
-def _all_pairs_length(world, start, goal):
-    """Today's planner, from its parts: all-pairs graph, every tangent corner linked, Dijkstra."""
-    if world.segments_free(start[None], goal[None])[0]:
-        return float(np.linalg.norm(goal - start))
-    xy, is_corner, prev, nxt = corner_nodes(world.corners, np.zeros((0, 2)))
-    edges, lengths = all_pairs_corner_visibility_graph(world)
-    graph = Graph(len(xy), edges, lengths)
-    m = len(xy)
-    links = []
-    for point in (start, goal):
-        nodes = np.concatenate([xy, point[None]])
-        pairs = np.stack([np.full(m, m), np.arange(m)], 1)
-        e, w = visibility_edges(world, nodes, np.r_[is_corner, False], np.concatenate([prev, point[None]]),
-                                np.concatenate([nxt, point[None]]), pairs)
-        links.append((e[:, 1], w))
-    route = graph.route(links[0], links[1])
-    if route is None:
-        return None
-    return ind.length(np.concatenate([start[None], xy[route], goal[None]]))
-
-
 def test_lengths_equal_the_all_pairs_planner(case):
     scenario, world = case
     run = run_planner(scenario, world, "visibility")
-    for r, q in zip(run.results, scenario.queries):
-        expected = _all_pairs_length(world, np.asarray(q.start, float), np.asarray(q.goal, float))
-        if expected is None:
-            assert not r.found
+    plain = World.from_scenario(scenario)
+    plain.sight_lines_min_work = math.inf  # shapely for every segment check, as originally
+    reference = run_planner(scenario, plain, "visibility", params={"pairs": "all"})
+    assert len(run.results) == len(scenario.queries) > 0
+    for r, ref, q in zip(run.results, reference.results, scenario.queries):
+        assert r.found == ref.found
+        if not ref.found:
             continue
-        assert r.found, r.reason
-        assert r.length_m == pytest.approx(expected, rel=1e-9)
+        assert r.length_m == pytest.approx(ref.length_m, rel=1e-9)
         ind.assert_safe(scenario, r.path, q.start, q.goal, f"visibility q{r.query}")
         ind.assert_safe(scenario, r.smoothed, q.start, q.goal, f"visibility q{r.query} smoothed")
 

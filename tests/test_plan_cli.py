@@ -44,7 +44,7 @@ WALLED_IN = [box(60, 60, 80, 62), box(60, 78, 80, 80), box(60, 60, 62, 80), box(
 
 
 def check_result(r, scenario):
-    assert set(r) == RESULT_KEYS | ({"reason"} if not r["found"] else set()), sorted(r)
+    assert set(r) == RESULT_KEYS | ({"reason", "no_path_reason"} if not r["found"] else set()), sorted(r)
     q = scenario.queries[r["query"]]
     assert r["start"] == list(q.start) and r["goal"] == list(q.goal)
     for key in ("build_s", "query_s", "smooth_s"):
@@ -61,6 +61,7 @@ def check_result(r, scenario):
         assert all(isinstance(v, int) and v > 0 for v in r["roadmap"].values())
     else:
         assert r["path"] is None and r["smoothed"] is None and isinstance(r["reason"], str) and r["reason"]
+        assert r["no_path_reason"] in ("unreachable", "planner")
         assert r["length_m"] is None and r["smoothed_length_m"] is None and r["min_clearance_m"] is None
 
 
@@ -174,7 +175,24 @@ def test_no_path_exits_3_with_the_reason(tmp_path):
     for r in doc["results"]:
         check_result(r, s)
         assert r["found"] == (r["query"] == 1)
+        if not r["found"]:  # every planner: the goal is walled in, whatever the roadmap
+            assert r["no_path_reason"] == "unreachable"
+            assert r["reason"].startswith("no path exists: the goal is walled in by obstacles[0].polygon")
     assert "no path" in proc.stderr
+
+
+def test_a_missed_passage_exits_3_and_says_the_planner_missed_it(tmp_path):
+    # a 7 m gap in a wall: 3 m of room for the centre line, which 20 Voronoi sites miss
+    scenario = write_scenario(tmp_path / "gap.yaml", [box(48, -5, 52, 46.5), box(48, 53.5, 52, 105)],
+                              [{"start": [10, 20], "goal": [90, 80]}])
+    proc = mavplan("plan", scenario, "--planner", "voronoi", "--param", "voronoi.points=20", "--out", tmp_path / "o",
+                   "--json", "--no-figures")
+    assert proc.returncode == 3, proc.stderr
+    (r,) = json.loads(proc.stdout)["results"]
+    assert not r["found"] and r["no_path_reason"] == "planner"
+    assert "a path exists in free space" in r["reason"] and "voronoi.sites=boundary" in r["reason"]
+    check = mavplan("check", scenario)
+    assert check.returncode == 0 and "goal reachable" in check.stdout
 
 
 @pytest.mark.parametrize("args", [

@@ -373,8 +373,12 @@ def test_no_path_is_reported_with_a_reason(case, cid):
     r = plan_scenario(s, w, name, params=params)[0]
     assert not r.found and r.path is None and r.smoothed is None and r.reason
     assert r.length_m is None and r.smoothed_length_m is None and r.min_clearance_m is None
+    # free space, not the roadmap, decides: no path exists, and no advice to add nodes
+    assert r.no_path_reason == "unreachable" and r.reason.startswith("no path exists: ")
+    assert "nodes" not in r.reason and "points" not in r.reason
     doc = r.to_json()
     assert doc["found"] is False and doc["path"] is None and doc["smoothed"] is None and doc["reason"]
+    assert doc["no_path_reason"] == "unreachable"
 
 
 def test_prm_query_walks_bound_the_work():

@@ -13,7 +13,8 @@ from mavplan.scenario import CircleObstacle
 def register(sub) -> None:
     p = sub.add_parser("check", help="validate a scenario and print a summary",
                        description="Validate a scenario file and print its area, obstacles, "
-                                   "free-space fraction and whether each query's straight line is blocked.")
+                                   "free-space fraction, whether each query's straight line is blocked, and whether its "
+                                   "goal is reachable at all (start and goal in one region of free space).")
     add_scenario_argument(p)
     p.set_defaults(func=run)
 
@@ -41,8 +42,10 @@ def run(args: argparse.Namespace) -> int:
     for i, q in enumerate(scenario.queries):
         d = float(np.hypot(*(np.subtract(q.goal, q.start))))
         state = "clear" if free[i] else "blocked"
+        separation = None if free[i] else world.regions.separation(q.start, q.goal)
+        reach = "goal reachable" if separation is None else f"goal unreachable: {separation.describe(world)}"
         print(f"query {i}  ({q.start[0]:.1f}, {q.start[1]:.1f}) -> ({q.goal[0]:.1f}, {q.goal[1]:.1f})  "
-              f"straight line {d:.1f} m {state}")
+              f"straight line {d:.1f} m {state}, {reach}")
     return 0
 
 

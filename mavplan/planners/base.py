@@ -72,6 +72,8 @@ class Planner(ABC):
     # True for planners whose paths are already the shortest of their homotopy class, so
     # shortcutting and tautening could not improve them.
     taut_paths: ClassVar[bool] = False
+    # What to change when a query's path exists but the planner missed it (e.g. more nodes).
+    missed_path_advice: ClassVar[str] = ""
 
     def __init__(self, world: World, params: Any):
         self.world = world

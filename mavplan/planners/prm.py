@@ -48,6 +48,7 @@ def prm_star_radius(world: World, n: int) -> float:
 class PRMPlanner(Planner):
     name = "prm"
     summary = "the paper's probabilistic roadmap: construction, failure-rate expansion, Dijkstra query"
+    missed_path_advice = "more nodes (--param prm.nodes=5000), or the visibility planner, which is exact"
 
     @dataclass(frozen=True)
     class Params:
@@ -130,7 +131,7 @@ class PRMPlanner(Planner):
         g_nodes, g_tail = g_link
         if not np.intersect1d(self.component[s_nodes], self.component[g_nodes]).size:
             return QueryOutcome.none("start and goal are in different roadmap components (a passage narrower "
-                                     "than the node spacing is missed: try more nodes, or the visibility planner)")
+                                     "than the node spacing is missed)")
         s_end, g_end = s_tail[-1], g_tail[-1]
         routes = self.graph.routes((s_nodes, np.linalg.norm(self.nodes[s_nodes] - s_end, axis=1)),
                                    (g_nodes, np.linalg.norm(self.nodes[g_nodes] - g_end, axis=1)),

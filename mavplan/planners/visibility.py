@@ -5,7 +5,8 @@ the optimum here is the true shortest path around those polygons, never cutting 
 true inflated shapes. Only bitangent corner-to-corner edges are kept, found by line-angle
 bins and checked on the world's sight-line grid (see :mod:`mavplan.visgraph` and
 :mod:`mavplan.sightlines`); start and goal are joined to every corner they see along a line
-tangent at the corner, and Dijkstra runs over the graph.
+tangent at the corner, and Dijkstra runs over the graph. ``pairs: all`` builds the same graph
+by testing every corner pair (O(corners^2)): the reference the fast one is checked against.
 """
 
 from __future__ import annotations
@@ -15,8 +16,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from mavplan.graph import Graph
-from mavplan.planners.base import Planner, QueryOutcome, Roadmap, register
-from mavplan.visgraph import corner_visibility_graph, tangent_at
+from mavplan.planners.base import Planner, QueryOutcome, Roadmap, param, register
+from mavplan.visgraph import all_pairs_corner_visibility_graph, corner_visibility_graph, tangent_at
 
 
 @register
@@ -27,12 +28,14 @@ class VisibilityPlanner(Planner):
 
     @dataclass(frozen=True)
     class Params:
-        pass
+        pairs: str = param("bins", choices=("bins", "all"),
+                           doc="bitangent search: line-angle bins, or every corner pair (slow reference)")
 
     def build(self, rng: np.random.Generator) -> None:
         c = self.world.corners
         self.xy, self.prev, self.next = c.xy, c.prev, c.next
-        self.edges, self.lengths = corner_visibility_graph(self.world)
+        graph = all_pairs_corner_visibility_graph if self.params.pairs == "all" else corner_visibility_graph
+        self.edges, self.lengths = graph(self.world)
         self.graph = Graph(len(self.xy), self.edges, self.lengths, unique=True)
 
     def query(self, start: np.ndarray, goal: np.ndarray, rng: np.random.Generator) -> QueryOutcome:
@@ -42,7 +45,8 @@ class VisibilityPlanner(Planner):
         links = [self._links(start), self._links(goal)]
         route = self.graph.route(links[0], links[1])
         if route is None:
-            return QueryOutcome.none("goal is not reachable from start in free space")
+            return QueryOutcome.none("the visibility graph joins no corner seen from the start to one seen from "
+                                     "the goal")
         return QueryOutcome(np.concatenate([start[None], self.xy[route], goal[None]]))
 
     def _links(self, point: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -51,8 +55,7 @@ class VisibilityPlanner(Planner):
         if m == 0:
             return np.zeros(0, np.int64), np.zeros(0)
         tangent = np.flatnonzero(tangent_at(self.xy, self.prev, self.next, np.broadcast_to(point, (m, 2))))
-        seen = tangent[self.world.sight_lines.segments_free(np.broadcast_to(point, (len(tangent), 2)),
-                                                            self.xy[tangent])]
+        seen = tangent[self.world.segments_free(np.broadcast_to(point, (len(tangent), 2)), self.xy[tangent])]
         return seen, np.linalg.norm(self.xy[seen] - point, axis=1)
 
     @property

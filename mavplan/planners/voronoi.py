@@ -26,6 +26,7 @@ from mavplan.planners.base import Planner, PlannerError, QueryOutcome, Roadmap, 
 class VoronoiPlanner(Planner):
     name = "voronoi"
     summary = "the paper's Voronoi diagram of random sites, obstacle cells removed, Dijkstra"
+    missed_path_advice = "--param voronoi.sites=boundary, or more points (--param voronoi.points=5000)"
 
     @dataclass(frozen=True)
     class Params:
@@ -89,8 +90,7 @@ class VoronoiPlanner(Planner):
         routes = self.graph.routes(links[0], links[1], self.nodes, start, goal, self.world.obstacle_points,
                                    separation=2 * self.world.inflation)
         if not routes:
-            return QueryOutcome.none("no route between start and goal on the Voronoi roadmap (narrow passages "
-                                     "need more points or sites: boundary)")
+            return QueryOutcome.none("no route between start and goal on the Voronoi roadmap")
         paths = [np.concatenate([start[None], self.nodes[r], goal[None]]) for r in routes]
         return QueryOutcome(paths[0], alternatives=tuple(paths[1:]))
 
