@@ -5,6 +5,15 @@ Errors caused by input become one line on stderr and a non-zero exit code (2 for
 line unless MAVPLAN_DEBUG is set. Usage errors are one line too, pointing at --help. When
 the reader of stdout goes away (``mavplan check | head -2``) mavplan stops quietly with exit
 code 141, the status of a process ended by SIGPIPE, as other command-line tools do.
+
+Start-up: `mavplan --help` and `mavplan --version` import every module in COMMANDS and call its
+``register(subparsers)``, so a command module, at import and in ``register``, imports only light
+modules (the standard library, mavplan.errors, mavplan.flags, mavplan.atomic,
+mavplan.commands.common). numpy, shapely, scipy, matplotlib, pyproj, yaml, pymavlink and
+anything that imports them (scenario, world, planners, mission, formats, plotting, bench) are
+imported inside the command's ``run`` (or the helpers it calls). Choices that heavy modules
+define are repeated in mavplan.flags, with a test that they agree. tests/test_startup.py
+fails when a heavy module is loaded by the parser.
 """
 
 from __future__ import annotations

@@ -14,62 +14,12 @@ from typing import Sequence
 import numpy as np
 
 from mavplan.atomic import write_text
-from mavplan.formats import FORMATS, SUFFIXES, render
-from mavplan.mission import ALT_FRAMES, ENDS, FENCE_MODES, MissionOptions, build_mission
+# The flags live in mavplan.flags (light, for the command line); importable from here as before.
+from mavplan.flags import DEFAULT_FORMATS, add_mission_arguments, parse_formats, whole_number  # noqa: F401
+from mavplan.formats import SUFFIXES, render
+from mavplan.mission import MissionOptions, build_mission
 from mavplan.scenario import Scenario
 from mavplan.world import World
-
-DEFAULT_FORMATS = ("plan", "waypoints", "geojson")
-
-
-def parse_formats(text: str) -> tuple[str, ...]:
-    """``plan,waypoints`` -> ("plan", "waypoints"); argparse turns the ValueError into a usage error."""
-    names = tuple(dict.fromkeys(n.strip().lower() for n in text.split(",") if n.strip()))
-    bad = [n for n in names if n not in FORMATS]
-    if bad or not names:
-        raise argparse.ArgumentTypeError(f"unknown format {', '.join(bad) or repr(text)} "
-                                         f"(choose from {', '.join(FORMATS)}, comma separated)")
-    return names
-
-
-def whole_number(text: str) -> int:
-    """An argparse type: an integer >= 0 (item limits; seeds, as numpy takes no negative ones)."""
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"invalid int value: {text!r}") from None
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"must be a whole number >= 0, got {value}")
-    return value
-
-
-def add_mission_arguments(parser: argparse.ArgumentParser, *, with_formats: bool = True) -> None:
-    """The flags that shape a mission (and, for `plan`, which files to write)."""
-    g = parser.add_argument_group("mission")
-    g.add_argument("--end", choices=ENDS, default="rtl",
-                   help="after the last waypoint: rtl (return to launch; when the straight line home "
-                        "is blocked, the mission first flies the path back), land there, or none "
-                        "(default: rtl)")
-    g.add_argument("--alt-frame", choices=tuple(ALT_FRAMES), default="relative", dest="alt_frame",
-                   help="altitude reference: relative to home, amsl (origin.alt + altitude) or above terrain "
-                        "(ArduPilot only) (default: relative)")
-    g.add_argument("--fence", choices=FENCE_MODES, default="raw",
-                   help="geofence outline: the raw obstacles, the obstacles grown by the wingspan, or none "
-                        "(default: raw)")
-    g.add_argument("--speed-item", action=argparse.BooleanOptionalAction, default=True, dest="speed_item",
-                   help="add DO_CHANGE_SPEED with the vehicle's speed after takeoff (default: yes)")
-    g.add_argument("--max-items", type=whole_number, default=None, metavar="N",
-                   help="mission items the autopilot stores (default: 500)")
-    g.add_argument("--max-fence-items", type=whole_number, default=None, metavar="N",
-                   help="fence items the autopilot stores (default: 255 ArduPilot, 64 PX4; older ArduPilot boards: 84)")
-    g.add_argument("--max-fence-vertices", type=whole_number, default=None, metavar="N", dest="max_fence_vertices",
-                   help="vertices one fence polygon may have (default: 255 ArduPilot, 64 PX4)")
-    g.add_argument("--max-rally-items", type=whole_number, default=None, metavar="N",
-                   help="rally points the autopilot stores (default: 10 ArduPilot, 8 PX4)")
-    if with_formats:
-        g.add_argument("--formats", type=parse_formats, default=DEFAULT_FORMATS, metavar="LIST",
-                       help=f"mission files to write, comma separated from {', '.join(FORMATS)} "
-                            f"(default: {','.join(DEFAULT_FORMATS)})")
 
 
 def mission_options_from_args(args: argparse.Namespace) -> MissionOptions:

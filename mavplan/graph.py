@@ -1,13 +1,19 @@
-"""Shortest paths on weighted undirected graphs given as edge arrays (scipy.sparse.csgraph)."""
+"""Shortest paths on weighted undirected graphs given as edge arrays (scipy.sparse.csgraph).
+
+scipy is imported where it is used, so that importing the planners (to list them or check
+their parameters) does not load it.
+"""
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
-from scipy.sparse import csr_matrix
-from scipy.sparse.csgraph import dijkstra
-from scipy.spatial import cKDTree
 
 from mavplan.homotopy import same_class
+
+if TYPE_CHECKING:  # pragma: no cover
+    from scipy.sparse import csr_matrix
 
 MIN_WEIGHT = 1e-12  # csgraph drops explicit zeros: keep coincident nodes connected
 
@@ -31,6 +37,8 @@ def unique_edges(edges: np.ndarray, weights: np.ndarray) -> tuple[np.ndarray, np
 
 
 def _matrix(n: int, edges: np.ndarray, weights: np.ndarray) -> csr_matrix:
+    from scipy.sparse import csr_matrix
+
     w = np.maximum(weights, MIN_WEIGHT)
     rows = np.r_[edges[:, 0], edges[:, 1]]
     cols = np.r_[edges[:, 1], edges[:, 0]]
@@ -56,6 +64,8 @@ class Graph:
         self.base = _matrix(n_nodes, e, w)
 
     def _with_rows(self, links: list[Links]) -> csr_matrix:
+        from scipy.sparse import csr_matrix
+
         base = self.base
         data, indices, indptr = [base.data], [base.indices], [base.indptr]
         end = base.indptr[-1]
@@ -69,6 +79,8 @@ class Graph:
                           shape=(size, size))
 
     def _search_from(self, links: Links, other: Links, limit: float = np.inf) -> tuple[np.ndarray, np.ndarray, float, int]:
+        from scipy.sparse.csgraph import dijkstra
+
         graph = self._with_rows([links])
         dist, pred = dijkstra(graph, directed=True, indices=self.n, return_predecessors=True, limit=limit)
         nodes, weights = other
@@ -98,6 +110,8 @@ class Graph:
         are within a few per cent; smoothing both and keeping the shorter fixes that, which
         no amount of smoothing of one route can.
         """
+        from scipy.spatial import cKDTree
+
         d_start, p_start, length, last = self._search_from(start, goal)
         if not np.isfinite(length):
             return []
@@ -144,6 +158,8 @@ def shortest_path(n_nodes: int, edges: np.ndarray, weights: np.ndarray, source: 
 
 
 def _search(graph: csr_matrix, source: int, target: int) -> list[int] | None:
+    from scipy.sparse.csgraph import dijkstra
+
     if source == target:
         return [source]
     dist, pred = dijkstra(graph, directed=True, indices=source, return_predecessors=True)

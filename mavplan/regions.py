@@ -14,8 +14,6 @@ from dataclasses import dataclass
 
 import numpy as np
 import shapely
-from scipy.sparse import coo_matrix
-from scipy.sparse.csgraph import connected_components
 
 TOUCH = 1e-6  # m: an obstacle this close to a region's boundary borders it
 MAX_NAMED = 4
@@ -51,12 +49,15 @@ class FreeRegions:
         self.parts = [p for p in shapely.get_parts(world.free) if not p.is_empty]
         self.tree = shapely.STRtree(self.parts) if self.parts else None
         n = len(self.parts)
-        if n:
-            a, b = self.tree.query(self.parts, predicate="intersects")
+        a, b = self.tree.query(self.parts, predicate="intersects") if n else (np.zeros(0, int),) * 2
+        if np.any(a != b):  # some parts touch: join them (scipy only then; `mavplan check` stays light)
+            from scipy.sparse import coo_matrix
+            from scipy.sparse.csgraph import connected_components
+
             graph = coo_matrix((np.ones(len(a)), (a, b)), shape=(n, n))
             self.count, self.label = connected_components(graph, directed=False)
         else:
-            self.count, self.label = 0, np.zeros(0, np.int64)
+            self.count, self.label = n, np.arange(n)
 
     def region_of(self, xy) -> int | None:
         """The region a point lies in (its boundary included), or None outside free space."""

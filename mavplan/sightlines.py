@@ -28,7 +28,6 @@ import math
 
 import numpy as np
 import shapely
-from scipy import ndimage
 
 MIXED, FREE, BLOCKED = 0, 1, 2
 COARSE = 8  # fine cells per coarse cell side
@@ -126,6 +125,8 @@ class SightLines:
 
     def _classify_cells(self) -> None:
         """FREE / BLOCKED for every region of edge-free cells (one point test each), else MIXED."""
+        from scipy import ndimage
+
         labels, count = ndimage.label(~self.has_edges.reshape(self.shape))
         flat = labels.ravel()
         comp, first = np.unique(flat, return_index=True)

@@ -18,7 +18,6 @@ from dataclasses import dataclass
 
 import numpy as np
 import shapely
-from scipy import ndimage
 from shapely.geometry import MultiPolygon, Polygon
 
 from mavplan.errors import ScenarioError
@@ -304,6 +303,8 @@ class DistanceField:
     """
 
     def __init__(self, free, bounds: np.ndarray, cells: int = 256):
+        from scipy import ndimage  # here, not at import: `mavplan check` never needs it
+
         lo, hi = np.asarray(bounds[:2], float), np.asarray(bounds[2:], float)
         self.h = float(max(hi - lo) / cells) or 1.0
         self.lo = lo - self.h

@@ -298,9 +298,9 @@ def test_unknown_planner_section_in_the_scenario(tmp_path, capsys):
 
 def test_out_is_checked_before_any_run(tmp_path, capsys, monkeypatch):
     (tmp_path / "afile").write_text("x")
-    import mavplan.commands.bench as command
+    import mavplan.bench  # the command imports run_bench from here when it runs
 
-    monkeypatch.setattr(command, "run_bench", lambda *a, **k: pytest.fail("ran before checking --out"))
+    monkeypatch.setattr(mavplan.bench, "run_bench", lambda *a, **k: pytest.fail("ran before checking --out"))
     code = run_cli("--planners", "prm", "--out", str(tmp_path / "afile" / "x"))
     one_line_error(capsys, code, "afile is not a directory")
 

@@ -13,6 +13,7 @@ from typing import Any, Sequence
 
 import numpy as np
 
+import mavplan.plotting  # noqa: F401  (selects matplotlib's Agg backend before pyplot loads)
 from mavplan.bench.formatting import _xy
 from mavplan.bench.paper import PAPER, Bench
 from mavplan.bench.runs import RunRecord

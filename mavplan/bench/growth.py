@@ -135,6 +135,7 @@ def growth_figure(g: Growth, rows: Sequence[dict[str, Any]], target: Path | None
     """Build time and peak memory against roadmap size (one line per planner and obstacle count)
     and against obstacle count (one line per planner and roadmap size). Returns the Figure, and
     writes it (closing it) when given a target."""
+    import mavplan.plotting  # noqa: F401  (selects matplotlib's Agg backend before pyplot loads)
     import matplotlib.pyplot as plt
     from matplotlib.ticker import FixedLocator, FuncFormatter, NullFormatter
 

@@ -6,15 +6,16 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from mavplan.bench import (EXECUTORS, BenchError, ScenarioSource, by_planner, run_bench, run_grid, write_bench,
-                           write_growth)
-from mavplan.bench.outputs import check_out_dir
+from typing import TYPE_CHECKING
+
 from mavplan.commands.common import add_scenario_argument, info, safe_name
 from mavplan.commands.plan import parse_overrides
-from mavplan.generate import size_range
-from mavplan.planners import available
+
+if TYPE_CHECKING:  # pragma: no cover
+    from mavplan.bench import ScenarioSource
 
 PAPER_PLANNERS = ("prm", "voronoi")
+EXECUTORS = ("process", "dask")  # as mavplan.bench.EXECUTORS (the tests check they agree)
 GRID_NODES = "1000,10000,50000"
 GRID_OBSTACLES = "50,500,5000"
 
@@ -27,8 +28,9 @@ def register(sub) -> None:
                                    "and obstacle count on generated scenarios instead.")
     add_scenario_argument(p)
     p.add_argument("--planners", default=None,
-                   help=f"comma-separated planners (default: {','.join(default_planners())}; with --grid: prm,voronoi); "
-                        "ompl:PRM, ompl:RRTConnect, ... when the ompl package is installed")
+                   help="comma-separated planners (default: prm,voronoi, then every other registered one, "
+                        "visibility among them; with --grid: prm,voronoi); ompl:PRM, ompl:RRTConnect, ... when the "
+                        "ompl package is installed")
     p.add_argument("--runs", type=int, default=None, help="seeds per planner and query (default: 10; --grid: 3)")
     p.add_argument("--seed", type=int, default=0, help="first seed; runs use seed..seed+runs-1 (default: 0)")
     p.add_argument("--workers", type=int, default=1, help="parallel worker processes (default: 1)")
@@ -60,6 +62,8 @@ def register(sub) -> None:
 
 
 def int_list(text: str, flag: str) -> list[int]:
+    from mavplan.bench import BenchError
+
     try:
         values = [int(v) for v in text.split(",") if v.strip()]
     except ValueError:
@@ -71,6 +75,8 @@ def int_list(text: str, flag: str) -> list[int]:
 
 def default_planners() -> list[str]:
     """The paper's two planners first, then every other registered one (the optimum among them)."""
+    from mavplan.planners import available
+
     names = available()
     return [p for p in PAPER_PLANNERS if p in names] + [p for p in names if p not in PAPER_PLANNERS]
 
@@ -80,6 +86,9 @@ def planner_list(text: str | None, default: list[str]) -> list[str]:
 
 
 def run(args: argparse.Namespace) -> int:
+    from mavplan.bench import BenchError
+    from mavplan.bench.outputs import check_out_dir
+
     if args.runs is not None and args.runs < 1:
         raise BenchError(f"--runs: must be at least 1, got {args.runs}")
     if args.seed < 0:
@@ -102,6 +111,8 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _source(args: argparse.Namespace) -> ScenarioSource:
+    from mavplan.bench import BenchError, ScenarioSource
+
     if args.generate is None:
         if args.size is not None:
             raise BenchError("--size: only with --generate or --grid")
@@ -117,6 +128,9 @@ def _source(args: argparse.Namespace) -> ScenarioSource:
 
 
 def check_generated(size: float, queries: int) -> None:
+    from mavplan.bench import BenchError
+    from mavplan.generate import size_range
+
     low, high = size_range()
     if not low <= size <= high:  # also nan and inf
         raise BenchError(f"--size: the generated area's side must be {low:g} to {high:,.0f} m, got {size:g}")
@@ -125,6 +139,8 @@ def check_generated(size: float, queries: int) -> None:
 
 
 def _bench(args: argparse.Namespace) -> int:
+    from mavplan.bench import by_planner, run_bench, write_bench
+
     b = run_bench(_source(args), planner_list(args.planners, default_planners()), args.runs or 10, args.seed,
                   parse_overrides(args.param), args.workers, args.executor, args.scheduler,
                   memory=not args.no_memory)
@@ -148,6 +164,8 @@ def _bench(args: argparse.Namespace) -> int:
 
 
 def _grid(args: argparse.Namespace) -> int:
+    from mavplan.bench import BenchError, run_grid, write_growth
+
     if args.scenario or args.generate is not None:
         raise BenchError("--grid generates its own scenarios: give neither a scenario file nor --generate")
     if args.param:

@@ -4,10 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-import numpy as np
-
 from mavplan.commands.common import add_scenario_argument, load_world
-from mavplan.scenario import CircleObstacle
 
 
 def register(sub) -> None:
@@ -20,6 +17,10 @@ def register(sub) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    import numpy as np
+
+    from mavplan.scenario import CircleObstacle
+
     scenario, world = load_world(args.scenario)
     v = scenario.vehicle
     o = scenario.origin

@@ -1,30 +1,30 @@
 """What several commands share: loading a scenario with its world, printing to stderr, safe
-file names, and mission limits checked with messages that say which flag helps."""
+file names, and mission limits checked with messages that say which flag helps.
+
+Importing this module is light (see mavplan.cli): the heavy modules are imported by the
+functions that need them.
+"""
 
 from __future__ import annotations
 
-import argparse
 import dataclasses
 import sys
-
-import numpy as np
+from typing import TYPE_CHECKING
 
 from mavplan.errors import MavplanError, ScenarioError
-from mavplan.mission import Mission, MissionOptions, build_mission, fence_shapes
-from mavplan.planners import available, get_planner
-from mavplan.planners.base import parse_params
-from mavplan.scenario import PolygonObstacle, Scenario, load_scenario
-from mavplan.world import World, check_queries
+from mavplan.flags import add_scenario_argument  # noqa: F401  (commands import it from here)
+
+if TYPE_CHECKING:  # pragma: no cover
+    import numpy as np
+
+    from mavplan.mission import Mission, MissionOptions
+    from mavplan.scenario import Scenario
+    from mavplan.world import World
 
 SAFE_NAME_FALLBACK = "scenario"
 # Larger than any autopilot stores: build_mission then checks everything but the counts, which
 # check_mission_limits checks with messages that name the flag (or default) that set the limit.
 _NO_LIMIT = 2 ** 31 - 1
-
-
-def add_scenario_argument(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("scenario", nargs="?", default=None,
-                        help="scenario file (YAML or JSON); default: the built-in paper scenario")
 
 
 def safe_name(name: str) -> str:
@@ -37,6 +37,9 @@ def safe_name(name: str) -> str:
 
 def load_world(path: str | None) -> tuple[Scenario, World]:
     """Load and fully validate a scenario (schema, planner settings, geometry) and build its world."""
+    from mavplan.scenario import load_scenario
+    from mavplan.world import World, check_queries
+
     scenario = load_scenario(path)
     check_planner_settings(scenario)
     world = World.from_scenario(scenario)
@@ -47,6 +50,9 @@ def load_world(path: str | None) -> tuple[Scenario, World]:
 def check_planner_settings(scenario: Scenario) -> None:
     """The scenario's ``planners:`` section: known planners, and parameters checked as
     `mavplan plan` checks them (same function, same messages)."""
+    from mavplan.planners import available, get_planner
+    from mavplan.planners.base import parse_params
+
     for name, params in scenario.planners.items():
         if name.startswith("ompl:"):
             continue  # checked by the OMPL bridge, which is optional
@@ -60,6 +66,8 @@ def build_checked_mission(scenario: Scenario, world: World | None, path_xy: np.n
                           where: str) -> Mission:
     """build_mission, with the item limits checked here: the message says which limit was
     used (a flag's value or the autopilot's default) and what would make the mission fit."""
+    from mavplan.mission import build_mission
+
     relaxed = dataclasses.replace(options, max_items=_NO_LIMIT, max_fence_items=_NO_LIMIT,
                                   max_polygon_vertices=_NO_LIMIT, max_rally_items=_NO_LIMIT)
     mission = build_mission(scenario, path_xy, relaxed, world=world)
@@ -68,6 +76,9 @@ def build_checked_mission(scenario: Scenario, world: World | None, path_xy: np.n
 
 
 def check_mission_limits(scenario: Scenario, mission: Mission, options: MissionOptions, where: str) -> None:
+    from mavplan.mission import fence_shapes
+    from mavplan.scenario import PolygonObstacle
+
     limits = options.limits(mission.autopilot)
     autopilot = mission.autopilot
 
@@ -109,6 +120,8 @@ def check_fence_fits(scenario: Scenario, world: World, options: MissionOptions) 
     """Before planning: the fence and rally points do not depend on the path, so a fence
     that cannot fit fails now, not after a long planning run. The shortest possible mission
     (each query's straight line) is checked too."""
+    import numpy as np
+
     q = scenario.queries[0]
     build_checked_mission(scenario, world, np.array([q.start, q.goal], float), options, f"{scenario.file}: mission")
 

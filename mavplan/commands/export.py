@@ -5,18 +5,18 @@ from __future__ import annotations
 import argparse
 import json
 from pathlib import Path
-from typing import Any
-
-import numpy as np
-import shapely
+from typing import TYPE_CHECKING, Any
 
 from mavplan.atomic import real_target, write_text
 from mavplan.commands.common import build_checked_mission, info, load_world
 from mavplan.errors import MavplanError, NoPathError
-from mavplan.export import add_mission_arguments, mission_options_from_args, whole_number
-from mavplan.formats import FORMATS, SUFFIXES, format_for_path, render
-from mavplan.scenario import DEFAULT_SCENARIO, Scenario, builtin_scenario_path
-from mavplan.world import World
+from mavplan.flags import FORMATS, SUFFIXES, add_mission_arguments, whole_number
+
+if TYPE_CHECKING:  # pragma: no cover
+    import numpy as np
+
+    from mavplan.scenario import Scenario
+    from mavplan.world import World
 
 BUILTIN_PREFIX = "<builtin>/"
 # A path from result.json must begin and end at its query's start and goal (smoothing keeps them).
@@ -44,6 +44,8 @@ def register(sub) -> None:
 
 def output_format(output: str, given: str | None) -> str:
     """--format, or the one the file name's suffix implies; a suffix of another format is an error."""
+    from mavplan.formats import format_for_path
+
     implied = format_for_path(output)
     if given is None:
         if implied is None:
@@ -57,6 +59,9 @@ def output_format(output: str, given: str | None) -> str:
 
 
 def run(args: argparse.Namespace) -> int:
+    from mavplan.export import mission_options_from_args
+    from mavplan.formats import render
+
     fmt = output_format(args.output, args.format)
     target = real_target(args.output)  # a FIFO, directory or device as -o fails before any planning
     if Path(args.source).exists() and target.resolve() == Path(args.source).resolve():
@@ -95,6 +100,8 @@ def _result_document(path: Path) -> dict | None:
 
 
 def _from_scenario(source: str, planner: str, query: int, seed: int) -> tuple[Scenario, World, np.ndarray]:
+    import numpy as np
+
     from mavplan.pipeline import plan_scenario
 
     scenario, world = load_world(source)
@@ -109,6 +116,8 @@ def _from_scenario(source: str, planner: str, query: int, seed: int) -> tuple[Sc
 
 
 def _from_result(path: Path, doc: dict[str, Any], planner: str | None, query: int) -> tuple[Scenario, World, np.ndarray]:
+    import numpy as np
+
     label = str(path)
     results = doc.get("results")
     if not isinstance(results, list):
@@ -151,6 +160,9 @@ def check_path_still_valid(xy: np.ndarray, scenario: Scenario, world: World, whe
     """A path read from a file is flown only if it is still right for the scenario as it is now:
     it starts and ends at the query's start and goal, stays in the area and is collision-free
     against the obstacles grown by the wingspan (World.path_free, as the planners check)."""
+    import numpy as np
+    import shapely
+
     again = "(scenario changed since planning?): re-run mavplan plan"
     if not 0 <= query < len(scenario.queries):
         raise MavplanError(f"{where}: {scenario.file} has no query {query} now "
@@ -176,6 +188,8 @@ def check_path_still_valid(xy: np.ndarray, scenario: Scenario, world: World, whe
 
 def _scenario_location(result_path: Path, ref: str) -> str | None:
     """"<builtin>/paper.yaml" -> None (the built-in default), other refs -> a path."""
+    from mavplan.scenario import DEFAULT_SCENARIO, builtin_scenario_path
+
     if ref.startswith(BUILTIN_PREFIX):
         name = ref[len(BUILTIN_PREFIX):]
         if Path(name).name != name or name.startswith("."):  # a name inside the package, no path

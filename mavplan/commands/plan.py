@@ -15,12 +15,9 @@ from mavplan import atomic
 from mavplan.commands.common import (add_scenario_argument, build_checked_mission, check_fence_fits, info, load_world,
                                      safe_name)
 from mavplan.errors import MavplanError
-from mavplan.export import add_mission_arguments, mission_options_from_args, whole_number, write_mission_files
-from mavplan.formats import SUFFIXES
-from mavplan.pipeline import PlannerRun, result_document, run_planner
-from mavplan.planners import available
-from mavplan.plotting import planner_figure
-from mavplan.smoothing import MIN_ARC_RADIUS, SmoothOptions
+from mavplan.flags import SUFFIXES, add_mission_arguments, whole_number
+
+DEFAULT_MIN_LEG = 1.0  # m, SmoothOptions.min_leg (the tests check they agree)
 
 
 def register(sub) -> None:
@@ -29,7 +26,8 @@ def register(sub) -> None:
                                    "result.json, a figure per planner and mission files into --out.")
     add_scenario_argument(p)
     p.add_argument("--planner", default="prm",
-                   help=f"planner name or 'all' (available: {', '.join(available())}; default: prm)")
+                   help="planner name (prm, voronoi, visibility, or a plugin's: see `mavplan planners`) "
+                        "or 'all' (default: prm)")
     p.add_argument("--query", default="all", help="query index, or 'all' (default)")
     p.add_argument("--seed", type=whole_number, default=0, help="random seed, a whole number >= 0 (default: 0)")
     p.add_argument("--out", default=None,
@@ -40,9 +38,9 @@ def register(sub) -> None:
     p.add_argument("--turn-radius", type=float, default=None, metavar="M",
                    help="round corners with arcs of this minimum turn radius, m")
     p.add_argument("--max-leg", type=float, default=None, metavar="M", help="split legs longer than this, m")
-    p.add_argument("--min-leg", type=float, default=SmoothOptions.min_leg, metavar="M",
+    p.add_argument("--min-leg", type=float, default=DEFAULT_MIN_LEG, metavar="M",
                    help="merge runs of legs shorter than this round a corner into fewer waypoints, adding at "
-                        f"most 0.1 %% to the length; 0: off (default: {SmoothOptions.min_leg:g})")
+                        f"most 0.1 %% to the length; 0: off (default: {DEFAULT_MIN_LEG:g})")
     p.add_argument("--no-figures", action="store_true", help="do not draw figures")
     add_mission_arguments(p)
     p.set_defaults(func=run)
@@ -72,6 +70,12 @@ def choose_queries(text: str, count: int) -> list[int]:
 
 
 def run(args: argparse.Namespace) -> int:
+    from mavplan.export import mission_options_from_args
+    from mavplan.pipeline import PlannerRun, result_document, run_planner
+    from mavplan.planners import available
+    from mavplan.plotting import planner_figure
+    from mavplan.smoothing import MIN_ARC_RADIUS, SmoothOptions
+
     scenario, world = load_world(args.scenario)
     names = available() if args.planner == "all" else [args.planner]
     overrides = parse_overrides(args.param)
@@ -94,7 +98,7 @@ def run(args: argparse.Namespace) -> int:
     # Fence and rally points do not depend on the path: if they cannot fit, say so now.
     check_fence_fits(scenario, world, options)
 
-    runs: list[PlannerRun] = []
+    runs: list["PlannerRun"] = []
     for name in names:
         runs.append(run_planner(scenario, world, name, queries, args.seed, overrides.get(name), smoothing))
     results = [r for run_ in runs for r in run_.results]
@@ -150,6 +154,8 @@ def mission_stem(out_dir: Path, planner: str, query: int) -> Path:
 
 def mission_files_in(out_dir: Path) -> set[tuple[str, int]]:
     """The (planner, query) pairs that have mavplan-named mission files in ``out_dir``."""
+    from mavplan.planners import available
+
     pattern = re.compile(rf"^({'|'.join(map(re.escape, available()))})_q(\d+)"
                          rf"({'|'.join(map(re.escape, SUFFIXES.values()))})$")
     found = set()
@@ -183,6 +189,8 @@ def _write_mission_files(args, scenario, world, results, out_dir: Path, options)
     """A .plan/.waypoints/.geojson (per --formats) for every path found; paths whose mission
     does not fit the autopilot are returned with the reason instead (their result stays in
     result.json)."""
+    from mavplan.export import write_mission_files
+
     formats = getattr(args, "formats", None)
     written: list[Path] = []
     failures: list[tuple[Any, str]] = []

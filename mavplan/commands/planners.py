@@ -5,8 +5,6 @@ from __future__ import annotations
 import argparse
 import dataclasses
 
-from mavplan.planners import available, get_planner
-
 
 def register(sub) -> None:
     p = sub.add_parser("planners", help="list the planners and their parameters",
@@ -17,6 +15,8 @@ def register(sub) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from mavplan.planners import available, get_planner
+
     for name in available():
         cls = get_planner(name)
         print(f"{name}: {cls.summary}")

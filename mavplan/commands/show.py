@@ -6,7 +6,6 @@ import argparse
 
 from mavplan.atomic import real_target
 from mavplan.commands.common import add_scenario_argument, info, load_world, safe_name
-from mavplan.plotting import figure_format, scenario_figure
 
 
 def register(sub) -> None:
@@ -20,6 +19,8 @@ def register(sub) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from mavplan.plotting import figure_format, scenario_figure
+
     if args.output is not None:  # a bad suffix or target fails before the scenario is loaded
         figure_format(args.output)
         real_target(args.output)

@@ -6,6 +6,9 @@ Generator, so a seed makes a run reproducible. A new planner is a subclass decor
 ``@register``; the CLI, ``mavplan plan --planner NAME`` and the benchmark find it through
 the registry and need no edits. Third-party planners can register through the
 ``mavplan.planners`` entry-point group.
+
+Planner modules import scipy inside ``build`` and ``query``, not at the top: the registry (names
+and parameters) then loads without it, and `mavplan check` and `mavplan planners` start fast.
 """
 
 from __future__ import annotations

@@ -29,9 +29,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.sparse import coo_matrix
-from scipy.sparse.csgraph import connected_components, minimum_spanning_tree
-from scipy.spatial import cKDTree
 
 from mavplan.graph import Graph
 from mavplan.planners.base import Planner, QueryOutcome, Roadmap, param, register
@@ -62,6 +59,8 @@ class PRMPlanner(Planner):
         query_walks: int = param(32, minimum=0, doc="random walks tried when start or goal sees no node")
 
     def build(self, rng: np.random.Generator) -> None:
+        from scipy.sparse.csgraph import connected_components
+
         p = self.params
         self.max_edge = p.max_edge or prm_star_radius(self.world, p.nodes)
         self.walk_step = p.walk_step or self.max_edge / 3.0
@@ -89,6 +88,8 @@ class PRMPlanner(Planner):
         """Try the candidate neighbours of the nodes from ``first_new`` on; returns all edges so
         far, per node the number of attempts and failures among these candidates, and the
         KD-tree over all nodes. Every candidate pair has a new node, so none is in ``edges``."""
+        from scipy.spatial import cKDTree
+
         n = len(nodes)
         new = np.arange(first_new, n)
         k = min(self.params.neighbors + 1, n)
@@ -178,6 +179,9 @@ class PRMPlanner(Planner):
 
 def _first_connections_forest(n: int, edges: np.ndarray) -> np.ndarray:
     """The edges that the paper's in-order, skip-if-connected rule keeps (Kruskal by rank)."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import minimum_spanning_tree
+
     if len(edges) == 0:
         return edges
     rank = np.arange(1, len(edges) + 1, dtype=float)

@@ -16,7 +16,6 @@ from dataclasses import dataclass
 
 import numpy as np
 import shapely
-from scipy.spatial import QhullError, Voronoi, cKDTree
 
 from mavplan.graph import Graph
 from mavplan.planners.base import Planner, PlannerError, QueryOutcome, Roadmap, param, register
@@ -36,6 +35,8 @@ class VoronoiPlanner(Planner):
         connect: int = param(8, minimum=1, doc="nearest visible Voronoi vertices joined to start and goal")
 
     def build(self, rng: np.random.Generator) -> None:
+        from scipy.spatial import QhullError, Voronoi, cKDTree
+
         sites = self._boundary_sites() if self.params.sites == "boundary" else self._random_sites(rng)
         try:
             vor = Voronoi(sites)

@@ -1,0 +1,76 @@
+"""The command line starts at once: the parser (every command's register()) loads no heavy module.
+
+Timings are measured in benchmarks/bench_cli.py; here only what makes them possible: which
+modules `mavplan --help`, `--version` and each `COMMAND --help` import, and that the light
+copies of choices in mavplan.flags agree with the modules that define them.
+"""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import pytest
+
+from mavplan.cli import COMMANDS
+
+HEAVY = ("numpy", "scipy", "shapely", "matplotlib", "pyproj", "yaml", "pymavlink", "mavsdk")
+
+
+def modules_loaded(argv: list[str] | None, extra: str = "") -> tuple[list[str], int]:
+    """Heavy modules in sys.modules after the CLI ran with argv (in a fresh interpreter)."""
+    code = (
+        "import json, sys\n"
+        "from mavplan.cli import build_parser, main\n"
+        f"argv = {argv!r}\n"
+        "code = 0\n"
+        "if argv is None:\n"
+        "    build_parser()\n"
+        "else:\n"
+        "    try:\n"
+        "        main(argv)\n"
+        "    except SystemExit as exc:\n"
+        "        code = exc.code or 0\n"
+        f"{extra}"
+        f"print(json.dumps([[m for m in {HEAVY!r} if m in sys.modules], code]))\n"
+    )
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 0, proc.stderr
+    heavy, code = json.loads(proc.stdout.strip().splitlines()[-1])
+    return heavy, code
+
+
+@pytest.mark.parametrize("argv", [None, ["--help"], ["--version"], *[[name, "--help"] for name in COMMANDS]],
+                         ids=lambda a: " ".join(a) if a else "build_parser")
+def test_parser_and_help_import_nothing_heavy(argv):
+    heavy, code = modules_loaded(argv)
+    assert code == 0
+    assert heavy == [], f"`mavplan {' '.join(argv or [])}` imported {heavy}: move those imports into run()"
+
+
+def test_check_needs_no_scipy_matplotlib_or_pymavlink():
+    heavy, code = modules_loaded(["check"])
+    assert code == 0
+    assert {"numpy", "shapely"} <= set(heavy)  # it did load a world
+    assert not {"scipy", "matplotlib", "pymavlink"} & set(heavy)
+
+
+def test_light_copies_of_choices_agree():
+    import mavplan.bench
+    import mavplan.export
+    import mavplan.flags as flags
+    import mavplan.formats
+    import mavplan.mission
+    from mavplan.commands import bench, plan
+    from mavplan.smoothing import SmoothOptions
+
+    assert flags.FORMATS == mavplan.formats.FORMATS
+    assert flags.SUFFIXES == mavplan.formats.SUFFIXES
+    assert flags.ENDS == mavplan.mission.ENDS
+    assert flags.ALT_FRAME_NAMES == tuple(mavplan.mission.ALT_FRAMES)
+    assert flags.FENCE_MODES == mavplan.mission.FENCE_MODES
+    assert mavplan.export.DEFAULT_FORMATS == flags.DEFAULT_FORMATS
+    assert set(flags.DEFAULT_FORMATS) <= set(flags.FORMATS)
+    assert bench.EXECUTORS == mavplan.bench.EXECUTORS
+    assert plan.DEFAULT_MIN_LEG == SmoothOptions.min_leg
