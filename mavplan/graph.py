@@ -146,6 +146,100 @@ class Graph:
         return found
 
 
+class ClassRoutes:
+    """The shortest route of each homotopy class, for a roadmap whose nodes have coordinates:
+    one search from each end, then every node's way round the obstacles as an H-signature
+    (mavplan.homotopy.ray_crossings) summed along both shortest-path trees.
+
+    A route through node v goes start -> v -> goal along the two trees; its class is the
+    difference of v's two signatures. Grouping the nodes by class and keeping, per class, the
+    node with the shortest route through it gives the shortest route of every class that the
+    roadmap offers within ``max_ratio`` of the shortest, in a few vectorised passes. Where a
+    roadmap zig-zags more one way round than the other, the shortest route can be in the wrong
+    class; smoothing several classes and keeping the shortest fixes that.
+    """
+
+    def __init__(self, graph: "Graph", xy: np.ndarray, obstacle_points: np.ndarray):
+        from mavplan.homotopy import class_weights, ray_crossings
+
+        self.graph, self.xy = graph, np.asarray(xy, float)
+        self.points = np.asarray(obstacle_points, float).reshape(-1, 2)
+        self.weights = class_weights(len(self.points))
+        base = graph.base
+        base.sort_indices()
+        rows = np.repeat(np.arange(graph.n), np.diff(base.indptr))
+        self.keys = rows.astype(np.int64) * graph.n + base.indices  # sorted: CSR order
+        self.edge_sig = ray_crossings(self.xy[rows], self.xy[base.indices], self.points, self.weights)
+        self._crossings = ray_crossings
+
+    def tree_signatures(self, pred: np.ndarray, root_xy: np.ndarray) -> np.ndarray:
+        """Signature of each node's tree path from the root (the query point, row n of the search)."""
+        n = self.graph.n
+        parent = pred[:n].astype(np.int64)
+        reached = parent >= 0
+        from_root = reached & (parent == n)
+        inner = reached & ~from_root
+        up = np.zeros(n + 1, np.uint64)  # signature of the edge to the parent; the root is n
+        v = np.flatnonzero(inner)
+        up[v] = self.edge_sig[np.searchsorted(self.keys, parent[v] * n + v)]
+        v = np.flatnonzero(from_root)
+        up[v] = self._crossings(np.broadcast_to(root_xy, (len(v), 2)), self.xy[v], self.points, self.weights)
+        ptr = np.full(n + 1, n, np.int64)
+        ptr[:n][inner] = parent[inner]
+        # pointer jumping: after k rounds each node holds the sum over 2^k edges towards the root
+        while np.any(ptr[:n] != n):
+            up = up + up[ptr]
+            ptr = ptr[ptr]
+        return up[:n]
+
+    def routes(self, start: Links, goal: Links, start_xy: np.ndarray, goal_xy: np.ndarray, count: int,
+               max_ratio: float) -> list[list[int]]:
+        """Roadmap nodes of the shortest route, then of the shortest routes of up to ``count``
+        other classes, at most ``max_ratio`` times as long, shortest first."""
+        g = self.graph
+        d_start, p_start, length, last = g._search_from(start, goal)
+        if not np.isfinite(length):
+            return []
+        found = [_unwind(p_start, g.n, last)[1:]]
+        if count <= 0 or len(self.points) == 0:
+            return found
+        d_goal, p_goal, _, _ = g._search_from(goal, start, limit=max_ratio * length)
+        total = d_start + d_goal
+        candidates = np.flatnonzero(total <= max_ratio * length)
+        if len(candidates) == 0:
+            return found
+        key = self.tree_signatures(p_start, start_xy)[candidates] - self.tree_signatures(p_goal, goal_xy)[candidates]
+        order = np.lexsort((total[candidates], key))
+        key, via = key[order], candidates[order]
+        first = np.r_[True, key[1:] != key[:-1]]  # the best node of each class
+        best, best_key = via[first], key[first]
+        rank = np.argsort(total[best], kind="stable")
+        shortest_key = best_key[rank[0]]
+        for k in rank:
+            if len(found) > count:
+                break
+            if best_key[k] == shortest_key:
+                continue  # the shortest route's own class
+            v = int(best[k])
+            found.append(_unwind(p_start, g.n, v)[1:] + _unwind(p_goal, g.n, v)[1:][::-1][1:])
+        return found
+
+
+def find_routes(planner, start: Links, goal: Links, start_xy: np.ndarray, goal_xy: np.ndarray) -> list[list[int]]:
+    """A roadmap planner's routes from start to goal, per its ``alternatives`` parameters: the
+    shortest, then others round other sides of the obstacles (``planner.graph`` over
+    ``planner.nodes``)."""
+    p, world = planner.params, planner.world
+    if p.alternative_search == "via":
+        return planner.graph.routes(start, goal, planner.nodes, start_xy, goal_xy, world.obstacle_points,
+                                    separation=2 * world.inflation, max_ratio=p.alternative_ratio,
+                                    count=p.alternatives, tries=p.alternative_tries)
+    cached = getattr(planner, "_class_routes", None)
+    if cached is None or cached.graph is not planner.graph:  # built once per roadmap
+        planner._class_routes = ClassRoutes(planner.graph, planner.nodes, world.obstacle_points)
+    return planner._class_routes.routes(start, goal, start_xy, goal_xy, p.alternatives, p.alternative_ratio)
+
+
 def shortest_path(n_nodes: int, edges: np.ndarray, weights: np.ndarray, source: int,
                   target: int, unique: bool = False) -> list[int] | None:
     """Node indices of a shortest source->target path on a one-off graph, or None.

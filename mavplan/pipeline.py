@@ -23,7 +23,7 @@ from mavplan.graph import path_length
 from mavplan.planners import get_planner
 from mavplan.planners.base import Planner, Roadmap, parse_params
 from mavplan.scenario import Scenario
-from mavplan.smoothing import SmoothOptions, SmoothReport, smooth
+from mavplan.smoothing import SmoothOptions, SmoothReport, dedupe, shortcut, smooth
 from mavplan.world import World
 
 
@@ -151,10 +151,8 @@ def _answer(scenario: Scenario, world: World, planner: Planner, name: str, index
     report = SmoothReport()
     t0 = time.perf_counter()
     best = None
-    for candidate in (outcome.path, *outcome.alternatives):
+    for candidate in _worth_smoothing(world, name, index, (outcome.path, *outcome.alternatives), smoothing):
         raw = np.asarray(candidate, float)
-        if not world.path_free(raw):
-            raise PlannerFault(f"planner {name} returned a path that is not collision-free (query {index})")
         candidate_report = SmoothReport()
         smoothed = smooth(world, raw, smoothing, candidate_report)
         if best is None or path_length(smoothed) < path_length(best[1]) - 1e-9:
@@ -165,6 +163,23 @@ def _answer(scenario: Scenario, world: World, planner: Planner, name: str, index
                        smoothed_length_m=path_length(smoothed), min_clearance_m=world.path_clearance(smoothed),
                        smooth_s=smooth_s, min_turn_radius_m=report.min_turn_radius,
                        merge_added_m=report.merge_added, **common)
+
+
+def _worth_smoothing(world: World, name: str, index: int, candidates: Sequence[np.ndarray],
+                     smoothing: SmoothOptions) -> list[np.ndarray]:
+    """The routes to smooth in full: all of them when they are few, else the
+    ``smoothing.candidates`` whose greedy shortcut is shortest (a cheap first stage of the
+    smoothing, within a few per cent of what tautening reaches in each route's class)."""
+    paths = [np.asarray(c, float) for c in candidates]
+    for raw in paths:
+        if not world.path_free(raw):
+            raise PlannerFault(f"planner {name} returned a path that is not collision-free (query {index})")
+    if len(paths) <= smoothing.candidates or not smoothing.shortcut:
+        return paths
+    shortcut_lengths = [path_length(shortcut(world, dedupe(p))) if len(dedupe(p)) > 2 else path_length(p)
+                        for p in paths]
+    keep = sorted(np.argsort(shortcut_lengths, kind="stable")[: max(smoothing.candidates, 1)])
+    return [paths[k] for k in keep]
 
 
 def explain_no_path(world: World, planner: Planner, start: np.ndarray, goal: np.ndarray,

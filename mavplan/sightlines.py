@@ -209,10 +209,10 @@ class SightLines:
         ps = np.repeat(seg, count)
         pe = self.cell_edges[np.repeat(self.first_edge[cell] - (np.cumsum(count) - count), count)
                              + np.arange(int(count.sum()))]
-        blocked, unsure = self._contacts(a, b, ps, pe, n)
+        blocked, unsure, on_edge = self._contacts(a, b, ps, pe, n)
         result = ~blocked
         # Crossing nothing and touching nothing: wholly free or wholly blocked.
-        decided = ~blocked & ~unsure
+        decided = ~blocked & ~unsure & ~on_edge
         by_point = decided & (mid_state == MIXED)
         if by_point.any():
             m = 0.5 * (a[by_point] + b[by_point])
@@ -223,8 +223,9 @@ class SightLines:
         return result
 
     def _contacts(self, a: np.ndarray, b: np.ndarray, ps: np.ndarray, pe: np.ndarray,
-                  n: int) -> tuple[np.ndarray, np.ndarray]:
-        """Per segment: does it properly cross an edge (blocked), or touch one within tau (unsure)?"""
+                  n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Per segment: does it properly cross an edge (blocked), touch one within tau (unsure),
+        or is it a boundary edge itself?"""
         tau = self.tau
         A, B, C, D = a[ps], b[ps], self.c[pe], self.d[pe]
         ab, cd = B - A, D - C
@@ -246,8 +247,11 @@ class SightLines:
         shared = c_shared | d_shared
         far = np.where(c_shared, d2, d1)
         along = shared & (np.abs(far) <= tau)
+        # A segment that is a boundary edge lies on the boundary of free space: free.
+        is_edge = np.zeros(n, bool)
+        is_edge[ps[c_shared & d_shared & np.any(C != D, axis=1)]] = True
         blocked = np.zeros(n, bool)
         blocked[ps[crosses & ~shared]] = True
         unsure = np.zeros(n, bool)
         unsure[ps[(~apart & ~crosses & ~shared) | along]] = True
-        return blocked, unsure & ~blocked
+        return blocked & ~is_edge, unsure & ~blocked & ~is_edge, is_edge

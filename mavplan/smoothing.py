@@ -61,6 +61,9 @@ class SmoothOptions:
     turn_radius: float | None = None  # m; None: keep sharp corners
     arc_step_deg: float = 15.0  # heading change per sampled arc waypoint
     max_leg: float | None = None  # m; None: legs of any length
+    # A planner's routes round different sides of the obstacles: this many are smoothed in
+    # full, those with the shortest shortcut first (see mavplan.pipeline).
+    candidates: int = 5
 
 
 @dataclass

@@ -12,8 +12,9 @@ can only share a tangent line if, in the bin of that line's angle, their offsets
 direction are within the bin's angular width times the map's diameter. A sort and a window
 search per bin give every bitangent pair exactly once, in O(candidates), where testing all pairs
 costs O(corners^2) (372,000 pairs among 28,000 corners in 0.3 s instead of 15 s).
-``all_tangent_pairs`` is the plain all-pairs version, kept for small node sets with non-corner
-nodes (the smoother) and as the reference the tests compare with.
+``tangent_pairs`` does the same for node sets with other nodes too (the smoother's path
+vertices); ``all_tangent_pairs`` is the plain all-pairs version, the reference the tests
+compare with.
 """
 
 from __future__ import annotations
@@ -51,7 +52,7 @@ def visibility_edges(world: World, xy: np.ndarray, is_corner: np.ndarray, prev: 
     ``pairs`` restricts the candidates (default: every pair).
     """
     if pairs is None:
-        i, j = all_tangent_pairs(xy, is_corner, prev, nxt)
+        i, j = tangent_pairs(xy, is_corner, prev, nxt)
     else:
         i, j = pairs[:, 0], pairs[:, 1]
         ok = np.ones(len(i), bool)
@@ -124,7 +125,30 @@ def tangent_line_ranges(xy: np.ndarray, prev: np.ndarray, nxt: np.ndarray,
 def bitangent_pairs(corners: Corners, bins: int = ANGLE_BINS, tol: float = 1e-9) -> np.ndarray:
     """Every corner pair (i < j) whose line is tangent at both corners, as an (P, 2) array:
     the same pairs as :func:`all_tangent_pairs` on the corners, found by line-angle bins."""
-    xy, prev, nxt = corners.xy, corners.prev, corners.next
+    return _bitangent_pairs(corners.xy, corners.prev, corners.next, bins, tol)
+
+
+def tangent_pairs(xy: np.ndarray, is_corner: np.ndarray, prev: np.ndarray, nxt: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The pairs of :func:`all_tangent_pairs` (i < j), with the corner-corner ones by line-angle
+    bins: the other nodes (path vertices) are few, and pair with everything."""
+    corner = np.flatnonzero(is_corner)
+    other = np.flatnonzero(~is_corner)
+    cc = corner[_bitangent_pairs(xy[corner], prev[corner], nxt[corner])] if len(corner) > 1 \
+        else np.zeros((0, 2), np.int64)
+    # other -> corner: tangent at the corner end only
+    o = np.repeat(other, len(corner))
+    c = np.tile(corner, len(other))
+    keep = tangent_at(xy[c], prev[c], nxt[c], xy[o]) if len(o) else np.zeros(0, bool)
+    oc = np.stack([o[keep], c[keep]], axis=1)
+    # other -> other: any direction
+    i, j = np.triu_indices(len(other), 1)
+    oo = np.stack([other[i], other[j]], axis=1)
+    pairs = np.concatenate([cc, oc, oo]).astype(np.int64)
+    return np.minimum(pairs[:, 0], pairs[:, 1]), np.maximum(pairs[:, 0], pairs[:, 1])
+
+
+def _bitangent_pairs(xy: np.ndarray, prev: np.ndarray, nxt: np.ndarray, bins: int = ANGLE_BINS,
+                     tol: float = 1e-9) -> np.ndarray:
     n = len(xy)
     if n < 2:
         return np.zeros((0, 2), np.int64)
@@ -193,4 +217,5 @@ def all_pairs_corner_visibility_graph(world: World) -> tuple[np.ndarray, np.ndar
     """The same graph by testing every corner pair (O(corners^2)): the reference that
     :func:`corner_visibility_graph` is checked against, fine for a few thousand corners."""
     xy, is_corner, prev, nxt = corner_nodes(world.corners, np.zeros((0, 2)))
-    return visibility_edges(world, xy, is_corner, prev, nxt)
+    i, j = all_tangent_pairs(xy, is_corner, prev, nxt)
+    return visibility_edges(world, xy, is_corner, prev, nxt, np.stack([i, j], axis=1))

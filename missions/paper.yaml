@@ -14,6 +14,6 @@ queries:
   - {start: [80, 5],  goal: [60, 90]}
   - {start: [70, 10], goal: [10, 80]}
   - {start: [5, 60],  goal: [95, 70]}
-planners:
-  prm: {nodes: 1500}
-  voronoi: {points: 1000}
+planners:                 # the paper's own settings (mavplan planners lists the presets)
+  prm: {preset: paper}      # 1500 uniform nodes, section 2.1
+  voronoi: {preset: paper}  # 1000 random sites, section 2.2

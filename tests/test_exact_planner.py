@@ -24,9 +24,9 @@ from mavplan.generate import generate_scenario
 from mavplan.pipeline import run_planner
 from mavplan.scenario import load_scenario
 from mavplan.sightlines import SightLines, cells_touched
-from mavplan.visgraph import (all_pairs_corner_visibility_graph, all_tangent_pairs, bitangent_pairs,
-                              corner_visibility_graph)
-from mavplan.world import SAFETY_EPS, World
+from mavplan.visgraph import (all_pairs_corner_visibility_graph, all_tangent_pairs, bitangent_pairs, corner_nodes,
+                              corner_visibility_graph, tangent_pairs)
+from mavplan.world import SAFETY_EPS, Corners, World
 
 BUILTIN = ["paper.yaml", "city.yaml", "maze.yaml"]
 
@@ -67,6 +67,20 @@ def test_bitangent_pairs_are_every_tangent_pair(case):
     assert len(fast) == len(_keys(fast, n)), "a pair listed twice"
     np.testing.assert_array_equal(_keys(fast, n), _keys(np.stack([i, j], 1), n))
     assert len(fast) > n  # not trivially empty: boundary edges and bitangents
+
+
+def test_tangent_pairs_with_other_nodes_are_the_all_pairs_ones(case):
+    """The smoother's node sets: corners plus path vertices that accept any direction."""
+    _, world = case
+    rng = np.random.default_rng(8)
+    c = world.corners
+    pick = rng.choice(len(c.xy), min(len(c.xy), 300), replace=False)
+    extra = world.sample_free(12, rng)
+    xy, is_corner, prev, nxt = corner_nodes(Corners(c.xy[pick], c.prev[pick], c.next[pick]), extra)
+    expected = _keys(np.stack(all_tangent_pairs(xy, is_corner, prev, nxt), 1), len(xy))
+    got = np.stack(tangent_pairs(xy, is_corner, prev, nxt), 1)
+    assert len(got) == len(_keys(got, len(xy)))
+    np.testing.assert_array_equal(_keys(got, len(xy)), expected)
 
 
 @pytest.mark.parametrize("bins", [1, 7, 64, 1024])

@@ -86,7 +86,8 @@ def test_outside_free_space_is_in_no_region():
     assert w.regions.separation((10, 10), (50, 50)) is not None
 
 
-@pytest.mark.parametrize("planner, params", [("prm", {"nodes": 40, "expand": 0}), ("voronoi", {"points": 20})])
+@pytest.mark.parametrize("planner, params", [("prm", {"preset": "paper", "nodes": 40, "expand": 0}),
+                                             ("voronoi", {"preset": "paper", "points": 20})])
 def test_a_missed_passage_is_the_planners(planner, params):
     s, w = make([box(48, -5, 52, 46.5), box(48, 53.5, 52, 105)], [{"start": [10, 20], "goal": [90, 80]}])
     q = s.queries[0]

@@ -182,11 +182,11 @@ def test_no_path_exits_3_with_the_reason(tmp_path):
 
 
 def test_a_missed_passage_exits_3_and_says_the_planner_missed_it(tmp_path):
-    # a 7 m gap in a wall: 3 m of room for the centre line, which 20 Voronoi sites miss
+    # a 7 m gap in a wall: 3 m of room for the centre line, which 20 random Voronoi sites miss
     scenario = write_scenario(tmp_path / "gap.yaml", [box(48, -5, 52, 46.5), box(48, 53.5, 52, 105)],
                               [{"start": [10, 20], "goal": [90, 80]}])
-    proc = mavplan("plan", scenario, "--planner", "voronoi", "--param", "voronoi.points=20", "--out", tmp_path / "o",
-                   "--json", "--no-figures")
+    proc = mavplan("plan", scenario, "--planner", "voronoi", "--param", "voronoi.preset=paper", "--param",
+                   "voronoi.points=20", "--out", tmp_path / "o", "--json", "--no-figures")
     assert proc.returncode == 3, proc.stderr
     (r,) = json.loads(proc.stdout)["results"]
     assert not r["found"] and r["no_path_reason"] == "planner"

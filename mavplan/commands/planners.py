@@ -31,5 +31,7 @@ def run(args: argparse.Namespace) -> int:
                 limits.append(f"<= {meta['maximum']}")
             default = "auto" if f.default is None else f.default
             extra = f" ({', '.join(limits)})" if limits else ""
-            print(f"  {f.name:<15} default {default!s:<8} {meta.get('doc', '')}{extra}")
+            print(f"  {f.name:<18} default {default!s:<8} {meta.get('doc', '')}{extra}")
+        for preset, values in cls.presets.items():
+            print(f"  preset {preset}: " + ", ".join(f"{k}={v}" for k, v in values.items()))
     return 0

@@ -77,6 +77,8 @@ class Planner(ABC):
     taut_paths: ClassVar[bool] = False
     # What to change when a query's path exists but the planner missed it (e.g. more nodes).
     missed_path_advice: ClassVar[str] = ""
+    # Named sets of parameters, chosen with ``preset: NAME``; parameters given beside it win.
+    presets: ClassVar[dict[str, dict[str, Any]]] = {}
 
     def __init__(self, world: World, params: Any):
         self.world = world
@@ -101,13 +103,21 @@ class Planner(ABC):
 
 
 def parse_params(cls: type[Planner], values: dict[str, Any], where: str):
-    """Validate a planner's parameter mapping against its Params dataclass (types, ranges)."""
+    """Validate a planner's parameter mapping against its Params dataclass (types, ranges).
+    ``preset: NAME`` stands for the planner's named set of parameters; others given beside it win."""
     fields = {f.name: f for f in dataclasses.fields(cls.Params)}
+    values = dict(values)
+    if "preset" in values:
+        name = values.pop("preset")
+        if name not in cls.presets:
+            known = ", ".join(cls.presets) or "none"
+            raise PlannerError(f"{where}.preset: unknown preset {name!r} for planner {cls.name} (presets: {known})")
+        values = {**cls.presets[name], **values}
     out = {}
     for key, value in values.items():
         if key not in fields:
             raise PlannerError(f"{where}.{key}: unknown parameter for planner {cls.name} "
-                               f"(allowed: {', '.join(fields)})")
+                               f"(allowed: {', '.join(['preset', *fields] if cls.presets else fields)})")
         out[key] = _coerce(fields[key], value, f"{where}.{key}")
     return cls.Params(**out)
 

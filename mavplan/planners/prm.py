@@ -30,7 +30,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from mavplan.graph import Graph
+from mavplan.graph import Graph, find_routes
+from mavplan.medial import narrow_points
 from mavplan.planners.base import Planner, QueryOutcome, Roadmap, param, register
 from mavplan.world import World
 
@@ -44,12 +45,18 @@ def prm_star_radius(world: World, n: int) -> float:
 @register
 class PRMPlanner(Planner):
     name = "prm"
-    summary = "the paper's probabilistic roadmap: construction, failure-rate expansion, Dijkstra query"
+    summary = ("probabilistic roadmap (the paper's, with medial-axis nodes in narrow passages): construction, "
+               "failure-rate expansion, Dijkstra, the best route of each homotopy class")
     missed_path_advice = "more nodes (--param prm.nodes=5000), or the visibility planner, which is exact"
+    # The paper's PRM (section 2.1) as mavplan first built it: uniform nodes only, and
+    # alternative routes from the first via nodes off the shortest route.
+    presets = {"paper": {"nodes": 1500, "narrow": False, "alternatives": 2, "alternative_ratio": 1.25,
+                         "alternative_search": "via"}}
 
     @dataclass(frozen=True)
     class Params:
         nodes: int = param(1500, minimum=2, doc="construction nodes")
+        narrow: bool = param(True, doc="also sample the medial axis where passages are narrow (the paper: no)")
         max_edge: float | None = param(None, minimum=1e-6, doc="longest edge, m (default: PRM* radius)")
         neighbors: int = param(15, minimum=1, doc="candidate neighbours per node, nearest first")
         skip_connected: bool = param(False, doc="the paper's rule: skip pairs already in one component")
@@ -57,6 +64,12 @@ class PRMPlanner(Planner):
         walk_steps: int = param(4, minimum=1, doc="steps per random walk")
         walk_step: float | None = param(None, minimum=1e-6, doc="random walk step, m (default: max_edge / 3)")
         query_walks: int = param(32, minimum=0, doc="random walks tried when start or goal sees no node")
+        alternatives: int = param(4, minimum=0, doc="routes round other sides of the obstacles, smoothed too")
+        alternative_ratio: float = param(1.5, minimum=1.0, doc="longest alternative, times the shortest route")
+        alternative_search: str = param("classes", choices=("classes", "via"),
+                                        doc="the shortest route of each homotopy class, or the first via nodes "
+                                            "off the shortest route")
+        alternative_tries: int = param(6, minimum=0, doc="via nodes tried (alternative_search: via)")
 
     def build(self, rng: np.random.Generator) -> None:
         from scipy.sparse.csgraph import connected_components
@@ -65,7 +78,18 @@ class PRMPlanner(Planner):
         self.max_edge = p.max_edge or prm_star_radius(self.world, p.nodes)
         self.walk_step = p.walk_step or self.max_edge / 3.0
         nodes = self.world.sample_free(p.nodes, rng)
+        if p.narrow:
+            # Where the room beside the centre line is under the mean node spacing, uniform
+            # samples miss the passage; its medial axis runs down the middle of it, and out of
+            # it to where the room is that wide (so that the chain of axis nodes, half a
+            # spacing apart, joins the uniform nodes beyond).
+            spacing = math.sqrt(self.world.free.area / p.nodes)
+            axis, axis_edges = narrow_points(self.world, spacing, spacing / 2, tight=2 * self.world.inflation)
+            axis_edges = axis_edges + len(nodes)
+            nodes = np.concatenate([nodes, axis])
         edges, attempts, failures, tree = self._connect(nodes, 0, np.zeros((0, 2), np.int64))
+        if p.narrow and len(axis_edges):
+            edges = _merge_edges(edges, axis_edges, len(nodes))
         n_exp = int(round(p.expand * p.nodes))
         if n_exp:
             rate = failures / (attempts - failures + 1.0)  # r_f(c) = f(c) / (n(c) + 1)
@@ -134,10 +158,8 @@ class PRMPlanner(Planner):
             return QueryOutcome.none("start and goal are in different roadmap components (a passage narrower "
                                      "than the node spacing is missed)")
         s_end, g_end = s_tail[-1], g_tail[-1]
-        routes = self.graph.routes((s_nodes, np.linalg.norm(self.nodes[s_nodes] - s_end, axis=1)),
-                                   (g_nodes, np.linalg.norm(self.nodes[g_nodes] - g_end, axis=1)),
-                                   self.nodes, s_end, g_end, self.world.obstacle_points,
-                                   separation=2 * self.world.inflation)
+        routes = find_routes(self, (s_nodes, np.linalg.norm(self.nodes[s_nodes] - s_end, axis=1)),
+                             (g_nodes, np.linalg.norm(self.nodes[g_nodes] - g_end, axis=1)), s_end, g_end)
         if not routes:
             return QueryOutcome.none("no route between start and goal on the roadmap")
         paths = [np.concatenate([s_tail, self.nodes[r], g_tail[::-1]]) for r in routes]
@@ -175,6 +197,14 @@ class PRMPlanner(Planner):
     @property
     def roadmap(self) -> Roadmap | None:
         return Roadmap(self.nodes, self.edges) if hasattr(self, "edges") else None
+
+
+def _merge_edges(edges: np.ndarray, extra: np.ndarray, n: int) -> np.ndarray:
+    """Edges plus extra ones, each unordered pair once (the roadmap's Graph expects that)."""
+    both = np.concatenate([edges, extra]).astype(np.int64)
+    key = np.minimum(both[:, 0], both[:, 1]) * n + np.maximum(both[:, 0], both[:, 1])
+    _, first = np.unique(key, return_index=True)
+    return both[np.sort(first)]
 
 
 def _first_connections_forest(n: int, edges: np.ndarray) -> np.ndarray:

@@ -17,22 +17,38 @@ from dataclasses import dataclass
 import numpy as np
 import shapely
 
-from mavplan.graph import Graph
+from mavplan.graph import Graph, find_routes
+from mavplan.medial import boundary_sites, site_spacing
 from mavplan.planners.base import Planner, PlannerError, QueryOutcome, Roadmap, param, register
 
 
 @register
 class VoronoiPlanner(Planner):
     name = "voronoi"
-    summary = "the paper's Voronoi diagram of random sites, obstacle cells removed, Dijkstra"
-    missed_path_advice = "--param voronoi.sites=boundary, or more points (--param voronoi.points=5000)"
+    summary = ("Voronoi roadmap (the paper's method, on boundary sites: the medial axis), obstacle cells removed, "
+               "Dijkstra, the best route of each homotopy class")
+    missed_path_advice = ("boundary sites (--param voronoi.sites=boundary, the default), finer ones "
+                          "(--param voronoi.spacing=0.5), or the visibility planner, which is exact")
+    # The paper's Voronoi roadmap (section 2.2): 1000 random sites, as mavplan first built it.
+    presets = {"paper": {"points": 1000, "sites": "random", "shortcuts": 0, "alternatives": 2,
+                         "alternative_ratio": 1.25, "alternative_search": "via"}}
 
     @dataclass(frozen=True)
     class Params:
         points: int = param(1000, minimum=4, doc="random Voronoi sites (sites: random)")
-        sites: str = param("random", choices=("random", "boundary"), doc="random sites, or boundary samples")
-        spacing: float | None = param(None, minimum=1e-3, doc="boundary site spacing, m (default: wingspan / 2)")
+        sites: str = param("boundary", choices=("boundary", "random"),
+                           doc="boundary samples (the medial axis: every passage), or random sites (the paper)")
+        shortcuts: int = param(10, minimum=0, doc="nearest vertices each vertex is also joined to, where free")
+        spacing: float | None = param(None, minimum=1e-3,
+                                      doc="boundary site spacing, m (default: wingspan / 2; wider on maps "
+                                          "whose outlines would take over 20,000 sites)")
         connect: int = param(8, minimum=1, doc="nearest visible Voronoi vertices joined to start and goal")
+        alternatives: int = param(4, minimum=0, doc="routes round other sides of the obstacles, smoothed too")
+        alternative_ratio: float = param(1.5, minimum=1.0, doc="longest alternative, times the shortest route")
+        alternative_search: str = param("classes", choices=("classes", "via"),
+                                        doc="the shortest route of each homotopy class, or the first via nodes "
+                                            "off the shortest route")
+        alternative_tries: int = param(6, minimum=0, doc="via nodes tried (alternative_search: via)")
 
     def build(self, rng: np.random.Generator) -> None:
         from scipy.spatial import QhullError, Voronoi, cKDTree
@@ -51,10 +67,23 @@ class VoronoiPlanner(Planner):
         used, compact = np.unique(ridges, return_inverse=True)
         self.nodes = vertices[used]
         self.edges = compact.reshape(-1, 2).astype(np.int64)
+        if self.params.shortcuts and len(self.nodes) > 1:
+            self.edges = np.concatenate([self.edges, self._shortcut_edges(cKDTree(self.nodes))])
         lengths = np.linalg.norm(self.nodes[self.edges[:, 0]] - self.nodes[self.edges[:, 1]], axis=1)
         self.graph = Graph(len(self.nodes), self.edges, lengths)
         self.tree = cKDTree(self.nodes) if len(self.nodes) else None
         self.sites = sites
+
+    def _shortcut_edges(self, tree) -> np.ndarray:
+        """Each vertex joined to its ``shortcuts`` nearest vertices where the segment is free: graph
+        distances then follow straight lines, not only the zig-zag of the ridges."""
+        k = min(self.params.shortcuts + 1, len(self.nodes))
+        _, idx = tree.query(self.nodes, k=k)
+        a = np.repeat(np.arange(len(self.nodes)), k - 1)
+        b = idx[:, 1:].ravel()
+        pairs = np.unique(np.sort(np.stack([a, b], axis=1), axis=1), axis=0)
+        free = self.world.segments_free(self.nodes[pairs[:, 0]], self.nodes[pairs[:, 1]])
+        return pairs[free].astype(np.int64)
 
     def _random_sites(self, rng: np.random.Generator) -> np.ndarray:
         area = self.world.area
@@ -68,13 +97,7 @@ class VoronoiPlanner(Planner):
         return np.concatenate(out)
 
     def _boundary_sites(self) -> np.ndarray:
-        spacing = self.params.spacing or self.world.inflation / 2
-        rings = [self.world.area.exterior] + [ob.polygon().exterior for ob in self.world.obstacles]
-        pts = []
-        for ring in rings:
-            n = max(8, int(np.ceil(ring.length / spacing)))
-            pts.append(shapely.get_coordinates(shapely.line_interpolate_point(ring, np.linspace(0, ring.length, n, endpoint=False))))
-        return np.unique(np.concatenate(pts), axis=0)
+        return boundary_sites(self.world, site_spacing(self.world, self.params.spacing))
 
     def query(self, start: np.ndarray, goal: np.ndarray, rng: np.random.Generator) -> QueryOutcome:
         start, goal = np.asarray(start, float), np.asarray(goal, float)
@@ -88,8 +111,7 @@ class VoronoiPlanner(Planner):
             if len(linked) == 0:
                 return QueryOutcome.none(f"{label} sees no Voronoi vertex")
             links.append((linked, np.linalg.norm(self.nodes[linked] - point, axis=1)))
-        routes = self.graph.routes(links[0], links[1], self.nodes, start, goal, self.world.obstacle_points,
-                                   separation=2 * self.world.inflation)
+        routes = find_routes(self, links[0], links[1], start, goal)
         if not routes:
             return QueryOutcome.none("no route between start and goal on the Voronoi roadmap")
         paths = [np.concatenate([start[None], self.nodes[r], goal[None]]) for r in routes]

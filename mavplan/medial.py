@@ -1,0 +1,86 @@
+"""The medial axis of free space, approximately: the Voronoi diagram of points sampled along
+the obstacle and area boundaries.
+
+Its vertices between two obstacles lie half-way between them, so the axis runs down the
+middle of every passage, however narrow (if any room is left for the vehicle's centre, the
+middle is in free space). The Voronoi planner's ``sites: boundary`` roadmap is built on it;
+the PRM adds its vertices in narrow places to the uniform samples, which alone miss passages
+narrower than their spacing (medial-axis sampling, after Wilmarth, Amato and Stiller 1999).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import shapely
+
+
+MAX_SITES = 20_000  # boundary samples: on large maps the spacing grows to stay near this
+JITTER = 1e-6  # of the spacing: points on one circle or line make Qhull 20 times slower
+
+
+def site_spacing(world, spacing: float | None = None) -> float:
+    """``spacing`` if given; else half a wingspan, widened so that the whole boundary takes at
+    most MAX_SITES samples."""
+    if spacing:
+        return spacing
+    rings = [world.area.exterior] + [ob.polygon().exterior for ob in world.obstacles]
+    perimeter = float(np.sum(shapely.length(rings)))
+    return max(world.inflation / 2, perimeter / MAX_SITES)
+
+
+def boundary_sites(world, spacing: float) -> np.ndarray:
+    """Points every ``spacing`` metres (at least 8 per ring) along the area's and the raw
+    obstacles' outlines, without duplicates, each moved by a millionth of the spacing (a fixed
+    pseudo-random amount): exact sampling puts many sites on one circle or line, a degenerate
+    case that Qhull resolves slowly, while the medial axis moves by as little."""
+    rings = [world.area.exterior] + [ob.polygon().exterior for ob in world.obstacles]
+    lengths = shapely.length(rings)
+    counts = np.maximum(8, np.ceil(lengths / spacing).astype(int))
+    ring = np.repeat(np.arange(len(rings)), counts)
+    k = np.arange(int(counts.sum())) - np.repeat(np.cumsum(counts) - counts, counts)
+    along = (lengths[ring] / counts[ring]) * k  # as np.linspace(0, length, count, endpoint=False)
+    pts = shapely.get_coordinates(shapely.line_interpolate_point(np.asarray(rings, dtype=object)[ring], along))
+    pts = np.unique(pts, axis=0)
+    return pts + np.random.default_rng(0).uniform(-JITTER, JITTER, pts.shape) * spacing
+
+
+def narrow_points(world, room: float, thin: float, tight: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+    """Medial-axis points in free space with at most ``room`` metres between the vehicle's
+    centre line and the nearest obstacle (narrow passages), one per ``thin`` x ``thin`` cell;
+    and, where the room is at most ``tight``, every axis vertex with the axis edges (Voronoi
+    ridges) that join them, so that a chain runs through passages too narrow for straight
+    edges from outside to reach into. Returns (points (N, 2), edges (E, 2) into points).
+
+    The boundary is sampled every half wingspan (coarser on large maps, to at most MAX_SITES points):
+    between two walls ``d`` apart, sites ``s`` apart put the Voronoi vertices within about
+    s^2 / (8 d) of the middle, well inside a passage with a wingspan of room."""
+    from scipy.spatial import QhullError, Voronoi, cKDTree
+
+    none = (np.zeros((0, 2)), np.zeros((0, 2), np.int64))
+    sites = boundary_sites(world, site_spacing(world))
+    if len(sites) < 4:
+        return none
+    try:
+        vor = Voronoi(sites)
+    except QhullError:
+        return none
+    vertices = vor.vertices
+    lo, hi = world.bounds[:2], world.bounds[2:]
+    usable = np.all((vertices >= lo) & (vertices <= hi), axis=1)
+    usable[usable] = world.points_free(vertices[usable])
+    room_at = np.full(len(vertices), np.inf)
+    room_at[usable] = cKDTree(sites).query(vertices[usable])[0] - world.inflation
+    narrow = np.flatnonzero(room_at <= room)
+    # one point per cell, the narrowest: the axis through a passage, not every vertex along it
+    order = narrow[np.argsort(room_at[narrow], kind="stable")]
+    cell = np.floor((vertices[order] - lo) / thin).astype(np.int64)
+    _, first = np.unique(cell, axis=0, return_index=True)
+    keep = set(order[first].tolist())
+    ridges = np.asarray(vor.ridge_vertices, dtype=np.int64).reshape(-1, 2)
+    ridges = ridges[(ridges >= 0).all(axis=1)]
+    ridges = ridges[usable[ridges].all(axis=1) & (room_at[ridges] <= tight).any(axis=1)]
+    ridges = ridges[world.segments_free(vertices[ridges[:, 0]], vertices[ridges[:, 1]])] if len(ridges) else ridges
+    chosen = np.array(sorted(keep | set(np.unique(ridges).tolist())), np.int64)
+    index = np.full(len(vertices), -1, np.int64)
+    index[chosen] = np.arange(len(chosen))
+    return vertices[chosen], index[ridges]
