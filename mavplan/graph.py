@@ -214,7 +214,9 @@ class ClassRoutes:
         first = np.r_[True, key[1:] != key[:-1]]  # the best node of each class
         best, best_key = via[first], key[first]
         rank = np.argsort(total[best], kind="stable")
-        shortest_key = best_key[rank[0]]
+        # the class of the shortest route itself (with ties, not always that of the best node)
+        line = np.concatenate([start_xy[None], self.xy[found[0]], goal_xy[None]])
+        shortest_key = self._crossings(line[:-1], line[1:], self.points, self.weights).sum(dtype=np.uint64)
         for k in rank:
             if len(found) > count:
                 break

@@ -14,6 +14,9 @@ queries:
   - {start: [80, 5],  goal: [60, 90]}
   - {start: [70, 10], goal: [10, 80]}
   - {start: [5, 60],  goal: [95, 70]}
-planners:                 # the paper's own settings (mavplan planners lists the presets)
-  prm: {preset: paper}      # 1500 uniform nodes, section 2.1
-  voronoi: {preset: paper}  # 1000 random sites, section 2.2
+# The paper's own planner settings (section 2.1: 1500 uniform nodes; 2.2: 1000 random Voronoi
+# sites); `mavplan planners` lists what preset paper sets. Without this section the planners'
+# defaults apply.
+planners:
+  prm: {preset: paper, nodes: 1500}
+  voronoi: {preset: paper, points: 1000}

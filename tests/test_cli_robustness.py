@@ -277,7 +277,7 @@ def test_check_validates_planner_settings_as_plan_does(tmp_path, capsys):
     assert code == 2 and err_plan == err
     scen = scenario_file(tmp_path / "q.yaml", planners={"voronoi": {"sites": "grid"}})
     code, err = run(capsys, "check", scen)
-    assert code == 2 and "planners.voronoi.sites: expected one of random, boundary" in one_error_line(err)
+    assert code == 2 and "planners.voronoi.sites: expected one of boundary, random" in one_error_line(err)
 
 
 @pytest.mark.parametrize("suffix, magic", [(".svg", b"<?xml"), (".jpg", b"\xff\xd8"), (".pdf", b"%PDF"),
