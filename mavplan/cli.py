@@ -14,6 +14,10 @@ anything that imports them (scenario, world, planners, mission, formats, plottin
 imported inside the command's ``run`` (or the helpers it calls). Choices that heavy modules
 define are repeated in mavplan.flags, with a test that they agree. tests/test_startup.py
 fails when a heavy module is loaded by the parser.
+
+Progress: a step that can take over a second runs inside ``mavplan.progress.step`` (or counts
+with ``Progress``); it shows on stderr only when stderr is a terminal, and never with -q/--quiet,
+which every command accepts.
 """
 
 from __future__ import annotations
@@ -23,11 +27,12 @@ import os
 import sys
 from importlib import import_module
 
-from mavplan import __version__
+from mavplan import __version__, progress
 from mavplan.errors import MavplanError
 
 COMMANDS = ("check", "show", "plan", "planners", "export", "bench")
 USAGE_ERROR = 2
+QUIET_HELP = "no progress on stderr (it is shown only on a terminal, for steps that take over a second)"
 BROKEN_PIPE = 128 + 13  # 128 + SIGPIPE
 
 
@@ -43,16 +48,21 @@ def build_parser() -> argparse.ArgumentParser:
     parser = Parser(prog="mavplan", description="Plan obstacle-avoiding drone flights and "
                                      "turn them into MAVLink missions.")
     parser.add_argument("--version", action="version", version=f"mavplan {__version__}")
+    parser.add_argument("-q", "--quiet", action="store_true", help=QUIET_HELP)
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=Parser)
     sub.required = True
     for name in COMMANDS:
         import_module(f"mavplan.commands.{name}").register(sub)
+    for command in sub.choices.values():  # every command takes it too, also after its name
+        if "--quiet" not in command._option_string_actions:
+            command.add_argument("-q", "--quiet", action="store_true", default=argparse.SUPPRESS, help=QUIET_HELP)
     return parser
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
+    progress.set_quiet(args.quiet)
     try:
         code = int(args.func(args) or 0)
         sys.stdout.flush()  # a closed pipe shows here, not at interpreter exit

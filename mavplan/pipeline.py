@@ -22,6 +22,7 @@ from mavplan.errors import MavplanError
 from mavplan.graph import path_length
 from mavplan.planners import get_planner
 from mavplan.planners.base import Planner, Roadmap, parse_params
+from mavplan.progress import step
 from mavplan.scenario import Scenario
 from mavplan.smoothing import SmoothOptions, SmoothReport, dedupe, shortcut, smooth
 from mavplan.world import World
@@ -115,13 +116,15 @@ def run_planner(scenario: Scenario, world: World, planner: str, queries: Sequenc
     parse_params(cls, scenario.planners.get(planner, {}), f"{scenario.file}: planners.{planner}")
     parse_params(cls, params or {}, f"--param {planner}")
     instance = cls.from_dict(world, planner_params(scenario, planner, params), f"planners.{planner}")
-    world.prepare()  # world set-up (indexes, distance field) is not the planner's build time
+    with step("preparing the world's indexes"):
+        world.prepare()  # world set-up (indexes, distance field) is not the planner's build time
     if instance.taut_paths:
         # Already shortest in their class: only rounding, leg splitting and the final check apply.
         smoothing = dataclasses.replace(smoothing, shortcut=False, tauten=False)
-    t0 = time.perf_counter()
-    instance.build(build_rng(seed, planner))
-    build_s = time.perf_counter() - t0
+    with step(f"{planner}: building the roadmap"):
+        t0 = time.perf_counter()
+        instance.build(build_rng(seed, planner))
+        build_s = time.perf_counter() - t0
     stats = instance.roadmap.stats() if instance.roadmap is not None else None
     chosen = range(len(scenario.queries)) if queries is None else queries
     results = [_answer(scenario, world, instance, planner, q, seed, smoothing, build_s, stats) for q in chosen]

@@ -11,9 +11,10 @@ import sys
 import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
-from typing import Callable, Sequence, TextIO
+from typing import Callable, Sequence
 
 from mavplan.bench.runs import BenchError, RunRecord, RunSpec, execute
+from mavplan.progress import Progress  # noqa: F401  (re-exported: mavplan.bench.Progress)
 
 EXECUTORS = ("process", "dask")
 DASK_HINT = "pip install -e '.[dask]'"
@@ -30,29 +31,6 @@ class Execution:
     workers: int
     scheduler: str | None
     wall_s: float
-
-
-class Progress:
-    """A plain-text progress bar on stderr, drawn only when stderr is a terminal."""
-
-    def __init__(self, total: int, label: str = "bench", stream: TextIO | None = None, enabled: bool | None = None):
-        self.total, self.label, self.done = total, label, 0
-        self.stream = stream or sys.stderr
-        self.enabled = self.stream.isatty() if enabled is None else enabled
-        self.t0 = time.perf_counter()
-
-    def update(self, n: int = 1) -> None:
-        self.done += n
-        if not self.enabled:
-            return
-        width = 30
-        filled = int(width * self.done / max(self.total, 1))
-        elapsed = time.perf_counter() - self.t0
-        self.stream.write(f"\r{self.label} [{'#' * filled}{'.' * (width - filled)}] {self.done}/{self.total} "
-                          f"runs, {elapsed:.1f} s")
-        if self.done >= self.total:
-            self.stream.write("\n")
-        self.stream.flush()
 
 
 def run_specs(specs: Sequence[RunSpec], workers: int = 1, executor: str = "process", scheduler: str | None = None,

@@ -19,6 +19,7 @@ from mavplan.bench.executors import Execution, Progress, run_specs
 from mavplan.bench.ompl import check_ompl_name, is_ompl, parse_ompl_params
 from mavplan.bench.runs import BenchError, RunRecord, RunSpec, ScenarioSource, remember_world, warm_up
 from mavplan.pipeline import run_planner
+from mavplan.progress import step
 from mavplan.planners import available, get_planner
 from mavplan.planners.base import parse_params
 from mavplan.errors import ScenarioError
@@ -139,7 +140,8 @@ def run_bench(source: ScenarioSource, planners: Sequence[str], runs: int = 10, s
     planners = resolve_planners(planners)
     overrides = overrides or {}
     check_params(scenario, planners, overrides)
-    optimum = compute_optimum(scenario, world)
+    with step("optimum (visibility graph)"):
+        optimum = compute_optimum(scenario, world)
     specs = bench_specs(source, planners, len(scenario.queries), runs, seed, overrides, memory)
     if executor == "process":  # forked workers inherit the warm planners along with the world
         for spec in {s.planner: s for s in reversed(specs)}.values():

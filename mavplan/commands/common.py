@@ -40,9 +40,12 @@ def load_world(path: str | None) -> tuple[Scenario, World]:
     from mavplan.scenario import load_scenario
     from mavplan.world import World, check_queries
 
+    from mavplan.progress import step
+
     scenario = load_scenario(path)
     check_planner_settings(scenario)
-    world = World.from_scenario(scenario)
+    with step("building free space"):
+        world = World.from_scenario(scenario)
     check_queries(world, scenario)
     return scenario, world
 

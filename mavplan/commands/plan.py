@@ -16,6 +16,7 @@ from mavplan.commands.common import (add_scenario_argument, build_checked_missio
                                      safe_name)
 from mavplan.errors import MavplanError
 from mavplan.flags import SUFFIXES, add_mission_arguments, whole_number
+from mavplan.progress import step
 
 DEFAULT_MIN_LEG = 1.0  # m, SmoothOptions.min_leg (the tests check they agree)
 
@@ -104,12 +105,13 @@ def run(args: argparse.Namespace) -> int:
     results = [r for run_ in runs for r in run_.results]
     doc = result_document(scenario, args.seed, results)
 
-    written, failures = _write_mission_files(args, scenario, world, results, out_dir, options)
-    if not args.no_figures:
-        for run_ in runs:
-            target = out_dir / f"{run_.results[0].planner if run_.results else 'plan'}.png"
-            planner_figure(scenario, world, run_, target)
-            written.append(target)
+    with step("writing mission files" + ("" if args.no_figures else " and figures")):
+        written, failures = _write_mission_files(args, scenario, world, results, out_dir, options)
+        if not args.no_figures:
+            for run_ in runs:
+                target = out_dir / f"{run_.results[0].planner if run_.results else 'plan'}.png"
+                planner_figure(scenario, world, run_, target)
+                written.append(target)
     atomic.write_text(out_dir / "result.json", json.dumps(doc, indent=1) + "\n")
     written.append(out_dir / "result.json")
     # Mission files of an earlier run for a query that has none now would look current.
