@@ -93,8 +93,17 @@ def test_bench_shows_its_bar_on_a_terminal_and_quiet_turns_it_off(tmp_path):
     assert code == 0 and "bench [" in shown and "5/5 runs" in shown
     code, shown = _run_on_a_terminal([*args, "--out", str(tmp_path / "b"), "--quiet"])
     assert code == 0 and shown == ""
-    code, shown = _run_on_a_terminal(["--quiet", *args, "--out", str(tmp_path / "c")])
-    assert code == 0 and shown == ""
     piped = subprocess.run([sys.executable, "-m", "mavplan", *args, "--out", str(tmp_path / "d")],
                            capture_output=True, text=True, timeout=120)
     assert piped.returncode == 0 and "bench [" not in piped.stderr
+
+
+def test_quiet_goes_before_or_after_any_command():
+    from mavplan.cli import COMMANDS, build_parser
+
+    parser = build_parser()
+    assert parser.parse_args(["--quiet", "check"]).quiet is True
+    assert parser.parse_args(["check", "-q"]).quiet is True
+    assert parser.parse_args(["check"]).quiet is False
+    for name in COMMANDS:  # every command, also those added later, takes it
+        assert "--quiet" in parser._subparsers._group_actions[0].choices[name]._option_string_actions
