@@ -59,6 +59,8 @@ class Graph:
 
     def __init__(self, n_nodes: int, edges: np.ndarray, weights: np.ndarray, unique: bool = False):
         """``unique``: the caller guarantees one entry per node pair (skips deduplication)."""
+        import scipy.sparse.csgraph  # noqa: F401  (the searches need it: load it with the build, not the first query)
+
         self.n = n_nodes
         e, w = (np.asarray(edges, np.int64), np.asarray(weights, float)) if unique else unique_edges(edges, weights)
         self.base = _matrix(n_nodes, e, w)

@@ -56,7 +56,8 @@ def cells_touched(p: np.ndarray, q: np.ndarray, pad: float) -> tuple[np.ndarray,
     swap = P[:, 0] > Q[:, 0]
     P, Q = np.where(swap[:, None], Q, P), np.where(swap[:, None], P, Q)
     seg, col = _ranges(np.floor(P[:, 0] - pad).astype(np.int64), np.floor(Q[:, 0] + pad).astype(np.int64))
-    px, py, qx, qy = P[seg, 0], P[seg, 1], Q[seg, 0], Q[seg, 1]
+    px, py = np.ascontiguousarray(P[:, 0])[seg], np.ascontiguousarray(P[:, 1])[seg]
+    qx, qy = np.ascontiguousarray(Q[:, 0])[seg], np.ascontiguousarray(Q[:, 1])[seg]
     x0 = np.clip(col - pad, px, qx)
     x1 = np.clip(col + 1 + pad, px, qx)
     dx = qx - px
@@ -95,6 +96,8 @@ class SightLines:
         coords, ring = shapely.get_coordinates(rings, return_index=True)
         same = ring[1:] == ring[:-1]
         self.c, self.d = coords[:-1][same], coords[1:][same]
+        self.cx, self.cy = np.ascontiguousarray(self.c[:, 0]), np.ascontiguousarray(self.c[:, 1])
+        self.dx, self.dy = np.ascontiguousarray(self.d[:, 0]), np.ascontiguousarray(self.d[:, 1])
         lo, hi = coords.min(axis=0), coords.max(axis=0)
         extent = float(max(hi - lo)) or 1.0
         if cell is None:
@@ -227,29 +230,32 @@ class SightLines:
         """Per segment: does it properly cross an edge (blocked), touch one within tau (unsure),
         or is it a boundary edge itself?"""
         tau = self.tau
-        A, B, C, D = a[ps], b[ps], self.c[pe], self.d[pe]
-        ab, cd = B - A, D - C
-        l_ab = np.hypot(ab[:, 0], ab[:, 1])
-        l_cd = np.hypot(cd[:, 0], cd[:, 1])
+        # 1-D gathers (rows of (N, 2) arrays gather several times slower)
+        ax, ay = np.ascontiguousarray(a[:, 0])[ps], np.ascontiguousarray(a[:, 1])[ps]
+        bx, by = np.ascontiguousarray(b[:, 0])[ps], np.ascontiguousarray(b[:, 1])[ps]
+        cx, cy, dx, dy = self.cx[pe], self.cy[pe], self.dx[pe], self.dy[pe]
+        abx, aby, cdx, cdy = bx - ax, by - ay, dx - cx, dy - cy
+        l_ab = np.hypot(abx, aby)
+        l_cd = np.hypot(cdx, cdy)
         # signed distances: C, D from line AB; A, B from line CD
-        d1 = (ab[:, 0] * (C[:, 1] - A[:, 1]) - ab[:, 1] * (C[:, 0] - A[:, 0])) / l_ab
-        d2 = (ab[:, 0] * (D[:, 1] - A[:, 1]) - ab[:, 1] * (D[:, 0] - A[:, 0])) / l_ab
-        d3 = (cd[:, 0] * (A[:, 1] - C[:, 1]) - cd[:, 1] * (A[:, 0] - C[:, 0])) / l_cd
-        d4 = (cd[:, 0] * (B[:, 1] - C[:, 1]) - cd[:, 1] * (B[:, 0] - C[:, 0])) / l_cd
+        d1 = (abx * (cy - ay) - aby * (cx - ax)) / l_ab
+        d2 = (abx * (dy - ay) - aby * (dx - ax)) / l_ab
+        d3 = (cdx * (ay - cy) - cdy * (ax - cx)) / l_cd
+        d4 = (cdx * (by - cy) - cdy * (bx - cx)) / l_cd
         apart = (((d1 > tau) & (d2 > tau)) | ((d1 < -tau) & (d2 < -tau))
                  | ((d3 > tau) & (d4 > tau)) | ((d3 < -tau) & (d4 < -tau)))
         crosses = ((((d1 > tau) & (d2 < -tau)) | ((d1 < -tau) & (d2 > tau)))
                    & (((d3 > tau) & (d4 < -tau)) | ((d3 < -tau) & (d4 > tau))))
         # An edge sharing an endpoint with the segment meets it there; it matters only if
         # the two run along each other (its other end near the segment's line).
-        c_shared = np.all(C == A, axis=1) | np.all(C == B, axis=1)
-        d_shared = np.all(D == A, axis=1) | np.all(D == B, axis=1)
+        c_shared = ((cx == ax) & (cy == ay)) | ((cx == bx) & (cy == by))
+        d_shared = ((dx == ax) & (dy == ay)) | ((dx == bx) & (dy == by))
         shared = c_shared | d_shared
         far = np.where(c_shared, d2, d1)
         along = shared & (np.abs(far) <= tau)
         # A segment that is a boundary edge lies on the boundary of free space: free.
         is_edge = np.zeros(n, bool)
-        is_edge[ps[c_shared & d_shared & np.any(C != D, axis=1)]] = True
+        is_edge[ps[c_shared & d_shared & ((cx != dx) | (cy != dy))]] = True
         blocked = np.zeros(n, bool)
         blocked[ps[crosses & ~shared]] = True
         unsure = np.zeros(n, bool)

@@ -179,15 +179,28 @@ def _bitangent_pairs(xy: np.ndarray, prev: np.ndarray, nxt: np.ndarray, bins: in
     keep = u != v
     u, v, in_bin = u[keep], v[keep], in_bin[keep]
     # Keep each pair in the one bin of its own line angle (no duplicates across bins).
-    d = xy[v] - xy[u]
-    down = (d[:, 1] < 0) | ((d[:, 1] == 0) & (d[:, 0] < 0))
-    d[down] = -d[down]
-    own_bin = np.mod(np.floor(np.arctan2(d[:, 1], d[:, 0]) / delta).astype(np.int64), bins)
+    # (1-D gathers: numpy gathers rows of an (N, 2) array several times slower.)
+    x, y = np.ascontiguousarray(xy[:, 0]), np.ascontiguousarray(xy[:, 1])
+    dx, dy = x[v] - x[u], y[v] - y[u]
+    sign = np.where((dy < 0) | ((dy == 0) & (dx < 0)), -1.0, 1.0)
+    own_bin = np.mod(np.floor(np.arctan2(dy * sign, dx * sign) / delta).astype(np.int64), bins)
     keep = own_bin == in_bin
     u, v = u[keep], v[keep]
-    keep = tangent_at(xy[u], prev[u], nxt[u], xy[v], tol) & tangent_at(xy[v], prev[v], nxt[v], xy[u], tol)
+    keep = _tangent_1d(u, v, x, y, prev, nxt, tol) & _tangent_1d(v, u, x, y, prev, nxt, tol)
     u, v = u[keep], v[keep]
     return np.stack([np.minimum(u, v), np.maximum(u, v)], axis=1)
+
+
+def _tangent_1d(c: np.ndarray, o: np.ndarray, x: np.ndarray, y: np.ndarray, prev: np.ndarray, nxt: np.ndarray,
+                tol: float) -> np.ndarray:
+    """tangent_at(xy[c], prev[c], next[c], xy[o]) on index arrays, the same arithmetic."""
+    cx, cy = x[c], y[c]
+    dx, dy = x[o] - cx, y[o] - cy
+    ax, ay = prev[:, 0][c] - cx, prev[:, 1][c] - cy
+    bx, by = nxt[:, 0][c] - cx, nxt[:, 1][c] - cy
+    s1 = (dx * ay - dy * ax) / np.sqrt(ax * ax + ay * ay)
+    s2 = (dx * by - dy * bx) / np.sqrt(bx * bx + by * by)
+    return s1 * s2 >= -tol * (dx * dx + dy * dy)
 
 
 def boundary_pairs(corners: Corners, pairs: np.ndarray) -> np.ndarray:
