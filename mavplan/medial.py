@@ -15,17 +15,18 @@ import shapely
 
 
 MAX_SITES = 20_000  # boundary samples: on large maps the spacing grows to stay near this
+NARROW_SITES = 8_000  # the same for narrow_points, whose axis only has to find the passages
 JITTER = 1e-6  # of the spacing: points on one circle or line make Qhull 20 times slower
 
 
-def site_spacing(world, spacing: float | None = None) -> float:
-    """``spacing`` if given; else half a wingspan, widened so that the whole boundary takes at
-    most MAX_SITES samples."""
+def site_spacing(world, spacing: float | None = None, base: float = 0.5, most: int = MAX_SITES) -> float:
+    """``spacing`` if given; else ``base`` wingspans, widened so that the whole boundary takes at
+    most ``most`` samples."""
     if spacing:
         return spacing
     rings = [world.area.exterior] + [ob.polygon().exterior for ob in world.obstacles]
     perimeter = float(np.sum(shapely.length(rings)))
-    return max(world.inflation / 2, perimeter / MAX_SITES)
+    return max(base * world.inflation, perimeter / most)
 
 
 def boundary_sites(world, spacing: float) -> np.ndarray:
@@ -51,13 +52,14 @@ def narrow_points(world, room: float, thin: float, tight: float = 0.0) -> tuple[
     ridges) that join them, so that a chain runs through passages too narrow for straight
     edges from outside to reach into. Returns (points (N, 2), edges (E, 2) into points).
 
-    The boundary is sampled every half wingspan (coarser on large maps, to at most MAX_SITES points):
-    between two walls ``d`` apart, sites ``s`` apart put the Voronoi vertices within about
-    s^2 / (8 d) of the middle, well inside a passage with a wingspan of room."""
+    The boundary is sampled every wingspan (coarser on large maps, to at most NARROW_SITES
+    points): between two walls ``d`` apart (6 m for a wingspan of room), sites ``s`` apart put the
+    Voronoi vertices within about s^2 / (8 d) of the middle, well inside a passage with a
+    wingspan of room while s is under 2 d."""
     from scipy.spatial import QhullError, Voronoi, cKDTree
 
     none = (np.zeros((0, 2)), np.zeros((0, 2), np.int64))
-    sites = boundary_sites(world, site_spacing(world))
+    sites = boundary_sites(world, site_spacing(world, base=1.0, most=NARROW_SITES))
     if len(sites) < 4:
         return none
     try:
