@@ -12,7 +12,10 @@ sets others), seeds 0..--seeds-1, every query. The optimum is the visibility pla
 
 Bars, per planner: every query that has a path is found (none is missed), and the worst
 smoothed length / optimum over all maps, queries and seeds is at most 1.02. Timings (median
-build, median and worst query + smoothing) are printed too. Exit status 1 if a bar fails.
+build, median and worst query + smoothing) are printed too. And no-path answers as a user
+gets them (`mavplan plan --json`): a walled-in goal exits 3 with no_path_reason "unreachable"
+for every planner; a passage that the paper's Voronoi with 20 sites misses exits 3 with
+"planner". Exit status 1 if a bar fails.
 """
 
 from __future__ import annotations
@@ -96,6 +99,38 @@ def summarise(rows: list[dict], planners: list[str]) -> dict:
     return out
 
 
+def box(x0: float, y0: float, x1: float, y1: float) -> dict:
+    return {"polygon": [[x0, y0], [x1, y0], [x1, y1], [x0, y1]]}
+
+
+def no_path_answers(tmp: Path) -> dict:
+    """`mavplan plan --planner all` on a walled-in goal, and a passage the paper's 20-site
+    Voronoi misses: exit codes and results[].no_path_reason, as a user sees them."""
+    import subprocess
+
+    import yaml
+
+    origin = {"lat": -35.363262, "lon": 149.165237, "alt": 584.0}
+    walled = [box(60, 60, 80, 62), box(60, 78, 80, 80), box(60, 60, 62, 80), box(78, 60, 80, 80)]
+    cases = {"walled-in goal": (walled, [{"start": [10, 10], "goal": [70, 70]}], ["--planner", "all"]),
+             "missed passage": ([box(48, -5, 52, 46.5), box(48, 53.5, 52, 105)],
+                                [{"start": [10, 20], "goal": [90, 80]}],
+                                ["--planner", "voronoi", "--param", "voronoi.preset=paper", "--param",
+                                 "voronoi.points=20"])}
+    out = {}
+    for name, (obstacles, queries, args) in cases.items():
+        doc = {"name": name.replace(" ", "-"), "origin": origin, "area": [[0, 0], [100, 0], [100, 100], [0, 100]],
+               "vehicle": {"wingspan": 2.0}, "obstacles": obstacles, "queries": queries}
+        path = tmp / f"{doc['name']}.yaml"
+        path.write_text(yaml.safe_dump(doc))
+        proc = subprocess.run([sys.executable, "-m", "mavplan", "plan", str(path), *args, "--out", str(tmp / doc["name"]),
+                               "--json", "--no-figures"], capture_output=True, text=True)
+        results = json.loads(proc.stdout)["results"] if proc.stdout.strip() else []
+        out[name] = {"exit": proc.returncode,
+                     "reasons": {r["planner"]: r.get("no_path_reason") for r in results}}
+    return out
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--planner", action="append", default=None, help="planner to measure (default: prm and voronoi)")
@@ -118,6 +153,17 @@ def main() -> int:
         bars[f"{planner}: every query with a path found"] = p["missed"] == 0
         bars[f"{planner}: worst smoothed/optimum <= {WORST_BAR}"] = p["worst_ratio"] is not None and \
             p["worst_ratio"] <= WORST_BAR
+    import tempfile
+
+    with tempfile.TemporaryDirectory() as tmp:
+        answers = no_path_answers(Path(tmp))
+    result["no_path"] = answers
+    for name, a in answers.items():
+        print(f"{name}: exit {a['exit']}, no_path_reason " + ", ".join(f"{k} {v}" for k, v in a["reasons"].items()))
+    walled, missed = answers["walled-in goal"], answers["missed passage"]
+    bars["walled-in goal: exit 3, unreachable for every planner"] = walled["exit"] == 3 and \
+        len(walled["reasons"]) >= 3 and set(walled["reasons"].values()) == {"unreachable"}
+    bars["missed passage: exit 3, planner"] = missed["exit"] == 3 and missed["reasons"] == {"voronoi": "planner"}
     for bar, ok in bars.items():
         print(f"{'PASS' if ok else 'FAIL'}  {bar}")
     if args.json:
