@@ -1,30 +1,30 @@
 """What several commands share: loading a scenario with its world, printing to stderr, safe
-file names, and mission limits checked with messages that say which flag helps."""
+file names, and mission limits checked with messages that say which flag helps.
+
+Importing this module is light (see mavplan.cli): the heavy modules are imported by the
+functions that need them.
+"""
 
 from __future__ import annotations
 
-import argparse
 import dataclasses
 import sys
-
-import numpy as np
+from typing import TYPE_CHECKING
 
 from mavplan.errors import MavplanError, ScenarioError
-from mavplan.mission import Mission, MissionOptions, build_mission
-from mavplan.planners import available, get_planner
-from mavplan.planners.base import check_memory, parse_params
-from mavplan.scenario import Scenario, load_scenario, scenario_warnings
-from mavplan.world import World, check_queries
+from mavplan.flags import add_scenario_argument  # noqa: F401  (commands import it from here)
+
+if TYPE_CHECKING:  # pragma: no cover
+    import numpy as np
+
+    from mavplan.mission import Mission, MissionOptions
+    from mavplan.scenario import Scenario
+    from mavplan.world import World
 
 SAFE_NAME_FALLBACK = "scenario"
 # Larger than any autopilot stores: build_mission then checks everything but the counts, which
 # check_mission_limits checks with messages that name the flag (or default) that set the limit.
 _NO_LIMIT = 2 ** 31 - 1
-
-
-def add_scenario_argument(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("scenario", nargs="?", default=None,
-                        help="scenario file (YAML or JSON); default: the built-in paper scenario")
 
 
 def safe_name(name: str) -> str:
@@ -37,9 +37,15 @@ def safe_name(name: str) -> str:
 
 def load_world(path: str | None) -> tuple[Scenario, World]:
     """Load and fully validate a scenario (schema, planner settings, geometry) and build its world."""
+    from mavplan.scenario import load_scenario, scenario_warnings
+    from mavplan.world import World, check_queries
+
+    from mavplan.progress import step
+
     scenario = load_scenario(path)
     check_planner_settings(scenario)
-    world = World.from_scenario(scenario)
+    with step("building free space"):
+        world = World.from_scenario(scenario)
     check_queries(world, scenario)
     for line in scenario_warnings(scenario):
         warn(line)
@@ -49,6 +55,9 @@ def load_world(path: str | None) -> tuple[Scenario, World]:
 def check_planner_settings(scenario: Scenario) -> None:
     """The scenario's ``planners:`` section: known planners, and parameters checked as
     `mavplan plan` checks them (same function, same messages)."""
+    from mavplan.planners import available, get_planner
+    from mavplan.planners.base import parse_params
+
     for name, params in scenario.planners.items():
         if name.startswith("ompl:"):
             continue  # checked by the OMPL bridge, which is optional
@@ -61,6 +70,9 @@ def check_planner_settings(scenario: Scenario) -> None:
 def check_planner_memory(scenario: Scenario, world: World, name: str, overrides: dict | None) -> None:
     """Before planning: the merged parameters of a planner fit this machine's memory. The
     message names --param when the command line set any of them, else the scenario file."""
+    from mavplan.planners import get_planner
+    from mavplan.planners.base import check_memory, parse_params
+
     cls = get_planner(name)
     merged = parse_params(cls, {**scenario.planners.get(name, {}), **(overrides or {})}, f"planners.{name}")
     where = f"--param {name}" if overrides else f"{scenario.file}: planners.{name}"
@@ -72,6 +84,8 @@ def build_checked_mission(scenario: Scenario, world: World | None, path_xy: np.n
     """build_mission, with the mission and rally counts checked here: the message says which
     limit was used (a flag's value or the autopilot's default) and what would make the mission
     fit. The fence is fitted to its limits by build_mission itself (mavplan.fence)."""
+    from mavplan.mission import build_mission
+
     relaxed = dataclasses.replace(options, max_items=_NO_LIMIT, max_rally_items=_NO_LIMIT)
     mission = build_mission(scenario, path_xy, relaxed, world=world)
     check_mission_limits(scenario, mission, options, where)
@@ -101,6 +115,8 @@ def check_fence_fits(scenario: Scenario, world: World, options: MissionOptions) 
     """Before planning, what does not depend on the path: the rally points fit, the shortest
     possible mission (each query's straight line) fits, and the area can be an inclusion
     fence. (The fence round the obstacles is fitted to the path once it is planned.)"""
+    import numpy as np
+
     q = scenario.queries[0]
     build_checked_mission(scenario, world, np.array([q.start, q.goal], float),
                           dataclasses.replace(options, fence="none"), f"{scenario.file}: mission")

@@ -11,6 +11,7 @@ from pathlib import Path
 from typing import Any
 
 from mavplan.errors import MavplanError
+from mavplan.flags import add_mission_arguments, whole_number
 
 ALL = (0, 1, 2)
 MISSION_ONLY = (0,)
@@ -51,8 +52,6 @@ class MissionSource:
 
 
 def add_source_arguments(p: argparse.ArgumentParser) -> None:
-    from mavplan.export import add_mission_arguments, whole_number
-
     p.add_argument("source", metavar="FILE|SCENARIO",
                    help="a .plan, a .waypoints file, a mavplan result.json, or a scenario to plan now")
     g = p.add_argument_group("planning (result.json and scenario inputs)")

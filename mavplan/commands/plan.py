@@ -15,13 +15,10 @@ from mavplan import atomic
 from mavplan.commands.common import (add_scenario_argument, build_checked_mission, check_fence_fits,
                                      check_planner_memory, info, load_world, safe_name)
 from mavplan.errors import MavplanError
-from mavplan.export import add_mission_arguments, mission_options_from_args, whole_number, write_mission_files
-from mavplan.formats import SUFFIXES
-from mavplan.outputset import StagedOutputs
-from mavplan.pipeline import PlannerRun, result_document, run_planner
-from mavplan.planners import available, get_planner
-from mavplan.planners.base import parse_params
-from mavplan.smoothing import MIN_ARC_RADIUS, SmoothOptions
+from mavplan.flags import SUFFIXES, add_mission_arguments, whole_number
+from mavplan.progress import step
+
+DEFAULT_MIN_LEG = 1.0  # m, SmoothOptions.min_leg (the tests check they agree)
 
 
 def register(sub) -> None:
@@ -30,7 +27,8 @@ def register(sub) -> None:
                                    "result.json, a figure per planner and mission files into --out.")
     add_scenario_argument(p)
     p.add_argument("--planner", default="prm",
-                   help=f"planner name or 'all' (available: {', '.join(available())}; default: prm)")
+                   help="planner name (prm, voronoi, visibility, or a plugin's: see `mavplan planners`) "
+                        "or 'all' (default: prm)")
     p.add_argument("--query", default="all", help="query index, or 'all' (default)")
     p.add_argument("--seed", type=whole_number, default=0, help="random seed, a whole number >= 0 (default: 0)")
     p.add_argument("--out", default=None,
@@ -41,9 +39,9 @@ def register(sub) -> None:
     p.add_argument("--turn-radius", type=float, default=None, metavar="M",
                    help="round corners with arcs of this minimum turn radius, m")
     p.add_argument("--max-leg", type=float, default=None, metavar="M", help="split legs longer than this, m")
-    p.add_argument("--min-leg", type=float, default=SmoothOptions.min_leg, metavar="M",
+    p.add_argument("--min-leg", type=float, default=DEFAULT_MIN_LEG, metavar="M",
                    help="merge runs of legs shorter than this round a corner into fewer waypoints, adding at "
-                        f"most 0.1 %% to the length; 0: off (default: {SmoothOptions.min_leg:g})")
+                        f"most 0.1 %% to the length; 0: off (default: {DEFAULT_MIN_LEG:g})")
     p.add_argument("--no-figures", action="store_true", help="do not draw figures")
     add_mission_arguments(p)
     p.set_defaults(func=run)
@@ -73,6 +71,13 @@ def choose_queries(text: str, count: int) -> list[int]:
 
 
 def run(args: argparse.Namespace) -> int:
+    from mavplan.export import mission_options_from_args
+    from mavplan.outputset import StagedOutputs
+    from mavplan.pipeline import PlannerRun, result_document, run_planner
+    from mavplan.planners import available, get_planner
+    from mavplan.planners.base import parse_params
+    from mavplan.smoothing import MIN_ARC_RADIUS, SmoothOptions
+
     scenario, world = load_world(args.scenario)
     names = available() if args.planner == "all" else [args.planner]
     overrides = parse_overrides(args.param)
@@ -98,7 +103,7 @@ def run(args: argparse.Namespace) -> int:
     # Fence and rally points do not depend on the path: if they cannot fit, say so now.
     check_fence_fits(scenario, world, options)
 
-    runs: list[PlannerRun] = []
+    runs: list["PlannerRun"] = []
     for name in names:
         runs.append(run_planner(scenario, world, name, queries, args.seed, overrides.get(name), smoothing))
     results = [r for run_ in runs for r in run_.results]
@@ -108,7 +113,8 @@ def run(args: argparse.Namespace) -> int:
     # leaves the previous set as it was, and files of an earlier run that this one does not
     # write again (mission files of other planners or queries, figures) are removed, since
     # they would look current.
-    with StagedOutputs(out_dir, is_plan_output, "--out" if args.out else "output directory") as stage:
+    with StagedOutputs(out_dir, is_plan_output, "--out" if args.out else "output directory") as stage, \
+            step("writing mission files" + ("" if args.no_figures else " and figures")):
         failures, fences = _write_mission_files(args, scenario, world, results, stage.dir, options)
         if not args.no_figures:
             from mavplan.plotting import planner_figure  # matplotlib: only when drawing
@@ -160,6 +166,8 @@ def is_plan_output(name: str) -> bool:
     """Whether a file name is one `mavplan plan` writes: result.json, PLANNER.png and
     PLANNER_qN.SUFFIX for the registered planners and mission formats. Only these are removed
     when a rerun does not write them again."""
+    from mavplan.planners import available
+
     planners = "|".join(map(re.escape, available()))
     suffixes = "|".join(map(re.escape, SUFFIXES.values()))
     return name == "result.json" or re.fullmatch(rf"({planners})(\.png|_q\d+({suffixes}))", name) is not None
@@ -169,6 +177,8 @@ def _write_mission_files(args, scenario, world, results, out_dir: Path, options)
     """A .plan/.waypoints/.geojson (per --formats) for every path found; paths whose mission
     does not fit the autopilot are returned with the reason instead (their result stays in
     result.json). Also returns how each mission's fence was fitted."""
+    from mavplan.export import write_mission_files
+
     formats = getattr(args, "formats", None)
     failures: list[tuple[Any, str]] = []
     fences: list[tuple[str, Any]] = []

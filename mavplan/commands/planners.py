@@ -6,7 +6,6 @@ import argparse
 import dataclasses
 
 from mavplan.humanize import number
-from mavplan.planners import available, get_planner
 
 
 def register(sub) -> None:
@@ -19,6 +18,8 @@ def register(sub) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from mavplan.planners import available, get_planner
+
     for name in available():
         cls = get_planner(name)
         print(f"{name}: {cls.summary}")
@@ -33,5 +34,7 @@ def run(args: argparse.Namespace) -> int:
                 limits.append(f"<= {number(meta['maximum'])}")
             default = "auto" if f.default is None else f.default
             extra = f" ({', '.join(limits)})" if limits else ""
-            print(f"  {f.name:<15} default {default!s:<8} {meta.get('doc', '')}{extra}")
+            print(f"  {f.name:<18} default {default!s:<8} {meta.get('doc', '')}{extra}")
+        for preset, values in cls.presets.items():
+            print(f"  preset {preset}: " + ", ".join(f"{k}={v}" for k, v in values.items()))
     return 0
