@@ -3,7 +3,7 @@
 name: plane
 origin: {lat: -35.363262, lon: 149.165237, alt: 584.0}
 area: [[0, 0], [2200, 0], [2200, 1400], [0, 1400]]
-vehicle: {wingspan: 2.0, altitude: 80.0, speed: 22.0, autopilot: ardupilot}
+vehicle: {wingspan: 2.0, altitude: 80.0, speed: 20.0, autopilot: ardupilot}
 obstacles:
   - circle: {center: [1050, 700], radius: 160}
   - polygon: [[550, 150], [750, 150], [750, 450], [550, 450]]
