@@ -22,8 +22,9 @@ from mavplan.errors import MavplanError
 from mavplan.graph import path_length
 from mavplan.planners import get_planner
 from mavplan.planners.base import Planner, Roadmap, parse_params
+from mavplan.progress import step
 from mavplan.scenario import Scenario
-from mavplan.smoothing import SmoothOptions, SmoothReport, smooth
+from mavplan.smoothing import SmoothOptions, SmoothReport, dedupe, shortcut, smooth
 from mavplan.world import World
 
 
@@ -60,6 +61,9 @@ class QueryResult:
     # altitude, m above home; set by mavplan.planning.
     world: Any = field(default=None, repr=False, compare=False)
     altitude_m: float | None = None
+    # Without a path: "unreachable" (no collision-free path exists at all) or "planner" (one
+    # exists, and the planner's roadmap missed it).
+    no_path_reason: str | None = None
 
     def to_json(self) -> dict[str, Any]:
         """The result contract (see README): plain JSON types, local metres."""
@@ -74,6 +78,7 @@ class QueryResult:
         }
         if not self.found:
             out["reason"] = self.reason
+            out["no_path_reason"] = self.no_path_reason
         if self.min_turn_radius_m is not None:
             out["min_turn_radius_m"] = _num(self.min_turn_radius_m)
         if self.altitude_m is not None:
@@ -120,13 +125,15 @@ def run_planner(scenario: Scenario, world: World, planner: str, queries: Sequenc
     parse_params(cls, scenario.planners.get(planner, {}), f"{scenario.file}: planners.{planner}")
     parse_params(cls, params or {}, f"--param {planner}")
     instance = cls.from_dict(world, planner_params(scenario, planner, params), f"planners.{planner}")
-    world.prepare()  # world set-up (indexes, distance field) is not the planner's build time
+    with step("preparing the world's indexes"):
+        world.prepare()  # world set-up (indexes, distance field) is not the planner's build time
     if instance.taut_paths:
         # Already shortest in their class: only rounding, leg splitting and the final check apply.
         smoothing = dataclasses.replace(smoothing, shortcut=False, tauten=False)
-    t0 = time.perf_counter()
-    instance.build(build_rng(seed, planner))
-    build_s = time.perf_counter() - t0
+    with step(f"{planner}: building the roadmap"):
+        t0 = time.perf_counter()
+        instance.build(build_rng(seed, planner))
+        build_s = time.perf_counter() - t0
     stats = instance.roadmap.stats() if instance.roadmap is not None else None
     chosen = range(len(scenario.queries)) if queries is None else queries
     results = [_answer(scenario, world, instance, planner, q, seed, smoothing, build_s, stats) for q in chosen]
@@ -150,15 +157,14 @@ def _answer(scenario: Scenario, world: World, planner: Planner, name: str, index
     common = dict(query=index, planner=name, start=q.start, goal=q.goal, build_s=build_s, query_s=query_s,
                   roadmap=stats)
     if not outcome.found:
+        kind, reason = explain_no_path(world, planner, start, goal, outcome.reason)
         return QueryResult(found=False, path=None, smoothed=None, length_m=None, smoothed_length_m=None,
-                           min_clearance_m=None, smooth_s=0.0, reason=outcome.reason, **common)
+                           min_clearance_m=None, smooth_s=0.0, reason=reason, no_path_reason=kind, **common)
     report = SmoothReport()
     t0 = time.perf_counter()
     best = None
-    for candidate in (outcome.path, *outcome.alternatives):
+    for candidate in _worth_smoothing(world, name, index, (outcome.path, *outcome.alternatives), smoothing):
         raw = np.asarray(candidate, float)
-        if not world.path_free(raw):
-            raise PlannerFault(f"planner {name} returned a path that is not collision-free (query {index})")
         candidate_report = SmoothReport()
         smoothed = smooth(world, raw, smoothing, candidate_report)
         if best is None or _better(smoothed, candidate_report, best[1], report, smoothing.turn_radius):
@@ -183,6 +189,37 @@ def _better(path: np.ndarray, rep: SmoothReport, best: np.ndarray, best_rep: Smo
         if short != best_short:
             return not short
     return path_length(path) < path_length(best) - 1e-9
+
+
+def _worth_smoothing(world: World, name: str, index: int, candidates: Sequence[np.ndarray],
+                     smoothing: SmoothOptions) -> list[np.ndarray]:
+    """The routes to smooth in full: all of them when they are few, else the
+    ``smoothing.candidates`` whose greedy shortcut is shortest (a cheap first stage of the
+    smoothing, within a few per cent of what tautening reaches in each route's class)."""
+    paths = [np.asarray(c, float) for c in candidates]
+    for raw in paths:
+        if not world.path_free(raw):
+            raise PlannerFault(f"planner {name} returned a path that is not collision-free (query {index})")
+    if len(paths) <= smoothing.candidates or not smoothing.shortcut:
+        return paths
+    shortcut_lengths = [path_length(shortcut(world, dedupe(p))) if len(dedupe(p)) > 2 else path_length(p)
+                        for p in paths]
+    keep = sorted(np.argsort(shortcut_lengths, kind="stable")[: max(smoothing.candidates, 1)])
+    return [paths[k] for k in keep]
+
+
+def explain_no_path(world: World, planner: Planner, start: np.ndarray, goal: np.ndarray,
+                    reason: str | None) -> tuple[str, str]:
+    """("unreachable" | "planner", message) for a query the planner found no path for.
+
+    Free space decides, not the planner: if start and goal are in different regions of it, no
+    path exists, and the message names what walls them apart; otherwise the roadmap missed a
+    path, and the message says what to change."""
+    separation = world.regions.separation(start, goal)
+    if separation is not None:
+        return "unreachable", separation.describe(world)
+    advice = f": try {planner.missed_path_advice}" if planner.missed_path_advice else ""
+    return "planner", f"{reason or 'no route found'}; a path exists in free space, so the roadmap missed it{advice}"
 
 
 def result_document(scenario: Scenario, seed: int, results: Sequence[QueryResult]) -> dict[str, Any]:

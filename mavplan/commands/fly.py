@@ -7,6 +7,7 @@ import argparse
 
 from mavplan.commands.arg_types import hold_seconds, metres, positive_seconds
 from mavplan.commands.mavlink_common import add_connection_arguments
+from mavplan.flags import add_mission_arguments
 
 
 def register(sub) -> None:
@@ -33,8 +34,6 @@ def register(sub) -> None:
                    help="stop S seconds at every corner (default: 1 s for a copter, 0 for a plane)")
     p.add_argument("--flight-timeout", type=positive_seconds, default=None, metavar="S", dest="flight_timeout",
                    help="give up after S seconds of the vehicle's time (default: twice the estimate plus a minute)")
-    from mavplan.export import add_mission_arguments
-
     add_mission_arguments(p, with_formats=False)
     add_connection_arguments(p, with_types=False)
     p.set_defaults(func=run)

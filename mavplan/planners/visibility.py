@@ -1,9 +1,12 @@
-"""Exact shortest paths: a visibility graph over the reflex corners of free space.
+"""Exact shortest paths: the reduced visibility graph of the reflex corners of free space.
 
 Obstacles are inflated conservatively by the world (circles as circumscribed polygons), so
 the optimum here is the true shortest path around those polygons, never cutting into the
-true inflated shapes. Only bitangent corner-to-corner edges are kept (see
-:mod:`mavplan.visgraph`); start and goal are joined to every corner they see tangentially.
+true inflated shapes. Only bitangent corner-to-corner edges are kept, found by line-angle
+bins and checked on the world's sight-line grid (see :mod:`mavplan.visgraph` and
+:mod:`mavplan.sightlines`); start and goal are joined to every corner they see along a line
+tangent at the corner, and Dijkstra runs over the graph. ``pairs: all`` builds the same graph
+by testing every corner pair (O(corners^2)): the reference the fast one is checked against.
 """
 
 from __future__ import annotations
@@ -13,8 +16,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from mavplan.graph import Graph
-from mavplan.planners.base import Planner, QueryOutcome, Roadmap, register
-from mavplan.visgraph import corner_nodes, visibility_edges
+from mavplan.planners.base import Planner, QueryOutcome, Roadmap, param, register
+from mavplan.visgraph import all_pairs_corner_visibility_graph, corner_visibility_graph, tangent_at
 
 
 @register
@@ -25,32 +28,35 @@ class VisibilityPlanner(Planner):
 
     @dataclass(frozen=True)
     class Params:
-        pass
+        pairs: str = param("bins", choices=("bins", "all"),
+                           doc="bitangent search: line-angle bins, or every corner pair (slow reference)")
 
     def build(self, rng: np.random.Generator) -> None:
         c = self.world.corners
-        self.xy, self.is_corner, self.prev, self.next = corner_nodes(c, np.zeros((0, 2)))
-        self.edges, self.lengths = visibility_edges(self.world, self.xy, self.is_corner, self.prev, self.next)
-        self.graph = Graph(len(self.xy), self.edges, self.lengths)
+        self.xy, self.prev, self.next = c.xy, c.prev, c.next
+        graph = all_pairs_corner_visibility_graph if self.params.pairs == "all" else corner_visibility_graph
+        self.edges, self.lengths = graph(self.world)
+        self.graph = Graph(len(self.xy), self.edges, self.lengths, unique=True)
 
     def query(self, start: np.ndarray, goal: np.ndarray, rng: np.random.Generator) -> QueryOutcome:
         start, goal = np.asarray(start, float), np.asarray(goal, float)
         if self.world.segments_free(start[None], goal[None])[0]:
             return QueryOutcome(np.stack([start, goal]))
-        m = len(self.xy)
-        links = []
-        for point in (start, goal):
-            # corners seen from the point along lines tangent at the corner
-            xy = np.concatenate([self.xy, point[None]])
-            pairs = np.stack([np.full(m, m), np.arange(m)], 1)
-            edges, lengths = visibility_edges(self.world, xy, np.r_[self.is_corner, False],
-                                              np.concatenate([self.prev, point[None]]),
-                                              np.concatenate([self.next, point[None]]), pairs)
-            links.append((edges[:, 1], lengths))
+        links = [self._links(start), self._links(goal)]
         route = self.graph.route(links[0], links[1])
         if route is None:
-            return QueryOutcome.none("goal is not reachable from start in free space")
+            return QueryOutcome.none("the visibility graph joins no corner seen from the start to one seen from "
+                                     "the goal")
         return QueryOutcome(np.concatenate([start[None], self.xy[route], goal[None]]))
+
+    def _links(self, point: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Corners seen from the point along lines tangent at the corner, and their distances."""
+        m = len(self.xy)
+        if m == 0:
+            return np.zeros(0, np.int64), np.zeros(0)
+        tangent = np.flatnonzero(tangent_at(self.xy, self.prev, self.next, np.broadcast_to(point, (m, 2))))
+        seen = tangent[self.world.segments_free(np.broadcast_to(point, (len(tangent), 2)), self.xy[tangent])]
+        return seen, np.linalg.norm(self.xy[seen] - point, axis=1)
 
     @property
     def roadmap(self) -> Roadmap | None:

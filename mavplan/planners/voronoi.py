@@ -16,37 +16,55 @@ from dataclasses import dataclass
 
 import numpy as np
 import shapely
-from scipy.spatial import QhullError, Voronoi, cKDTree
 
-from mavplan.graph import Graph
+from mavplan.graph import Graph, find_routes
+from mavplan.medial import boundary_sites, site_spacing
 from mavplan.planners.base import MemoryEstimate, Planner, PlannerError, QueryOutcome, Roadmap, param, register
 
 
 @register
 class VoronoiPlanner(Planner):
     name = "voronoi"
-    summary = "the paper's Voronoi diagram of random sites, obstacle cells removed, Dijkstra"
+    summary = ("Voronoi roadmap (the paper's method, on boundary sites: the medial axis), obstacle cells removed, "
+               "Dijkstra, the best route of each homotopy class")
+    missed_path_advice = ("boundary sites (--param voronoi.sites=boundary, the default), finer ones "
+                          "(--param voronoi.spacing=0.5), or the visibility planner, which is exact")
+    # The paper's Voronoi roadmap (section 2.2): 1000 random sites, as mavplan first built it.
+    presets = {"paper": {"points": 1000, "sites": "random", "shortcuts": 0, "alternatives": 2,
+                         "alternative_ratio": 1.25, "alternative_search": "via"}}
 
     @dataclass(frozen=True)
     class Params:
         points: int = param(1000, minimum=4, maximum=1_000_000_000, doc="random Voronoi sites (sites: random)")
-        sites: str = param("random", choices=("random", "boundary"), doc="random sites, or boundary samples")
+        sites: str = param("boundary", choices=("boundary", "random"),
+                           doc="boundary samples (the medial axis: every passage), or random sites (the paper)")
+        shortcuts: int = param(10, minimum=0, maximum=1000, doc="nearest vertices each vertex is also joined to, where free")
         spacing: float | None = param(None, minimum=1e-3, maximum=1e6,
-                                      doc="boundary site spacing, m (default: wingspan / 2)")
+                                      doc="boundary site spacing, m (default: wingspan / 2; wider on maps "
+                                          "whose outlines would take over 20,000 sites)")
         connect: int = param(8, minimum=1, maximum=1000, doc="nearest visible Voronoi vertices joined to start and goal")
+        alternatives: int = param(4, minimum=0, maximum=1000, doc="routes round other sides of the obstacles, smoothed too")
+        alternative_ratio: float = param(1.5, minimum=1.0, maximum=1e3, doc="longest alternative, times the shortest route")
+        alternative_search: str = param("classes", choices=("classes", "via"),
+                                        doc="the shortest route of each homotopy class, or the first via nodes "
+                                            "off the shortest route")
+        alternative_tries: int = param(6, minimum=0, maximum=1000, doc="via nodes tried (alternative_search: via)")
 
     @classmethod
     def memory_estimate(cls, params, world) -> MemoryEstimate:
         """Peak bytes of a build: ~1,800 per Voronoi site (fitted to peak RSS of 10^5-10^6
-        sites, measured 1,610-1,690). Boundary sites are counted from the outlines' lengths."""
+        sites, measured 1,610-1,690). Boundary sites are counted from the outlines' lengths,
+        at the spacing the build will use."""
         if params.sites == "random":
             return MemoryEstimate(1800 * params.points, f"points={params.points}", "points", params.points)
-        spacing = params.spacing or world.inflation / 2
+        spacing = site_spacing(world, params.spacing)
         rings = [world.area.exterior] + [ob.polygon().exterior for ob in world.obstacles]
-        sites = sum(max(8, int(np.ceil(ring.length / spacing))) for ring in rings)
+        sites = int(np.sum(np.maximum(8, np.ceil(shapely.length(rings) / spacing))))
         return MemoryEstimate(1800 * sites, f"sites=boundary with spacing={spacing:g} m ({sites:,} sites)")
 
     def build(self, rng: np.random.Generator) -> None:
+        from scipy.spatial import QhullError, Voronoi, cKDTree
+
         sites = self._boundary_sites() if self.params.sites == "boundary" else self._random_sites(rng)
         try:
             vor = Voronoi(sites)
@@ -61,10 +79,23 @@ class VoronoiPlanner(Planner):
         used, compact = np.unique(ridges, return_inverse=True)
         self.nodes = vertices[used]
         self.edges = compact.reshape(-1, 2).astype(np.int64)
+        if self.params.shortcuts and len(self.nodes) > 1:
+            self.edges = np.concatenate([self.edges, self._shortcut_edges(cKDTree(self.nodes))])
         lengths = np.linalg.norm(self.nodes[self.edges[:, 0]] - self.nodes[self.edges[:, 1]], axis=1)
         self.graph = Graph(len(self.nodes), self.edges, lengths)
         self.tree = cKDTree(self.nodes) if len(self.nodes) else None
         self.sites = sites
+
+    def _shortcut_edges(self, tree) -> np.ndarray:
+        """Each vertex joined to its ``shortcuts`` nearest vertices where the segment is free: graph
+        distances then follow straight lines, not only the zig-zag of the ridges."""
+        k = min(self.params.shortcuts + 1, len(self.nodes))
+        _, idx = tree.query(self.nodes, k=k)
+        a = np.repeat(np.arange(len(self.nodes)), k - 1)
+        b = idx[:, 1:].ravel()
+        pairs = np.unique(np.sort(np.stack([a, b], axis=1), axis=1), axis=0)
+        free = self.world.segments_free(self.nodes[pairs[:, 0]], self.nodes[pairs[:, 1]])
+        return pairs[free].astype(np.int64)
 
     def _random_sites(self, rng: np.random.Generator) -> np.ndarray:
         area = self.world.area
@@ -78,13 +109,7 @@ class VoronoiPlanner(Planner):
         return np.concatenate(out)
 
     def _boundary_sites(self) -> np.ndarray:
-        spacing = self.params.spacing or self.world.inflation / 2
-        rings = [self.world.area.exterior] + [ob.polygon().exterior for ob in self.world.obstacles]
-        pts = []
-        for ring in rings:
-            n = max(8, int(np.ceil(ring.length / spacing)))
-            pts.append(shapely.get_coordinates(shapely.line_interpolate_point(ring, np.linspace(0, ring.length, n, endpoint=False))))
-        return np.unique(np.concatenate(pts), axis=0)
+        return boundary_sites(self.world, site_spacing(self.world, self.params.spacing))
 
     def query(self, start: np.ndarray, goal: np.ndarray, rng: np.random.Generator) -> QueryOutcome:
         start, goal = np.asarray(start, float), np.asarray(goal, float)
@@ -98,11 +123,9 @@ class VoronoiPlanner(Planner):
             if len(linked) == 0:
                 return QueryOutcome.none(f"{label} sees no Voronoi vertex")
             links.append((linked, np.linalg.norm(self.nodes[linked] - point, axis=1)))
-        routes = self.graph.routes(links[0], links[1], self.nodes, start, goal, self.world.obstacle_points,
-                                   separation=2 * self.world.inflation)
+        routes = find_routes(self, links[0], links[1], start, goal)
         if not routes:
-            return QueryOutcome.none("no route between start and goal on the Voronoi roadmap (narrow passages "
-                                     "need more points or sites: boundary)")
+            return QueryOutcome.none("no route between start and goal on the Voronoi roadmap")
         paths = [np.concatenate([start[None], self.nodes[r], goal[None]]) for r in routes]
         return QueryOutcome(paths[0], alternatives=tuple(paths[1:]))
 
