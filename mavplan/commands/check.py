@@ -19,6 +19,7 @@ def register(sub) -> None:
 def run(args: argparse.Namespace) -> int:
     import numpy as np
 
+    from mavplan.heights import Worlds, has_heights
     from mavplan.scenario import CircleObstacle
 
     scenario, world = load_world(args.scenario)
@@ -28,26 +29,50 @@ def run(args: argparse.Namespace) -> int:
     print(f"origin   lat {o.lat:.7f} lon {o.lon:.7f} alt {o.alt:g} m AMSL")
     print(f"area     {world.area.area:,.1f} m^2, bounds x {world.area.bounds[0]:.1f}..{world.area.bounds[2]:.1f} m, "
           f"y {world.area.bounds[1]:.1f}..{world.area.bounds[3]:.1f} m")
-    print(f"vehicle  wingspan {v.wingspan:g} m, altitude {v.altitude:g} m above home, speed {v.speed:g} m/s, "
-          f"autopilot {v.autopilot}")
+    turn = f", turn radius {v.turn_radius():.1f} m (bank {v.max_bank_deg:g} deg)" if v.is_plane else ""
+    print(f"vehicle  {v.type}, wingspan {v.wingspan:g} m, altitude {v.altitude:g} m above home, speed {v.speed:g} m/s, "
+          f"autopilot {v.autopilot}{turn}")
     n_circ = sum(isinstance(ob, CircleObstacle) for ob in scenario.obstacles)
     n_poly = len(scenario.obstacles) - n_circ
     print(f"obstacles {len(scenario.obstacles)} ({_count(n_circ, 'circle')}, {_count(n_poly, 'polygon')})")
+    worlds = Worlds(scenario, world)
+    if has_heights(scenario):
+        _heights(scenario, worlds)
     print(f"free space {100 * world.free_fraction:.1f} % of the area (obstacles and boundary grown by "
           f"{world.inflation:g} m)")
     if scenario.rally:
         print(f"rally    {len(scenario.rally)} points")
-    starts = np.array([q.start for q in scenario.queries])
-    goals = np.array([q.goal for q in scenario.queries])
-    free = world.segments_free(starts, goals)
     for i, q in enumerate(scenario.queries):
+        qworld = worlds.for_query(i)
+        free = bool(qworld.segments_free(np.array([q.start]), np.array([q.goal]))[0])
         d = float(np.hypot(*(np.subtract(q.goal, q.start))))
-        state = "clear" if free[i] else "blocked"
-        separation = None if free[i] else world.regions.separation(q.start, q.goal)
-        reach = "goal reachable" if separation is None else f"goal unreachable: {separation.describe(world)}"
-        print(f"query {i}  ({q.start[0]:.1f}, {q.start[1]:.1f}) -> ({q.goal[0]:.1f}, {q.goal[1]:.1f})  "
+        state = "clear" if free else "blocked"
+        separation = None if free else qworld.regions.separation(q.start, q.goal)
+        reach = "goal reachable" if separation is None else f"goal unreachable: {separation.describe(qworld)}"
+        at = f" at {q.alt:g} m ({len(qworld.obstacles)} obstacles block)" if q.alt is not None else ""
+        print(f"query {i}  ({q.start[0]:.1f}, {q.start[1]:.1f}) -> ({q.goal[0]:.1f}, {q.goal[1]:.1f}){at}  "
               f"straight line {d:.1f} m {state}, {reach}")
     return 0
+
+
+LISTED = 40  # obstacles listed one per line at most
+
+
+def _heights(scenario, worlds) -> None:
+    """Which obstacles block at the vehicle's altitude (and at each other query altitude)."""
+    v = scenario.vehicle
+    altitudes = sorted({v.altitude, *(q.alt for q in scenario.queries if q.alt is not None)})
+    for alt in altitudes:
+        w = worlds.at(alt)
+        print(f"at {alt:g} m above home {len(w.obstacles)} obstacles block and {len(w.overflown)} are flown over "
+              f"(their tops at least vehicle.vertical_clearance {v.vertical_clearance:g} m below; left out of the fence)")
+    w = worlds.at()
+    mask = w.blocking_mask
+    for k, ob in enumerate(scenario.obstacles[:LISTED]):
+        height = "no height" if ob.height is None else f"{ob.height:g} m high"
+        print(f"  {'blocks' if mask[k] else 'flown over':<10} obstacles #{k}: {ob.source} ({height})")
+    if len(scenario.obstacles) > LISTED:
+        print(f"  ... and {len(scenario.obstacles) - LISTED} more")
 
 
 def _count(n: int, noun: str) -> str:
