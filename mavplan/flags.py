@@ -33,6 +33,20 @@ def parse_formats(text: str) -> tuple[str, ...]:
     return names
 
 
+# `plan --formats` also takes html: one page (plan.html) with every planner's paths
+PLAN_FORMATS = FORMATS + ("html",)
+
+
+def parse_plan_formats(text: str) -> tuple[str, ...]:
+    """As parse_formats, and html besides."""
+    names = tuple(dict.fromkeys(n.strip().lower() for n in text.split(",") if n.strip()))
+    bad = [n for n in names if n not in PLAN_FORMATS]
+    if bad or not names:
+        raise argparse.ArgumentTypeError(f"unknown format {', '.join(bad) or repr(text)} "
+                                         f"(choose from {', '.join(PLAN_FORMATS)}, comma separated)")
+    return names
+
+
 def whole_number(text: str) -> int:
     """An argparse type: an integer >= 0 (item limits; seeds, as numpy takes no negative ones)."""
     try:
@@ -75,9 +89,10 @@ def add_mission_arguments(parser: argparse.ArgumentParser, *, with_formats: bool
     g.add_argument("--max-rally-items", type=whole_number, default=None, metavar="N",
                    help="rally points the autopilot stores (default: 10 ArduPilot, 8 PX4)")
     if with_formats:
-        g.add_argument("--formats", type=parse_formats, default=DEFAULT_FORMATS, metavar="LIST",
-                       help=f"mission files to write, comma separated from {', '.join(FORMATS)} "
-                            f"(default: {','.join(DEFAULT_FORMATS)})")
+        g.add_argument("--formats", type=parse_plan_formats, default=DEFAULT_FORMATS, metavar="LIST",
+                       help=f"files to write, comma separated from {', '.join(PLAN_FORMATS)}: mission files per "
+                            "path, and html, one page (plan.html) with the map and every planner's paths and "
+                            f"waypoints as layers, for any browser, offline (default: {','.join(DEFAULT_FORMATS)})")
 
 
 def add_scenario_argument(parser: argparse.ArgumentParser) -> None:

@@ -3,6 +3,12 @@
 Drawn on matplotlib's Agg canvas without pyplot (which costs a quarter of a second to import),
 and every layer of many shapes is one artist: obstacles one compound path per layer, outlines
 and roadmap edges one LineCollection each, so 500 obstacles draw as fast as 5.
+
+Made to be read by someone who did not plan them: local metres on the bottom and left axes,
+longitude and latitude on the top and right ones; every layer in the legend, which sits right
+of the map so that it covers nothing; obstacles the vehicle flies over drawn apart from those
+that block; waypoints numbered with their mission sequence numbers; 20 query colours that stay
+apart (and none shared with the rally points).
 """
 
 from __future__ import annotations
@@ -27,13 +33,29 @@ from mavplan.world import World
 
 matplotlib.use("Agg")  # for figures made with pyplot (the bench's): no display needed
 
-# matplotlib's "tab10" colours
-QUERY_COLOURS = ("#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b", "#e377c2", "#7f7f7f",
-                 "#bcbd22", "#17becf")
+# 20 colours that stay apart from each other and from the map's own (Sasha Trubetskoy's list of
+# distinct colours, without its greys, white, black and the two closest to the obstacle reds).
+QUERY_COLOURS = ("#4363d8", "#f58231", "#3cb44b", "#911eb4", "#e6194b", "#42d4f4", "#f032e6", "#469990",
+                 "#9a6324", "#000075", "#bfef45", "#808000", "#dcbeff", "#ffe119", "#aaffc3", "#fabed4",
+                 "#ffd8b1", "#a9a9a9", "#800000", "#fffac8")
+RAW_COLOUR = "#8b1a1a"  # obstacles that block
+GROWN_COLOUR = "#f4b6b6"  # grown by the wingspan
+OVERFLOWN_COLOUR = "#c9b99b"  # low enough to fly over
+RALLY_STYLE = {"marker": "^", "s": 70, "c": "white", "edgecolors": "black", "linewidths": 1.2}
+LEGEND = {"loc": "upper left", "bbox_to_anchor": (1.17, 1.0), "borderaxespad": 0.0, "fontsize": 7,
+          "framealpha": 0.95}
 
 
-def new_axes(title: str, size: float = 6.5):
-    fig = Figure(figsize=(size, size), dpi=120)
+def query_colour(i: int) -> str:
+    return QUERY_COLOURS[i % len(QUERY_COLOURS)]
+
+
+LEGEND_WIDTH_IN = 3.4  # room right of the map for the latitude axis and the legend
+
+
+def new_axes(title: str, size: float = 6.5, aspect: float = 1.0):
+    """Axes for a map ``aspect`` times as wide as high, with room right of it for the legend."""
+    fig = Figure(figsize=(_map_width(size, aspect) + LEGEND_WIDTH_IN, size), dpi=110)
     FigureCanvasAgg(fig)
     ax = fig.add_subplot()
     ax.set_title(title, fontsize=10)
@@ -41,6 +63,31 @@ def new_axes(title: str, size: float = 6.5):
     ax.set_xlabel("x east [m]")
     ax.set_ylabel("y north [m]")
     return fig, ax
+
+
+def add_latlon_axes(ax, scenario: Scenario) -> None:
+    """Longitude on the top axis and latitude on the right one, through the map's centre (the
+    local frame's axes are not quite meridians and parallels away from the origin)."""
+    x0, x1 = ax.get_xlim()
+    y0, y1 = ax.get_ylim()
+    xs = np.linspace(x0 - (x1 - x0), x1 + (x1 - x0), 64)
+    ys = np.linspace(y0 - (y1 - y0), y1 + (y1 - y0), 64)
+    cy, cx = 0.5 * (y0 + y1), 0.5 * (x0 + x1)
+    _, lons = scenario.frame.to_geodetic(np.c_[xs, np.full_like(xs, cy)])
+    lats, _ = scenario.frame.to_geodetic(np.c_[np.full_like(ys, cx), ys])
+    lons, lats = np.atleast_1d(lons), np.atleast_1d(lats)
+    top = ax.secondary_xaxis("top", functions=(lambda x: np.interp(x, xs, lons), lambda v: np.interp(v, lons, xs)))
+    right = ax.secondary_yaxis("right", functions=(lambda y: np.interp(y, ys, lats),
+                                                   lambda v: np.interp(v, lats, ys)))
+    for axis, label in ((top, "longitude [deg]"), (right, "latitude [deg]")):
+        axis.set_xlabel(label, fontsize=8) if axis is top else axis.set_ylabel(label, fontsize=8)
+        axis.tick_params(labelsize=7)
+    from matplotlib.ticker import FormatStrFormatter, MaxNLocator
+
+    top.xaxis.set_major_locator(MaxNLocator(4))
+    right.yaxis.set_major_locator(MaxNLocator(5))
+    top.xaxis.set_major_formatter(FormatStrFormatter("%.4f"))
+    right.yaxis.set_major_formatter(FormatStrFormatter("%.4f"))
 
 
 def _polygons(geoms) -> list:
@@ -59,7 +106,8 @@ def _fill(ax, geoms, **kw) -> None:
     first = np.r_[0, np.flatnonzero(ring[1:] != ring[:-1]) + 1]
     codes[first] = MplPath.MOVETO
     codes[np.r_[first[1:] - 1, len(coords) - 1]] = MplPath.CLOSEPOLY
-    style = {"facecolors": kw.pop("color", "grey"), "edgecolors": "none", "linewidths": 0}
+    style = {"facecolors": kw.pop("color", "grey"), "edgecolors": kw.pop("edgecolors", "none"),
+             "linewidths": kw.pop("linewidths", 0)}
     style.update(kw)
     # A collection, not a patch: add_patch walks every curve segment to update the data limits.
     ax.add_collection(PathCollection([MplPath(coords, codes)], **style), autolim=False)
@@ -87,26 +135,69 @@ def _outline(ax, geoms, **kw) -> None:
     polylines(ax, coords, np.r_[0, np.flatnonzero(ring[1:] != ring[:-1]) + 1], **kw)
 
 
-def draw_world(ax, world: World) -> None:
-    """Area, free-space boundary, inflated obstacles (light) and raw obstacles (dark)."""
+def draw_world(ax, world: World, altitude: float | None = None, clearance: float | None = None) -> list:
+    """Area, free-space boundary, inflated obstacles (light) and raw obstacles (dark), and the
+    obstacles flown over at ``altitude`` (pale, hatched); returns their legend entries."""
+    from matplotlib.lines import Line2D
+    from matplotlib.patches import Patch
+
     _outline(ax, world.area, color="black", lw=1.2)
-    _fill(ax, world.inflated, color="#f4b6b6", zorder=1)
-    _fill(ax, [ob.polygon() for ob in world.obstacles], color="#8b1a1a", zorder=2)
+    _fill(ax, world.inflated, color=GROWN_COLOUR, zorder=1)
+    _fill(ax, [ob.polygon() for ob in world.obstacles], color=RAW_COLOUR, zorder=2)
+    handles = [Line2D([], [], color="black", lw=1.2, label="area"),
+               Patch(color=RAW_COLOUR, label="obstacles that block"),
+               Patch(color=GROWN_COLOUR, label=f"grown by the wingspan ({world.inflation:g} m)")]
+    if world.overflown:
+        _fill(ax, [ob.polygon() for ob in world.overflown], color=OVERFLOWN_COLOUR, zorder=1, hatch="////",
+              edgecolors="#8a7a5c", linewidths=0.4)
+        at = f" at {altitude:g} m" if altitude is not None else ""
+        gap = f" (tops {clearance:g} m or more below)" if clearance is not None else ""
+        handles.append(Patch(facecolor=OVERFLOWN_COLOUR, edgecolor="#8a7a5c", hatch="////",
+                             label=f"flown over{at}{gap}"))
     _outline(ax, world.free, color="#b03030", lw=0.5, ls=":", zorder=2)
+    handles.append(Line2D([], [], color="#b03030", lw=0.5, ls=":", label="free-space boundary"))
     set_map_limits(ax, world)
+    return handles
 
 
-def draw_queries(ax, queries: Sequence, labels: bool = True, only: Iterable[int] | None = None) -> None:
+def draw_queries(ax, queries: Sequence, labels: bool = True, only: Iterable[int] | None = None) -> list:
+    """Starts (circles, S0..) and goals (stars, F0..) in their query's colour; returns the
+    legend entries for the two markers."""
+    from matplotlib.lines import Line2D
+
     chosen = set(range(len(queries))) if only is None else set(only)
     for i, q in enumerate(queries):
         if i not in chosen:
             continue
-        c = QUERY_COLOURS[i % len(QUERY_COLOURS)]
-        ax.plot(*q.start, marker="o", color=c, ms=7, mec="black", zorder=6)
-        ax.plot(*q.goal, marker="*", color=c, ms=11, mec="black", zorder=6)
+        c = query_colour(i)
+        ax.plot(*q.start, marker="o", color=c, ms=7, mec="black", zorder=7)
+        ax.plot(*q.goal, marker="*", color=c, ms=11, mec="black", zorder=7)
         if labels:
-            ax.annotate(f"S{i}", q.start, xytext=(4, 4), textcoords="offset points", fontsize=8)
-            ax.annotate(f"F{i}", q.goal, xytext=(4, 4), textcoords="offset points", fontsize=8)
+            ax.annotate(f"S{i}", q.start, xytext=(4, 4), textcoords="offset points", fontsize=8, zorder=8)
+            ax.annotate(f"F{i}", q.goal, xytext=(4, 4), textcoords="offset points", fontsize=8, zorder=8)
+    return [Line2D([], [], marker="o", color="grey", mec="black", lw=0, ms=7, label="start Sn (query colour)"),
+            Line2D([], [], marker="*", color="grey", mec="black", lw=0, ms=11, label="goal Fn")]
+
+
+def draw_waypoints(ax, path: np.ndarray, seqs: Sequence[int] | None, colour: str, spacing: float) -> None:
+    """The path's waypoints as dots, each numbered with its mission sequence number (points the
+    mission does not fly to, such as a plane's climb-out, get none). Numbers closer than
+    ``spacing`` (m) to the last one drawn are left out, so that arcs stay readable."""
+    path = np.asarray(path, float)
+    ax.scatter(path[:, 0], path[:, 1], s=9, c=colour, edgecolors="black", linewidths=0.4, zorder=6)
+    if seqs is None:
+        return
+    last = None
+    for k, (xy, seq) in enumerate(zip(path, seqs)):
+        if seq < 0:
+            continue
+        ends = k == 0 or k == len(path) - 1
+        if last is not None and not ends and np.hypot(*(xy - last)) < spacing:
+            continue
+        ax.annotate(str(int(seq)), xy, xytext=(3, -8), textcoords="offset points", fontsize=6, color="black",
+                    zorder=8, bbox={"boxstyle": "round,pad=0.12", "fc": "white", "ec": colour, "lw": 0.6,
+                                    "alpha": 0.85})
+        last = xy
 
 
 def draw_edges(ax, a: np.ndarray, b: np.ndarray, **kw) -> None:
@@ -143,13 +234,25 @@ def figure_format(target: str | Path) -> str:
     return suffix
 
 
-def map_axes(title: str, world: World):
+def map_axes(title: str, world: World, scenario: Scenario | None = None):
     """Axes for a map of the world, laid out before anything heavy is drawn: tight_layout draws
-    the whole figure to measure its labels, and would draw every obstacle twice."""
-    fig, ax = new_axes(title)
+    the whole figure to measure its labels, and would draw every obstacle twice. With the
+    scenario, longitude and latitude on the top and right axes."""
+    xmin, ymin, xmax, ymax = world.area.bounds
+    aspect = (xmax - xmin) / max(ymax - ymin, 1e-9)
+    size = 6.5
+    fig, ax = new_axes(title, size, aspect)
     set_map_limits(ax, world)
-    fig.tight_layout()
+    if scenario is not None:
+        add_latlon_axes(ax, scenario)
+    width = _map_width(size, aspect) + LEGEND_WIDTH_IN
+    fig.tight_layout(rect=(0.0, 0.0, 1.0 - (LEGEND_WIDTH_IN - 0.6) / width, 1.0))  # the legend goes right of it
     return fig, ax
+
+
+def _map_width(size: float, aspect: float) -> float:
+    """Inches for the map and its left axis: as wide as its shape needs, within reason."""
+    return min(max(size * aspect, 0.6 * size), 1.8 * size) + 0.8
 
 
 def set_map_limits(ax, world: World) -> None:
@@ -165,52 +268,91 @@ def save(fig, target: str | Path, layout: bool = True) -> None:
     fmt = figure_format(target)
     if layout:
         fig.tight_layout()
-    # PNG at zlib level 1: a third the encoding time of the default, a slightly larger file
-    extra = {"pil_kwargs": {"compress_level": 1}} if fmt == "png" else {}
     with atomic_path(target) as tmp:
-        fig.savefig(tmp, format=fmt, **extra)
+        if fmt == "png":
+            _save_png(fig, tmp)
+        else:
+            fig.savefig(tmp, format=fmt)
     if "matplotlib.pyplot" in sys.modules:  # figures made with pyplot (the bench's) are closed there
         sys.modules["matplotlib.pyplot"].close(fig)
 
 
-def draw_rally(ax, scenario: Scenario) -> None:
-    if scenario.rally:
-        rally = np.asarray(scenario.rally, float)
-        ax.scatter(rally[:, 0], rally[:, 1], marker="^", s=60, c="#2ca02c", edgecolors="black", zorder=6,
-                   label="rally points")
+def _save_png(fig, target) -> None:
+    """A PNG of 256 colours: a map has few, and a dense roadmap then stays well under 300 KB
+    (in 24-bit colour its antialiased edges take three times that)."""
+    from PIL import Image
+
+    canvas = fig.canvas
+    canvas.draw()
+    image = Image.frombuffer("RGBA", canvas.get_width_height(), canvas.buffer_rgba(), "raw", "RGBA", 0, 1)
+    image.convert("RGB").quantize(256, method=Image.Quantize.MEDIANCUT).save(target, format="png", optimize=False,
+                                                                            compress_level=6)
+
+
+def draw_rally(ax, scenario: Scenario) -> list:
+    """Rally points: white triangles, a colour no query has; returns their legend entry."""
+    from matplotlib.lines import Line2D
+
+    if not scenario.rally:
+        return []
+    rally = np.asarray(scenario.rally, float)
+    ax.scatter(rally[:, 0], rally[:, 1], zorder=7, **RALLY_STYLE)
+    return [Line2D([], [], marker="^", color="white", mec="black", mew=1.2, lw=0, ms=8, label="rally points")]
+
+
+def legend(ax, handles: list) -> None:
+    """Every layer's entry, right of the map (it covers nothing), in as many columns as it needs."""
+    cols = 1 if len(handles) <= 28 else 2
+    ax.legend(handles=handles, ncols=cols, **LEGEND)
 
 
 def scenario_figure(scenario: Scenario, world: World, target: str | Path) -> None:
-    fig, ax = map_axes(f"{scenario.name}: area, obstacles (inflated by {world.inflation:g} m) and queries", world)
-    draw_world(ax, world)
-    draw_queries(ax, scenario.queries)
-    draw_rally(ax, scenario)
-    if scenario.rally:
-        ax.legend(loc="upper right", fontsize=7, framealpha=0.85)
+    fig, ax = map_axes(f"{scenario.name}: area, obstacles (inflated by {world.inflation:g} m) and queries", world,
+                       scenario)
+    handles = draw_world(ax, world, scenario.vehicle.altitude, scenario.vehicle.vertical_clearance)
+    handles += draw_queries(ax, scenario.queries)
+    handles += draw_rally(ax, scenario)
+    legend(ax, handles)
     save(fig, target, layout=False)
 
 
-def planner_figure(scenario: Scenario, world: World, run, target: str | Path) -> None:
-    """The paper's Figs. 7-9 / 11-13 in one: map, roadmap, raw (dashed) and smoothed paths."""
+def planner_figure(scenario: Scenario, world: World, run, target: str | Path,
+                   waypoint_seqs: dict[int, Sequence[int]] | None = None) -> None:
+    """The paper's Figs. 7-9 / 11-13 in one: map, roadmap, raw (dashed) and smoothed paths, and
+    the smoothed paths' waypoints numbered with their mission sequence numbers
+    (``waypoint_seqs``: query -> one seq per smoothed point, -1 where none)."""
+    from matplotlib.lines import Line2D
+
     name = run.results[0].planner if run.results else "planner"
     roadmap = run.roadmap
     stats = f", {len(roadmap.nodes)} nodes, {len(roadmap.edges)} edges" if roadmap is not None else ""
-    fig, ax = map_axes(f"{scenario.name}: {name}{stats}", world)
-    draw_world(ax, world)
+    fig, ax = map_axes(f"{scenario.name}: {name}{stats}", world, scenario)
+    handles = draw_world(ax, world, scenario.vehicle.altitude, scenario.vehicle.vertical_clearance)
     if roadmap is not None and len(roadmap.edges):
         draw_edges(ax, roadmap.nodes[roadmap.edges[:, 0]], roadmap.nodes[roadmap.edges[:, 1]])
+        handles.append(Line2D([], [], color="#7f9fbf", lw=0.8, label="roadmap edges"))
         if len(roadmap.nodes) <= 20000:
             draw_nodes(ax, roadmap.nodes)
+            handles.append(Line2D([], [], color="#30507f", lw=0, marker="o", ms=2, label="roadmap nodes"))
+    xmin, ymin, xmax, ymax = world.area.bounds
+    spacing = 0.035 * max(xmax - xmin, ymax - ymin)
+    handles += [Line2D([], [], color="grey", lw=1.0, ls="--", label="raw path"),
+                Line2D([], [], color="grey", lw=2.0, label="smoothed path"),
+                Line2D([], [], color="grey", lw=0, marker="o", ms=4, mec="black",
+                       label="waypoint, mission seq number")]
     for r in run.results:
-        colour = QUERY_COLOURS[r.query % len(QUERY_COLOURS)]
+        colour = query_colour(r.query)
+        other = world is not None and getattr(r, "world", None) is not None and r.world is not world
+        at = f" at {r.altitude_m:g} m" if other and getattr(r, "altitude_m", None) is not None else ""
         if r.found:
             draw_path(ax, r.path, color=colour, lw=1.0, ls="--", alpha=0.8)
-            draw_path(ax, r.smoothed, color=colour, lw=2.0,
-                      label=f"q{r.query}: {r.smoothed_length_m:.1f} m (raw {r.length_m:.1f} m)")
+            draw_path(ax, r.smoothed, color=colour, lw=2.0)
+            draw_waypoints(ax, r.smoothed, (waypoint_seqs or {}).get(r.query), colour, spacing)
+            handles.append(Line2D([], [], color=colour, lw=2.0,
+                                  label=f"q{r.query}{at}: {r.smoothed_length_m:.1f} m (raw {r.length_m:.1f} m)"))
         else:  # a failed query is shown by its ends and named in the legend
-            ax.plot([], [], color=colour, lw=0, marker="x", label=f"q{r.query}: no path found")
-    draw_queries(ax, scenario.queries, only=[r.query for r in run.results])
-    draw_rally(ax, scenario)
-    if run.results or scenario.rally:
-        ax.legend(loc="upper right", fontsize=7, framealpha=0.85)
+            handles.append(Line2D([], [], color=colour, lw=0, marker="x", label=f"q{r.query}: no path found"))
+    handles += draw_queries(ax, scenario.queries, only=[r.query for r in run.results])
+    handles += draw_rally(ax, scenario)
+    legend(ax, handles)
     save(fig, target, layout=False)

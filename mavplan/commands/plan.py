@@ -15,7 +15,7 @@ from mavplan import atomic
 from mavplan.commands.common import (add_scenario_argument, build_checked_mission, check_fence_fits,
                                      check_planner_memory, info, load_world, safe_name)
 from mavplan.errors import MavplanError
-from mavplan.flags import SUFFIXES, add_mission_arguments, whole_number
+from mavplan.flags import DEFAULT_FORMATS, SUFFIXES, add_mission_arguments, whole_number
 from mavplan.progress import step
 
 DEFAULT_MIN_LEG = 1.0  # m, SmoothOptions.min_leg (the tests check they agree)
@@ -120,13 +120,18 @@ def run(args: argparse.Namespace) -> int:
     # they would look current.
     with StagedOutputs(out_dir, is_plan_output, "--out" if args.out else "output directory") as stage, \
             step("writing mission files" + ("" if args.no_figures else " and figures")):
-        failures, fences = _write_mission_files(args, scenario, world, results, stage.dir, options)
+        failures, fences, seqs = _write_mission_files(args, scenario, world, results, stage.dir, options)
         if not args.no_figures:
             from mavplan.plotting import planner_figure  # matplotlib: only when drawing
 
             for run_ in runs:
-                planner_figure(scenario, world, run_,
-                               stage.dir / f"{run_.results[0].planner if run_.results else 'plan'}.png")
+                name = run_.results[0].planner if run_.results else "plan"
+                planner_figure(scenario, world, run_, stage.dir / f"{name}.png",
+                               {q: s for (p, q), s in seqs.items() if p == name})
+        if "html" in (getattr(args, "formats", None) or ()):
+            from mavplan.html import plan_page
+
+            atomic.write_text(stage.dir / "plan.html", plan_page(scenario, world, runs, seqs, fences))
         atomic.write_text(stage.dir / "result.json", json.dumps(doc, indent=1) + "\n")
     written, removed = stage.written, stage.removed
 
@@ -177,7 +182,8 @@ def is_plan_output(name: str) -> bool:
 
     planners = "|".join(map(re.escape, available()))
     suffixes = "|".join(map(re.escape, SUFFIXES.values()))
-    return name == "result.json" or re.fullmatch(rf"({planners})(\.png|_q\d+({suffixes}))", name) is not None
+    return name in ("result.json", "plan.html") or \
+        re.fullmatch(rf"({planners})(\.png|_q\d+({suffixes}))", name) is not None
 
 
 def _write_mission_files(args, scenario, world, results, out_dir: Path, options) -> tuple[list, list]:
@@ -186,9 +192,10 @@ def _write_mission_files(args, scenario, world, results, out_dir: Path, options)
     result.json). Also returns how each mission's fence was fitted."""
     from mavplan.export import write_mission_files
 
-    formats = getattr(args, "formats", None)
+    formats = tuple(f for f in getattr(args, "formats", None) or DEFAULT_FORMATS if f != "html")
     failures: list[tuple[Any, str]] = []
-    fences: list[tuple[str, Any]] = []
+    fences: list[tuple[str, Any, Any]] = []
+    seqs: dict[tuple[str, int], Any] = {}
     for r in results:
         if r.found:
             where = f"{scenario.file}: {r.planner} query {r.query}: mission"
@@ -199,6 +206,7 @@ def _write_mission_files(args, scenario, world, results, out_dir: Path, options)
                 failures.append((r, str(exc)))
                 continue
             fences.append((f"{r.planner:>10} query {r.query}", mission.fence_report, qworld))
+            seqs[(r.planner, r.query)] = mission.point_seq
             write_mission_files(scenario, qworld, r.smoothed, mission_stem(out_dir, r.planner, r.query), formats,
                                 options, query=r.query)
-    return failures, fences
+    return failures, fences, seqs
