@@ -17,8 +17,9 @@ and the HTML view of the paper plan in a real browser.
    building blocking (the same map with the heights taken away).
 3. html (the paper plan, `mavplan plan --formats html`): headless Chromium loads the file,
    takes a screenshot (obstacles and paths must be drawn: pixels of the obstacle and path
-   colours), and the page's DOM must hold the 5 queries with each path's waypoints for every
-   planner. Skipped, and said so, where Chromium is missing.
+   colours), and the page's DOM (as its scripts leave it) must hold the 5 queries with each
+   path's waypoints, numbered with the .plan's sequence numbers, for every planner. Skipped,
+   and said so, where Chromium is missing.
 
 Exit status 1 if a bar that ran fails.
 """
@@ -209,49 +210,55 @@ def bar_heights() -> dict:
 
 
 def bar_html() -> dict:
-    from mavplan.browser import find_chromium, render_page
+    sys.path.insert(0, str(ROOT / "tests"))
+    from browser_support import find_chromium, load, read_dom
+    from PIL import Image
 
     chromium = find_chromium()
     if chromium is None:
         return {"bar": "html", "skipped": "no Chromium found (Debian: apt-get install chromium)", "pass": None}
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp) / "paper"
-        t0 = time.perf_counter()
         run = _plan(ROOT / "missions" / "paper.yaml", "all", out, ("--formats", "html,plan"))
         html = out / "plan.html"
-        page = render_page(chromium, html, Path(tmp) / "shot.png", script=_DOM_PROBE)
+        shot = Path(tmp) / "shot.png"
+        t0 = time.perf_counter()
+        page = read_dom(load(chromium, html, shot))
         seconds = time.perf_counter() - t0
-        dom = page["dom"]
-        from PIL import Image
-
-        shot = Image.open(page["screenshot"]).convert("RGB")
-        px = np.asarray(shot).reshape(-1, 3).astype(int)
-        obstacle = int(np.sum(np.all(np.abs(px - (139, 26, 26)) < 12, axis=1)))
+        px = np.asarray(Image.open(shot).convert("RGB")).reshape(-1, 3).astype(int)
+        obstacle_px = int(np.sum(np.all(np.abs(px - (139, 26, 26)) < 12, axis=1)))
+        path_px = sum(int(np.sum(np.all(np.abs(px - _rgb(c)) < 16, axis=1))) for c in page.path_colours)
         results = run["doc"]["results"]
+        plans = {(r["planner"], r["query"]): read_plan_seqs(out / f"{r['planner']}_q{r['query']}.plan")
+                 for r in results if r["found"]}
         expected = {(r["planner"], r["query"]): len(r["smoothed"]) for r in results if r["found"]}
-        got = {(p["planner"], p["query"]): p["waypoints"] for p in dom["paths"]}
-        path_px = sum(int(np.sum(np.all(np.abs(px - np.array(c)) < 16, axis=1))) for c in dom["path_colours"])
+        got = {k: len(v) for k, v in page.paths.items()}
+        # the numbers on the waypoints are the missions' NAV_WAYPOINT sequence numbers (after
+        # which a mission may fly the path back before its RTL)
+        seqs_match = all([s for s in page.paths[k] if s >= 0] == plans[k][:len(page.paths[k])]
+                         for k in plans if k in page.paths)
         size = html.stat().st_size
-    passed = (dom["queries"] == 5 and got == expected and len(expected) == 15 and obstacle > 500 and path_px > 500
-              and run["returncode"] == 0)
-    return {"bar": "html", "chromium": chromium, "html_bytes": size, "queries_in_dom": dom["queries"],
-            "paths_in_dom": len(got), "waypoints_match": got == expected, "obstacle_pixels": obstacle,
-            "path_pixels": path_px, "layers": dom["layers"], "seconds": seconds, "pass": passed}
+    planners = sorted({p for p, _ in page.paths})
+    passed = (page.ready and sorted(set(page.queries)) == [0, 1, 2, 3, 4] and got == expected and len(got) == 15
+              and seqs_match and obstacle_px > 1000 and path_px > 1000 and run["returncode"] == 0)
+    return {"bar": "html", "chromium": chromium, "html_bytes": size, "queries_in_dom": len(set(page.queries)),
+            "planners_in_dom": planners, "paths_in_dom": len(got), "waypoints_match": got == expected,
+            "seqs_match": seqs_match, "obstacle_pixels": obstacle_px, "path_pixels": path_px,
+            "layers": page.toggles, "seconds": seconds, "pass": passed}
 
 
-# Reads the page as the test does: queries, paths with their waypoint counts, layer names.
-_DOM_PROBE = """
-(() => {
-  const paths = [...document.querySelectorAll('[data-kind="path"]')].map(g => ({
-    planner: g.dataset.planner, query: +g.dataset.query,
-    waypoints: g.querySelectorAll('[data-kind="waypoint"]').length}));
-  const colours = [...new Set([...document.querySelectorAll('[data-kind="path"] polyline')]
-    .map(p => getComputedStyle(p).stroke))].map(c => c.match(/\\d+/g).slice(0, 3).map(Number));
-  return {queries: document.querySelectorAll('[data-kind="query"]').length, paths,
-          path_colours: colours,
-          layers: [...document.querySelectorAll('[data-layer-toggle]')].map(b => b.dataset.layerToggle)};
-})()
-"""
+def read_plan_seqs(path: Path) -> list[int]:
+    """Mission seq numbers of a .plan's NAV_WAYPOINTs (ArduPilot: home is seq 0)."""
+    from mavplan.formats.qgc_plan import read_plan
+
+    mission = read_plan(path)
+    return [it.seq for it in mission.mission if it.command == M.MAV_CMD_NAV_WAYPOINT
+            and not (mission.has_home_item and it.seq == 0)]
+
+
+def _rgb(colour: str) -> np.ndarray:
+    c = colour.lstrip("#")
+    return np.array([int(c[k:k + 2], 16) for k in (0, 2, 4)])
 
 
 BARS = {"plane": bar_plane, "heights": bar_heights, "html": bar_html}
@@ -295,9 +302,10 @@ def _summary(res: dict) -> str:
         return "\n".join(lines)
     if res.get("skipped"):
         return res["skipped"]
-    return (f"{res['queries_in_dom']} queries and {res['paths_in_dom']} paths in the DOM, waypoints match: "
-            f"{res['waypoints_match']}; screenshot: {res['obstacle_pixels']} obstacle and {res['path_pixels']} path "
-            f"pixels; {res['html_bytes'] / 1024:.0f} KB; layers {', '.join(res['layers'])}; {res['seconds']:.1f} s")
+    return (f"{res['queries_in_dom']} queries and {res['paths_in_dom']} paths ({', '.join(res['planners_in_dom'])}) "
+            f"in the DOM, waypoints match: {res['waypoints_match']}, seq numbers match the .plan: {res['seqs_match']}; "
+            f"screenshot: {res['obstacle_pixels']} obstacle and {res['path_pixels']} path pixels; "
+            f"{res['html_bytes'] / 1024:.0f} KB; layers {', '.join(res['layers'])}; Chromium {res['seconds']:.1f} s")
 
 
 if __name__ == "__main__":

@@ -27,6 +27,13 @@ from mavplan.plotting import GROWN_COLOUR, OVERFLOWN_COLOUR, RAW_COLOUR, query_c
 FIT_GRID = 12  # points per side of the grid the lat/lon fit is made on
 
 
+_U = [1.0]  # metres per screen pixel of the whole map, set per page (markers and text scale with it)
+
+
+def _u(k: float) -> str:
+    return _f(k * _U[0])
+
+
 def _f(v: float) -> str:
     return f"{v:.2f}".rstrip("0").rstrip(".")
 
@@ -130,20 +137,23 @@ def _queries_layer(scenario) -> tuple:
     for i, q in enumerate(scenario.queries):
         c = query_colour(i)
         body.append(f'<g data-kind="query" data-query="{i}">'
-                    f'<circle cx="{_f(q.start[0])}" cy="{_f(-q.start[1])}" r="4" fill="{c}" stroke="black" '
-                    f'stroke-width="1"/><text x="{_f(q.start[0])}" y="{_f(-q.start[1])}" dx="5" dy="-5" '
+                    f'<circle cx="{_f(q.start[0])}" cy="{_f(-q.start[1])}" r="{_u(5)}" fill="{c}" stroke="black" '
+                    f'stroke-width="1"/><text x="{_f(q.start[0])}" y="{_f(-q.start[1])}" dx="{_u(6)}" dy="{_u(-6)}" '
                     f'class="label">S{i}</text>'
-                    f'<rect x="{_f(q.goal[0] - 4)}" y="{_f(-q.goal[1] - 4)}" width="8" height="8" fill="{c}" '
-                    f'stroke="black" stroke-width="1" transform="rotate(45 {_f(q.goal[0])} {_f(-q.goal[1])})"/>'
-                    f'<text x="{_f(q.goal[0])}" y="{_f(-q.goal[1])}" dx="6" dy="-6" class="label">F{i}</text></g>')
+                    f'<rect x="{_f(q.goal[0] - 5 * _U[0])}" y="{_f(-q.goal[1] - 5 * _U[0])}" width="{_u(10)}" '
+                    f'height="{_u(10)}" fill="{c}" stroke="black" stroke-width="1" '
+                    f'transform="rotate(45 {_f(q.goal[0])} {_f(-q.goal[1])})"/>'
+                    f'<text x="{_f(q.goal[0])}" y="{_f(-q.goal[1])}" dx="{_u(7)}" dy="{_u(-7)}" class="label">F{i}'
+                    '</text></g>')
     return _layer("queries", "starts (S) and goals (F)", "".join(body))
 
 
 def _rally_layer(scenario) -> tuple | None:
     if not scenario.rally:
         return None
-    body = "".join(f'<polygon data-kind="rally" points="{_f(x)},{_f(-y - 6)} {_f(x - 5)},{_f(-y + 4)} '
-                   f'{_f(x + 5)},{_f(-y + 4)}" fill="white" stroke="black" stroke-width="1.2"/>'
+    u = _U[0]
+    body = "".join(f'<polygon data-kind="rally" points="{_f(x)},{_f(-y - 7 * u)} {_f(x - 6 * u)},{_f(-y + 5 * u)} '
+                   f'{_f(x + 6 * u)},{_f(-y + 5 * u)}" fill="white" stroke="black" stroke-width="1.2"/>'
                    for x, y in scenario.rally)
     return _layer("rally", "rally points", body)
 
@@ -158,8 +168,9 @@ def _planner_layer(name: str, results, seqs: dict) -> tuple:
         wps = []
         for k, (x, y) in enumerate(np.asarray(r.smoothed, float)):
             s = int(seq[k]) if seq is not None and k < len(seq) else -1
-            label = f'<text x="{_f(x)}" y="{_f(-y)}" dx="3" dy="9" class="seq">{s}</text>' if s >= 0 else ""
-            wps.append(f'<g data-kind="waypoint" data-seq="{s}"><circle cx="{_f(x)}" cy="{_f(-y)}" r="2.2" '
+            label = (f'<text x="{_f(x)}" y="{_f(-y)}" dx="{_u(3)}" dy="{_u(10)}" class="seq">{s}</text>'
+                     if s >= 0 else "")
+            wps.append(f'<g data-kind="waypoint" data-seq="{s}"><circle cx="{_f(x)}" cy="{_f(-y)}" r="{_u(2.5)}" '
                        f'fill="{c}" stroke="black" stroke-width="0.6"/>{label}</g>')
         body.append(f'<g data-kind="path" data-planner="{html.escape(name)}" data-query="{r.query}" '
                     f'data-length="{r.smoothed_length_m:.2f}">'
@@ -173,11 +184,18 @@ def _planner_layer(name: str, results, seqs: dict) -> tuple:
                   "".join(body))
 
 
+def _set_unit(world) -> None:
+    """Markers and text are sized for the whole map on a screen about 800 pixels across."""
+    xmin, ymin, xmax, ymax = world.area.bounds
+    _U[0] = 1.08 * max(xmax - xmin, ymax - ymin) / 800.0
+
+
 def page(scenario, world, layers: list, title: str) -> str:
     """The HTML document: the SVG map, the layer switches, and the pointer readout."""
     xmin, ymin, xmax, ymax = world.area.bounds
     pad = 0.04 * max(xmax - xmin, ymax - ymin)
     view = [xmin - pad, -(ymax + pad), (xmax - xmin) + 2 * pad, (ymax - ymin) + 2 * pad]
+    unit = _U[0]
     fit = latlon_fit(scenario, world.area.bounds)
     toggles = "".join(f'<label><input type="checkbox" data-layer-toggle="{html.escape(n)}"'
                       f'{" checked" if on else ""}> {html.escape(label)}</label>' for n, label, on, _ in layers)
@@ -185,12 +203,13 @@ def page(scenario, world, layers: list, title: str) -> str:
                      for _, _, on, body in layers)
     return _TEMPLATE.format(
         title=html.escape(title), view=" ".join(_f(v) for v in view), groups=groups, toggles=toggles,
-        fit=json.dumps(fit), err_m=f"{fit['err'] * 111_320:.2g}",
+        fit=json.dumps(fit), err_m=f"{fit['err'] * 111_320:.2g}", label_size=_f(12 * unit), seq_size=_f(9 * unit),
         origin=f"{scenario.origin.lat:.7f}, {scenario.origin.lon:.7f}")
 
 
 def scenario_page(scenario, world) -> str:
     """`mavplan show -o FILE.html`: the scenario's map."""
+    _set_unit(world)
     layers = _world_layers(scenario, world) + [_queries_layer(scenario)]
     rally = _rally_layer(scenario)
     if rally:
@@ -200,6 +219,7 @@ def scenario_page(scenario, world) -> str:
 
 def plan_page(scenario, world, runs, seqs: dict, fences) -> str:
     """`mavplan plan --formats html`: the map, the fence and every planner's paths."""
+    _set_unit(world)
     layers = _world_layers(scenario, world)
     fence = _fence_layer(fences)
     if fence:
@@ -225,8 +245,8 @@ body {{ margin: 0; font: 13px sans-serif; display: flex; height: 100vh; }}
 #side label {{ display: block; margin: 3px 0; }}
 #pointer {{ font-family: monospace; margin-top: 10px; white-space: pre; }}
 svg path, svg polyline, svg polygon, svg circle, svg rect {{ vector-effect: non-scaling-stroke; }}
-.label {{ font-size: 11px; }}
-.seq {{ font-size: 8px; fill: #222; }}
+.label {{ font-size: {label_size}px; }}
+.seq {{ font-size: {seq_size}px; fill: #222; }}
 </style></head>
 <body>
 <svg id="map" xmlns="http://www.w3.org/2000/svg" viewBox="{view}" preserveAspectRatio="xMidYMid meet">
