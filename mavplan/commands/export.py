@@ -78,7 +78,7 @@ def run(args: argparse.Namespace) -> int:
             raise MavplanError(f"-o {args.output}: is the input file itself; write the mission somewhere else")
     options = mission_options_from_args(args)
     scenario, world, smoothed = load_path(args)
-    mission = build_checked_mission(scenario, world, smoothed, options, f"{scenario.file}: mission")
+    mission = build_checked_mission(scenario, world, smoothed, options, f"{scenario.file}: mission", query=args.query)
     text = render(fmt, mission, scenario, smoothed)
     if to_stdout:
         sys.stdout.write(text)
@@ -96,7 +96,8 @@ def run(args: argparse.Namespace) -> int:
 
 
 def load_path(args: argparse.Namespace) -> tuple[Scenario, World, np.ndarray]:
-    """The scenario, its world and the smoothed path (local metres) the file is made from."""
+    """The scenario, the world of the query's altitude and the smoothed path (local metres) the
+    file is made from."""
     source = Path(args.source)
     doc = _result_document(source)
     if doc is not None:
@@ -120,17 +121,18 @@ def _result_document(path: Path) -> dict | None:
 def _from_scenario(source: str, planner: str, query: int, seed: int) -> tuple[Scenario, World, np.ndarray]:
     import numpy as np
 
-    from mavplan.pipeline import plan_scenario
+    from mavplan.heights import Worlds
+    from mavplan.planning import plan_queries
 
     scenario, world = load_world(source)
     if not 0 <= query < len(scenario.queries):
         raise MavplanError(f"{scenario.file}: queries: there is no query {query} "
                            f"(the scenario has {len(scenario.queries)}, numbered from 0)")
-    result = plan_scenario(scenario, world, planner, queries=[query], seed=seed)[0]
+    result = plan_queries(scenario, Worlds(scenario, world), planner, [query], seed=seed).results[0]
     if not result.found or result.smoothed is None:
         reason = f": {result.reason}" if getattr(result, "reason", None) else ""
         raise NoPathError(f"{scenario.file}: planner {planner} found no path for query {query}{reason}")
-    return scenario, world, np.asarray(result.smoothed, float)
+    return scenario, result.world, np.asarray(result.smoothed, float)
 
 
 def _from_result(path: Path, doc: dict[str, Any], planner: str | None, query: int) -> tuple[Scenario, World, np.ndarray]:
@@ -169,9 +171,34 @@ def _from_result(path: Path, doc: dict[str, Any], planner: str | None, query: in
         xy = np.zeros((0,))
     if xy.ndim != 2 or xy.shape[1:] != (2,) or len(xy) == 0 or not np.all(np.isfinite(xy)):
         raise MavplanError(f"{label}: results[{i}].smoothed: expected a list of [x, y] points in metres")
+    world = _result_world(label, i, r, scenario, world, query)
     check_path_still_valid(xy, scenario, world, f"{label}: results[{i}].smoothed: planner {r.get('planner')} "
                                                 f"query {query}", query)
     return scenario, world, xy
+
+
+def _result_world(label: str, i: int, r: dict, scenario: Scenario, world: World, query: int) -> World:
+    """The world the result was planned in: the obstacles its ``blocking`` list names (a
+    plane's may block more than its altitude alone), else those of the query's altitude."""
+    import numpy as np
+
+    from mavplan.heights import Worlds, blocking_mask
+
+    worlds = Worlds(scenario, world)
+    if not 0 <= query < len(scenario.queries):
+        return world  # check_path_still_valid says what is wrong
+    given = r.get("blocking")
+    if given is None:
+        return worlds.for_query(query)
+    n = len(scenario.obstacles)
+    if not isinstance(given, list) or not all(isinstance(k, int) and not isinstance(k, bool) and 0 <= k < n
+                                              for k in given):
+        raise MavplanError(f"{label}: results[{i}].blocking: expected a list of obstacle indices 0..{n - 1} "
+                           "(scenario changed since planning?): re-run mavplan plan")
+    mask = np.zeros(n, bool)
+    mask[np.asarray(given, int)] = True
+    low = blocking_mask(scenario, scenario.cruise_altitude(query))
+    return worlds.at(scenario.cruise_altitude(query), extra=np.flatnonzero(mask & ~low))
 
 
 def check_path_still_valid(xy: np.ndarray, scenario: Scenario, world: World, where: str, query: int) -> None:

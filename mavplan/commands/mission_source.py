@@ -29,6 +29,7 @@ class MissionSource:
     path: Any = None  # the smoothed path, local metres (result and scenario inputs)
     options: Any = None
     where: str = ""
+    query: int | None = None
 
     def for_vehicle(self, flavour: str):
         """The mission in the vehicle's flavour ("ardupilot", "px4" or "generic")."""
@@ -46,7 +47,7 @@ class MissionSource:
 
             scenario = dataclasses.replace(self.scenario,
                                            vehicle=dataclasses.replace(self.scenario.vehicle, autopilot=flavour))
-            return build_checked_mission(scenario, self.world, self.path, self.options, self.where)
+            return build_checked_mission(scenario, self.world, self.path, self.options, self.where, query=self.query)
         return Mission.assemble(flavour, m.home, m.planned_items(), m.fence, m.rally, cruise_speed=m.cruise_speed,
                                 hover_speed=m.hover_speed, vehicle_type=m.vehicle_type)
 
@@ -89,9 +90,9 @@ def load_source(args: argparse.Namespace) -> MissionSource:
         shim.query = 0
     scenario, world, smoothed = load_path(shim)
     where = f"{scenario.file}: mission"
-    mission = build_checked_mission(scenario, world, smoothed, options, where)
+    mission = build_checked_mission(scenario, world, smoothed, options, where, query=shim.query)
     return MissionSource(str(path) if args.source else scenario.file, "result" if doc is not None else "scenario",
-                         mission, False, ALL, scenario, world, smoothed, options, where)
+                         mission, False, ALL, scenario, world, smoothed, options, where, shim.query)
 
 
 def _first_found(doc: dict, planner: str | None, query: int | None) -> tuple[str, int] | None:
