@@ -2,6 +2,10 @@
 world of the obstacles that block there), a plane's with its turn radius, and replanned where
 a plane's climb or glide would pass too low over an obstacle it was meant to fly over.
 
+A plane's path is also planned again from a point straight ahead of its start where it turns
+before the plane could have climbed out, and farther from the obstacles where a corner leaves
+no room for its turn radius.
+
 A plane climbs out after take-off and glides down to land, so near the ends of its path it is
 lower than its cruise altitude. When that puts it within ``vertical_clearance`` of an obstacle
 below the cruise altitude (mavplan.profile), the query is planned again with that obstacle
@@ -13,6 +17,7 @@ from __future__ import annotations
 import dataclasses
 from typing import Any, Sequence
 
+from mavplan.errors import MavplanError
 from mavplan.heights import Worlds, has_heights
 from mavplan.legs import leg_settings
 from mavplan.pipeline import PlannerRun, QueryResult, run_planner
@@ -107,6 +112,35 @@ def _depart_straight(scenario: Scenario, world, planner: str, result: QueryResul
     return result
 
 
+def _room_to_turn(scenario: Scenario, world, planner: str, result: QueryResult, seed: int, params,
+                  smoothing: SmoothOptions, options) -> QueryResult:
+    """A plane whose path has a corner it cannot turn at its radius (the obstacles leave the arc
+    no room there): plan again keeping farther from the obstacles - half a turn radius, then a
+    whole one, beyond the wingspan - so that the route takes gaps wide enough to turn in. The
+    new path keeps more than the wingspan from every obstacle, so it is free in ``world`` too."""
+    from mavplan.world import World
+
+    v = scenario.vehicle
+    sm = query_smoothing(scenario, result.query, smoothing, options)
+    radius = sm.turn_radius
+    if not v.is_plane or not result.found or not radius or result.min_turn_radius_m is None \
+            or result.min_turn_radius_m >= radius - 1e-6:
+        return result
+    for extra in (0.5 * radius, radius):
+        wide = World(world.area, world.obstacles, v.wingspan + extra)
+        wider = dataclasses.replace(scenario, vehicle=dataclasses.replace(v, wingspan=v.wingspan + extra))
+        try:
+            again = run_planner(wider, wide, planner, [result.query], seed, params, sm).results[0]
+        except MavplanError:  # e.g. a start or goal too near an obstacle for the wider berth
+            continue
+        if again.found and (again.min_turn_radius_m is None or again.min_turn_radius_m >= radius - 1e-6) \
+                and world.path_free(again.smoothed):
+            return dataclasses.replace(again, min_clearance_m=world.path_clearance(again.smoothed),
+                                       build_s=result.build_s + again.build_s,
+                                       query_s=result.query_s + again.query_s, smooth_s=result.smooth_s + again.smooth_s)
+    return result
+
+
 def _clear_of_low_obstacles(scenario: Scenario, worlds: Worlds, world, planner: str, result: QueryResult, seed: int,
                             params, smoothing: SmoothOptions, options) -> QueryResult:
     """The result, replanned with more obstacles blocking while the vehicle's climb or glide
@@ -118,6 +152,7 @@ def _clear_of_low_obstacles(scenario: Scenario, worlds: Worlds, world, planner: 
     extra: set[int] = set()
     for _ in range(MAX_REPLANS):
         result = _depart_straight(scenario, world, planner, result, seed, params, smoothing, options)
+        result = _room_to_turn(scenario, world, planner, result, seed, params, smoothing, options)
         result.world = world
         result.altitude_m = altitude
         if not result.found:

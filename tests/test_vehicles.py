@@ -266,7 +266,7 @@ def test_plane_missions_land_turn_no_tighter_than_they_can_and_clear_what_they_f
             for o in low:
                 near = shapely.distance(o.polygon(), shapely.points(pts)) < s.vehicle.wingspan
                 assert np.all(z[near] >= o.height + s.vehicle.vertical_clearance - 1e-6), o.source
-    assert built >= len(s.queries) - 1
+    assert built == len(s.queries)  # every path gets a mission a plane can fly
 
 
 def test_plane_loiters_at_the_goal_without_a_landing_and_vtol_takes_its_own_items():

@@ -112,7 +112,8 @@ def plan_flight(scenario: Scenario, planner: str, queries: list[int], here_xy: n
         radius = base_vehicle.turn_radius() or 0.0
         if smoothing is None:
             smoothing = SmoothOptions(turn_radius=radius)
-        end = "loiter" if options.end in (None, "rtl", "none") else options.end
+        wanted_end = leg_settings(scenario, queries[-1], options).end
+        end = "loiter" if wanted_end in ("rtl", "none") else wanted_end
         options = dataclasses.replace(options, speed_item=False, end=end)
     margin = DEFAULT_MARGINS[(autopilot, frame_kind)] if margin is None else margin
     hold = (0.0 if kind == "plane" else DEFAULT_CORNER_HOLD_S) if corner_hold_s is None else corner_hold_s
