@@ -36,7 +36,6 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import shapely
-from scipy.spatial import cKDTree
 from shapely.geometry import LineString, MultiLineString, Point, Polygon
 
 from mavplan.errors import MavplanError
@@ -240,6 +239,8 @@ class _Fitter:
             return
         centres = np.array([self._centre(self.groups[g]) for g in ids])
         k = min(MERGE_NEIGHBOURS + 1, len(ids))
+        from scipy.spatial import cKDTree  # here: importing mavplan.fence stays light
+
         _, idx = cKDTree(centres).query(centres, k=k)
         for row, gid in zip(np.atleast_2d(idx), ids):
             for j in row[1:]:

@@ -55,6 +55,20 @@ def obstacle_rings(scenario: Scenario) -> list[tuple[str, list[tuple[float, floa
     return out
 
 
+_last_obstacles: tuple[Scenario | None, list[dict[str, Any]]] = (None, [])
+
+
+def _obstacle_features(scenario: Scenario) -> list[dict[str, Any]]:
+    """The obstacles' features, kept for the last scenario: `plan` writes a file per query and
+    planner of one scenario, and projecting every outline again is most of a file's cost."""
+    global _last_obstacles
+    if _last_obstacles[0] is not scenario:
+        _last_obstacles = (scenario, [_feature({"type": "Polygon", "coordinates": [_ring(ring)]}, kind="obstacle",
+                                               source=source, **extra)
+                                      for source, ring, extra in obstacle_rings(scenario)])
+    return [dict(f) for f in _last_obstacles[1]]  # copies: a caller may edit its document
+
+
 def geojson_document(mission: Mission, scenario: Scenario | None = None,
                      path_xy: np.ndarray | None = None) -> dict[str, Any]:
     feats: list[dict[str, Any]] = []
@@ -70,9 +84,7 @@ def geojson_document(mission: Mission, scenario: Scenario | None = None,
                                   kind=KINDS.get(it.command, "item"), seq=it.seq, command=it.command,
                                   command_name=command_name(it.command), frame=it.frame, alt_m=it.z))
     if scenario is not None:
-        for source, ring, extra in obstacle_rings(scenario):
-            feats.append(_feature({"type": "Polygon", "coordinates": [_ring(ring)]}, kind="obstacle",
-                                  source=source, **extra))
+        feats.extend(_obstacle_features(scenario))
     for shape in fence_shapes(mission.fence):
         if shape.kind == "polygon":
             feats.append(_feature({"type": "Polygon", "coordinates": [_ring(list(shape.points))]}, kind="fence",
@@ -100,8 +112,22 @@ def _clean(value: Any) -> Any:
     return value
 
 
+def _dumps(value: Any) -> str:
+    """Compact JSON from the C encoder (an indented dump takes json's pure-Python path, 20 times
+    slower on a map of many obstacles); NaN and inf become null."""
+    try:
+        return json.dumps(value, allow_nan=False)
+    except ValueError:
+        return json.dumps(_clean(value), allow_nan=False)
+
+
 def dumps_geojson(mission: Mission, scenario: Scenario | None = None, path_xy: np.ndarray | None = None) -> str:
-    return json.dumps(_clean(geojson_document(mission, scenario, path_xy)), indent=1, allow_nan=False) + "\n"
+    """One feature per line: small, quick to write, and still easy to read and diff."""
+    doc = geojson_document(mission, scenario, path_xy)
+    features = doc.pop("features")
+    head = _dumps(doc)[:-1]  # the other members, without the closing brace
+    body = ",\n".join(_dumps(f) for f in features)
+    return f'{head}{", " if doc else ""}"features": [\n{body}\n]}}\n'
 
 
 __all__ = ["geojson_document", "dumps_geojson", "path_latlon", "obstacle_rings"]
