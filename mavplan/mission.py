@@ -24,7 +24,7 @@ from pymavlink import mavutil
 
 from mavplan.errors import MavplanError
 from mavplan.frame import GeoPoint
-from mavplan.scenario import CircleObstacle, PolygonObstacle, Scenario
+from mavplan.scenario import Scenario
 
 if TYPE_CHECKING:  # pragma: no cover - typing only
     from mavplan.world import World

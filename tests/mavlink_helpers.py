@@ -95,3 +95,32 @@ def query_start_home(query: int = 0, scenario=None) -> str:
 
     scenario = scenario or load_scenario(None)
     return start_as_home(scenario, scenario.queries[query])
+
+
+def check_plan_round_trip(link, autopilot: str, tmp_path) -> None:
+    """The paper plan uploads (verified), and a download written to a .plan and read again
+    holds the same mission, fence and rally points."""
+    from mavplan.formats.qgc_plan import read_plan, write_plan
+    from mavplan.mavlink import operations as ops
+    from mavplan.mavlink.verify import compare
+    from mavplan.mission import FENCE, MISSION, RALLY
+
+    mission = paper_mission(autopilot)
+    results = ops.upload(link, mission)
+    assert [r.ok for r in results] == [True, True, True], [r.error for r in results]
+    held, downs = ops.download(link)
+    assert all(d.ok for d in downs)
+    write_plan(held, tmp_path / "held.plan")
+    again = read_plan(tmp_path / "held.plan")
+    for mtype in (MISSION, FENCE, RALLY):
+        assert compare(mission.items(mtype), again.items(mtype), autopilot, mission_type=mtype) is None
+
+
+def check_clear_every_list(link, autopilot: str) -> None:
+    """After a clear, a download finds no mission items (but ArduPilot's home), fence or rally points."""
+    from mavplan.mavlink import operations as ops
+
+    assert all(r.ok for r in ops.upload(link, paper_mission(autopilot)))
+    assert all(r.ok for r in ops.clear(link))
+    held, _ = ops.download(link)
+    assert held.planned_items() == [] and held.fence == [] and held.rally == []

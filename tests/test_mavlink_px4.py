@@ -8,15 +8,14 @@ import time
 
 import pytest
 
-from mavplan.formats.qgc_plan import read_plan, write_plan
 from mavplan.mavlink import operations as ops
 from mavplan.mavlink.dialect import MAV, message
 from mavplan.mavlink.results import Failure
 from mavplan.mavlink.sim import SimConfig
 from mavplan.mavlink.verify import compare
-from mavplan.mission import FENCE, MISSION, RALLY, Mission, MissionItem
+from mavplan.mission import FENCE, MISSION, Mission, MissionItem
 
-from mavlink_helpers import paper_mission, running_sim, vehicle_link
+from mavlink_helpers import check_clear_every_list, check_plan_round_trip, paper_mission, running_sim, vehicle_link
 from sitl_support import start_px4
 from test_mavlink_sitl import PROTOCOL, wps
 
@@ -29,15 +28,7 @@ def px4_link(px4):
 
 
 def test_paper_plan_uploads_verifies_and_comes_back_through_a_plan_file(px4_link, tmp_path):
-    mission = paper_mission("px4")
-    results = ops.upload(px4_link, mission)
-    assert [r.ok for r in results] == [True, True, True], [r.error for r in results]
-    held, downs = ops.download(px4_link)
-    assert all(d.ok for d in downs)
-    write_plan(held, tmp_path / "held.plan")
-    again = read_plan(tmp_path / "held.plan")
-    for mtype in (MISSION, FENCE, RALLY):
-        assert compare(mission.items(mtype), again.items(mtype), "px4", mission_type=mtype) is None
+    check_plan_round_trip(px4_link, "px4", tmp_path)
 
 
 def test_what_px4_keeps_of_each_kind_of_item_is_what_verify_expects(px4_link):
@@ -83,10 +74,7 @@ def test_px4_refuses_a_fence_larger_than_it_stores(px4_link):
 
 
 def test_clear_every_list(px4_link):
-    assert all(r.ok for r in ops.upload(px4_link, paper_mission("px4")))
-    assert all(r.ok for r in ops.clear(px4_link))
-    held, _ = ops.download(px4_link)
-    assert held.mission == [] and held.fence == [] and held.rally == []
+    check_clear_every_list(px4_link, "px4")
 
 
 def _drain(link, quiet: float = 0.03) -> None:

@@ -11,15 +11,13 @@ from pathlib import Path
 
 import pytest
 
-from mavplan.formats.qgc_plan import read_plan, write_plan
 from mavplan.mavlink import operations as ops
 from mavplan.mavlink.dialect import MAV, message
 from mavplan.mavlink.results import Failure
 from mavplan.mavlink.sim import SimConfig
-from mavplan.mavlink.verify import compare
-from mavplan.mission import FENCE, MISSION, RALLY, Mission, MissionItem
+from mavplan.mission import FENCE, MISSION, Mission, MissionItem
 
-from mavlink_helpers import paper_mission, running_sim, vehicle_link
+from mavlink_helpers import check_clear_every_list, check_plan_round_trip, paper_mission, running_sim, vehicle_link
 
 MISSIONS = Path(__file__).resolve().parent.parent / "missions"
 PROTOCOL = {"MISSION_REQUEST", "MISSION_REQUEST_INT", "MISSION_ACK", "MISSION_COUNT", "MISSION_ITEM",
@@ -39,15 +37,7 @@ def sitl_link(arducopter):
 
 
 def test_paper_plan_uploads_verifies_and_comes_back_through_a_plan_file(sitl_link, tmp_path):
-    mission = paper_mission("ardupilot")
-    results = ops.upload(sitl_link, mission)
-    assert [r.ok for r in results] == [True, True, True], [r.error for r in results]
-    held, downs = ops.download(sitl_link)
-    assert all(d.ok for d in downs)
-    write_plan(held, tmp_path / "held.plan")
-    again = read_plan(tmp_path / "held.plan")
-    for mtype in (MISSION, FENCE, RALLY):
-        assert compare(mission.items(mtype), again.items(mtype), "ardupilot", mission_type=mtype) is None
+    check_plan_round_trip(sitl_link, "ardupilot", tmp_path)
 
 
 def test_what_arducopter_keeps_of_each_kind_of_item_is_what_verify_expects(sitl_link):
@@ -94,10 +84,7 @@ def test_a_refused_item_leaves_a_partial_mission_and_on_fail_clear_clears_it(sit
 
 
 def test_clear_every_list(sitl_link):
-    assert all(r.ok for r in ops.upload(sitl_link, paper_mission()))
-    assert all(r.ok for r in ops.clear(sitl_link))
-    held, _ = ops.download(sitl_link)
-    assert held.planned_items() == [] and held.fence == [] and held.rally == []
+    check_clear_every_list(sitl_link, "ardupilot")
 
 
 def test_mavplan_upload_command_against_sitl(arducopter, tmp_path):

@@ -23,7 +23,9 @@ def run(args: argparse.Namespace) -> int:
     for name in available():
         cls = get_planner(name)
         print(f"{name}: {cls.summary}")
-        for f in dataclasses.fields(cls.Params):
+        own = vars(cls.Params).get("__annotations__", {})
+        # the planner's own parameters first, then those it shares (base.AlternativeRoutes)
+        for f in sorted(dataclasses.fields(cls.Params), key=lambda f: f.name not in own):
             meta = f.metadata
             limits = []
             if meta.get("choices"):

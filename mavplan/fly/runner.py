@@ -19,7 +19,6 @@ disarm on the ground.
 
 from __future__ import annotations
 
-import math
 import time
 from dataclasses import dataclass, field
 from typing import Callable

@@ -17,10 +17,9 @@ from __future__ import annotations
 
 import errno
 import select
-import socket
 import threading
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Callable, Iterable
 
 from mavplan.mavlink.dialect import GCS_COMPONENT, GCS_SYSTEM, MAV, use_mavlink2

@@ -70,6 +70,19 @@ def param(default: Any, *, minimum: float | None = None, maximum: float | None =
                                                          "choices": choices, "doc": doc, "whole": whole})
 
 
+@dataclass(frozen=True)
+class AlternativeRoutes:
+    """Parameters shared by the roadmap planners: besides the shortest route, the routes round
+    other sides of the obstacles (mavplan.graph.find_routes), which are smoothed too, since a
+    longer route may smooth shorter. A planner's ``Params`` subclasses this to take them."""
+    alternatives: int = param(4, minimum=0, maximum=1000, doc="routes round other sides of the obstacles, smoothed too")
+    alternative_ratio: float = param(1.5, minimum=1.0, maximum=1e3, doc="longest alternative, times the shortest route")
+    alternative_search: str = param("classes", choices=("classes", "via"),
+                                    doc="the shortest route of each homotopy class, or the first via nodes "
+                                        "off the shortest route")
+    alternative_tries: int = param(6, minimum=0, maximum=1000, doc="via nodes tried (alternative_search: via)")
+
+
 class Planner(ABC):
     """Base class of every planner. Subclasses set ``name`` and a ``Params`` dataclass."""
 

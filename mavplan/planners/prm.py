@@ -32,7 +32,7 @@ import numpy as np
 
 from mavplan.graph import Graph, find_routes
 from mavplan.medial import narrow_points
-from mavplan.planners.base import MemoryEstimate, Planner, QueryOutcome, Roadmap, param, register
+from mavplan.planners.base import AlternativeRoutes, MemoryEstimate, Planner, QueryOutcome, Roadmap, param, register
 from mavplan.world import World
 
 
@@ -54,7 +54,7 @@ class PRMPlanner(Planner):
                          "alternative_search": "via"}}
 
     @dataclass(frozen=True)
-    class Params:
+    class Params(AlternativeRoutes):
         nodes: int = param(1500, minimum=2, maximum=1_000_000_000, doc="construction nodes")
         narrow: bool = param(True, doc="also sample the medial axis where passages are narrow (the paper: no)")
         max_edge: float | None = param(None, minimum=1e-6, maximum=1e6, doc="longest edge, m (default: PRM* radius)")
@@ -64,12 +64,6 @@ class PRMPlanner(Planner):
         walk_steps: int = param(4, minimum=1, maximum=1000, doc="steps per random walk")
         walk_step: float | None = param(None, minimum=1e-6, maximum=1e6, doc="random walk step, m (default: max_edge / 3)")
         query_walks: int = param(32, minimum=0, maximum=10_000, doc="random walks tried when start or goal sees no node")
-        alternatives: int = param(4, minimum=0, maximum=1000, doc="routes round other sides of the obstacles, smoothed too")
-        alternative_ratio: float = param(1.5, minimum=1.0, maximum=1e3, doc="longest alternative, times the shortest route")
-        alternative_search: str = param("classes", choices=("classes", "via"),
-                                        doc="the shortest route of each homotopy class, or the first via nodes "
-                                            "off the shortest route")
-        alternative_tries: int = param(6, minimum=0, maximum=1000, doc="via nodes tried (alternative_search: via)")
 
     @classmethod
     def memory_estimate(cls, params, world: World) -> MemoryEstimate:

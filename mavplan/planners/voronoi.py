@@ -19,7 +19,7 @@ import shapely
 
 from mavplan.graph import Graph, find_routes
 from mavplan.medial import boundary_sites, site_spacing
-from mavplan.planners.base import MemoryEstimate, Planner, PlannerError, QueryOutcome, Roadmap, param, register
+from mavplan.planners.base import AlternativeRoutes, MemoryEstimate, Planner, PlannerError, QueryOutcome, Roadmap, param, register
 
 
 @register
@@ -34,7 +34,7 @@ class VoronoiPlanner(Planner):
                          "alternative_ratio": 1.25, "alternative_search": "via"}}
 
     @dataclass(frozen=True)
-    class Params:
+    class Params(AlternativeRoutes):
         points: int = param(1000, minimum=4, maximum=1_000_000_000, doc="random Voronoi sites (sites: random)")
         sites: str = param("boundary", choices=("boundary", "random"),
                            doc="boundary samples (the medial axis: every passage), or random sites (the paper)")
@@ -43,12 +43,6 @@ class VoronoiPlanner(Planner):
                                       doc="boundary site spacing, m (default: wingspan / 2; wider on maps "
                                           "whose outlines would take over 20,000 sites)")
         connect: int = param(8, minimum=1, maximum=1000, doc="nearest visible Voronoi vertices joined to start and goal")
-        alternatives: int = param(4, minimum=0, maximum=1000, doc="routes round other sides of the obstacles, smoothed too")
-        alternative_ratio: float = param(1.5, minimum=1.0, maximum=1e3, doc="longest alternative, times the shortest route")
-        alternative_search: str = param("classes", choices=("classes", "via"),
-                                        doc="the shortest route of each homotopy class, or the first via nodes "
-                                            "off the shortest route")
-        alternative_tries: int = param(6, minimum=0, maximum=1000, doc="via nodes tried (alternative_search: via)")
 
     @classmethod
     def memory_estimate(cls, params, world) -> MemoryEstimate:

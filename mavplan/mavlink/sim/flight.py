@@ -24,7 +24,7 @@ import numpy as np
 
 from mavplan.frame import GeoPoint, LocalFrame
 from mavplan.mavlink.dialect import MAV, message
-from mavplan.mission import FENCE, MISSION, POLYGON_COMMANDS, fence_shapes
+from mavplan.mission import FENCE, MISSION, fence_shapes
 
 G = 9.81
 STREAM_DEFAULTS = {  # Hz of simulation time before a ground station asks for anything
