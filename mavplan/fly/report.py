@@ -41,13 +41,14 @@ def _track_xy(scenario, track: Sequence[Sample]) -> np.ndarray:
     return np.asarray(scenario.frame.to_local(lat, lon), float).reshape(-1, 2)
 
 
-def closest_approaches(scenario, xy: np.ndarray, times: np.ndarray) -> list[Approach]:
-    """The nearest the track came to each raw obstacle, and where."""
+def closest_approaches(scenario, xy: np.ndarray, times: np.ndarray, obstacles=None) -> list[Approach]:
+    """The nearest the track came to each raw obstacle (``obstacles``, default the scenario's:
+    a flight is held to those that block at its altitude), and where."""
     out = []
     if len(xy) == 0:
         return out
     line = shapely.LineString(xy) if len(xy) > 1 else shapely.Point(xy[0])
-    for ob in scenario.obstacles:
+    for ob in (scenario.obstacles if obstacles is None else obstacles):
         if isinstance(ob, CircleObstacle):
             centre = shapely.Point(ob.center)
             d = float(line.distance(centre)) - ob.radius
@@ -81,7 +82,8 @@ def build_report(result, scenario, track: Sequence[Sample] | None = None, track_
     xy = _track_xy(scenario, air)
     times = np.array([s.t for s in air])
     wingspan = scenario.vehicle.wingspan
-    approaches = closest_approaches(scenario, xy, times)
+    blocking = result.plan.world.obstacles if result.plan is not None else None
+    approaches = closest_approaches(scenario, xy, times, blocking)
     closest = min(approaches, key=lambda a: a.distance, default=None)
     planned = plan.path if plan is not None else np.zeros((0, 2))
     xt = cross_track(planned, xy) if len(planned) else np.zeros(0)
@@ -150,7 +152,7 @@ def _legs(result, scenario, air, xy, xt) -> list[dict[str, Any]]:
             sel = (times >= t0) & (times <= t1)
             if sel.sum() >= 1:
                 part = xy[sel]
-                ap = closest_approaches(scenario, part, times[sel])
+                ap = closest_approaches(scenario, part, times[sel], plan.world.obstacles)
                 c = min(ap, key=lambda a: a.distance, default=None)
                 entry["closest_approach_m"] = _num(c.distance) if c else None
                 entry["closest_obstacle"] = c.obstacle if c else None
