@@ -630,7 +630,7 @@ def _check_turns(vehicle, profile, last, where: str) -> None:
     need = vehicle.turn_radius(last.speed) or 0.0
     flown = profile.track if vehicle.type == "plane" else profile.waypoints
     radius, corner = flyable_radius(flown)
-    if radius < need * (1 - 1e-6):
+    if radius < need * (1 - 1e-3):  # a millimetre a metre: rounding, a start a few mm from the query's
         raise MissionError(where, f"the path turns near {point(corner)} with a radius of "
                                   f"{metres(radius)}, tighter than the {metres(need)} a {vehicle.type} turns at "
                                   f"{number(last.speed)} m/s with a {vehicle.max_bank_deg:g} degree "
@@ -655,7 +655,8 @@ def check_flown(scenario: Scenario, world: "World", path: np.ndarray, profile, l
                 raise MissionError(where, f"the goal is {metres(reach)} from the start, closer than the "
                                           f"{metres(float(np.hypot(*(profile.takeoff_xy - path[0]))))} a plane climbs "
                                           "straight out before it can turn: no plane can fly this query")
-        free = world.segments_free(track[:2], track[1:3])
+        # on the first leg, the climb-out flies the planned path; past its end, it must be free
+        free = np.ones(2, bool) if profile.on_path else world.segments_free(track[:2], track[1:3])
         if not free[0]:
             raise MissionError(where, f"a plane climbs straight out along its first leg for "
                                       f"{metres(float(np.hypot(*(track[1] - track[0]))))} to its take-off altitude, and "

@@ -46,6 +46,7 @@ class Profile:
     takeoff_alt: float  # NAV_TAKEOFF altitude
     takeoff_xy: np.ndarray  # where NAV_TAKEOFF points (a plane: the end of its straight climb)
     skipped: int = 0  # path points after the start that a plane leaves out after its climb-out
+    on_path: bool = True  # whether a plane's climb-out ends on the first leg (it then flies the path)
     land_start: int | None = None  # index into waypoints of the first one of the landing approach
     pieces: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None  # (a, b, lowest altitude) per piece
     # filled in by the mission builder: (lat, lon) of takeoff_xy and of each waypoint
@@ -69,7 +70,10 @@ def _plane_profile(vehicle, point_alt: np.ndarray, path: np.ndarray, end: str) -
     radius = vehicle.turn_radius() or 0.0
     cruise = float(point_alt[0])
     start = path[0]
-    first = path[1] - start
+    # the first leg's direction, from the first point a metre or more away (a flight that starts
+    # a few millimetres from its query's start has a leg that short first)
+    away = np.flatnonzero(np.hypot(*(path - start).T) >= 1.0)
+    first = path[int(away[0]) if len(away) else 1] - start
     first_leg = float(np.hypot(*first))
     # climb no higher before turning than the first leg leaves room for, turn included
     t_alt = takeoff_altitude(cruise, first_leg - radius)
@@ -90,7 +94,8 @@ def _plane_profile(vehicle, point_alt: np.ndarray, path: np.ndarray, end: str) -
     if end == "land":
         wps, index, alt, land_start = _approach(wps, index, alt)
     track = np.vstack([start, climb_end, wps])
-    prof = Profile(wps, alt, index, track, t_alt, climb_end, skipped, land_start)
+    prof = Profile(wps, alt, index, track, t_alt, climb_end, skipped=skipped, land_start=land_start,
+                   on_path=first_leg >= climb)
     prof.pieces = _pieces(track, np.r_[0.0, alt[0], alt], end == "land")
     return prof
 

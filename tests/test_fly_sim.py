@@ -118,3 +118,22 @@ def test_a_fence_breach_ends_the_flight_and_the_vehicle_returns(sim, tmp_path):
     assert doc["failure"] == "fence_breach" and "fence" in doc["error"].lower()
     assert doc["safe_action"] == "RTL" and not doc["ok"]
     assert (tmp_path / "flight.json").exists()
+
+
+def test_a_plane_lands_at_the_goal_with_its_landing_sequence(sim, tmp_path):
+    plane = load_scenario(MISSIONS / "plane.yaml")
+    s = sim("--frame", "plane", "--home", query_start_home(0, plane))
+    r = fly(MISSIONS / "plane.yaml", "--connect", s.url, "--planner", "visibility", "--end", "land",
+            "--report", tmp_path, "--json")
+    assert r.returncode == 0, r.stderr
+    doc = json.loads((tmp_path / "flight.json").read_text())
+    commands = [it["command"] for it in doc["items"]]
+    assert "MAV_CMD_DO_LAND_START" in commands and commands[-1] == "MAV_CMD_NAV_LAND"
+    assert doc["ok"] and doc["all_waypoints_reached"] and "warning" not in r.stderr
+
+
+def test_fly_says_when_the_vehicle_is_not_the_scenarios_type(sim):
+    plane = load_scenario(MISSIONS / "plane.yaml")
+    s = sim("--home", query_start_home(0, plane))  # a copter
+    r = fly(MISSIONS / "plane.yaml", "--connect", s.url, "--planner", "visibility", "--json")
+    assert "vehicle.type is plane, but the vehicle reports itself as a multicopter" in r.stderr
