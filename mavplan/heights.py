@@ -51,6 +51,7 @@ class Worlds:
     def __init__(self, scenario: "Scenario", first: "World | None" = None):
         self.scenario = scenario
         self._cache: dict[bytes, "World"] = {}
+        self._masks: dict[float, np.ndarray] = {}  # altitude -> blocking mask
         if first is not None:
             self._cache[np.asarray(first.blocking_mask, bool).tobytes()] = first
 
@@ -58,12 +59,18 @@ class Worlds:
         """The world at ``altitude`` (default: the vehicle's), with ``extra`` obstacles blocking too."""
         from mavplan.world import World
 
-        mask = blocking_mask(self.scenario, altitude, extra)
+        alt = self.scenario.vehicle.altitude if altitude is None else float(altitude)
+        if alt not in self._masks:
+            self._masks[alt] = blocking_mask(self.scenario, alt)
+        mask = self._masks[alt]
+        extra = list(extra)
+        if extra:
+            mask = mask.copy()
+            mask[np.asarray(extra, int)] = True
         key = mask.tobytes()
         if key not in self._cache:
             self._cache[key] = World.from_scenario(self.scenario, mask=mask)
-        world = self._cache[key]
-        return world
+        return self._cache[key]
 
     def for_query(self, query: int, extra: Iterable[int] = ()) -> "World":
         return self.at(self.scenario.cruise_altitude(query), extra)
