@@ -108,6 +108,26 @@ def test_arduplane_flies_a_scenario_sized_for_a_plane(tmp_path):
     sitl.stop()
 
 
+def test_arduplane_lands_by_its_landing_sequence(tmp_path):
+    """DO_LAND_START, the approach down the glide slope and NAV_LAND, flown to the ground (fly
+    sets RTL_AUTOLAND, without which ArduPlane will not arm such a mission)."""
+    scenario = load_scenario(MISSIONS / "plane.yaml")
+    sitl = start_ardupilot("plane", speedup=SPEEDUP, home=query_start_home(0, scenario) + ",90")  # heading east
+    try:
+        r = fly(MISSIONS / "plane.yaml", "--connect", sitl.url, "--planner", "visibility", "--query", "0",
+                "--end", "land", "--report", tmp_path, "--json", "--wait", "30")
+    finally:
+        sitl.stop_process()
+    assert r.returncode == 0, r.stderr[-2000:]
+    doc = json.loads((tmp_path / "flight.json").read_text())
+    commands = [it["command"] for it in doc["items"]]
+    assert "MAV_CMD_DO_LAND_START" in commands and commands[-1] == "MAV_CMD_NAV_LAND"
+    assert doc["all_waypoints_reached"] and doc["kept_wingspan"]
+    assert doc["track"][-1][3] < 1.0  # on the ground at the end
+    record("arduplane/visibility/land", doc)
+    sitl.stop()
+
+
 def test_px4_flies_every_query_and_its_ulog_keeps_the_wingspan(tmp_path):
     # Speedup 5: at 10 PX4 needs a whole core, falls behind its lockstep on two shared ones
     # (sensor time-outs) and strays 1-1.5 m from its legs; at 5 it keeps within 1 m.

@@ -192,10 +192,23 @@ def _length(path: np.ndarray) -> float:
 # path is free, the line home often is not. RTL_RETURN_ALT and the land parameters are left
 # at PX4's defaults: obstacles here have no height, so climbing does not clear them.
 PX4_PARAMS = {"RTL_TYPE": 2.0}
+# ArduPlane's RTL_AUTOLAND 2: "go directly to the landing sequence" (DO_LAND_START); it refuses
+# to arm a mission that has one while this is 0.
+ARDUPLANE_AUTOLAND = ("RTL_AUTOLAND", 2.0)
 
 
 def configure(cmd: Commander, say: Progress) -> None:
-    """Parameters that make the autopilot's own returns follow planned paths."""
+    """Parameters that make the autopilot's own returns follow planned paths (PX4), and let
+    ArduPlane arm a mission with a landing sequence: it will not while RTL_AUTOLAND is 0 ("Arm:
+    DO_LAND_START set and RTL_AUTOLAND disabled", ArduPlane 4.6), a mission already on board
+    included. Before the pre-arm checks are waited for."""
+    if cmd.flavour == "ardupilot" and cmd.plane:
+        name, value = ARDUPLANE_AUTOLAND
+        try:
+            cmd.set_param(name, value)
+            say(f"set {name} = {value:g} (an RTL goes to the mission's landing sequence, where it has one)")
+        except MavlinkError as exc:
+            say(f"could not set {name}: {exc}")
     if cmd.flavour != "px4":
         return
     for name, value in PX4_PARAMS.items():
