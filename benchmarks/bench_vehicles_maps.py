@@ -27,7 +27,6 @@ Exit status 1 if a bar that ran fails.
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import json
 import math
 import subprocess

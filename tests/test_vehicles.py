@@ -369,3 +369,12 @@ def test_fly_plans_for_the_scenarios_type_and_says_when_the_heartbeat_disagrees(
     assert len(said) == 1 and "vehicle.type is plane" in said[0] and "multicopter" in said[0]
     untyped = load_scenario(MISSIONS / "paper.yaml")
     assert planned_type(untyped, Vehicle(M.MAV_TYPE_FIXED_WING), said.append) == "plane" and len(said) == 1
+
+
+def test_the_vehicle_type_numbers_are_mavlinks():
+    from mavplan.vehicles import MAV_TYPES, heartbeat_type
+
+    assert MAV_TYPES == {"multicopter": M.MAV_TYPE_QUADROTOR, "plane": M.MAV_TYPE_FIXED_WING,
+                         "vtol": M.MAV_TYPE_VTOL_RESERVED2}  # 22: VTOL_FIXEDROTOR in today's common.xml
+    assert {t: heartbeat_type(n) for t, n in MAV_TYPES.items()} == {t: t for t in MAV_TYPES}
+    assert heartbeat_type(M.MAV_TYPE_GCS) is None
