@@ -1,7 +1,7 @@
 """The vehicles-and-maps bars: a plane on the city map, a town of buildings of mixed heights,
 and the HTML view of the paper plan in a real browser.
 
-    python benchmarks/bench_vehicles_maps.py            # all three bars, about a minute
+    python benchmarks/bench_vehicles_maps.py            # all three bars, about 20 s
     python benchmarks/bench_vehicles_maps.py --json -   # the measurements as JSON on stdout
     python benchmarks/bench_vehicles_maps.py --bars plane,heights
 
