@@ -554,6 +554,26 @@ def test_exponent_numbers_without_a_dot_are_numbers(tmp_path):
     assert sc.vehicle.wingspan == 2.0 and sc.vehicle.altitude == 25.0
 
 
+@pytest.mark.parametrize("name", ["paper.yaml", "city.yaml", "town.yaml", "plane.yaml"])
+def test_libyaml_and_the_python_parser_read_the_same_document(name):
+    """Scenarios are parsed by libyaml for speed, with the same rules as the Python parser."""
+    from mavplan import scenario as module
+
+    text = module.builtin_scenario_path(name).read_text()
+    fast = yaml.load(text, Loader=module._FastScenarioLoader)  # noqa: S506
+    assert fast == yaml.load(text, Loader=module._ScenarioLoader)  # noqa: S506
+    assert yaml.load("a: 1e3\nb: -2E-1\n", Loader=module._FastScenarioLoader) == {"a": 1000.0, "b": -0.2}  # noqa: S506
+    if yaml.__with_libyaml__:
+        assert issubclass(module._FastScenarioLoader, yaml.CSafeLoader)
+
+
+def test_a_syntax_error_is_worded_by_the_python_parser(tmp_path):
+    """libyaml says "found character that cannot start any token"; the Python parser names it."""
+    path = write_case(tmp_path, {"s.yaml": "origin:\n\tlat: 1\n"})
+    with pytest.raises(ScenarioError, match=r"line 2 column 1.*found character '\\t' that cannot start any token"):
+        load_scenario(path)
+
+
 def test_duplicate_key_is_an_error_naming_both_lines(tmp_path):
     text = dump_yaml(BASE) + "vehicle: {wingspan: 5.0}\n"
     path = write_case(tmp_path, {"s.yaml": text})
