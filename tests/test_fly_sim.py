@@ -130,6 +130,9 @@ def test_a_plane_lands_at_the_goal_with_its_landing_sequence(sim, tmp_path):
     commands = [it["command"] for it in doc["items"]]
     assert "MAV_CMD_DO_LAND_START" in commands and commands[-1] == "MAV_CMD_NAV_LAND"
     assert doc["ok"] and doc["all_waypoints_reached"] and "warning" not in r.stderr
+    # ArduPlane reports no MISSION_ITEM_REACHED for NAV_LAND: the touchdown completes it and its leg
+    assert doc["items"][-1]["reached"] and not doc["items"][-1]["reported"]
+    assert all(leg["reached"] and leg["time_s"] > 0 for leg in doc["legs"])
 
 
 def test_fly_says_when_the_vehicle_is_not_the_scenarios_type(sim):

@@ -124,6 +124,7 @@ def test_arduplane_lands_by_its_landing_sequence(tmp_path):
     assert "MAV_CMD_DO_LAND_START" in commands and commands[-1] == "MAV_CMD_NAV_LAND"
     assert doc["all_waypoints_reached"] and doc["kept_wingspan"]
     assert doc["track"][-1][3] < 1.0  # on the ground at the end
+    assert doc["items"][-1]["reached"] and all(leg["reached"] and leg["time_s"] > 0 for leg in doc["legs"])
     record("arduplane/visibility/land", doc)
     sitl.stop()
 

@@ -289,6 +289,8 @@ def follow(cmd: Commander, plan, timeout_s: float, say: Progress) -> None:
             raise FlightError(f"fence breach: {breach}", "fence_breach")
         if took_off and not t.armed:
             if done_wps and end in (MAV.MAV_CMD_NAV_RETURN_TO_LAUNCH, MAV.MAV_CMD_NAV_LAND):
+                if end == MAV.MAV_CMD_NAV_LAND:  # touchdown ends the landing (ArduPlane reports no reach)
+                    t.passed.setdefault(len(items) - 1, now)
                 return  # landed and disarmed at the end
             said = t.last_text(now - 5)
             raise FlightError(f"the vehicle disarmed before the end of the mission (at item "

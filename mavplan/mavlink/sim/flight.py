@@ -338,7 +338,9 @@ class SimAutopilot:
             else:
                 self._descend(dt)
                 if self.landed:
-                    self._reached(now)
+                    # ArduPlane never verifies NAV_LAND (it stays on it, landed, until disarmed):
+                    # no MISSION_ITEM_REACHED for it, as on ArduPlane 4.6 SITL
+                    self._reached(now, report=not (self.cfg.plane and self.flavour == "ardupilot"))
         else:
             self._reached(now, nav=False)  # other DO commands: nothing to fly
 
