@@ -201,27 +201,41 @@ def write_report(doc: dict[str, Any], scenario, world, out_dir: str | Path) -> l
 
 
 def flight_figure(doc: dict[str, Any], scenario, world, target: Path) -> None:
-    """The planned path, the flown track and the obstacles (raw and grown)."""
-    from mavplan.plotting import draw_world, new_axes, save
+    """The planned path, the flown track and the obstacles (raw and grown), laid out as the
+    planner figures are: latitude and longitude on the far axes, the legend beside the map."""
+    from matplotlib.lines import Line2D
+
+    from mavplan.plotting import draw_rally, draw_world, legend, map_axes, save
 
     title = f"{scenario.name}: flown track ({doc['track_source'].split(' ')[0]}), " \
             f"{'pass' if doc['ok'] else 'FAIL'}"
-    fig, ax = new_axes(title)
-    draw_world(ax, world)
+    fig, ax = map_axes(title, world, scenario)
+    handles = draw_world(ax, world)
     planned = np.asarray(doc["planned_path_xy"], float)
     if doc["track"]:
         lat = np.array([r[1] for r in doc["track"]])
         lon = np.array([r[2] for r in doc["track"]])
         xy = np.asarray(scenario.frame.to_local(lat, lon), float).reshape(-1, 2)
-        ax.plot(xy[:, 0], xy[:, 1], "-", color="tab:orange", lw=2.5, alpha=0.8, zorder=3, label="flown track")
+        ax.plot(xy[:, 0], xy[:, 1], "-", color="tab:orange", lw=2.5, alpha=0.8, zorder=3)
+        handles.append(Line2D([], [], color="tab:orange", lw=2.5, label=f"flown track, {doc['distance_m']:.0f} m"))
     if len(planned):
-        ax.plot(planned[:, 0], planned[:, 1], "--", color="tab:blue", lw=1.0, zorder=4, label="planned path")
-        ax.plot(planned[:1, 0], planned[:1, 1], "o", color="tab:blue", ms=5, zorder=4, label="take-off")
+        ax.plot(planned[:, 0], planned[:, 1], "--", color="tab:blue", lw=1.0, zorder=4)
+        ax.plot(planned[:1, 0], planned[:1, 1], "o", color="tab:blue", ms=5, zorder=4)
+        handles += [Line2D([], [], color="tab:blue", lw=1.0, ls="--", label="planned path"),
+                    Line2D([], [], color="tab:blue", lw=0, marker="o", ms=5, label="take-off")]
     c = doc.get("closest_approach")
     if c:
-        ax.plot([c["x"]], [c["y"]], "kx", ms=8, label=f"closest approach {c['distance_m']:.2f} m")
-    ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8)
-    save(fig, target)
+        ax.plot([c["x"]], [c["y"]], "kx", ms=8, zorder=6)
+        handles.append(Line2D([], [], color="black", lw=0, marker="x", ms=8,
+                              label=f"closest approach {c['distance_m']:.2f} m ({c['obstacle']})"))
+    at = doc.get("max_cross_track_at")
+    if at:
+        ax.plot([at["x"]], [at["y"]], "D", color="tab:purple", ms=5, zorder=6)
+        handles.append(Line2D([], [], color="tab:purple", lw=0, marker="D", ms=5,
+                              label=f"largest cross-track error {doc['max_cross_track_m']:.2f} m"))
+    handles += draw_rally(ax, scenario)
+    legend(ax, handles)
+    save(fig, target, layout=False)
 
 
 __all__ = ["build_report", "write_report", "track_geojson", "closest_approaches", "cross_track", "flight_figure"]
