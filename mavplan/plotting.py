@@ -135,9 +135,11 @@ def _outline(ax, geoms, **kw) -> None:
     polylines(ax, coords, np.r_[0, np.flatnonzero(ring[1:] != ring[:-1]) + 1], **kw)
 
 
-def draw_world(ax, world: World, altitude: float | None = None, clearance: float | None = None) -> list:
+def draw_world(ax, world: World, altitude: float | None = None, clearance: float | None = None,
+               grown_label: str | None = None) -> list:
     """Area, free-space boundary, inflated obstacles (light) and raw obstacles (dark), and the
-    obstacles flown over at ``altitude`` (pale, hatched); returns their legend entries."""
+    obstacles flown over at ``altitude`` (pale, hatched); returns their legend entries
+    (``grown_label``: what the obstacles were grown by, where that is more than the wingspan)."""
     from matplotlib.lines import Line2D
     from matplotlib.patches import Patch
 
@@ -146,7 +148,7 @@ def draw_world(ax, world: World, altitude: float | None = None, clearance: float
     _fill(ax, [ob.polygon() for ob in world.obstacles], color=RAW_COLOUR, zorder=2)
     handles = [Line2D([], [], color="black", lw=1.2, label="area"),
                Patch(color=RAW_COLOUR, label="obstacles that block"),
-               Patch(color=GROWN_COLOUR, label=f"grown by the wingspan ({world.inflation:g} m)")]
+               Patch(color=GROWN_COLOUR, label=grown_label or f"grown by the wingspan ({world.inflation:g} m)")]
     if world.overflown:
         _fill(ax, [ob.polygon() for ob in world.overflown], color=OVERFLOWN_COLOUR, zorder=1, hatch="////",
               edgecolors="#8a7a5c", linewidths=0.4)

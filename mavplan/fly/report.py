@@ -10,6 +10,7 @@ distance of each track sample from the planned path (transits and fly-back inclu
 from __future__ import annotations
 
 import json
+import textwrap
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -210,7 +211,9 @@ def flight_figure(doc: dict[str, Any], scenario, world, target: Path) -> None:
     title = f"{scenario.name}: flown track ({doc['track_source'].split(' ')[0]}), " \
             f"{'pass' if doc['ok'] else 'FAIL'}"
     fig, ax = map_axes(title, world, scenario)
-    handles = draw_world(ax, world)
+    margin = doc.get("tracking_margin_m") or 0.0
+    grown = f"grown by wingspan {doc['wingspan_m']:g} m + margin {margin:g} m" if margin else None
+    handles = draw_world(ax, world, grown_label=grown)
     planned = np.asarray(doc["planned_path_xy"], float)
     if doc["track"]:
         lat = np.array([r[1] for r in doc["track"]])
@@ -227,7 +230,8 @@ def flight_figure(doc: dict[str, Any], scenario, world, target: Path) -> None:
     if c:
         ax.plot([c["x"]], [c["y"]], "kx", ms=8, zorder=6)
         handles.append(Line2D([], [], color="black", lw=0, marker="x", ms=8,
-                              label=f"closest approach {c['distance_m']:.2f} m ({c['obstacle']})"))
+                              label=textwrap.fill(f"closest approach {c['distance_m']:.2f} m, to {c['obstacle']}",
+                                                  width=44, subsequent_indent="  ")))
     at = doc.get("max_cross_track_at")
     if at:
         ax.plot([at["x"]], [at["y"]], "D", color="tab:purple", ms=5, zorder=6)
