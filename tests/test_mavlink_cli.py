@@ -136,6 +136,8 @@ def test_signing_on_the_command_line(sim, tmp_path):
     (["upload", "missions/paper.yaml", "--connect", "udpout:127.0.0.1:9", "--allow-unsigned"], "--signing-key"),
     (["download", "--connect", "udpout:127.0.0.1:9", "-o", "x.kml"], ".plan or .waypoints"),
     (["download", "--connect", "udpout:127.0.0.1:9", "-o", "x.waypoints", "--type", "fence"], "only the mission"),
+    (["upload", "missions/paper.yaml", "--connect", "bogus:xx"], "not a connection string pymavlink understands"),
+    (["download", "--connect", "tcp:127.0.0.1:notaport", "-o", "x.plan"], "not a connection string"),
     (["sim", "--listen", "udpin:127.0.0.1:1", "--drop", "2"], "--drop: must be 0 to 1"),
     (["sim", "--listen", "udpin:127.0.0.1:1", "--reject", "BOGUS@1"], "unknown MAV_MISSION_RESULT"),
 ])
@@ -143,6 +145,17 @@ def test_input_errors_are_exit_2_before_any_connection(args, message):
     r = mavplan(*args, timeout=30)
     assert r.returncode == 2, r.stderr
     assert message in r.stderr and "Traceback" not in r.stderr
+
+
+def test_a_mission_alone_needs_no_fence_that_fits(sim, tmp_path):
+    """A fence that cannot keep its margin off the path stops an upload that sends it, and only that."""
+    s = sim()
+    both = mavplan("upload", MISSIONS / "paper.yaml", "--connect", s.url, "--fence-margin", "3", "--json")
+    assert both.returncode == 2 and "fence margin of 3 m" in one_error_line(both.stderr) and both.stdout == ""
+    alone = mavplan("upload", MISSIONS / "paper.yaml", "--connect", s.url, "--fence-margin", "3", "--type", "mission",
+                    "--json")
+    assert alone.returncode == 0, alone.stderr
+    assert [json.loads(x)["type"] for x in alone.stdout.splitlines()] == ["mission"]
 
 
 def test_waypoints_input_cannot_carry_a_fence(tmp_path):

@@ -80,6 +80,8 @@ def load_source(args: argparse.Namespace) -> MissionSource:
 
         return MissionSource(str(path), "waypoints", read_waypoints(path, "ardupilot"), False, MISSION_ONLY)
     options = mission_options_from_args(args)
+    if getattr(args, "type", None) in ("mission", "rally"):  # no fence is sent: none need fit the path
+        options = dataclasses.replace(options, fence="none")
     doc = _result_document(path)
     shim = argparse.Namespace(source=args.source, planner=args.planner, query=args.query, seed=args.seed)
     if doc is not None and (shim.query is None or shim.planner is None):

@@ -22,6 +22,7 @@ import time
 from dataclasses import dataclass
 from typing import Callable, Iterable
 
+from mavplan.errors import MavplanError
 from mavplan.mavlink.dialect import GCS_COMPONENT, GCS_SYSTEM, MAV, use_mavlink2
 from mavplan.mavlink.results import Failure, MavlinkError, TransferResult
 from mavplan.mavlink.signing import Signing
@@ -351,9 +352,8 @@ def connect(url: str, source_system: int = GCS_SYSTEM, source_component: int = G
                                    Failure.NO_VEHICLE) from None
             raise MavlinkError(f"{url}: cannot open the connection ({exc.strerror or exc})", Failure.NO_VEHICLE) \
                 from None
-        except ValueError as exc:
-            raise MavlinkError(f"{url}: not a connection string pymavlink understands ({exc})", Failure.NO_VEHICLE) \
-                from None
+        except ValueError as exc:  # the user's input, not the vehicle: exit 2
+            raise MavplanError(f"{url}: not a connection string pymavlink understands ({exc})") from None
         except ImportError:
             raise MavlinkError(f"{url}: serial devices need the pyserial package (pip install pyserial)",
                                Failure.NO_VEHICLE) from None
