@@ -190,7 +190,8 @@ def _length(path: np.ndarray) -> float:
 # otherwise return to home via the reverse mission path" (PX4 1.15 parameter reference). Its
 # default, 0, returns in a straight line, which is what crosses obstacles: the planned mission
 # path is free, the line home often is not. RTL_RETURN_ALT and the land parameters are left
-# at PX4's defaults: obstacles here have no height, so climbing does not clear them.
+# at PX4's defaults: the way back is the mission path, free at the mission's altitude, and
+# mavplan never relies on a climb to clear an obstacle.
 PX4_PARAMS = {"RTL_TYPE": 2.0}
 # ArduPlane's RTL_AUTOLAND 2: "go directly to the landing sequence" (DO_LAND_START); it refuses
 # to arm a mission that has one while this is 0.
