@@ -60,7 +60,8 @@ def record(name: str, doc: dict) -> None:
     path = Path(target)
     data = json.loads(path.read_text()) if path.exists() else {}
     data[name] = {"closest_approach_m": doc["closest_approach_m"], "max_cross_track_m": doc["max_cross_track_m"],
-                  "flight_time_s": doc["flight_time_s"], "legs": doc["legs"], "track_source": doc["track_source"]}
+                  "flight_time_s": doc["flight_time_s"], "legs": doc["legs"], "track_source": doc["track_source"],
+                  "simulator_truth": doc.get("simulator_truth")}
     path.write_text(json.dumps(data, indent=1))
 
 
@@ -86,6 +87,7 @@ def test_arducopter_flies_every_query_and_its_log_keeps_the_wingspan(copter_at_q
     lat, lon = dataflash_positions(log, t0, t1)
     assert len(lat) > 100
     assert clearance_of(load_scenario(None), lat, lon) >= doc["wingspan_m"]
+    assert doc["simulator_truth"]["source"] == "SIM" and doc["simulator_truth"]["samples"] > 100
     record(f"arducopter/{planner}", doc)
 
 
@@ -139,6 +141,8 @@ def test_px4_flies_every_query_and_its_ulog_keeps_the_wingspan(tmp_path):
         assert r.returncode == 0, r.stderr[-2000:]
         doc = json.loads(r.stdout)
         assert doc["track_source"].startswith("log ") and doc["all_waypoints_reached"] and doc["kept_wingspan"]
+        truth = doc["simulator_truth"]  # SIH's own position, beside PX4's estimate
+        assert truth["source"] == "vehicle_global_position_groundtruth" and truth["samples"] > 100
         from pyulog import ULog
 
         ulg = max((sitl.workdir / "log").rglob("*.ulg"), key=lambda p: p.stat().st_mtime)

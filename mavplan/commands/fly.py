@@ -29,7 +29,8 @@ def register(sub) -> None:
                         "in DIR) instead of the telemetry")
     p.add_argument("--margin", type=metres, default=None, metavar="M",
                    help="plan this far beyond the wingspan, for the vehicle's tracking error (default: 0.25 m "
-                        "for an ArduCopter, 0.75 m for a PX4 multicopter, 5 m for a plane)")
+                        "for an ArduCopter, 1.5 m for a PX4 multicopter, 5 m for a plane; a start or goal "
+                        "within it is reached by a short straight hop)")
     p.add_argument("--corner-hold", type=hold_seconds, default=None, metavar="S", dest="corner_hold",
                    help="stop S seconds at every corner (default: 1 s for a copter, 0 for a plane)")
     p.add_argument("--flight-timeout", type=positive_seconds, default=None, metavar="S", dest="flight_timeout",
@@ -96,13 +97,13 @@ def run(args: argparse.Namespace) -> int:
         result = fly(link, scenario, options, say)
     finally:
         link.close()
-    track, source_name = None, "telemetry"
+    track, source_name, truth = None, "telemetry", None
     if args.log:
-        from mavplan.fly.logs import newest_log, read_track
+        from mavplan.fly.logs import newest_log, read_track, read_truth
 
         log = newest_log(args.log)
-        track, source_name = read_track(log), f"log {log}"
-    report = build_report(result, scenario, track, source_name)
+        track, source_name, truth = read_track(log), f"log {log}", read_truth(log)
+    report = build_report(result, scenario, track, source_name, truth)
     if args.report and result.plan is not None:
         written = write_report(report, scenario, result.plan.world, args.report)
         info(f"wrote {', '.join(str(p) for p in written)}")
@@ -117,6 +118,11 @@ def run(args: argparse.Namespace) -> int:
     info(f"flown: {report['distance_m']:.0f} m in {report['flight_time_s']:.0f} s of vehicle time; closest approach "
          f"{closest:.2f} m (wingspan {report['wingspan_m']:g} m), largest cross-track error "
          f"{report['max_cross_track_m']:.2f} m; every waypoint reached: {report['all_waypoints_reached']}")
+    true = report.get("simulator_truth")
+    if true and true["closest_approach_m"] is not None:
+        info(f"the simulator's true position ({true['source']}): closest approach {true['closest_approach_m']:.2f} m, "
+             f"largest cross-track error {true['max_cross_track_m']:.2f} m"
+             + ("" if true["kept_wingspan"] else " - closer than the wingspan"))
     if not report["ok"]:
         why = "not every waypoint was reached" if not report["all_waypoints_reached"] else \
             f"the track came {closest:.2f} m from {report['closest_approach']['obstacle']}, closer than the wingspan"

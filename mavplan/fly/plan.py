@@ -11,6 +11,9 @@ Paths are planned with a *tracking margin* on top of the wingspan, and the missi
 vehicle at every corner: a multicopter rounds corners it flies through (ArduCopter's S-curves
 came 1.2 m inside a planned corner on the paper scenario), while one that stops at a corner
 strays only centimetres on the straight legs between. See docs/flying.md for the numbers.
+A start or goal that lies within the margin (but outside the wingspan) is reached by a short
+straight hop from the nearest point that keeps the whole margin: the margin holds everywhere
+else, rather than shrinking for the whole flight to what the tightest goal allows.
 """
 
 from __future__ import annotations
@@ -30,10 +33,10 @@ AT_START_M = 3.0  # a vehicle this close to the start flies the query from where
 CORNER_DEG = 2.0  # turns sharper than this get a stop: a run of gentle turns round a grown corner adds up
 # Tracking margins beyond the wingspan, from the flights measured on SITL (docs/flying.md):
 # ArduCopter strays at most 0.43 m from legs it flies between stops (0.04 m beside obstacles);
-# PX4 SIH overshoots its stops and comes into the next leg off the line, by up to 1 m at 5 m/s;
-# ArduPlane cuts its planned arcs by up to 1.2 m. The paper scenario's query 1 ends 0.83 m from
-# its grown obstacle, which caps any margin there below that.
-DEFAULT_MARGINS = {("ardupilot", "copter"): 0.25, ("px4", "copter"): 0.75, ("generic", "copter"): 0.75,
+# PX4 SIH lags its own setpoints sideways by up to 1 m at corner stops, whatever its speed (2 or
+# 3 m/s) or speedup, and its estimate errs by up to 0.6 m more from SIH's true position;
+# ArduPlane cuts its planned arcs by up to 1.2 m.
+DEFAULT_MARGINS = {("ardupilot", "copter"): 0.25, ("px4", "copter"): 1.5, ("generic", "copter"): 1.5,
                    ("ardupilot", "plane"): 5.0, ("px4", "plane"): 5.0, ("generic", "plane"): 5.0}
 # PX4 multicopters fly missions at most this fast (DO_CHANGE_SPEED): slower, they overshoot a
 # corner stop less, and come into the next leg nearer its line.
@@ -78,6 +81,41 @@ class FlightPlan:
         seqs = self.mission.point_seq
         later = [int(s) for s in seqs[i:] if s >= 0]
         return later[0] if later else self.first_waypoint_seq + i
+
+
+class Hops:
+    """Short straight hops into the margin: a start or goal that lies within the tracking margin
+    of an obstacle (``world``: grown by wingspan + margin) but outside its wingspan (``bare``)
+    is reached from the nearest point that keeps the whole margin, when the hop between them
+    keeps the wingspan."""
+
+    NUDGE_M = 0.02  # past the grown outline, so that the entry point is strictly free
+
+    def __init__(self, world: World, bare: World):
+        self.world, self.bare = world, bare
+
+    def entry(self, p: np.ndarray) -> np.ndarray | None:
+        """Where the planned part of a leg begins or ends for point ``p``: ``p`` itself when it
+        keeps the margin, the hop's other end when it does not, None when neither works."""
+        import shapely
+        from shapely.ops import nearest_points
+
+        p = np.asarray(p, float).reshape(2)
+        if bool(self.world.points_free(p[None])[0]):
+            return p
+        if self.world.free.is_empty or not bool(self.bare.points_free(p[None])[0]):
+            return None
+        edge = np.asarray(nearest_points(self.world.free, shapely.Point(p))[0].coords[0], float)
+        step = edge - p
+        e = edge + step / max(float(np.hypot(*step)), 1e-12) * self.NUDGE_M
+        if bool(self.world.points_free(e[None])[0]) and bool(self.bare.segments_free(p[None], e[None])[0]):
+            return e
+        return None
+
+    def end(self, p: np.ndarray) -> np.ndarray:
+        """``entry(p)``, or ``p`` itself where there is none (the planner then says why)."""
+        e = self.entry(p)
+        return np.asarray(p, float) if e is None else e
 
 
 def vehicle_xy(scenario: Scenario, lat: float, lon: float) -> np.ndarray:
@@ -125,15 +163,18 @@ def plan_flight(scenario: Scenario, planner: str, queries: list[int], here_xy: n
     planning = dataclasses.replace(scenario, vehicle=vehicle)
     # Every leg is planned at the lowest altitude among the queries flown, where the most
     # obstacles block: the vehicle changes altitude on the legs between queries.
-    world = World.from_scenario(planning, altitude=min(planning.cruise_altitude(q) for q in queries))
+    altitude = min(planning.cruise_altitude(q) for q in queries)
+    world = World.from_scenario(planning, altitude=altitude)
+    hops = Hops(world, World.from_scenario(dataclasses.replace(scenario, vehicle=base_vehicle), altitude=altitude)) \
+        if margin > 0 else None
     here = np.asarray(here_xy, float).reshape(2)
     first = scenario.queries[queries[0]]
-    if not bool(world.points_free(here[None])[0]):
+    if not (bool(world.points_free(here[None])[0]) or (hops is not None and hops.entry(here) is not None)):
         home = start_as_home(scenario, first)
         raise FlightPlanError(
             f"{scenario.file}: the vehicle stands at ({here[0]:.1f}, {here[1]:.1f}) m, outside the free space "
-            f"(obstacles grown by the wingspan {scenario.vehicle.wingspan:g} m plus a {margin:g} m tracking margin, "
-            f"and the area): move it to query {queries[0]}'s start, {home} (for SITL: --home {home},0)")
+            f"(obstacles grown by the wingspan {scenario.vehicle.wingspan:g} m, and the area): move it to "
+            f"query {queries[0]}'s start, {home} (for SITL: --home {home},0)")
     # (from, to, kind, query) for every leg, in flying order
     wanted: list[tuple[np.ndarray, np.ndarray, str, int]] = []
     at = here
@@ -156,15 +197,20 @@ def plan_flight(scenario: Scenario, planner: str, queries: list[int], here_xy: n
         # RTL flies straight home; where that line is blocked, fly a planned way back first
         # (shorter than the whole flight in reverse, which is what a mission on its own would do).
         wanted.append((at, here, "return", queries[-1]))
-    legs_scenario = dataclasses.replace(planning, queries=tuple(Query(tuple(a), tuple(b)) for a, b, _, _ in wanted))
+    # Ends within the margin are planned from and to their entry points, and hopped to
+    ends = [(hops.end(a), hops.end(b)) if hops is not None else (a, b) for a, b, _, _ in wanted]
+    legs_scenario = dataclasses.replace(planning, queries=tuple(Query(tuple(a), tuple(b)) for a, b in ends))
     run = run_planner(legs_scenario, world, planner, None, seed, params, smoothing or SmoothOptions())
     legs: list[Leg] = []
-    for (a, b, kind_, q), result in zip(wanted, run.results):
+    for (a, b, kind_, q), (ea, eb), result in zip(wanted, ends, run.results):
         if not result.found:
             what = {"transit": f"transit to query {q}'s start", "query": f"path for query {q}",
                     "return": "way back to the take-off point"}[kind_]
             raise FlightPlanError(f"{scenario.file}: planner {planner} found no {what}: {result.reason}")
-        legs.append(Leg(kind_, q, np.asarray(result.smoothed, float)))
+        path = np.asarray(result.smoothed, float)
+        head = [a] if np.hypot(*(ea - a)) > 1e-9 else []
+        tail = [b] if np.hypot(*(eb - b)) > 1e-9 else []
+        legs.append(Leg(kind_, q, np.asarray([*head, *path, *tail], float)))
     points = [here]
     for leg in legs:
         p = leg.path

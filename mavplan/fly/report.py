@@ -72,9 +72,11 @@ def cross_track(planned: np.ndarray, xy: np.ndarray) -> np.ndarray:
     return shapely.distance(path, shapely.points(xy))
 
 
-def build_report(result, scenario, track: Sequence[Sample] | None = None, track_source: str = "telemetry") \
-        -> dict[str, Any]:
-    """The flight.json document (and what --json prints)."""
+def build_report(result, scenario, track: Sequence[Sample] | None = None, track_source: str = "telemetry",
+                 truth: tuple[Sequence[Sample], str] | None = None) -> dict[str, Any]:
+    """The flight.json document (and what --json prints). ``truth``: the simulator's own record
+    of where the vehicle was, with its source's name (SITL logs have one); reported beside the
+    track, which is the autopilot's estimate."""
     plan = result.plan
     track = list(result.track if track is None else track)
     if result.armed_at is not None:
@@ -134,8 +136,29 @@ def build_report(result, scenario, track: Sequence[Sample] | None = None, track_
         "track": [[s.t, s.lat, s.lon, s.alt_rel] for s in track],
         "planned_path_xy": planned.tolist() if len(planned) else [],
         "statustext": [[t, text] for t, text in result.texts[-50:]],
+        "simulator_truth": _truth_summary(result, scenario, truth, planned, wingspan) if truth else None,
     }
     return doc
+
+
+def _truth_summary(result, scenario, truth, planned: np.ndarray, wingspan: float) -> dict[str, Any] | None:
+    """Closest approach and cross-track error of the simulator's true track."""
+    samples, source = truth
+    if result.armed_at is not None:
+        samples = [s for s in samples if s.t >= result.armed_at - 1e-6]
+    air = [s for s in samples if s.alt_rel >= AIRBORNE_M]
+    if not air:
+        return None
+    xy = _track_xy(scenario, air)
+    approaches = closest_approaches(scenario, xy, np.array([s.t for s in air]),
+                                    result.plan.world.obstacles if result.plan is not None else None)
+    closest = min(approaches, key=lambda a: a.distance, default=None)
+    xt = cross_track(planned, xy) if len(planned) else np.zeros(0)
+    return {"source": source, "samples": len(air),
+            "closest_approach_m": _num(closest.distance) if closest else None,
+            "closest_obstacle": closest.obstacle if closest else None,
+            "max_cross_track_m": _num(float(xt.max())) if len(xt) else None,
+            "kept_wingspan": closest is None or closest.distance >= wingspan}
 
 
 def _legs(result, scenario, air, xy, xt) -> list[dict[str, Any]]:
