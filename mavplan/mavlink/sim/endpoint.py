@@ -34,10 +34,6 @@ from mavplan.mavlink.sim.flight import FlightConfig, SimAutopilot
 # ArduPilot SITL's default home (CMAC, Tools/autotest/locations.txt; ../run-sitl's default).
 DEFAULT_HOME = GeoPoint(-35.363262, 149.165237, 584.0)
 HEARTBEAT_PERIOD_S = 1.0  # simulation time
-# In the middle of a transfer the ground station answers within tens of microseconds: poll for
-# that long before sleeping in select. A process asleep in select costs both ends a wake-up
-# (about 40 us each in a VM) on every message, more than the protocol's own work.
-TRANSFER_SPIN_S = 0.0002
 # Unsigned messages each autopilot lets through when signing is on: PX4's allowlist
 # (HEARTBEAT, RADIO_STATUS, ADSB_VEHICLE, COLLISION); ArduPilot's accept_unsigned_callback
 # (RADIO_STATUS, RADIO) on links other than the first serial port.
@@ -156,11 +152,7 @@ class SimVehicle:
         due = self._t0 + due / self.config.speedup if due != math.inf else math.inf
         if self._faulty:
             due = min(due, self.inbound.next_due, self.outbound.next_due)
-        wait = max(0.0, min(timeout, due - now))
-        busy = server.upload is not None or server.download is not None
-        ready = self._spin(now + min(wait, TRANSFER_SPIN_S)) if busy else []
-        if not ready:
-            ready, _, _ = select.select(self._fds, [], [], wait)
+        ready, _, _ = select.select(self._fds, [], [], max(0.0, min(timeout, due - now)))
         now = time.monotonic()
         sim = (now - self._t0) * self.config.speedup
         if ready:
@@ -186,13 +178,6 @@ class SimVehicle:
         if self._faulty:
             for buf in self.outbound.due(time.monotonic()):
                 self._write_now(buf)
-
-    def _spin(self, until: float) -> list:
-        """Poll the inputs without sleeping until ``until`` (monotonic s); what is ready."""
-        while True:
-            ready, _, _ = select.select(self._fds, [], [], 0)
-            if ready or time.monotonic() >= until:
-                return ready
 
     def _peer_count(self) -> int:
         return len(getattr(self.transport, "peers", ()))
