@@ -132,9 +132,9 @@ def test_arduplane_lands_by_its_landing_sequence(tmp_path):
 
 
 def test_px4_flies_every_query_and_its_ulog_keeps_the_wingspan(tmp_path):
-    # Speedup 5: at 10 PX4 needs a whole core, falls behind its lockstep on two shared ones
-    # (sensor time-outs) and strays 1-1.5 m from its legs; at 5 it keeps within 1 m.
-    sitl = start_px4(speedup=5, home=query_start_home(0), ulog=True)
+    # Speedup 6, which keeps the PX4 tests within 3 minutes: at 10 PX4 needs a whole core, falls
+    # behind its lockstep on two shared ones (sensor time-outs) and strays further from its legs.
+    sitl = start_px4(speedup=6, home=query_start_home(0), ulog=True)
     try:
         r = fly(MISSIONS / "paper.yaml", "--connect", sitl.url, "--planner", "visibility", "--query", "all",
                 "--report", tmp_path, "--log", sitl.workdir / "log", "--json", "--wait", "120")
