@@ -165,8 +165,9 @@ def plan_flight(scenario: Scenario, planner: str, queries: list[int], here_xy: n
     # obstacles block: the vehicle changes altitude on the legs between queries.
     altitude = min(planning.cruise_altitude(q) for q in queries)
     world = World.from_scenario(planning, altitude=altitude)
+    # (a plane cannot fly a hop's sharp corners: its ends must keep the whole margin)
     hops = Hops(world, World.from_scenario(dataclasses.replace(scenario, vehicle=base_vehicle), altitude=altitude)) \
-        if margin > 0 else None
+        if margin > 0 and kind != "plane" else None
     here = np.asarray(here_xy, float).reshape(2)
     first = scenario.queries[queries[0]]
     if not (bool(world.points_free(here[None])[0]) or (hops is not None and hops.entry(here) is not None)):
