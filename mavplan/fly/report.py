@@ -79,17 +79,10 @@ def build_report(result, scenario, track: Sequence[Sample] | None = None, track_
     track, which is the autopilot's estimate."""
     plan = result.plan
     track = list(result.track if track is None else track)
-    if result.armed_at is not None:
-        track = [s for s in track if s.t >= result.armed_at - 1e-6]
-    air = [s for s in track if s.alt_rel >= AIRBORNE_M]
-    xy = _track_xy(scenario, air)
-    times = np.array([s.t for s in air])
     wingspan = scenario.vehicle.wingspan
-    blocking = result.plan.world.obstacles if result.plan is not None else None
-    approaches = closest_approaches(scenario, xy, times, blocking)
-    closest = min(approaches, key=lambda a: a.distance, default=None)
     planned = plan.path if plan is not None else np.zeros((0, 2))
-    xt = cross_track(planned, xy) if len(planned) else np.zeros(0)
+    air, xy, times, approaches, xt = _flown(result, scenario, track, planned)
+    closest = min(approaches, key=lambda a: a.distance, default=None)
     k = int(np.argmax(xt)) if len(xt) else None
     distance = float(np.sum(np.hypot(*np.diff(xy, axis=0).T))) if len(xy) > 1 else 0.0
     items = []
@@ -141,19 +134,27 @@ def build_report(result, scenario, track: Sequence[Sample] | None = None, track_
     return doc
 
 
+def _flown(result, scenario, track: Sequence[Sample], planned: np.ndarray):
+    """The airborne samples since arming, as local metres, with their times, the closest
+    approach to each obstacle that blocks, and each sample's cross-track error."""
+    if result.armed_at is not None:
+        track = [s for s in track if s.t >= result.armed_at - 1e-6]
+    air = [s for s in track if s.alt_rel >= AIRBORNE_M]
+    xy = _track_xy(scenario, air)
+    times = np.array([s.t for s in air])
+    blocking = result.plan.world.obstacles if result.plan is not None else None
+    approaches = closest_approaches(scenario, xy, times, blocking)
+    xt = cross_track(planned, xy) if len(planned) else np.zeros(0)
+    return air, xy, times, approaches, xt
+
+
 def _truth_summary(result, scenario, truth, planned: np.ndarray, wingspan: float) -> dict[str, Any] | None:
     """Closest approach and cross-track error of the simulator's true track."""
     samples, source = truth
-    if result.armed_at is not None:
-        samples = [s for s in samples if s.t >= result.armed_at - 1e-6]
-    air = [s for s in samples if s.alt_rel >= AIRBORNE_M]
+    air, _, _, approaches, xt = _flown(result, scenario, samples, planned)
     if not air:
         return None
-    xy = _track_xy(scenario, air)
-    approaches = closest_approaches(scenario, xy, np.array([s.t for s in air]),
-                                    result.plan.world.obstacles if result.plan is not None else None)
     closest = min(approaches, key=lambda a: a.distance, default=None)
-    xt = cross_track(planned, xy) if len(planned) else np.zeros(0)
     return {"source": source, "samples": len(air),
             "closest_approach_m": _num(closest.distance) if closest else None,
             "closest_obstacle": closest.obstacle if closest else None,
