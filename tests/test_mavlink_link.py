@@ -193,3 +193,21 @@ def test_unsigned_vehicle_is_refused_with_a_key_unless_allowed():
                 pass
         with vehicle_link(url, signing=Signing(KEY, allow_unsigned=True)) as link:
             assert link.vehicle is not None
+
+
+def test_the_link_reads_without_sleeping_only_while_a_transfer_runs(monkeypatch):
+    import mavplan.mavlink.link as link_module
+
+    monkeypatch.setattr(link_module, "SPIN_S", 0.002)
+    with running_sim(autopilot="px4") as (sim, url), vehicle_link(url) as link:
+        spins = []
+        real_spin = link._spin
+        link._spin = lambda until: spins.append(until) or real_spin(until)
+        link.receive(0.05)
+        assert spins == []  # idle: the link sleeps in select
+        assert all(r.ok for r in ops.upload(link, big_mission("px4", 50)))
+        assert len(spins) >= 50  # every reply of the transfer was awaited awake
+        assert link.spin_s == 0.0
+        before = len(spins)
+        link.receive(0.05)
+        assert len(spins) == before

@@ -16,6 +16,7 @@ are pymavlink's.
 from __future__ import annotations
 
 import errno
+import os
 import select
 import threading
 import time
@@ -30,6 +31,11 @@ from mavplan.mavlink.transfer import RoundTrip
 from mavplan.mavlink.transport import transport_for
 
 HEARTBEAT_INTERVAL_S = 1.0
+# During a transfer the reply to each message comes within a fraction of a millisecond over a
+# local link. Reading without sleeping for that long spares the vehicle's end the cost of waking
+# a blocked reader with every reply, which on a virtual machine costs as much as serving the item.
+# Only with a second core to spin on: on one core it would take the time the vehicle needs.
+SPIN_S = 0.002 if (os.cpu_count() or 1) > 1 else 0.0
 # A vehicle whose heartbeat has not been heard for this long is gone (QGC's vehicle-lost
 # timeout is 3.5 s of missed 1 Hz heartbeats; MAVSDK's heartbeat timeout is 3 s).
 HEARTBEAT_LOST_S = 3.5
@@ -114,6 +120,7 @@ class Link:
         self.heard: dict[tuple[int, int], object] = {}  # (sys, comp) -> latest HEARTBEAT
         self.observers: list[Callable[[object, float], None]] = []
         self.closed = False
+        self.spin_s = 0.0  # set while a transfer runs (see SPIN_S)
         self._lock = threading.Lock()
         self._pending: list = []
         self._heartbeat_thread: threading.Thread | None = None
@@ -151,6 +158,10 @@ class Link:
             out, self._pending = self._pending, []
             return out
         end = time.monotonic() + max(timeout, 0.0)
+        if self.spin_s > 0.0:
+            msgs = self._spin(min(end, time.monotonic() + self.spin_s))
+            if msgs:
+                return msgs
         while True:
             left = end - time.monotonic()
             ready, _, _ = select.select([self.transport], [], [], max(left, 0.0))
@@ -160,6 +171,15 @@ class Link:
                     return msgs
             if time.monotonic() >= end:
                 return []
+
+    def _spin(self, until: float) -> list:
+        """Reads without sleeping until ``until``: a reply within a transfer then costs no wake-up."""
+        read = self._read_available
+        clock = time.monotonic
+        while True:
+            msgs = read()
+            if msgs or clock() >= until:
+                return msgs
 
     def _read_available(self) -> list:
         out = []
@@ -241,6 +261,7 @@ class Link:
             raise RuntimeError("wait_vehicle() first")
         machine.own_system = self.own_system
         machine.timer.rtt = self.rtt  # round trips measured by earlier transfers on this link
+        self.spin_s = SPIN_S
         try:
             self.send_all(machine.start(time.monotonic()))
             while not machine.done:
@@ -254,6 +275,8 @@ class Link:
                     progress(machine)
         except ConnectionError as exc:
             return _lost(machine, str(exc))
+        finally:
+            self.spin_s = 0.0
         result = machine.result
         if not result.ok and result.failure is Failure.TIMEOUT and self.vehicle_silent_for() > self.vehicle.lost_after:
             result.failure = Failure.LINK_LOST
