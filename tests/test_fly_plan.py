@@ -53,3 +53,35 @@ def test_a_point_inside_the_wingspan_has_no_entry(paper):
 def test_a_vehicle_inside_the_wingspan_is_refused(paper):
     with pytest.raises(FlightPlanError, match="outside the free space"):
         plan_flight(paper, "visibility", [0], np.array([30.0, 40.0]), "px4")
+
+
+def _bearing(a, b) -> float:
+    return float(np.degrees(np.arctan2(b[0] - a[0], b[1] - a[1])) % 360.0)
+
+
+def test_a_px4_copter_faces_each_leg_and_ardupilot_keeps_its_own_yaw(paper):
+    import dataclasses
+    import math
+
+    from mavplan.mavlink.dialect import MAV
+
+    here = np.asarray(paper.queries[0].start, float)
+    px4 = plan_flight(paper, "visibility", [0], here, "px4")
+    wps = [(k, it) for k, it in enumerate(px4.mission.mission) if it.command == MAV.MAV_CMD_NAV_WAYPOINT]
+    seq_of_point = {int(s): i for i, s in enumerate(px4.mission.point_seq) if s >= 0}
+    checked = 0
+    for k, it in wps:
+        i = seq_of_point.get(k)
+        if i is None or i + 1 >= len(px4.path):
+            continue
+        # param4 is the heading of the leg that leaves the waypoint (0 north, clockwise)
+        assert it.param4 == pytest.approx(_bearing(px4.path[i], px4.path[i + 1]), abs=1e-6)
+        checked += 1
+    assert checked >= 3
+    ardupilot = plan_flight(paper, "visibility", [0], here, "ardupilot")
+    path_items = [ardupilot.mission.mission[int(s)] for s in ardupilot.mission.point_seq if s >= 0]
+    assert len(path_items) >= 3 and all(math.isnan(it.param4) for it in path_items)
+    # a heading the scenario gives is kept
+    fixed = dataclasses.replace(paper, mission=dataclasses.replace(paper.mission, yaw=90.0))
+    told = plan_flight(fixed, "visibility", [0], here, "px4")
+    assert {told.mission.mission[int(s)].param4 for s in told.mission.point_seq if s >= 0} == {90.0}

@@ -161,6 +161,12 @@ def plan_flight(scenario: Scenario, planner: str, queries: list[int], here_xy: n
     vehicle = dataclasses.replace(base_vehicle, autopilot=autopilot, speed=speed,
                                   wingspan=scenario.vehicle.wingspan + margin)
     planning = dataclasses.replace(scenario, vehicle=vehicle)
+    if autopilot == "px4" and kind != "plane" and scenario.mission.yaw is None:
+        # PX4's own yaw (MPC_YAW_MODE 0) turns the nose towards the current waypoint, so that a
+        # vehicle that runs past a corner stop swings round to face back at it, and on leaving
+        # swings round again past the next leg's heading: SIH flew 2 m off its leg doing so, its
+        # setpoints too. Facing each leg's direction from its first waypoint does not swing.
+        planning = dataclasses.replace(planning, mission=dataclasses.replace(scenario.mission, yaw="path"))
     # Every leg is planned at the lowest altitude among the queries flown, where the most
     # obstacles block: the vehicle changes altitude on the legs between queries.
     altitude = min(planning.cruise_altitude(q) for q in queries)
