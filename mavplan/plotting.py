@@ -280,12 +280,15 @@ def save(fig, target: str | Path, layout: bool = True) -> None:
 
 
 def _save_png(fig, target) -> None:
-    """A PNG of 256 colours: a map has few, and a dense roadmap then stays well under 300 KB
-    (in 24-bit colour its antialiased edges take three times that)."""
+    fig.canvas.draw()
+    _png_of_canvas(fig.canvas, target)
+
+
+def _png_of_canvas(canvas, target) -> None:
+    """A PNG of 256 colours of what the canvas holds: a map has few, and a dense roadmap then
+    stays well under 300 KB (in 24-bit colour its antialiased edges take three times that)."""
     from PIL import Image
 
-    canvas = fig.canvas
-    canvas.draw()
     image = Image.frombuffer("RGBA", canvas.get_width_height(), canvas.buffer_rgba(), "raw", "RGBA", 0, 1)
     image.convert("RGB").quantize(256, method=Image.Quantize.MEDIANCUT).save(target, format="png", optimize=False,
                                                                             compress_level=6)
@@ -323,38 +326,79 @@ def planner_figure(scenario: Scenario, world: World, run, target: str | Path,
     """The paper's Figs. 7-9 / 11-13 in one: map, roadmap, raw (dashed) and smoothed paths, and
     the smoothed paths' waypoints numbered with their mission sequence numbers
     (``waypoint_seqs``: query -> one seq per smoothed point, -1 where none)."""
-    from matplotlib.lines import Line2D
-
     name = run.results[0].planner if run.results else "planner"
-    roadmap = run.roadmap
-    stats = f", {len(roadmap.nodes)} nodes, {len(roadmap.edges)} edges" if roadmap is not None else ""
-    fig, ax = map_axes(f"{scenario.name}: {name}{stats}", world, scenario)
-    handles = draw_world(ax, world, scenario.vehicle.altitude, scenario.vehicle.vertical_clearance)
-    if roadmap is not None and len(roadmap.edges):
-        draw_edges(ax, roadmap.nodes[roadmap.edges[:, 0]], roadmap.nodes[roadmap.edges[:, 1]])
-        handles.append(Line2D([], [], color="#7f9fbf", lw=0.8, label="roadmap edges"))
-        if len(roadmap.nodes) <= 20000:
-            draw_nodes(ax, roadmap.nodes)
-            handles.append(Line2D([], [], color="#30507f", lw=0, marker="o", ms=2, label="roadmap nodes"))
-    xmin, ymin, xmax, ymax = world.area.bounds
-    spacing = 0.035 * max(xmax - xmin, ymax - ymin)
-    handles += [Line2D([], [], color="grey", lw=1.0, ls="--", label="raw path"),
-                Line2D([], [], color="grey", lw=2.0, label="smoothed path"),
-                Line2D([], [], color="grey", lw=0, marker="o", ms=4, mec="black",
-                       label="waypoint, mission seq number")]
-    for r in run.results:
-        colour = query_colour(r.query)
-        other = world is not None and getattr(r, "world", None) is not None and r.world is not world
-        at = f" at {r.altitude_m:g} m" if other and getattr(r, "altitude_m", None) is not None else ""
-        if r.found:
-            draw_path(ax, r.path, color=colour, lw=1.0, ls="--", alpha=0.8)
-            draw_path(ax, r.smoothed, color=colour, lw=2.0)
-            draw_waypoints(ax, r.smoothed, (waypoint_seqs or {}).get(r.query), colour, spacing)
-            handles.append(Line2D([], [], color=colour, lw=2.0,
-                                  label=f"q{r.query}{at}: {r.smoothed_length_m:.1f} m (raw {r.length_m:.1f} m)"))
-        else:  # a failed query is shown by its ends and named in the legend
-            handles.append(Line2D([], [], color=colour, lw=0, marker="x", label=f"q{r.query}: no path found"))
-    handles += draw_queries(ax, scenario.queries, only=[r.query for r in run.results])
-    handles += draw_rally(ax, scenario)
-    legend(ax, handles)
-    save(fig, target, layout=False)
+    PlannerFigure(scenario, world, name).finish(run, target, waypoint_seqs)
+
+
+class PlannerFigure:
+    """A planner figure in two steps: the map (axes, obstacles, their legend entries) before the
+    planner has run, then its roadmap and paths. The map is rendered in the first step, and the
+    second draws only what it adds on top of it, so that the first can be done while planning."""
+
+    def __init__(self, scenario: Scenario, world: World, name: str):
+        self.scenario, self.world, self.name = scenario, world, name
+        # the title's words are laid out now, its numbers (the roadmap's size) come with the run
+        self.fig, self.ax = map_axes(f"{scenario.name}: {name}, 00000 nodes, 000000 edges", world, scenario)
+        self.ax.title.set_alpha(0.0)  # placed by the first rendering (it measures it), drawn by the last
+        self.handles = draw_world(self.ax, world, scenario.vehicle.altitude, scenario.vehicle.vertical_clearance)
+        canvas = self.fig.canvas
+        canvas.draw()
+        self._base = canvas.copy_from_bbox(self.fig.bbox)
+        self._before = set(self.ax.get_children())
+
+    def finish(self, run, target: str | Path, waypoint_seqs: dict[int, Sequence[int]] | None = None) -> None:
+        """Add ``run``'s roadmap and paths, and write the figure to ``target``."""
+        from matplotlib.lines import Line2D
+
+        scenario, world, ax = self.scenario, self.world, self.ax
+        handles = list(self.handles)
+        roadmap = run.roadmap
+        stats = f", {len(roadmap.nodes)} nodes, {len(roadmap.edges)} edges" if roadmap is not None else ""
+        ax.title.set_text(f"{scenario.name}: {self.name}{stats}")  # where the first rendering put it
+        ax.title.set_alpha(None)
+        if roadmap is not None and len(roadmap.edges):
+            draw_edges(ax, roadmap.nodes[roadmap.edges[:, 0]], roadmap.nodes[roadmap.edges[:, 1]])
+            handles.append(Line2D([], [], color="#7f9fbf", lw=0.8, label="roadmap edges"))
+            if len(roadmap.nodes) <= 20000:
+                draw_nodes(ax, roadmap.nodes)
+                handles.append(Line2D([], [], color="#30507f", lw=0, marker="o", ms=2, label="roadmap nodes"))
+        xmin, ymin, xmax, ymax = world.area.bounds
+        spacing = 0.035 * max(xmax - xmin, ymax - ymin)
+        handles += [Line2D([], [], color="grey", lw=1.0, ls="--", label="raw path"),
+                    Line2D([], [], color="grey", lw=2.0, label="smoothed path"),
+                    Line2D([], [], color="grey", lw=0, marker="o", ms=4, mec="black",
+                           label="waypoint, mission seq number")]
+        for r in run.results:
+            colour = query_colour(r.query)
+            at = f" at {r.altitude_m:g} m" if _at_other_height(r, world) else ""
+            if r.found:
+                draw_path(ax, r.path, color=colour, lw=1.0, ls="--", alpha=0.8)
+                draw_path(ax, r.smoothed, color=colour, lw=2.0)
+                draw_waypoints(ax, r.smoothed, (waypoint_seqs or {}).get(r.query), colour, spacing)
+                handles.append(Line2D([], [], color=colour, lw=2.0,
+                                      label=f"q{r.query}{at}: {r.smoothed_length_m:.1f} m (raw {r.length_m:.1f} m)"))
+            else:  # a failed query is shown by its ends and named in the legend
+                handles.append(Line2D([], [], color=colour, lw=0, marker="x", label=f"q{r.query}: no path found"))
+        handles += draw_queries(ax, scenario.queries, only=[r.query for r in run.results])
+        handles += draw_rally(ax, scenario)
+        legend(ax, handles)
+        if figure_format(target) != "png":
+            save(self.fig, target, layout=False)
+            return
+        # On the rendered map: everything added since, in drawing order, and the title.
+        canvas = self.fig.canvas
+        canvas.restore_region(self._base)
+        added = [a for a in ax.get_children() if a not in self._before and a.get_visible()]
+        for artist in sorted(added, key=lambda a: a.get_zorder()):
+            ax.draw_artist(artist)
+        ax.draw_artist(ax.title)
+        with atomic_path(target) as tmp:
+            _png_of_canvas(canvas, tmp)
+
+
+def _at_other_height(result, world: World) -> bool:
+    """Whether a query was planned at its own altitude, in a world other than the figure's."""
+    if getattr(result, "other_height", None) is not None:
+        return bool(result.other_height) and getattr(result, "altitude_m", None) is not None
+    other = getattr(result, "world", None)
+    return other is not None and other is not world and getattr(result, "altitude_m", None) is not None

@@ -64,10 +64,10 @@ def test_the_legend_names_every_layer_and_covers_nothing(tmp_path, monkeypatch):
     run = plan_queries(city, Worlds(city, world), "prm", range(5))
     seen = {}
 
-    def keep(fig, target, layout=True):
-        seen["fig"] = fig
+    def keep(canvas, target):
+        seen["fig"] = canvas.figure
 
-    monkeypatch.setattr(plotting, "save", keep)
+    monkeypatch.setattr(plotting, "_png_of_canvas", keep)
     planner_figure(city, world, run, tmp_path / "x.png", {r.query: list(range(len(r.smoothed))) for r in run.results})
     fig = seen["fig"]
     ax = fig.axes[0]
@@ -99,3 +99,27 @@ def test_latitude_axis_reads_the_frame():
     lat, _ = city.frame.to_geodetic(np.array([np.mean(ax.get_xlim()), y]))
     forward = right._functions[0]
     assert float(forward(np.array([y]))[0]) == pytest.approx(float(lat), abs=1e-7)
+
+
+def test_the_map_rendered_first_and_the_run_drawn_on_it_is_the_whole_figure_rendered_at_once(tmp_path):
+    """PlannerFigure renders the map before the planner runs, and then draws only what the run
+    adds: the image must be the one a rendering of the finished figure gives."""
+    from PIL import Image
+
+    from mavplan.plotting import PlannerFigure
+
+    city = load_scenario(MISSIONS / "city.yaml")
+    world = World.from_scenario(city)
+    run = plan_queries(city, Worlds(city, world), "prm", range(5))
+    figure = PlannerFigure(city, world, "prm")
+    figure.finish(run, tmp_path / "two-steps.png", {r.query: list(range(len(r.smoothed))) for r in run.results})
+    two_steps = np.asarray(figure.fig.canvas.buffer_rgba()).copy()
+    figure.fig.canvas.draw()
+    whole = np.asarray(figure.fig.canvas.buffer_rgba())
+    differ = np.any(two_steps != whole, axis=2)
+    assert differ.sum() == 0, f"{differ.sum()} pixels differ"
+    title = figure.ax.title.get_window_extent()
+    renderer = figure.fig.canvas.get_renderer()
+    top_axis = [c for c in figure.ax.child_axes if c.get_xlabel() == "longitude [deg]"][0]
+    assert title.y0 >= top_axis.get_tightbbox(renderer).y1 - 1  # above the longitudes, not over them
+    assert Image.open(tmp_path / "two-steps.png").size == figure.fig.canvas.get_width_height()

@@ -104,35 +104,39 @@ def run(args: argparse.Namespace) -> int:
     # Fence and rally points do not depend on the path: if they cannot fit, say so now.
     check_fence_fits(scenario, world, options)
 
-    from mavplan.heights import Worlds
-    from mavplan.planning import plan_queries, query_smoothing
+    from mavplan.figure_process import Figures
 
-    worlds = Worlds(scenario, world)
-    runs: list["PlannerRun"] = []
-    for name in names:
-        runs.append(plan_queries(scenario, worlds, name, queries, args.seed, overrides.get(name), smoothing, options))
-    results = [r for run_ in runs for r in run_.results]
-    doc = result_document(scenario, args.seed, results)
+    # The maps of the figures are laid out and rendered while the planners run (matplotlib).
+    with Figures(scenario, world, [] if args.no_figures else names) as figures:
+        from mavplan.heights import Worlds
+        from mavplan.planning import plan_queries, query_smoothing
 
-    # The whole output set is staged and swapped in at once: a failure part-way (a full disk)
-    # leaves the previous set as it was, and files of an earlier run that this one does not
-    # write again (mission files of other planners or queries, figures) are removed, since
-    # they would look current.
-    with StagedOutputs(out_dir, is_plan_output, "--out" if args.out else "output directory") as stage, \
-            step("writing mission files" + ("" if args.no_figures else " and figures")):
-        failures, fences, seqs = _write_mission_files(args, scenario, world, results, stage.dir, options)
-        if not args.no_figures:
-            from mavplan.plotting import planner_figure  # matplotlib: only when drawing
+        worlds = Worlds(scenario, world)
+        runs: list["PlannerRun"] = []
+        for name in names:
+            runs.append(plan_queries(scenario, worlds, name, queries, args.seed, overrides.get(name), smoothing,
+                                     options))
+        results = [r for run_ in runs for r in run_.results]
+        doc = result_document(scenario, args.seed, results)
 
-            for run_ in runs:
-                name = run_.results[0].planner if run_.results else "plan"
-                planner_figure(scenario, world, run_, stage.dir / f"{name}.png",
-                               {q: s for (p, q), s in seqs.items() if p == name})
-        if "html" in (getattr(args, "formats", None) or ()):
-            from mavplan.html import plan_page
+        # The whole output set is staged and swapped in at once: a failure part-way (a full disk)
+        # leaves the previous set as it was, and files of an earlier run that this one does not
+        # write again (mission files of other planners or queries, figures) are removed, since
+        # they would look current.
+        with StagedOutputs(out_dir, is_plan_output, "--out" if args.out else "output directory") as stage, \
+                step("writing mission files" + ("" if args.no_figures else " and figures")):
+            failures, fences, seqs, missions = _build_missions(scenario, world, results, options)
+            if not args.no_figures:
+                for run_ in runs:
+                    name = run_.results[0].planner if run_.results else "plan"
+                    figures.draw(run_, stage.dir / f"{name}.png", {q: s for (p, q), s in seqs.items() if p == name})
+            _write_mission_files(args, scenario, missions, stage.dir, options)
+            if "html" in (getattr(args, "formats", None) or ()):
+                from mavplan.html import plan_page
 
-            atomic.write_text(stage.dir / "plan.html", plan_page(scenario, world, runs, seqs, fences))
-        atomic.write_text(stage.dir / "result.json", json.dumps(doc, indent=1) + "\n")
+                atomic.write_text(stage.dir / "plan.html", plan_page(scenario, world, runs, seqs, fences))
+            atomic.write_text(stage.dir / "result.json", json.dumps(doc, indent=1) + "\n")
+            figures.finish()
     written, removed = stage.written, stage.removed
 
     for r in results:
@@ -186,16 +190,14 @@ def is_plan_output(name: str) -> bool:
         re.fullmatch(rf"({planners})(\.png|_q\d+({suffixes}))", name) is not None
 
 
-def _write_mission_files(args, scenario, world, results, out_dir: Path, options) -> tuple[list, list]:
-    """A .plan/.waypoints/.geojson (per --formats) for every path found; paths whose mission
-    does not fit the autopilot are returned with the reason instead (their result stays in
-    result.json). Also returns how each mission's fence was fitted."""
-    from mavplan.export import write_mission_files
-
-    formats = tuple(f for f in getattr(args, "formats", None) or DEFAULT_FORMATS if f != "html")
+def _build_missions(scenario, world, results, options) -> tuple[list, list, dict, list]:
+    """The mission of every path found, checked; paths whose mission does not fit the
+    autopilot are returned with the reason instead (their result stays in result.json). Also
+    returns how each mission's fence was fitted, and each mission's sequence number per point."""
     failures: list[tuple[Any, str]] = []
     fences: list[tuple[str, Any, Any]] = []
     seqs: dict[tuple[str, int], Any] = {}
+    missions: list[tuple[Any, Any]] = []  # (result, its world)
     for r in results:
         if r.found:
             where = f"{scenario.file}: {r.planner} query {r.query}: mission"
@@ -207,6 +209,15 @@ def _write_mission_files(args, scenario, world, results, out_dir: Path, options)
                 continue
             fences.append((f"{r.planner:>10} query {r.query}", mission.fence_report, qworld))
             seqs[(r.planner, r.query)] = mission.point_seq
-            write_mission_files(scenario, qworld, r.smoothed, mission_stem(out_dir, r.planner, r.query), formats,
-                                options, query=r.query)
-    return failures, fences, seqs
+            missions.append((r, qworld))
+    return failures, fences, seqs, missions
+
+
+def _write_mission_files(args, scenario, missions, out_dir: Path, options) -> None:
+    """A .plan/.waypoints/.geojson (per --formats) for every mission that fits."""
+    from mavplan.export import write_mission_files
+
+    formats = tuple(f for f in getattr(args, "formats", None) or DEFAULT_FORMATS if f != "html")
+    for r, qworld in missions:
+        write_mission_files(scenario, qworld, r.smoothed, mission_stem(out_dir, r.planner, r.query), formats,
+                            options, query=r.query)

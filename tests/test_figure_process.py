@@ -1,0 +1,101 @@
+"""Planner figures drawn in a forked process while planning: the same image as drawn here, and a
+failure there is an error here, never a missing file reported as success."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from PIL import Image
+
+import mavplan.figure_process as figure_process
+from mavplan.errors import MavplanError
+from mavplan.figure_process import Figures
+from mavplan.heights import Worlds
+from mavplan.planning import plan_queries
+from mavplan.plotting import planner_figure
+from mavplan.scenario import load_scenario
+from mavplan.world import World
+
+MISSIONS = Path(__file__).resolve().parent.parent / "missions"
+forking = pytest.mark.skipif(not figure_process._can_fork(), reason="needs fork and a second core")
+
+
+@pytest.fixture(scope="module")
+def city():
+    scenario = load_scenario(MISSIONS / "city.yaml")
+    world = World.from_scenario(scenario)
+    return scenario, world, plan_queries(scenario, Worlds(scenario, world), "prm", range(len(scenario.queries)))
+
+
+def _pixels(path: Path) -> np.ndarray:
+    return np.asarray(Image.open(path).convert("RGB"))
+
+
+@forking
+def test_a_figure_drawn_in_the_child_is_the_one_drawn_here(city, tmp_path):
+    scenario, world, run = city
+    seqs = {r.query: list(range(len(r.smoothed))) for r in run.results}
+    with Figures(scenario, world, ["prm"]) as figures:
+        assert figures._proc is not None and figures._proc.pid != os.getpid()
+        figures.draw(run, tmp_path / "child.png", seqs)
+        figures.finish()
+    planner_figure(scenario, world, run, tmp_path / "here.png", seqs)
+    assert np.array_equal(_pixels(tmp_path / "child.png"), _pixels(tmp_path / "here.png"))
+
+
+@forking
+def test_a_failure_in_the_child_is_raised_here(city, tmp_path, monkeypatch):
+    scenario, world, run = city
+
+    def refuse(self, run, target, seqs=None):
+        raise MavplanError(f"{target}: no room")
+
+    monkeypatch.setattr("mavplan.plotting.PlannerFigure.finish", refuse)  # the child inherits it
+    with Figures(scenario, world, ["prm"]) as figures:
+        figures.draw(run, tmp_path / "x.png")
+        with pytest.raises(MavplanError, match="x.png: no room"):
+            figures.finish()
+    assert not (tmp_path / "x.png").exists()
+
+
+@forking
+def test_a_child_that_dies_is_an_error_not_a_missing_figure(city, tmp_path, monkeypatch):
+    scenario, world, run = city
+    monkeypatch.setattr("mavplan.plotting.PlannerFigure.finish", lambda *a, **k: os._exit(3))
+    with Figures(scenario, world, ["prm"]) as figures:
+        figures.draw(run, tmp_path / "x.png")
+        with pytest.raises(MavplanError, match="was not drawn"):
+            figures.finish()
+
+
+def test_on_one_core_the_figure_is_drawn_here(city, tmp_path, monkeypatch):
+    scenario, world, run = city
+    monkeypatch.setattr(figure_process.os, "cpu_count", lambda: 1)
+    with Figures(scenario, world, ["prm"]) as figures:
+        assert figures._proc is None
+        figures.draw(run, tmp_path / "x.png")
+        figures.finish()
+    assert (tmp_path / "x.png").stat().st_size > 0
+
+
+def test_no_figures_asked_for_starts_no_process(city):
+    scenario, world, _ = city
+    with Figures(scenario, world, []) as figures:
+        assert figures._proc is None
+        figures.finish()
+
+
+def test_plan_with_every_planner_writes_every_figure(tmp_path):
+    out = tmp_path / "out"
+    proc = subprocess.run([sys.executable, "-m", "mavplan", "plan", str(MISSIONS / "paper.yaml"), "--planner", "all",
+                           "--out", str(out)], capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    for name in ("prm", "voronoi", "visibility"):
+        image = Image.open(out / f"{name}.png")
+        colours = {tuple(c) for c in np.asarray(image.convert("RGB")).reshape(-1, 3)[::97].tolist()}
+        assert image.size[0] > 500 and len(colours) > 5  # a map, not a blank image
