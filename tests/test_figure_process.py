@@ -49,6 +49,32 @@ def test_a_figure_drawn_in_the_child_is_the_one_drawn_here(city, tmp_path):
 
 
 @forking
+def test_a_query_at_its_own_height_is_labelled_so_in_the_child_too(tmp_path, monkeypatch):
+    import dataclasses
+
+    import mavplan.plotting as plotting
+
+    town = load_scenario(MISSIONS / "town.yaml")
+    queries = list(town.queries)
+    queries[1] = dataclasses.replace(queries[1], alt=60.0)  # over every building
+    town = dataclasses.replace(town, queries=tuple(queries))
+    world = World.from_scenario(town)
+    run = plan_queries(town, Worlds(town, world), "prm", range(len(town.queries)))
+    light = figure_process.figure_run(run, world)
+    assert [r.other_height for r in light.results] == [q == 1 for q in range(len(town.queries))]
+    with Figures(town, world, ["prm"]) as figures:
+        figures.draw(run, tmp_path / "child.png")
+        figures.finish()
+    drawn = []
+    real = plotting._png_of_canvas
+    monkeypatch.setattr(plotting, "_png_of_canvas", lambda canvas, target: drawn.append(canvas) or real(canvas, target))
+    planner_figure(town, world, run, tmp_path / "here.png")
+    labels = [t.get_text() for t in drawn[0].figure.axes[0].get_legend().get_texts()]
+    assert [label for label in labels if " at 60 m:" in label] and labels[0] == "area"
+    assert np.array_equal(_pixels(tmp_path / "child.png"), _pixels(tmp_path / "here.png"))
+
+
+@forking
 def test_a_failure_in_the_child_is_raised_here(city, tmp_path, monkeypatch):
     scenario, world, run = city
 
