@@ -9,17 +9,23 @@ need one skip and say why.
 
 from __future__ import annotations
 
+import json
 import os
 import shutil
 import signal
 import socket
 import subprocess
+import sys
 import tempfile
 import time
 from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
 import pytest
+import shapely
+
+from mavplan.scenario import CircleObstacle
 
 SITL_ENV = "MAVPLAN_SITL"
 SITL_URL_ENV = "MAVPLAN_SITL_URL"
@@ -173,3 +179,32 @@ def start_px4(speedup: float = 10, home: str | None = None, ulog: bool = False) 
         shutil.rmtree(workdir, ignore_errors=True)
         raise RuntimeError(f"PX4 SITL exited at start (code {proc.returncode}): {' '.join(args)}")
     return RunningSitl(f"udpin:127.0.0.1:{14540 + instance}", proc, workdir, speedup)
+
+
+# ---------------------------------------------------------------- for the flight tests
+def fly(*args, timeout: float = 400) -> subprocess.CompletedProcess:
+    """`mavplan fly ARGS` in a child process, as a user runs it."""
+    return subprocess.run([sys.executable, "-m", "mavplan", "fly", *map(str, args)], capture_output=True, text=True,
+                          timeout=timeout)
+
+
+def clearance_of(scenario, lat, lon) -> float:
+    """The track's closest approach to any raw obstacle, computed here (shapely on the scenario
+    file's own shapes), not by mavplan's report."""
+    xy = np.asarray(scenario.frame.to_local(np.asarray(lat), np.asarray(lon)))
+    line = shapely.LineString(xy)
+    return min((line.distance(shapely.Point(o.center)) - o.radius) if isinstance(o, CircleObstacle)
+               else line.distance(shapely.Polygon(o.points)) for o in scenario.obstacles)
+
+
+def record(name: str, doc: dict) -> None:
+    """A flight's figures into $MAVPLAN_FLIGHT_FIGURES (a JSON file), when that is set."""
+    target = os.environ.get("MAVPLAN_FLIGHT_FIGURES")
+    if not target:
+        return
+    path = Path(target)
+    data = json.loads(path.read_text()) if path.exists() else {}
+    data[name] = {"closest_approach_m": doc["closest_approach_m"], "max_cross_track_m": doc["max_cross_track_m"],
+                  "flight_time_s": doc["flight_time_s"], "legs": doc["legs"], "track_source": doc["track_source"],
+                  "simulator_truth": doc.get("simulator_truth")}
+    path.write_text(json.dumps(data, indent=1))
