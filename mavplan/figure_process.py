@@ -98,7 +98,8 @@ class Figures:
                 self._pending.append(str(target))
                 return
             except (OSError, EOFError):
-                self._stop()  # the child is gone: draw here instead
+                self._stop()
+                raise MavplanError(f"{target}: the figure was not drawn (its process ended)") from None
         self._draw_here(*job)
 
     def finish(self) -> None:

@@ -125,3 +125,15 @@ def test_plan_with_every_planner_writes_every_figure(tmp_path):
         image = Image.open(out / f"{name}.png")
         colours = {tuple(c) for c in np.asarray(image.convert("RGB")).reshape(-1, 3)[::97].tolist()}
         assert image.size[0] > 500 and len(colours) > 5  # a map, not a blank image
+
+
+@forking
+def test_a_child_gone_before_the_job_is_sent_is_an_error(city, tmp_path):
+    scenario, world, run = city
+    with Figures(scenario, world, ["prm"]) as figures:
+        figures._proc.kill()
+        figures._proc.join()
+        with pytest.raises(MavplanError, match="was not drawn"):
+            figures.draw(run, tmp_path / "x.png")
+            figures.draw(run, tmp_path / "y.png")  # a pipe may take one job before it tells
+            figures.finish()
