@@ -211,3 +211,36 @@ def test_the_link_reads_without_sleeping_only_while_a_transfer_runs(monkeypatch)
         before = len(spins)
         link.receive(0.05)
         assert len(spins) == before
+
+
+def test_an_error_for_a_duplicated_last_item_is_settled_by_the_verifying_download():
+    """A link that duplicates the last item, and loses the ACCEPTED: ArduPilot's ERROR for the
+    duplicate is all that comes back, and the verifying download shows the mission is whole."""
+    mission = big_mission("ardupilot", 5)
+    last = len(mission.mission) - 1
+    with running_sim(autopilot="ardupilot") as (sim, url), vehicle_link(url) as link:
+        real_send, real_receive = link.send_all, link.receive
+        dropped = []
+
+        def send_all(msgs):
+            msgs = list(msgs)
+            real_send(msgs)
+            if any(m.get_type() == "MISSION_ITEM_INT" and m.mission_type == MISSION and m.seq == last for m in msgs):
+                time.sleep(0.05)  # the ACCEPTED comes back before the duplicate's ERROR
+                real_send(msgs)
+
+        def receive(timeout):
+            out = []
+            for m in real_receive(timeout):
+                if m.get_type() == "MISSION_ACK" and m.mission_type == MISSION and m.type == 0 and not dropped:
+                    dropped.append(m)
+                    continue
+                out.append(m)
+            return out
+
+        link.send_all, link.receive = send_all, receive
+        results = ops.upload(link, mission)
+    assert dropped, "the ACCEPTED was never seen"
+    r = results[0]
+    assert r.ok and any("generic ERROR in its place" in n for n in r.notes), (r.error, r.notes)
+    assert compare(mission.items(MISSION), sim.store.items(MISSION), "ardupilot", mission_type=MISSION) is None

@@ -432,3 +432,32 @@ def test_timing_rejects_nonsense():
         Timing(timeout_s=0)
     with pytest.raises(ValueError):
         Timing(retries=-1)
+
+
+def _all_items_sent(u: Upload, t: float = 0.0) -> float:
+    u.start(t)
+    for seq in range(u.count):
+        t += 0.001
+        assert kinds(u.handle(req(seq), t)) == ["MISSION_ITEM_INT"]
+    return t
+
+
+def test_ardupilots_generic_error_after_the_last_item_is_left_to_a_download():
+    """ArduPilot answers a repeated last item with ERROR after it accepted the list: with the
+    ACCEPTED lost, that ERROR alone cannot tell refusal from success."""
+    u = upload(3, reacks_last_item=False)
+    t = _all_items_sent(u)
+    u.handle(ack(MAV.MAV_MISSION_ERROR), t + 0.001)
+    assert u.done and not u.result.ok and u.result.failure is Failure.REFUSED
+    assert u.result.unacknowledged and "repeated last item" in u.result.error
+
+
+@pytest.mark.parametrize("reacks, code, at", [(True, MAV.MAV_MISSION_ERROR, 2), (False, MAV.MAV_MISSION_ERROR, 1),
+                                              (False, MAV.MAV_MISSION_INVALID_PARAM1, 2)])
+def test_other_refusals_stay_refusals(reacks, code, at):
+    u = upload(3, reacks_last_item=reacks)
+    u.start(0.0)
+    for seq in range(at + 1):
+        u.handle(req(seq), 0.001 * (seq + 1))
+    u.handle(ack(code), 0.01)
+    assert u.done and u.result.failure is Failure.REFUSED and not u.result.unacknowledged

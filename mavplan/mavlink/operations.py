@@ -96,8 +96,8 @@ def _check_unacknowledged(link: Link, result: TransferResult, items: Sequence[Mi
     result.verify_s, result.retries = unverified.verify_s, unverified.retries
     if unverified.ok:
         result.ok, result.failure, result.error = True, None, None
-        result.notes.append("the vehicle's final MISSION_ACK was lost; the verifying download shows it holds the "
-                            f"whole {TYPE_NAMES[mtype]}")
+        result.notes.append("the vehicle's final MISSION_ACK did not come (lost, or a generic ERROR in its place); "
+                            f"the verifying download shows it holds the whole {TYPE_NAMES[mtype]}")
     elif unverified.failure is Failure.MISMATCH:
         result.failure, result.error = Failure.MISMATCH, f"{result.error}; {unverified.error}"
 
