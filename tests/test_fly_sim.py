@@ -140,3 +140,44 @@ def test_fly_says_when_the_vehicle_is_not_the_scenarios_type(sim):
     s = sim("--home", query_start_home(0, plane))  # a copter
     r = fly(MISSIONS / "plane.yaml", "--connect", s.url, "--planner", "visibility", "--json")
     assert "vehicle.type is plane, but the vehicle reports itself as a multicopter" in r.stderr
+
+
+def test_px4s_mission_start_arms_the_vehicle_and_a_refused_arming_leaves_it_disarmed():
+    """PX4's Commander switches to AUTO.MISSION and arms on MAV_CMD_MISSION_START; a refused
+    arming makes it TEMPORARILY_REJECTED and leaves the mode alone. (`fly` arms PX4 only that
+    way, so that PX4's auto-disarm timer does not run while PX4 still checks the mission: the
+    next test sees it in the refusal's words.)"""
+    from mavplan.mavlink import operations as ops
+    from mavplan.mavlink.control import Commander
+    from mavplan.mavlink.dialect import MAV
+    from mavplan.mavlink.results import MavlinkError
+    from mavplan.mavlink.sim import SimConfig
+    from mavplan.mavlink.sim.flight import FlightConfig, FlightFaults
+
+    from mavlink_helpers import paper_mission, running_sim, vehicle_link
+
+    from mavplan.frame import GeoPoint
+
+    home = GeoPoint(*map(float, query_start_home(0).split(",")))  # inside the fence
+    for refuse in (None, "Battery too low"):
+        config = SimConfig(autopilot="px4", fly=True, speedup=20, home=home, flight=FlightConfig(
+            ready_s=0.0, faults=FlightFaults(refuse_arm=refuse)))
+        with running_sim(config) as (sim, url), vehicle_link(url) as link:
+            assert all(r.ok for r in ops.upload(link, paper_mission("px4")))
+            cmd = Commander(link, "px4")
+            if refuse is None:
+                cmd.command(MAV.MAV_CMD_MISSION_START, 0, 0, patience=5.0)
+                cmd.wait_armed()
+                assert sim.autopilot.armed and sim.autopilot.mode == "MISSION"
+            else:
+                with pytest.raises(MavlinkError) as caught:
+                    cmd.command(MAV.MAV_CMD_MISSION_START, 0, 0, patience=1.0)
+                assert caught.value.result == MAV.MAV_RESULT_TEMPORARILY_REJECTED
+                assert not sim.autopilot.armed and sim.autopilot.mode == "LOITER"
+
+
+def test_a_refused_arm_on_px4_ends_the_flight_with_the_reason(sim):
+    s = sim("--home", query_start_home(0), "--autopilot", "px4", "--refuse-arm", "Battery too low")
+    r = fly(MISSIONS / "paper.yaml", "--connect", s.url, "--query", "0")
+    assert r.returncode == 5
+    assert "refused MAV_CMD_MISSION_START" in r.stderr and "Battery too low" in r.stderr

@@ -9,7 +9,7 @@ and GLOBAL_POSITION_INT to the end:
 - ArduCopter: GUIDED, arm, MAV_CMD_MISSION_START (in AUTO with SITL's throttle at idle a copter
   never takes off, and disarms 10 s later);
 - ArduPlane: AUTO, then arm (it takes off by itself);
-- PX4: arm, then MAV_CMD_MISSION_START.
+- PX4: MAV_CMD_MISSION_START, which arms it too (asked again while PX4 checks a new mission).
 
 A refused command (its COMMAND_ACK in words), a lost link, a fence breach, a disarm before the
 end, or the flight time-out (counted in the vehicle's own time) ends the flight with an error,
@@ -34,6 +34,9 @@ from mavplan.mission import MissionOptions
 
 EXIT_FLIGHT_FAILED = 7  # the flight was aborted (fence breach, time-out, disarmed early)
 EXIT_CLEARANCE = 8  # flown to the end, but the track came closer than the wingspan to an obstacle
+# Wall seconds to keep asking PX4 for MISSION_START while it answers DENIED (a new mission not
+# checked yet) or TEMPORARILY_REJECTED (arming refused for now): the vehicle is still disarmed.
+PX4_START_PATIENCE_S = 10.0
 
 STREAMS = {  # messages the flight follows, per second of vehicle time
     MAV.MAVLINK_MSG_ID_GLOBAL_POSITION_INT: 10, MAV.MAVLINK_MSG_ID_SYS_STATUS: 2, MAV.MAVLINK_MSG_ID_GPS_RAW_INT: 2,
@@ -255,9 +258,12 @@ def start(cmd: Commander) -> None:
         cmd.arm()
         cmd.command(MAV.MAV_CMD_MISSION_START, 0, 0)
     else:
-        cmd.arm()
-        # PX4 checks a new mission after the upload; until then it denies MISSION_START.
-        cmd.command(MAV.MAV_CMD_MISSION_START, 0, 0, patience=3.0)
+        # PX4's MISSION_START switches to AUTO.MISSION and arms as well (Commander). Arming first
+        # would start PX4's auto-disarm timer (COM_DISARM_PRFLT, 10 s of vehicle time: 1.4 s of
+        # wall time at speedup 7) while PX4 still denies MISSION_START for a mission it has not
+        # checked yet; disarmed, asking again costs nothing.
+        cmd.command(MAV.MAV_CMD_MISSION_START, 0, 0, patience=PX4_START_PATIENCE_S)
+        cmd.wait_armed()
 
 
 def default_timeout(plan, scenario) -> float:

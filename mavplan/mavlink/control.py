@@ -330,6 +330,10 @@ class Commander:
 
     def arm(self, wait: float = 3.0) -> None:
         self.command(MAV.MAV_CMD_COMPONENT_ARM_DISARM, 1.0)
+        self.wait_armed(wait)
+
+    def wait_armed(self, wait: float = 3.0) -> None:
+        """Until the HEARTBEAT says armed (after a command that arms); raises if it does not."""
         end = time.monotonic() + wait
         while time.monotonic() < end and not self.telemetry.armed:
             self.pump(0.05)

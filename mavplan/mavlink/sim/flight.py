@@ -170,6 +170,15 @@ class SimAutopilot:
                 return MAV.MAV_RESULT_FAILED
             if self.flavour == "ardupilot" and not self.armed:
                 return MAV.MAV_RESULT_FAILED
+            if self.flavour == "px4" and not self.armed:
+                # PX4's Commander switches to AUTO.MISSION and arms (VEHICLE_CMD_MISSION_START):
+                # a refused arming makes it TEMPORARILY_REJECTED, and the mode stays as it was.
+                before = self.mode
+                self._enter("MISSION", now)
+                if self._arm(True, False, now) != MAV.MAV_RESULT_ACCEPTED:
+                    self._enter(before, now)
+                    return MAV.MAV_RESULT_TEMPORARILY_REJECTED
+                return MAV.MAV_RESULT_ACCEPTED
             self._enter("AUTO" if self.flavour == "ardupilot" else "MISSION", now)
             return MAV.MAV_RESULT_ACCEPTED
         if cmd == MAV.MAV_CMD_NAV_RETURN_TO_LAUNCH:
