@@ -327,8 +327,10 @@ def planner_figure(scenario: Scenario, world: World, run, target: str | Path,
     """The paper's Figs. 7-9 / 11-13 in one: map, roadmap, raw (dashed) and smoothed paths, and
     the smoothed paths' waypoints numbered with their mission sequence numbers
     (``waypoint_seqs``: query -> one seq per smoothed point, -1 where none)."""
+    from mavplan.figure_process import figure_run
+
     name = run.results[0].planner if run.results else "planner"
-    PlannerFigure(scenario, world, name).finish(run, target, waypoint_seqs)
+    PlannerFigure(scenario, world, name).finish(figure_run(run, world), target, waypoint_seqs)
 
 
 class PlannerFigure:
@@ -348,7 +350,8 @@ class PlannerFigure:
         self._before = set(self.ax.get_children())
 
     def finish(self, run, target: str | Path, waypoint_seqs: dict[int, Sequence[int]] | None = None) -> None:
-        """Add ``run``'s roadmap and paths, and write the figure to ``target``."""
+        """Add ``run``'s roadmap and paths (a :class:`mavplan.figure_process.FigureRun`: what the
+        figure shows of a planner run), and write the figure to ``target``."""
         from matplotlib.lines import Line2D
 
         scenario, world, ax = self.scenario, self.world, self.ax
@@ -371,7 +374,7 @@ class PlannerFigure:
                            label="waypoint, mission seq number")]
         for r in run.results:
             colour = query_colour(r.query)
-            at = f" at {r.altitude_m:g} m" if _at_other_height(r, world) else ""
+            at = f" at {r.altitude_m:g} m" if r.other_height and r.altitude_m is not None else ""
             if r.found:
                 draw_path(ax, r.path, color=colour, lw=1.0, ls="--", alpha=0.8)
                 draw_path(ax, r.smoothed, color=colour, lw=2.0)
@@ -397,9 +400,3 @@ class PlannerFigure:
             _png_of_canvas(canvas, tmp)
 
 
-def _at_other_height(result, world: World) -> bool:
-    """Whether a query was planned at its own altitude, in a world other than the figure's."""
-    if getattr(result, "other_height", None) is not None:
-        return bool(result.other_height) and getattr(result, "altitude_m", None) is not None
-    other = getattr(result, "world", None)
-    return other is not None and other is not world and getattr(result, "altitude_m", None) is not None

@@ -106,13 +106,15 @@ def test_the_map_rendered_first_and_the_run_drawn_on_it_is_the_whole_figure_rend
     adds: the image must be the one a rendering of the finished figure gives."""
     from PIL import Image
 
+    from mavplan.figure_process import figure_run
     from mavplan.plotting import PlannerFigure
 
     city = load_scenario(MISSIONS / "city.yaml")
     world = World.from_scenario(city)
     run = plan_queries(city, Worlds(city, world), "prm", range(5))
     figure = PlannerFigure(city, world, "prm")
-    figure.finish(run, tmp_path / "two-steps.png", {r.query: list(range(len(r.smoothed))) for r in run.results})
+    figure.finish(figure_run(run, world), tmp_path / "two-steps.png",
+                  {r.query: list(range(len(r.smoothed))) for r in run.results})
     two_steps = np.asarray(figure.fig.canvas.buffer_rgba()).copy()
     figure.fig.canvas.draw()
     whole = np.asarray(figure.fig.canvas.buffer_rgba())

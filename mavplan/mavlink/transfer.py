@@ -351,13 +351,13 @@ class Upload(Transfer):
             self._busy_answers += 1
             self._expect_later(now, [self._count_msg()], self.timing.timeout_s / 2)
             return []
+        said = f' (the vehicle says: "{self.vehicle_texts[-1]}")' if self.vehicle_texts else ""
         if code == MAV.MAV_MISSION_ERROR and not self._reacks_last_item and self._sent_max == self.count - 1:
             # ArduPilot answers a repeated last item with a generic ERROR once it has accepted the
             # list: a link that duplicated the item, with the ACCEPTED lost or behind the ERROR,
             # gives just this. It cannot tell refusal from success, so a download decides, as
             # for a lost ACK (operations.upload verifies; it measured 1 in 50 uploads under the
             # loss benchmark's 5 % duplicates and 20 % loss).
-            said = f' (the vehicle says: "{self.vehicle_texts[-1]}")' if self.vehicle_texts else ""
             self._finish(now, False, self.count, Failure.REFUSED,
                          f"the vehicle answered the last {self.type_name} item ({self.count - 1} of {self.count}) "
                          f"with {result_words(code)}{said}, which ArduPilot also sends for a repeated last item "
@@ -365,7 +365,6 @@ class Upload(Transfer):
             return []
         at = max(self._sent_max, 0)
         where = f"at item {at} of {self.count}" if self._sent_max >= 0 else "at MISSION_COUNT"
-        said = f' (the vehicle says: "{self.vehicle_texts[-1]}")' if self.vehicle_texts else ""
         self._finish(now, False, self.count, Failure.REFUSED,
                      f"the vehicle refused the {self.type_name} upload {where}: {result_words(code)}{said}",
                      result_code=code, at_item=at if self._sent_max >= 0 else None)
