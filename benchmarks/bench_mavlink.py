@@ -10,6 +10,8 @@ Sections:
 - sim: `mavplan sim --autopilot px4` in its own process; MAVSDK's client and mavplan's upload
   the same 1000 items to it in turn, 5 pairs. Bars: mavplan's median at most 1.25 x MAVSDK's;
   the sim's CPU to serve 1000 items (from /proc, median) under 50 ms.
+- spin (not run by default, and not a bar): mavplan's upload to the sim with and without
+  reading awake during a transfer (mavplan.mavlink.link.SPIN_S), 8 pairs in alternation.
 - loss: --tries uploads (default 50) of 100 items each to the sim with 20 % loss each way, 5 %
   duplicates and 5 % reordering, every upload verified by mavplan's own download and the
   result checked against what the sim really stores (it runs in this process for that).
@@ -145,6 +147,43 @@ def bench_sim(runs: int, n: int = 1000) -> dict:
             "sim_cpu_ms": ms(cpu_theirs + cpu_ours)}
 
 
+def bench_spin(pairs: int, n: int = 1000) -> dict:
+    """Not a bar: mavplan's 1000-item upload to the sim with and without reading awake during
+    the transfer (mavplan.mavlink.link.SPIN_S), in alternation, with the sim's CPU for each."""
+    import mavplan.mavlink.link as link_module
+
+    spin = link_module.SPIN_S or 0.002
+    port = free_udp_port()
+    sim = subprocess.Popen([sys.executable, "-m", "mavplan", "sim", "--listen", f"udpin:127.0.0.1:{port}",
+                            "--autopilot", "px4"], stderr=subprocess.DEVNULL)
+    time.sleep(1.0)
+    items = mission(n).mission
+    times: dict[float, list] = {0.0: [], spin: []}
+    cpu: dict[float, list] = {0.0: [], spin: []}
+    try:
+        link = connect(f"udpout:127.0.0.1:{port}")
+        vehicle = link.wait_vehicle(10)
+        link.run(Upload(items, MISSION, vehicle.target))  # the first upload warms both ends
+        for _ in range(pairs):
+            for s in (0.0, spin):
+                link_module.SPIN_S = s
+                time.sleep(PAUSE_S)
+                c = cpu_seconds(sim.pid)
+                r = link.run(Upload(items, MISSION, vehicle.target))
+                cpu[s].append(cpu_seconds(sim.pid) - c)
+                assert r.ok, r.error
+                times[s].append(r.elapsed_s)
+        link.close()
+    finally:
+        link_module.SPIN_S = spin
+        sim.terminate()
+        sim.wait(timeout=10)
+    return {"spin_s": spin, "asleep_median_s": statistics.median(times[0.0]),
+            "awake_median_s": statistics.median(times[spin]), "asleep_sim_cpu_median_s": statistics.median(cpu[0.0]),
+            "awake_sim_cpu_median_s": statistics.median(cpu[spin]), "asleep_runs_ms": ms(times[0.0]),
+            "awake_runs_ms": ms(times[spin])}
+
+
 def bench_loss(tries: int, autopilot: str, speedup: float, n: int = 100) -> dict:
     m = mission(n, autopilot)
     faults = LinkFaults(drop=0.2, duplicate=0.05, reorder=0.05)
@@ -197,6 +236,8 @@ def main() -> int:
         bars.append(("1000 items to mavplan sim: mavplan / MAVSDK's client", r["ratio"], "<= 1.25", r["ratio"] <= 1.25))
         bars.append(("mavplan sim CPU to serve 1000 items, median", r["sim_cpu_median_s"] * 1e3, "< 50 ms",
                      r["sim_cpu_median_s"] < 0.050))
+    if "spin" in only:
+        report["spin"] = bench_spin(max(args.runs, 8))
     if "loss" in only:
         report["loss"] = []
         for autopilot, speedup in (("px4", 1.0), ("ardupilot", 10.0)):
