@@ -2,8 +2,8 @@
 
 Importing matplotlib and rendering a map takes about as long as planning a 150-obstacle map.
 On a machine with a second core, a child forked before the planning starts does that part
-meanwhile (``mavplan.plotting.PlannerFigure``'s first step), and draws each planner's roadmap
-and paths on top when the run arrives. Without ``fork`` or a second core the same two steps
+meanwhile (``mavplan.plotting.PlannerFigure``'s first step), draws each planner's roadmap as
+soon as it is built, while the queries run, and the paths on top when the run arrives. Without ``fork`` or a second core the same two steps
 run in this process, one after the other.
 
 What crosses the pipe is only what a figure shows (``figure_run``): paths, lengths and the
@@ -46,7 +46,11 @@ class FigureRoadmap:
 @dataclass(frozen=True)
 class FigureRun:
     results: list[FigureResult]
-    roadmap: FigureRoadmap | None
+    roadmap: FigureRoadmap | None  # None also when it was sent ahead (Figures.roadmap)
+    roadmap_size: tuple[int, int] | None = None  # (nodes, edges), for the title
+
+    def without_roadmap(self) -> "FigureRun":
+        return FigureRun(self.results, None, self.roadmap_size)
 
 
 def figure_run(run, world) -> FigureRun:
@@ -58,8 +62,10 @@ def figure_run(run, world) -> FigureRun:
                                     r.smoothed_length_m, getattr(r, "altitude_m", None),
                                     own is not None and own is not world))
     roadmap = run.roadmap
-    light = None if roadmap is None else FigureRoadmap(np.asarray(roadmap.nodes), np.asarray(roadmap.edges))
-    return FigureRun(results, light)
+    if roadmap is None:
+        return FigureRun(results, None)
+    light = FigureRoadmap(np.asarray(roadmap.nodes), np.asarray(roadmap.edges))
+    return FigureRun(results, light, (len(light.nodes), len(light.edges)))
 
 
 class Figures:
@@ -69,6 +75,7 @@ class Figures:
     def __init__(self, scenario, world, names: Sequence[str]):
         self.scenario, self.world, self.names = scenario, world, list(names)
         self._pending: list[str] = []
+        self._ahead: set[str] = set()  # planners whose roadmap the child has been sent
         self._conn: Any = None
         self._proc: Any = None
 
@@ -89,12 +96,26 @@ class Figures:
             self._conn, self._proc = parent, proc
         return self
 
+    def roadmap(self, name: str, roadmap) -> None:
+        """``name``'s roadmap, as soon as it is built: the child draws it while the queries run.
+        (Drawn here, it would only delay the queries: then it waits for ``draw``.)"""
+        if self._conn is None or roadmap is None:
+            return
+        try:
+            self._conn.send(("roadmap", name, FigureRoadmap(np.asarray(roadmap.nodes), np.asarray(roadmap.edges))))
+            self._ahead.add(name)
+        except (OSError, EOFError):
+            pass  # the child is gone: draw() says so for the figure
+
     def draw(self, run, target: str | Path, waypoint_seqs: dict[int, Sequence[int]] | None = None) -> None:
         name = run.results[0].planner if run.results else "planner"
         job = (name, figure_run(run, self.world), str(target), waypoint_seqs)
         if self._conn is not None:
             try:
-                self._conn.send(job)
+                # a roadmap the child has already is not sent again (it would wait for the child to
+                # finish drawing it before the pipe takes it)
+                shown = job[1].without_roadmap() if name in self._ahead else job[1]
+                self._conn.send(("figure", name, shown, *job[2:]))
                 self._pending.append(str(target))
                 return
             except (OSError, EOFError):
@@ -162,14 +183,26 @@ def _serve(conn, scenario, world, names: list[str]) -> None:
             prepared[name] = PlannerFigure(scenario, world, name)
     except Exception as exc:  # noqa: BLE001 - said for each figure asked for
         broken = f"{type(exc).__name__}: {exc}"
+    ahead: dict[str, str] = {}  # planner -> why its roadmap could not be drawn ahead
     try:
         while True:
             job = conn.recv()
             if job is None:
                 break
-            name, run, target, seqs = job
-            if broken:
-                conn.send((False, f"{target}: the figure could not be drawn: {broken}"))
+            if job[0] == "roadmap":  # no answer: a failure is told with the figure
+                _, name, roadmap = job
+                if not broken:
+                    try:
+                        if name not in prepared:
+                            prepared[name] = PlannerFigure(scenario, world, name)
+                        prepared[name].add_roadmap(roadmap)
+                    except Exception as exc:  # noqa: BLE001
+                        ahead[name] = f"{type(exc).__name__}: {exc}"
+                continue
+            _, name, run, target, seqs = job
+            if broken or name in ahead:
+                conn.send((False, f"{target}: the figure could not be drawn: {broken or ahead.pop(name)}"))
+                prepared.pop(name, None)
                 continue
             try:
                 figure = prepared.pop(name, None) or PlannerFigure(scenario, world, name)

@@ -14,7 +14,7 @@ import time
 import zlib
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any, Callable, Sequence
 
 import numpy as np
 
@@ -117,8 +117,11 @@ def planner_params(scenario: Scenario, planner: str, overrides: dict[str, Any] |
 
 def run_planner(scenario: Scenario, world: World, planner: str, queries: Sequence[int] | None = None,
                 seed: int = 0, params: dict[str, Any] | None = None,
-                smoothing: SmoothOptions = SmoothOptions()) -> PlannerRun:
-    """Build one planner and answer the chosen queries (default: all), timing each stage."""
+                smoothing: SmoothOptions = SmoothOptions(),
+                on_built: Callable[[Planner], None] | None = None) -> PlannerRun:
+    """Build one planner and answer the chosen queries (default: all), timing each stage.
+    ``on_built`` is given the planner once it is built, before the queries (figures start
+    drawing its roadmap then)."""
     cls = get_planner(planner)
     # Check each source of parameters under its own name, so that a message says whether the
     # scenario file or the command line is wrong; then merge.
@@ -134,6 +137,8 @@ def run_planner(scenario: Scenario, world: World, planner: str, queries: Sequenc
         t0 = time.perf_counter()
         instance.build(build_rng(seed, planner))
         build_s = time.perf_counter() - t0
+    if on_built is not None:
+        on_built(instance)
     stats = instance.roadmap.stats() if instance.roadmap is not None else None
     chosen = range(len(scenario.queries)) if queries is None else queries
     results = [_answer(scenario, world, instance, planner, q, seed, smoothing, build_s, stats) for q in chosen]

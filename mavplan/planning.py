@@ -15,7 +15,7 @@ blocking too, until no such conflict is left (at most MAX_REPLANS times).
 from __future__ import annotations
 
 import dataclasses
-from typing import Any, Sequence
+from typing import Any, Callable, Sequence
 
 from mavplan.errors import MavplanError
 from mavplan.heights import Worlds, has_heights
@@ -39,22 +39,25 @@ def query_smoothing(scenario: Scenario, query: int, smoothing: SmoothOptions, op
 
 def plan_queries(scenario: Scenario, worlds: Worlds, planner: str, queries: Sequence[int], seed: int = 0,
                  params: dict[str, Any] | None = None, smoothing: SmoothOptions = SmoothOptions(),
-                 options: Any = None) -> PlannerRun:
+                 options: Any = None, on_roadmap: Callable[[Any], None] | None = None) -> PlannerRun:
     """One planner's results for ``queries``, each planned in the world of its altitude. The run
     returned carries the planner built on the vehicle's own altitude (for the figures) where a
-    query flies there, else the first one built."""
+    query flies there, else the first one built; ``on_roadmap`` is given that planner's roadmap
+    as soon as it is built."""
     groups: dict[tuple[bytes, float | None], list[int]] = {}
     for q in queries:
         world = worlds.for_query(q)
         key = (world.blocking_mask.tobytes(), query_smoothing(scenario, q, smoothing, options).turn_radius)
         groups.setdefault(key, []).append(q)
     main = worlds.at()
+    shown = next((qs for qs in groups.values() if worlds.for_query(qs[0]) is main), next(iter(groups.values()), None))
     runs: list[PlannerRun] = []
     by_query: dict[int, QueryResult] = {}
     for qs in groups.values():
         world = worlds.for_query(qs[0])
+        built = (lambda p: on_roadmap(p.roadmap)) if on_roadmap is not None and qs is shown else None
         run = run_planner(scenario, world, planner, qs, seed, params, query_smoothing(scenario, qs[0], smoothing,
-                                                                                       options))
+                                                                                       options), on_built=built)
         runs.append(run)
         for r in run.results:
             by_query[r.query] = _clear_of_low_obstacles(scenario, worlds, world, planner, r, seed, params, smoothing,

@@ -348,6 +348,33 @@ class PlannerFigure:
         canvas.draw()
         self._base = canvas.copy_from_bbox(self.fig.bbox)
         self._before = set(self.ax.get_children())
+        self._roadmap: tuple[int, int] | None = None  # (nodes, edges) of a roadmap drawn ahead
+
+    def add_roadmap(self, roadmap) -> None:
+        """Draw a roadmap (a :class:`mavplan.figure_process.FigureRoadmap`) on the rendered map as
+        soon as the planner has built it, while it answers its queries: on a large map its edges
+        are most of what a figure adds. ``finish`` then draws only the paths on top."""
+        if self._roadmap is not None or roadmap is None or not len(roadmap.edges):
+            return
+        self.handles = [*self.handles, *self._draw_roadmap(roadmap)]
+        added = [a for a in self.ax.get_children() if a not in self._before and a.get_visible()]
+        canvas = self.fig.canvas
+        canvas.restore_region(self._base)
+        for artist in sorted(added, key=lambda a: a.get_zorder()):
+            self.ax.draw_artist(artist)
+        self._base = canvas.copy_from_bbox(self.fig.bbox)
+        self._before.update(added)
+        self._roadmap = (len(roadmap.nodes), len(roadmap.edges))
+
+    def _draw_roadmap(self, roadmap) -> list:
+        from matplotlib.lines import Line2D
+
+        draw_edges(self.ax, roadmap.nodes[roadmap.edges[:, 0]], roadmap.nodes[roadmap.edges[:, 1]])
+        handles = [Line2D([], [], color="#7f9fbf", lw=0.8, label="roadmap edges")]
+        if len(roadmap.nodes) <= 20000:
+            draw_nodes(self.ax, roadmap.nodes)
+            handles.append(Line2D([], [], color="#30507f", lw=0, marker="o", ms=2, label="roadmap nodes"))
+        return handles
 
     def finish(self, run, target: str | Path, waypoint_seqs: dict[int, Sequence[int]] | None = None) -> None:
         """Add ``run``'s roadmap and paths (a :class:`mavplan.figure_process.FigureRun`: what the
@@ -356,16 +383,15 @@ class PlannerFigure:
 
         scenario, world, ax = self.scenario, self.world, self.ax
         handles = list(self.handles)
-        roadmap = run.roadmap
-        stats = f", {len(roadmap.nodes)} nodes, {len(roadmap.edges)} edges" if roadmap is not None else ""
+        roadmap, size = run.roadmap, run.roadmap_size
+        stats = f", {size[0]} nodes, {size[1]} edges" if size is not None else ""
         ax.title.set_text(f"{scenario.name}: {self.name}{stats}")  # where the first rendering put it
         ax.title.set_alpha(None)
-        if roadmap is not None and len(roadmap.edges):
-            draw_edges(ax, roadmap.nodes[roadmap.edges[:, 0]], roadmap.nodes[roadmap.edges[:, 1]])
-            handles.append(Line2D([], [], color="#7f9fbf", lw=0.8, label="roadmap edges"))
-            if len(roadmap.nodes) <= 20000:
-                draw_nodes(ax, roadmap.nodes)
-                handles.append(Line2D([], [], color="#30507f", lw=0, marker="o", ms=2, label="roadmap nodes"))
+        if self._roadmap is not None and self._roadmap != size:
+            raise ValueError(f"the roadmap drawn ahead ({self._roadmap[0]} nodes, {self._roadmap[1]} edges) is "
+                             f"not the run's ({size})")
+        if self._roadmap is None and roadmap is not None and len(roadmap.edges):
+            handles += self._draw_roadmap(roadmap)
         xmin, ymin, xmax, ymax = world.area.bounds
         spacing = 0.035 * max(xmax - xmin, ymax - ymin)
         handles += [Line2D([], [], color="grey", lw=1.0, ls="--", label="raw path"),

@@ -49,6 +49,68 @@ def test_a_figure_drawn_in_the_child_is_the_one_drawn_here(city, tmp_path):
 
 
 @forking
+def test_a_roadmap_sent_ahead_gives_the_figure_drawn_here(city, tmp_path):
+    """plan sends the roadmap as soon as it is built, and the run (without it) after the queries."""
+    scenario, world, run = city
+    seqs = {r.query: list(range(len(r.smoothed))) for r in run.results}
+    with Figures(scenario, world, ["prm"]) as figures:
+        figures.roadmap("prm", run.roadmap)
+        figures.draw(run, tmp_path / "child.png", seqs)
+        figures.finish()
+    planner_figure(scenario, world, run, tmp_path / "here.png", seqs)
+    assert np.array_equal(_pixels(tmp_path / "child.png"), _pixels(tmp_path / "here.png"))
+
+
+def test_a_roadmap_drawn_ahead_leaves_the_pixels_of_one_drawn_with_the_paths(city, tmp_path):
+    from mavplan.figure_process import figure_run
+    from mavplan.plotting import PlannerFigure
+
+    scenario, world, run = city
+    shown = figure_run(run, world)
+    ahead = PlannerFigure(scenario, world, "prm")
+    ahead.add_roadmap(shown.roadmap)
+    ahead.finish(shown.without_roadmap(), tmp_path / "ahead.png")
+    PlannerFigure(scenario, world, "prm").finish(shown, tmp_path / "at-once.png")
+    assert np.array_equal(_pixels(tmp_path / "ahead.png"), _pixels(tmp_path / "at-once.png"))
+
+
+def test_a_roadmap_drawn_ahead_that_is_not_the_runs_is_refused(city, tmp_path):
+    from mavplan.figure_process import FigureRoadmap, figure_run
+    from mavplan.plotting import PlannerFigure
+
+    scenario, world, run = city
+    shown = figure_run(run, world)
+    figure = PlannerFigure(scenario, world, "prm")
+    figure.add_roadmap(FigureRoadmap(shown.roadmap.nodes, shown.roadmap.edges[:-1]))
+    with pytest.raises(ValueError, match="not the run's"):
+        figure.finish(shown.without_roadmap(), tmp_path / "x.png")
+    assert not (tmp_path / "x.png").exists()
+
+
+def test_plan_sends_the_roadmap_of_the_vehicles_own_altitude_once_it_is_built(city):
+    scenario, world, _ = city
+    sent = []
+    run = plan_queries(scenario, Worlds(scenario, world), "prm", range(len(scenario.queries)),
+                       on_roadmap=sent.append)
+    assert len(sent) == 1
+    assert np.array_equal(sent[0].nodes, run.roadmap.nodes) and np.array_equal(sent[0].edges, run.roadmap.edges)
+
+
+def test_with_queries_at_other_heights_the_roadmap_sent_is_the_one_the_figure_shows():
+    import dataclasses
+
+    town = load_scenario(MISSIONS / "town.yaml")
+    queries = list(town.queries)
+    queries[0] = dataclasses.replace(queries[0], alt=60.0)  # over every building: a world of its own
+    town = dataclasses.replace(town, queries=tuple(queries))
+    world = World.from_scenario(town)
+    sent = []
+    run = plan_queries(town, Worlds(town, world), "prm", range(len(town.queries)), on_roadmap=sent.append)
+    assert len(sent) == 1
+    assert np.array_equal(sent[0].nodes, run.roadmap.nodes) and np.array_equal(sent[0].edges, run.roadmap.edges)
+
+
+@forking
 def test_a_query_at_its_own_height_is_labelled_so_in_the_child_too(tmp_path, monkeypatch):
     import dataclasses
 

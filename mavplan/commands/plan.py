@@ -115,7 +115,7 @@ def run(args: argparse.Namespace) -> int:
         runs: list["PlannerRun"] = []
         for name in names:
             runs.append(plan_queries(scenario, worlds, name, queries, args.seed, overrides.get(name), smoothing,
-                                     options))
+                                     options, on_roadmap=lambda roadmap, name=name: figures.roadmap(name, roadmap)))
         results = [r for run_ in runs for r in run_.results]
         doc = result_document(scenario, args.seed, results)
 
