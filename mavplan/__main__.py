@@ -1,3 +1,3 @@
-from mavplan.cli import main
+from mavplan.cli import entry
 
-raise SystemExit(main())
+entry()

@@ -104,6 +104,36 @@ def main(argv: list[str] | None = None) -> int:
         return 1
 
 
+def entry() -> None:
+    """The ``mavplan`` program: :func:`main`, then out at once.
+
+    When ``main`` returns, every output is written and closed and every child process joined.
+    What is left is Python's own finalization: tearing down scipy, shapely and pyproj and
+    collecting what the planners built, 0.1-0.2 s after a plan on a large map, as long as a
+    third of the run (benchmarks/bench_cli.py). So the exit handlers run (atexit:
+    multiprocessing's and any library's), the standard streams are flushed, and the process
+    ends without the teardown. Usage errors, --help and --version leave through argparse's
+    SystemExit as before (nothing heavy is loaded then); so does a run that leaves a thread
+    that is not a daemon, which Python's normal exit waits for.
+    """
+    import atexit
+    import threading
+
+    code = main()
+    if any(t.is_alive() and not t.daemon for t in threading.enumerate() if t is not threading.main_thread()):
+        raise SystemExit(code)
+    atexit._run_exitfuncs()  # what Python runs first at exit; it prints, not raises, their errors
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            stream.flush()
+        except BrokenPipeError:
+            if code == 0:
+                code = BROKEN_PIPE
+        except (OSError, ValueError):
+            pass
+    os._exit(code)
+
+
 def _silence_stdout() -> None:
     """Point stdout at /dev/null, so that Python's final flush of it does not fail again."""
     try:

@@ -312,3 +312,36 @@ def test_show_default_file_is_named_after_the_scenario(tmp_path, capsys, monkeyp
     assert code == 0, err
     assert sorted(p.name for p in tmp_path.iterdir()) == ["paper.png"]
     assert (tmp_path / "paper.png").read_bytes().startswith(PNG_SIGNATURE)
+
+
+# --------------------------------------------------------------------------- leaving at once
+
+def _entry(code: str, *args: str) -> subprocess.CompletedProcess:
+    """Run ``code`` and then the ``mavplan`` program's entry with ``args``, in a new interpreter."""
+    script = f"import sys\n{code}\nsys.argv = ['mavplan', *{list(args)!r}]\nfrom mavplan.cli import entry\nentry()\n"
+    return subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=120)
+
+
+def test_the_program_leaves_with_mains_exit_code_its_whole_output_and_its_exit_handlers_run(tmp_path):
+    proc = _entry("import atexit; atexit.register(lambda: print('exit handler ran', file=sys.stderr))", "planners")
+    assert proc.returncode == 0 and "exit handler ran" in proc.stderr
+    through_main = subprocess.run([sys.executable, "-c", "import sys; from mavplan.cli import main; "
+                                   "sys.exit(main(['planners']))"], capture_output=True, text=True, timeout=120)
+    assert through_main.returncode == 0 and len(through_main.stdout) > 200
+    assert proc.stdout == through_main.stdout  # all of it, though the process ended without Python's teardown
+    bad = _entry("", "check", str(tmp_path / "missing.yaml"))
+    assert bad.returncode == 2 and bad.stderr.startswith("mavplan: error:")
+
+
+def test_the_program_waits_for_a_thread_that_is_not_a_daemon():
+    proc = _entry("import threading, time\n"
+                  "threading.Thread(target=lambda: (time.sleep(0.5), print('thread done', flush=True))).start()",
+                  "planners")
+    assert proc.returncode == 0 and proc.stdout.rstrip().endswith("thread done")
+
+
+def test_the_program_is_quiet_when_its_reader_goes_away():
+    proc = subprocess.Popen([sys.executable, "-m", "mavplan", "check"], stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    proc.stdout.close()
+    _, err = proc.communicate(timeout=120)
+    assert err == b"" and proc.returncode in (0, 141)
