@@ -12,6 +12,9 @@ Sections:
   the sim's CPU to serve 1000 items (from /proc, median) under 50 ms.
 - spin (not run by default, and not a bar): mavplan's upload to the sim with and without
   reading awake during a transfer (mavplan.mavlink.link.SPIN_S), 8 pairs in alternation.
+- delay (not run by default, and not a bar): a minimal ground station that answers each of the
+  sim's requests D microseconds after decoding it (D = 0 to 80): the round trip and the sim's
+  CPU per item against how long the client takes to answer.
 - loss: --tries uploads (default 50) of 100 items each to the sim with 20 % loss each way, 5 %
   duplicates and 5 % reordering, every upload verified by mavplan's own download and the
   result checked against what the sim really stores (it runs in this process for that).
@@ -184,6 +187,93 @@ def bench_spin(pairs: int, n: int = 1000) -> dict:
             "awake_runs_ms": ms(times[spin])}
 
 
+class _Frames:
+    """pymavlink's MAVLink.send writes the frame here instead of to a socket."""
+
+    def __init__(self) -> None:
+        self.frame = b""
+
+    def write(self, buf) -> None:
+        self.frame = bytes(buf)
+
+
+def bench_delay(runs: int, n: int = 1000, delays_us: tuple[float, ...] = (0, 5, 10, 20, 40, 80)) -> dict:
+    """Not a bar: why the sim's two bars depend on the client. A minimal ground station (a plain
+    UDP socket, pymavlink's decode, every item packed by pymavlink before MISSION_COUNT, reading
+    without sleeping) uploads n items to the sim, answering each request D microseconds after
+    decoding it (busy-waiting). Per D: the round trip per item and the sim's CPU per item."""
+    import socket
+
+    from mavplan.mavlink.link import decode_datagram
+
+    port = free_udp_port()
+    sim = subprocess.Popen([sys.executable, "-m", "mavplan", "sim", "--listen", f"udpin:127.0.0.1:{port}",
+                            "--autopilot", "px4"], stderr=subprocess.DEVNULL)
+    time.sleep(1.0)
+    out = _Frames()
+    mav = MAV.MAVLink(out, srcSystem=255, srcComponent=190)
+
+    def frame(msg) -> bytes:
+        mav.send(msg)
+        return out.frame
+
+    items = [frame(it.to_mavlink(1, 1, MAV)) for it in mission(n).mission]
+    count = frame(MAV.MAVLink_mission_count_message(1, 1, n, MISSION))
+    sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    sock.setblocking(False)
+    dest = ("127.0.0.1", port)
+
+    def drain() -> None:
+        while True:
+            try:
+                sock.recv(65536)
+            except BlockingIOError:
+                return
+
+    clock = time.perf_counter
+    report: dict = {}
+    try:
+        sock.sendto(frame(MAV.MAVLink_heartbeat_message(MAV.MAV_TYPE_GCS, MAV.MAV_AUTOPILOT_INVALID, 0, 0, 4, 3)),
+                    dest)
+        for delay in delays_us:
+            per_item, cpu_per_item = [], []
+            for _ in range(runs):
+                time.sleep(PAUSE_S)
+                drain()
+                c, t = cpu_seconds(sim.pid), clock()
+                sock.sendto(count, dest)
+                done = False
+                while not done and clock() - t < 10.0:
+                    try:
+                        data = sock.recv(65536)
+                    except BlockingIOError:
+                        continue
+                    for m in decode_datagram(mav, data):
+                        kind = m.get_type()
+                        if kind in ("MISSION_REQUEST_INT", "MISSION_REQUEST"):
+                            until = clock() + delay * 1e-6
+                            while clock() < until:
+                                pass
+                            sock.sendto(items[m.seq], dest)
+                        elif kind == "MISSION_ACK":
+                            done = m.type == MAV.MAV_MISSION_ACCEPTED
+                            if not done:
+                                raise SystemExit(f"the sim refused the upload: MISSION_ACK {m.type}")
+                if not done:
+                    raise SystemExit("the sim did not accept the upload within 10 s")
+                per_item.append((clock() - t) / n)
+                cpu_per_item.append((cpu_seconds(sim.pid) - c) / n)
+            report[f"{delay:g}"] = {"round_trip_us": round(1e6 * statistics.median(per_item), 1),
+                                    "sim_cpu_us": round(1e6 * statistics.median(cpu_per_item), 1)}
+            print(f"  answer {delay:g} us after decoding: {report[f'{delay:g}']['round_trip_us']} us an item, "
+                  f"the sim's CPU {report[f'{delay:g}']['sim_cpu_us']} us an item", file=sys.stderr)
+    finally:
+        sock.close()
+        sim.terminate()
+        sim.wait(timeout=10)
+    return report
+
+
 def bench_loss(tries: int, autopilot: str, speedup: float, n: int = 100) -> dict:
     m = mission(n, autopilot)
     faults = LinkFaults(drop=0.2, duplicate=0.05, reorder=0.05)
@@ -238,6 +328,8 @@ def main() -> int:
                      r["sim_cpu_median_s"] < 0.050))
     if "spin" in only:
         report["spin"] = bench_spin(max(args.runs, 8))
+    if "delay" in only:
+        report["delay"] = bench_delay(args.runs)
     if "loss" in only:
         report["loss"] = []
         for autopilot, speedup in (("px4", 1.0), ("ardupilot", 10.0)):
