@@ -10,7 +10,8 @@ same run, so that both see the same load):
 * the scenario figure of the generated 500-obstacle, 2 km map: at most 0.3 s (in this process,
   after one warm-up; the planner figure with its roadmap is printed beside it);
 * `mavplan plan` on the generated 150-obstacle, 1 km map (seed 0, prm, figures on,
-  `--fence none`: its 549 fence items exceed ArduPilot's 255): at most 1 s in all.
+  `--fence none`: its 549 fence items exceed ArduPilot's 255): at most 1 s in all. The same
+  run with `--no-figures`, taken in turn with it, is printed beside it (not a bar).
 Exit status 1 if a bar fails.
 """
 
@@ -38,14 +39,18 @@ def timed(cmd: list[str], cwd: str | None = None) -> float:
     return elapsed
 
 
-def alternate(commands: dict[str, list[str]], runs: int, cwd: str | None = None) -> dict[str, float]:
-    """Median wall time of each command, run in turn ``runs`` times (after one warm-up round)."""
+def alternate(commands: dict[str, list[str]], runs: int, cwd: str | None = None,
+              samples: dict[str, list[float]] | None = None) -> dict[str, float]:
+    """Median wall time of each command, run in turn ``runs`` times (after one warm-up round);
+    every time measured goes into ``samples`` when given."""
     times: dict[str, list[float]] = {k: [] for k in commands}
     for i in range(runs + 1):
         for key, cmd in commands.items():
             t = timed(cmd, cwd)
             if i:
                 times[key].append(t)
+    if samples is not None:
+        samples.update(times)
     return {k: statistics.median(v) for k, v in times.items()}
 
 
@@ -87,8 +92,11 @@ def main() -> int:
     with tempfile.TemporaryDirectory() as tmp:
         scenario = Path(tmp) / "random150.yaml"
         scenario.write_text(yaml.safe_dump(generate_document(150, 1000.0, 5, 0)))
-        plan = alternate({"plan": [*MAVPLAN, "plan", str(scenario), "--out", str(Path(tmp) / "out"),
-                                   "--fence", "none"]}, args.runs, cwd=tmp)
+        command = [*MAVPLAN, "plan", str(scenario), "--out", str(Path(tmp) / "out"), "--fence", "none"]
+        # without figures too, in turn with it (not a bar): what the figures add to the run
+        plan_samples: dict[str, list[float]] = {}
+        plan = alternate({"plan": command, "plan_no_figures": [*command, "--no-figures"]}, args.runs, cwd=tmp,
+                         samples=plan_samples)
     figures = figure_times(args.runs)
 
     over = {k: startup[k] - startup["python"] for k in ("version", "help")}
@@ -104,12 +112,15 @@ def main() -> int:
     print(f"mavplan --help        {startup['help']:.3f} s (+{over['help']:.3f} s)")
     print(f"mavplan check         {startup['check']:.3f} s (paper scenario)")
     print(f"figures, 500 obstacles: scenario {figures['scenario']:.3f} s, prm with roadmap {figures['planner']:.3f} s")
-    print(f"mavplan plan          {plan['plan']:.3f} s (150 obstacles, prm, figures, mission files)")
+    print(f"mavplan plan          {plan['plan']:.3f} s (150 obstacles, prm, figures, mission files; "
+          f"runs {min(plan_samples['plan']):.3f} to {max(plan_samples['plan']):.3f} s)")
+    print(f"  without figures     {plan['plan_no_figures']:.3f} s (not a bar)")
     print(f"(medians of {args.runs} runs)")
     for bar, ok in bars.items():
         print(f"{'PASS' if ok else 'FAIL'}  {bar}")
     if args.json:
-        doc = json.dumps({"startup": startup, "plan": plan, "figures": figures, "bars": bars}, indent=1)
+        doc = json.dumps({"startup": startup, "plan": plan, "plan_runs_s": plan_samples, "figures": figures,
+                          "bars": bars}, indent=1)
         sys.stdout.write(doc + "\n") if args.json == "-" else Path(args.json).write_text(doc + "\n")
     return 0 if all(bars.values()) else 1
 
