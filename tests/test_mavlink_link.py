@@ -244,3 +244,26 @@ def test_an_error_for_a_duplicated_last_item_is_settled_by_the_verifying_downloa
     r = results[0]
     assert r.ok and any("generic ERROR in its place" in n for n in r.notes), (r.error, r.notes)
     assert compare(mission.items(MISSION), sim.store.items(MISSION), "ardupilot", mission_type=MISSION) is None
+
+
+@pytest.mark.parametrize("autopilot", FLAVOURS)
+def test_a_second_ground_station_sees_the_heartbeats_but_not_the_first_ones_transfer(autopilot):
+    """As MAVLink routing sends a message addressed to a system only where that system was heard:
+    two ground stations on one port, the second (another system id) sees no part of the first's
+    upload, and its own download is answered to it alone."""
+    with running_sim(SimConfig(autopilot=autopilot, boot_not_ready_s=0)) as (sim, url), \
+            vehicle_link(url) as first, vehicle_link(url, source_system=254) as second:
+        heard = []
+        second.observers.append(lambda m, now: heard.append(m))
+        r = ops.upload(first, big_mission(autopilot, 40), [MISSION])[0]
+        assert r.ok, r.error
+        end = time.monotonic() + 1.5  # a heartbeat period of the vehicle's and then some
+        while time.monotonic() < end:
+            second.receive(0.1)
+        kinds = {m.get_type() for m in heard}
+        assert "HEARTBEAT" in kinds
+        assert not kinds & {"MISSION_REQUEST", "MISSION_REQUEST_INT", "MISSION_ACK"}, kinds
+        heard.clear()
+        held, downs = ops.download(second, [MISSION])
+        assert downs[0].ok and len(held.mission) == len(sim.store.items(MISSION))
+        assert all(getattr(m, "target_system", 254) == 254 for m in heard if m.get_type().startswith("MISSION"))

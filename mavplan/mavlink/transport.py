@@ -17,6 +17,7 @@ class Transport:
     """Reads what has arrived (b"" when nothing has) and writes whole MAVLink frames."""
 
     datagrams = False  # each read returns whole frames (a UDP datagram), not a byte stream
+    last_peer: object = None  # where the last read came from, where a socket has several peers
 
     def fileno(self) -> int:
         raise NotImplementedError
@@ -27,12 +28,17 @@ class Transport:
     def write(self, buf: bytes) -> None:
         raise NotImplementedError
 
+    def write_to(self, buf: bytes, peer: object) -> None:
+        """Write to one peer (a ``last_peer``); a transport with one peer writes to it."""
+        self.write(buf)
+
     def close(self) -> None:
         pass
 
 
 class UdpTransport(Transport):
-    """``udpout:`` sends to its address; ``udpin:``/``udp:`` answers every peer it has heard."""
+    """``udpout:`` sends to its address; ``udpin:``/``udp:`` writes to every peer it has heard, or
+    (``write_to``) to one of them."""
 
     datagrams = True
 
@@ -56,15 +62,25 @@ class UdpTransport(Transport):
             return b""
         if self.listening and addr not in self.peers:
             self.peers.append(addr)
+        self.last_peer = addr
         return data
 
     def write(self, buf: bytes) -> None:
+        if self.destination is not None:
+            self._sendto(buf, self.destination)
+        else:
+            for addr in self.peers:  # nobody heard yet: nothing to send to
+                self._sendto(buf, addr)
+
+    def write_to(self, buf: bytes, peer: object) -> None:
+        if self.destination is None and peer in self.peers:
+            self._sendto(buf, peer)  # type: ignore[arg-type]
+        else:
+            self.write(buf)
+
+    def _sendto(self, buf: bytes, addr: tuple[str, int]) -> None:
         try:
-            if self.destination is not None:
-                self.sock.sendto(buf, self.destination)
-            else:
-                for addr in self.peers:  # nobody heard yet: nothing to send to
-                    self.sock.sendto(buf, addr)
+            self.sock.sendto(buf, addr)
         except (BlockingIOError, ConnectionRefusedError):
             pass  # a datagram lost, as on any lossy link
         except OSError as exc:

@@ -103,6 +103,8 @@ class SimVehicle:
             self.autopilot = SimAutopilot(config.autopilot, self.store, config.home, config.sysid, flight)
             self.server.mission_busy = lambda: self.autopilot.mission_running
         self._faulty = config.link.any
+        self._peer_of: dict[int, object] = {}  # system id -> where its last message came from
+        self._to: object = None  # where the message being sent goes (None: every peer)
         self._fds = [self.transport]
         self._t0 = time.monotonic()
         self._next_heartbeat = 0.0
@@ -117,19 +119,31 @@ class SimVehicle:
     # ------------------------------------------------------------------ output
     def write(self, buf: bytes) -> None:  # pymavlink's MAVLink.send writes here
         if self._faulty:
-            self.outbound.push(bytes(buf), time.monotonic())
+            self.outbound.push((bytes(buf), self._to), time.monotonic())
         else:
-            self._write_now(buf)
+            self._write_now(buf, self._to)
 
-    def _write_now(self, buf: bytes) -> None:
+    def _write_now(self, buf: bytes, peer: object = None) -> None:
         try:
-            self.transport.write(buf)
+            if peer is None:
+                self.transport.write(buf)
+            else:
+                self.transport.write_to(buf, peer)
         except (ConnectionError, OSError):
             pass  # a ground station that went away; the next one is served
 
     def send(self, msgs) -> None:
+        """Send each message where MAVLink routing would: one addressed to a system goes to where
+        that system was last heard from; heartbeats, telemetry and STATUSTEXT go to every peer.
+        Two ground stations on one port then see each other's heartbeats, not each other's
+        transfers (the rule of the MAVLink routing guide, and of ArduPilot's GCS channels)."""
         for m in msgs:
-            self.mav.send(m)
+            target = getattr(m, "target_system", 0)
+            self._to = self._peer_of.get(target) if target else None
+            try:
+                self.mav.send(m)
+            finally:
+                self._to = None
 
     # ------------------------------------------------------------------ the loop
     def step(self, timeout: float) -> None:
@@ -145,7 +159,7 @@ class SimVehicle:
             return
         if sim >= self._next_heartbeat:
             self._next_heartbeat = sim + HEARTBEAT_PERIOD_S
-            self.mav.send(self.heartbeat())
+            self.send([self.heartbeat()])
         due = min(self._next_heartbeat, server.deadline)
         if self.autopilot is not None:
             due = min(due, sim + 0.05)  # the vehicle moves and streams: wake every 50 ms of sim time
@@ -161,7 +175,7 @@ class SimVehicle:
             if self._peer_count() > peers:
                 # A new ground station: greet it now rather than at the next 1 Hz heartbeat, so
                 # that it finds the vehicle at once (a real one's phase is arbitrary).
-                self.mav.send(self.heartbeat())
+                self.send([self.heartbeat()])
             if self._faulty:
                 for m in msgs:
                     self.inbound.push(m, now)
@@ -176,8 +190,8 @@ class SimVehicle:
         if self.autopilot is not None:
             self.send(self.autopilot.update(sim))
         if self._faulty:
-            for buf in self.outbound.due(time.monotonic()):
-                self._write_now(buf)
+            for buf, peer in self.outbound.due(time.monotonic()):
+                self._write_now(buf, peer)
 
     def _peer_count(self) -> int:
         return len(getattr(self.transport, "peers", ()))
@@ -192,8 +206,11 @@ class SimVehicle:
             if not data:
                 break
             parsed = decode_datagram(self.mav, data) if self.transport.datagrams else self.mav.parse_buffer(data)
+            peer = self.transport.last_peer
             for m in parsed or ():
                 if m.get_type() != "BAD_DATA":
+                    if peer is not None:
+                        self._peer_of[m.get_srcSystem()] = peer
                     out.append(m)
             if self.transport.datagrams:
                 break  # one datagram per wake-up: select says at once if there is another
@@ -213,8 +230,7 @@ class SimVehicle:
             out = self.autopilot.handle_param_set(msg, (msg.get_srcSystem(), msg.get_srcComponent()), sim_now)
         else:
             out = self.server.handle(msg, sim_now)
-        for m in out:
-            self.mav.send(m)
+        self.send(out)
 
     def _command(self, msg, sim_now: float) -> list:
         if int(msg.target_system) not in (0, self.config.sysid):
