@@ -3,8 +3,8 @@
 Importing matplotlib and rendering a map takes about as long as planning a 150-obstacle map.
 On a machine with a second core, a child forked before the planning starts does that part
 meanwhile (``mavplan.plotting.PlannerFigure``'s first step), draws each planner's roadmap as
-soon as it is built, while the queries run, and the paths on top when the run arrives. Without ``fork`` or a second core the same two steps
-run in this process, one after the other.
+soon as it is built, while the queries run, and the paths on top when the run arrives. Without
+``fork`` or a second core the same steps run in this process, one after the other.
 
 What crosses the pipe is only what a figure shows (``figure_run``): paths, lengths and the
 roadmap's nodes and edges, not the planner or its worlds.
@@ -42,6 +42,11 @@ class FigureRoadmap:
     nodes: np.ndarray
     edges: np.ndarray
 
+    @classmethod
+    def of(cls, roadmap) -> "FigureRoadmap":
+        """A planner's roadmap as plain arrays, to cross the pipe."""
+        return cls(np.asarray(roadmap.nodes), np.asarray(roadmap.edges))
+
 
 @dataclass(frozen=True)
 class FigureRun:
@@ -64,7 +69,7 @@ def figure_run(run, world) -> FigureRun:
     roadmap = run.roadmap
     if roadmap is None:
         return FigureRun(results, None)
-    light = FigureRoadmap(np.asarray(roadmap.nodes), np.asarray(roadmap.edges))
+    light = FigureRoadmap.of(roadmap)
     return FigureRun(results, light, (len(light.nodes), len(light.edges)))
 
 
@@ -102,7 +107,7 @@ class Figures:
         if self._conn is None or roadmap is None:
             return
         try:
-            self._conn.send(("roadmap", name, FigureRoadmap(np.asarray(roadmap.nodes), np.asarray(roadmap.edges))))
+            self._conn.send(("roadmap", name, FigureRoadmap.of(roadmap)))
             self._ahead.add(name)
         except (OSError, EOFError):
             pass  # the child is gone: draw() says so for the figure

@@ -50,19 +50,21 @@ def plan_queries(scenario: Scenario, worlds: Worlds, planner: str, queries: Sequ
         key = (world.blocking_mask.tobytes(), query_smoothing(scenario, q, smoothing, options).turn_radius)
         groups.setdefault(key, []).append(q)
     main = worlds.at()
-    shown = next((qs for qs in groups.values() if worlds.for_query(qs[0]) is main), next(iter(groups.values()), None))
+    in_order = list(groups.values())
+    # the group whose planner the run carries: the first at the vehicle's own altitude
+    shown = next((i for i, qs in enumerate(in_order) if worlds.for_query(qs[0]) is main), 0)
     runs: list[PlannerRun] = []
     by_query: dict[int, QueryResult] = {}
-    for qs in groups.values():
+    for i, qs in enumerate(in_order):
         world = worlds.for_query(qs[0])
-        built = (lambda p: on_roadmap(p.roadmap)) if on_roadmap is not None and qs is shown else None
+        built = (lambda p: on_roadmap(p.roadmap)) if on_roadmap is not None and i == shown else None
         run = run_planner(scenario, world, planner, qs, seed, params, query_smoothing(scenario, qs[0], smoothing,
                                                                                        options), on_built=built)
         runs.append(run)
         for r in run.results:
             by_query[r.query] = _clear_of_low_obstacles(scenario, worlds, world, planner, r, seed, params, smoothing,
                                                         options)
-    chosen = next((run for run in runs if run.results and worlds.for_query(run.results[0].query) is main), runs[0])
+    chosen = runs[shown]
     return PlannerRun(chosen.planner, [by_query[q] for q in queries], chosen.build_s)
 
 
