@@ -119,6 +119,7 @@ def entry() -> None:
     import atexit
     import threading
 
+    limit_blas_threads()
     code = main()
     if any(t.is_alive() and not t.daemon for t in threading.enumerate() if t is not threading.main_thread()):
         raise SystemExit(code)
@@ -132,6 +133,18 @@ def entry() -> None:
         except (OSError, ValueError):
             pass
     os._exit(code)
+
+
+BLAS_THREAD_VARIABLES = ("OPENBLAS_NUM_THREADS",)
+
+
+def limit_blas_threads() -> None:
+    """One BLAS thread, unless the user chose otherwise: mavplan's arrays are small (a few
+    thousand points), so a BLAS thread pool never has work here. Its threads still start and
+    spin when numpy and scipy load (OpenBLAS, one pool each), about 0.1 s of CPU taken from the
+    second core, where `plan` draws its figures. Set before numpy is first imported."""
+    for name in BLAS_THREAD_VARIABLES:
+        os.environ.setdefault(name, "1")
 
 
 def _silence_stdout() -> None:

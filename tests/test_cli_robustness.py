@@ -333,6 +333,24 @@ def test_the_program_leaves_with_mains_exit_code_its_whole_output_and_its_exit_h
     assert bad.returncode == 2 and bad.stderr.startswith("mavplan: error:")
 
 
+_COUNT_THREADS = ("import atexit, os\n"
+                  "def threads():\n"
+                  "    import numpy, scipy.linalg  # each loads an OpenBLAS, with its thread pool\n"
+                  "    print('threads', len(os.listdir('/proc/self/task')), os.environ['OPENBLAS_NUM_THREADS'], "
+                  "file=sys.stderr)\n"
+                  "atexit.register(threads)")
+
+
+@pytest.mark.skipif(not Path("/proc/self/task").is_dir(), reason="counts threads in /proc (Linux)")
+def test_the_program_runs_without_a_blas_thread_pool_unless_the_user_asks_for_one(monkeypatch):
+    monkeypatch.delenv("OPENBLAS_NUM_THREADS", raising=False)
+    proc = _entry(_COUNT_THREADS, "planners")
+    assert proc.returncode == 0 and "threads 1 1" in proc.stderr
+    monkeypatch.setenv("OPENBLAS_NUM_THREADS", "2")
+    chosen = _entry(_COUNT_THREADS, "planners")
+    assert chosen.returncode == 0 and "threads 1 2" not in chosen.stderr and " 2\n" in chosen.stderr
+
+
 def test_the_program_waits_for_a_thread_that_is_not_a_daemon():
     proc = _entry("import threading, time\n"
                   "threading.Thread(target=lambda: (time.sleep(0.5), print('thread done', flush=True))).start()",
