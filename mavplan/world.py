@@ -35,7 +35,12 @@ CIRCLE_SEGMENTS = 4 * ARC_QUAD_SEGS
 # wingspan from every obstacle after that rounding.
 SAFETY_EPS = 0.01
 BROAD_PHASE_MIN = 512  # segment batches at least this large use the distance-field broad phase
-SIGHT_LINES_MIN_WORK = 50_000  # segments x boundary vertices from which the sight-line grid is faster
+# Segments x boundary vertices from which the sight-line grid is faster than shapely's covers:
+# a grid query costs about 0.3 ms however few its segments, shapely about 1 us per segment and
+# 1 ns per segment and boundary vertex. Over the segment checks of prm and voronoi on seven
+# maps (benchmarks/bench_segment_checks.py), 300 000 cut their time by 5 to 20 % against
+# 50 000, and no map was slower.
+SIGHT_LINES_MIN_WORK = 300_000
 
 
 def circumscribed_radius(radius: float, segments: int) -> float:
