@@ -55,7 +55,7 @@ def obstacle_rings(scenario: Scenario) -> list[tuple[str, list[tuple[float, floa
     return out
 
 
-_last_obstacles: tuple[Scenario | None, list[dict[str, Any]]] = (None, [])
+_last_obstacles: tuple[Scenario | None, list[dict[str, Any]], list[str] | None] = (None, [], None)
 
 
 def _obstacle_features(scenario: Scenario) -> list[dict[str, Any]]:
@@ -65,40 +65,61 @@ def _obstacle_features(scenario: Scenario) -> list[dict[str, Any]]:
     if _last_obstacles[0] is not scenario:
         _last_obstacles = (scenario, [_feature({"type": "Polygon", "coordinates": [_ring(ring)]}, kind="obstacle",
                                                source=source, **extra)
-                                      for source, ring, extra in obstacle_rings(scenario)])
+                                      for source, ring, extra in obstacle_rings(scenario)], None)
     return [dict(f) for f in _last_obstacles[1]]  # copies: a caller may edit its document
 
 
-def geojson_document(mission: Mission, scenario: Scenario | None = None,
-                     path_xy: np.ndarray | None = None) -> dict[str, Any]:
-    feats: list[dict[str, Any]] = []
+def _obstacle_lines(scenario: Scenario) -> list[str]:
+    """The obstacles' features as dumped lines, kept with them: the next file of the same
+    scenario repeats them (on a map of 150 obstacles, dumping them was most of a file's time)."""
+    global _last_obstacles
+    features = _obstacle_features(scenario)
+    if _last_obstacles[2] is None:
+        _last_obstacles = (*_last_obstacles[:2], [_dumps(f) for f in features])
+    return list(_last_obstacles[2])
+
+
+def _features(mission: Mission, scenario: Scenario | None,
+              path_xy: np.ndarray | None) -> tuple[list[dict[str, Any]], list[dict[str, Any]]]:
+    """The features before the obstacles' (path, home, items) and after them (fence, rally)."""
+    before: list[dict[str, Any]] = []
     line = path_latlon(mission, scenario, path_xy)
     if len(line) >= 2:
-        feats.append(_feature({"type": "LineString", "coordinates": [[lon, lat] for lat, lon in line]},
-                              kind="path", name="planned path"))
-    feats.append(_feature({"type": "Point", "coordinates": [mission.home.lon, mission.home.lat]},
-                          kind="home", alt_amsl_m=mission.home.alt))
+        before.append(_feature({"type": "LineString", "coordinates": [[lon, lat] for lat, lon in line]},
+                               kind="path", name="planned path"))
+    before.append(_feature({"type": "Point", "coordinates": [mission.home.lon, mission.home.lat]},
+                           kind="home", alt_amsl_m=mission.home.alt))
     for it in mission.planned_items():
         if it.command in LOCATION_COMMANDS and is_global(it.frame):
-            feats.append(_feature({"type": "Point", "coordinates": [it.y, it.x]},
-                                  kind=KINDS.get(it.command, "item"), seq=it.seq, command=it.command,
-                                  command_name=command_name(it.command), frame=it.frame, alt_m=it.z))
-    if scenario is not None:
-        feats.extend(_obstacle_features(scenario))
+            before.append(_feature({"type": "Point", "coordinates": [it.y, it.x]},
+                                   kind=KINDS.get(it.command, "item"), seq=it.seq, command=it.command,
+                                   command_name=command_name(it.command), frame=it.frame, alt_m=it.z))
+    after: list[dict[str, Any]] = []
     for shape in fence_shapes(mission.fence):
         if shape.kind == "polygon":
-            feats.append(_feature({"type": "Polygon", "coordinates": [_ring(list(shape.points))]}, kind="fence",
+            after.append(_feature({"type": "Polygon", "coordinates": [_ring(list(shape.points))]}, kind="fence",
                                   shape="polygon", inclusion=shape.inclusion, first_seq=shape.first_seq))
         else:
             assert shape.center is not None and shape.radius is not None
             ring = geodesic_circle(shape.center[0], shape.center[1], shape.radius)
-            feats.append(_feature({"type": "Polygon", "coordinates": [_ring(ring)]}, kind="fence", shape="circle",
+            after.append(_feature({"type": "Polygon", "coordinates": [_ring(ring)]}, kind="fence", shape="circle",
                                   inclusion=shape.inclusion, center=[shape.center[1], shape.center[0]],
                                   radius_m=shape.radius, first_seq=shape.first_seq))
     for it in mission.rally:
-        feats.append(_feature({"type": "Point", "coordinates": [it.y, it.x]}, kind="rally", seq=it.seq, alt_m=it.z))
-    return {"type": "FeatureCollection", "features": feats,
-            "properties": {"autopilot": mission.autopilot, "name": scenario.name if scenario else None}}
+        after.append(_feature({"type": "Point", "coordinates": [it.y, it.x]}, kind="rally", seq=it.seq, alt_m=it.z))
+    return before, after
+
+
+def _properties(mission: Mission, scenario: Scenario | None) -> dict[str, Any]:
+    return {"autopilot": mission.autopilot, "name": scenario.name if scenario else None}
+
+
+def geojson_document(mission: Mission, scenario: Scenario | None = None,
+                     path_xy: np.ndarray | None = None) -> dict[str, Any]:
+    before, after = _features(mission, scenario, path_xy)
+    obstacles = _obstacle_features(scenario) if scenario is not None else []
+    return {"type": "FeatureCollection", "features": before + obstacles + after,
+            "properties": _properties(mission, scenario)}
 
 
 def _clean(value: Any) -> Any:
@@ -123,11 +144,12 @@ def _dumps(value: Any) -> str:
 
 def dumps_geojson(mission: Mission, scenario: Scenario | None = None, path_xy: np.ndarray | None = None) -> str:
     """One feature per line: small, quick to write, and still easy to read and diff."""
-    doc = geojson_document(mission, scenario, path_xy)
-    features = doc.pop("features")
-    head = _dumps(doc)[:-1]  # the other members, without the closing brace
-    body = ",\n".join(_dumps(f) for f in features)
-    return f'{head}{", " if doc else ""}"features": [\n{body}\n]}}\n'
+    before, after = _features(mission, scenario, path_xy)
+    head = _dumps({"type": "FeatureCollection", "properties": _properties(mission, scenario)})[:-1]
+    lines = [_dumps(f) for f in before] + (_obstacle_lines(scenario) if scenario is not None else []) + \
+        [_dumps(f) for f in after]
+    body = ",\n".join(lines)
+    return f'{head}, "features": [\n{body}\n]}}\n'
 
 
 __all__ = ["geojson_document", "dumps_geojson", "path_latlon", "obstacle_rings"]
