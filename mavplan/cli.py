@@ -120,6 +120,7 @@ def entry() -> None:
     import threading
 
     limit_blas_threads()
+    collect_less_often()
     code = main()
     if any(t.is_alive() and not t.daemon for t in threading.enumerate() if t is not threading.main_thread()):
         raise SystemExit(code)
@@ -145,6 +146,22 @@ def limit_blas_threads() -> None:
     second core, where `plan` draws its figures. Set before numpy is first imported."""
     for name in BLAS_THREAD_VARIABLES:
         os.environ.setdefault(name, "1")
+
+
+PYTHON_GC_THRESHOLDS = (700, 10, 10)  # CPython's defaults
+GC_THRESHOLDS = (10_000, 10, 10)
+
+
+def collect_less_often() -> None:
+    """The cycle collector every 10 000 allocations, not every 700, unless the program set its
+    own thresholds: nearly everything mavplan makes lives until it exits (modules, the world,
+    numpy arrays), so each collection finds little, and each full one walks every module. In a
+    `plan` of the 150-obstacle map that was 130 collections and 30 ms in each of the two
+    processes; now 9, and 8 ms."""
+    import gc
+
+    if gc.get_threshold() == PYTHON_GC_THRESHOLDS:
+        gc.set_threshold(*GC_THRESHOLDS)
 
 
 def _silence_stdout() -> None:

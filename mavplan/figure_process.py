@@ -12,6 +12,7 @@ roadmap's nodes and edges, not the planner or its worlds.
 
 from __future__ import annotations
 
+import gc
 import multiprocessing
 import os
 import sys
@@ -83,6 +84,7 @@ class Figures:
         self._ahead: set[str] = set()  # planners whose roadmap the child has been sent
         self._conn: Any = None
         self._proc: Any = None
+        self._frozen = False  # gc.freeze() was called for the child
 
     # ------------------------------------------------------------------ the two ways
     def prepare(self) -> "Figures":
@@ -93,9 +95,16 @@ class Figures:
             sys.stderr.flush()
             proc = ctx.Process(target=_serve, args=(child, self.scenario, self.world, self.names),
                                name="mavplan-figures", daemon=True)
+            # What exists now is inherited by the child and lives on here: the collector leaves it
+            # alone in both until the figures are done (Python's advice for fork, gc.freeze). Else
+            # each full collection walks every module, and in the child copies each page it walks.
+            if gc.get_freeze_count() == 0:  # (not when the program has frozen objects of its own)
+                gc.freeze()
+                self._frozen = True
             try:
                 proc.start()
             except OSError:
+                self._thaw()
                 return self  # no process to be had: draw here
             child.close()
             self._conn, self._proc = parent, proc
@@ -159,6 +168,12 @@ class Figures:
             if self._proc.is_alive():
                 self._proc.kill()
             self._proc = None
+        self._thaw()
+
+    def _thaw(self) -> None:
+        if self._frozen:
+            gc.unfreeze()
+            self._frozen = False
 
     def _draw_here(self, name: str, run: FigureRun, target: str, seqs) -> None:
         from mavplan.plotting import PlannerFigure

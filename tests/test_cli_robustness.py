@@ -351,6 +351,14 @@ def test_the_program_runs_without_a_blas_thread_pool_unless_the_user_asks_for_on
     assert chosen.returncode == 0 and "threads 1 2" not in chosen.stderr and " 2\n" in chosen.stderr
 
 
+def test_the_program_collects_cycles_less_often_unless_it_was_told_otherwise():
+    show = "import atexit, gc; atexit.register(lambda: print('thresholds', gc.get_threshold(), file=sys.stderr))"
+    proc = _entry(show, "planners")
+    assert proc.returncode == 0 and "thresholds (10000, 10, 10)" in proc.stderr
+    chosen = _entry(f"{show}\ngc.set_threshold(500, 5, 5)", "planners")
+    assert chosen.returncode == 0 and "thresholds (500, 5, 5)" in chosen.stderr
+
+
 def test_the_program_waits_for_a_thread_that_is_not_a_daemon():
     proc = _entry("import threading, time\n"
                   "threading.Thread(target=lambda: (time.sleep(0.5), print('thread done', flush=True))).start()",

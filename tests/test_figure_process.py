@@ -49,6 +49,28 @@ def test_a_figure_drawn_in_the_child_is_the_one_drawn_here(city, tmp_path):
 
 
 @forking
+def test_what_the_child_inherits_is_left_to_it_by_the_collector_until_the_figures_are_done(city, tmp_path):
+    import gc
+
+    scenario, world, run = city
+    assert gc.get_freeze_count() == 0
+    with Figures(scenario, world, ["prm"]) as figures:
+        assert gc.get_freeze_count() > 0  # frozen for the fork (gc.freeze)
+        figures.draw(run, tmp_path / "child.png")
+        figures.finish()
+    assert gc.get_freeze_count() == 0  # and collected as before afterwards
+    gc.freeze()  # a program that freezes objects of its own keeps them frozen
+    try:
+        mine = gc.get_freeze_count()
+        with Figures(scenario, world, ["prm"]) as figures:
+            figures.draw(run, tmp_path / "child.png")
+            figures.finish()
+        assert gc.get_freeze_count() > mine // 2  # not thawed (a few may have been freed meanwhile)
+    finally:
+        gc.unfreeze()
+
+
+@forking
 def test_a_roadmap_sent_ahead_gives_the_figure_drawn_here(city, tmp_path):
     """plan sends the roadmap as soon as it is built, and the run (without it) after the queries."""
     scenario, world, run = city
