@@ -177,6 +177,13 @@ def draw_queries(ax, queries: Sequence, labels: bool = True, only: Iterable[int]
         if labels:
             ax.annotate(f"S{i}", q.start, xytext=(4, 4), textcoords="offset points", fontsize=8, zorder=8)
             ax.annotate(f"F{i}", q.goal, xytext=(4, 4), textcoords="offset points", fontsize=8, zorder=8)
+    return query_handles()
+
+
+def query_handles() -> list:
+    """The legend entries of draw_queries' markers."""
+    from matplotlib.lines import Line2D
+
     return [Line2D([], [], marker="o", color="grey", mec="black", lw=0, ms=7, label="start Sn (query colour)"),
             Line2D([], [], marker="*", color="grey", mec="black", lw=0, ms=11, label="goal Fn")]
 
@@ -304,13 +311,42 @@ def draw_rally(ax, scenario: Scenario) -> list:
         return []
     rally = np.asarray(scenario.rally, float)
     ax.scatter(rally[:, 0], rally[:, 1], zorder=7, **RALLY_STYLE)
+    return rally_handles(scenario)
+
+
+def rally_handles(scenario: Scenario) -> list:
+    """draw_rally's legend entry (none without rally points)."""
+    from matplotlib.lines import Line2D
+
+    if not scenario.rally:
+        return []
     return [Line2D([], [], marker="^", color="white", mec="black", mew=1.2, lw=0, ms=8, label="rally points")]
 
 
 def legend(ax, handles: list) -> None:
     """Every layer's entry, right of the map (it covers nothing), in as many columns as it needs."""
-    cols = 1 if len(handles) <= 28 else 2
-    ax.legend(handles=handles, ncols=cols, **LEGEND)
+    ax.legend(handles=handles, ncols=_columns(handles), **LEGEND)
+
+
+def _columns(handles: list) -> int:
+    return 1 if len(handles) <= 28 else 2
+
+
+LEGEND_GAP_PT = 6.0  # between the key and the paths' legend below it
+
+
+def legend_below(ax, above, handles: list):
+    """A second legend right of the map, its top LEGEND_GAP_PT under the legend ``above``
+    (which must have been drawn, or be laid out by this canvas's renderer)."""
+    from matplotlib.legend import Legend
+
+    renderer = ax.figure.canvas.get_renderer()
+    top = above.get_window_extent(renderer).y0 - LEGEND_GAP_PT * ax.figure.dpi / 72.0
+    _, y = ax.transAxes.inverted().transform((0.0, top))
+    style = dict(LEGEND, bbox_to_anchor=(LEGEND["bbox_to_anchor"][0], float(y)))
+    below = Legend(ax, handles, [h.get_label() for h in handles], ncols=_columns(handles), **style)
+    ax.add_artist(below)
+    return below
 
 
 def scenario_figure(scenario: Scenario, world: World, target: str | Path) -> None:
@@ -337,7 +373,10 @@ def planner_figure(scenario: Scenario, world: World, run, target: str | Path,
 class PlannerFigure:
     """A planner figure in two steps: the map (axes, obstacles, their legend entries) before the
     planner has run, then its roadmap and paths. The map is rendered in the first step, and the
-    second draws only what it adds on top of it, so that the first can be done while planning."""
+    second draws only what it adds on top of it, so that the first can be done while planning.
+
+    Its legend is two: the key (every layer, the roadmap, the line styles and markers), drawn as
+    soon as the roadmap is, and the paths' (each query's length) below it, drawn with them."""
 
     def __init__(self, scenario: Scenario, world: World, name: str):
         self.scenario, self.world, self.name = scenario, world, name
@@ -350,21 +389,19 @@ class PlannerFigure:
         self._base = canvas.copy_from_bbox(self.fig.bbox)
         self._before = set(self.ax.get_children())
         self._roadmap: tuple[int, int] | None = None  # (nodes, edges) of a roadmap drawn ahead
+        self._key = None  # the key legend, once made
 
     def add_roadmap(self, roadmap) -> None:
         """Draw a roadmap (a :class:`mavplan.figure_process.FigureRoadmap`) on the rendered map as
-        soon as the planner has built it, while it answers its queries: on a large map its edges
-        are most of what a figure adds. ``finish`` then draws only the paths on top."""
+        soon as the planner has built it, while it answers its queries, and the key beside the
+        map: on a large map the edges are most of what a figure adds, and the key most of the
+        text. ``finish`` then draws only the paths and their legend on top."""
         if self._roadmap is not None or roadmap is None or not len(roadmap.edges):
             return
         self.handles = [*self.handles, *self._draw_roadmap(roadmap)]
-        added = [a for a in self.ax.get_children() if a not in self._before and a.get_visible()]
-        canvas = self.fig.canvas
-        canvas.restore_region(self._base)
-        for artist in sorted(added, key=lambda a: a.get_zorder()):
-            self.ax.draw_artist(artist)
-        self._base = canvas.copy_from_bbox(self.fig.bbox)
-        self._before.update(added)
+        self._make_key()
+        self._draw_added()
+        self._base = self.fig.canvas.copy_from_bbox(self.fig.bbox)
         self._roadmap = (len(roadmap.nodes), len(roadmap.edges))
 
     def _draw_roadmap(self, roadmap) -> list:
@@ -377,13 +414,33 @@ class PlannerFigure:
             handles.append(Line2D([], [], color="#30507f", lw=0, marker="o", ms=2, label="roadmap nodes"))
         return handles
 
+    def _make_key(self) -> None:
+        from matplotlib.lines import Line2D
+
+        styles = [Line2D([], [], color="grey", lw=1.0, ls="--", label="raw path"),
+                  Line2D([], [], color="grey", lw=2.0, label="smoothed path"),
+                  Line2D([], [], color="grey", lw=0, marker="o", ms=4, mec="black",
+                         label="waypoint, mission seq number")]
+        key = [*self.handles, *styles, *query_handles(), *rally_handles(self.scenario)]
+        self.ax.legend(handles=key, ncols=_columns(key), **LEGEND)
+        self._key = self.ax.get_legend()
+
+    def _draw_added(self) -> list:
+        """Draw what was added to the axes since the map (or the last step) was rendered, in
+        drawing order, on the rendered image."""
+        added = [a for a in self.ax.get_children() if a not in self._before and a.get_visible()]
+        self.fig.canvas.restore_region(self._base)
+        for artist in sorted(added, key=lambda a: a.get_zorder()):
+            self.ax.draw_artist(artist)
+        self._before.update(added)
+        return added
+
     def finish(self, run, target: str | Path, waypoint_seqs: dict[int, Sequence[int]] | None = None) -> None:
         """Add ``run``'s roadmap and paths (a :class:`mavplan.figure_process.FigureRun`: what the
         figure shows of a planner run), and write the figure to ``target``."""
         from matplotlib.lines import Line2D
 
         scenario, world, ax = self.scenario, self.world, self.ax
-        handles = list(self.handles)
         roadmap, size = run.roadmap, run.roadmap_size
         stats = f", {size[0]} nodes, {size[1]} edges" if size is not None else ""
         ax.title.set_text(f"{scenario.name}: {self.name}{stats}")  # where the first rendering put it
@@ -392,13 +449,12 @@ class PlannerFigure:
             raise ValueError(f"the roadmap drawn ahead ({self._roadmap[0]} nodes, {self._roadmap[1]} edges) is "
                              f"not the run's ({size})")
         if self._roadmap is None and roadmap is not None and len(roadmap.edges):
-            handles += self._draw_roadmap(roadmap)
+            self.handles = [*self.handles, *self._draw_roadmap(roadmap)]
+        if self._key is None:
+            self._make_key()
         xmin, ymin, xmax, ymax = world.area.bounds
         spacing = 0.035 * max(xmax - xmin, ymax - ymin)
-        handles += [Line2D([], [], color="grey", lw=1.0, ls="--", label="raw path"),
-                    Line2D([], [], color="grey", lw=2.0, label="smoothed path"),
-                    Line2D([], [], color="grey", lw=0, marker="o", ms=4, mec="black",
-                           label="waypoint, mission seq number")]
+        paths = []
         for r in run.results:
             colour = query_colour(r.query)
             at = f" at {r.altitude_m:g} m" if r.other_height and r.altitude_m is not None else ""
@@ -406,24 +462,21 @@ class PlannerFigure:
                 draw_path(ax, r.path, color=colour, lw=1.0, ls="--", alpha=0.8)
                 draw_path(ax, r.smoothed, color=colour, lw=2.0)
                 draw_waypoints(ax, r.smoothed, (waypoint_seqs or {}).get(r.query), colour, spacing)
-                handles.append(Line2D([], [], color=colour, lw=2.0,
-                                      label=f"q{r.query}{at}: {r.smoothed_length_m:.1f} m (raw {r.length_m:.1f} m)"))
+                paths.append(Line2D([], [], color=colour, lw=2.0,
+                                    label=f"q{r.query}{at}: {r.smoothed_length_m:.1f} m (raw {r.length_m:.1f} m)"))
             else:  # a failed query is shown by its ends and named in the legend
-                handles.append(Line2D([], [], color=colour, lw=0, marker="x", label=f"q{r.query}: no path found"))
-        handles += draw_queries(ax, scenario.queries, only=[r.query for r in run.results])
-        handles += draw_rally(ax, scenario)
-        legend(ax, handles)
+                paths.append(Line2D([], [], color=colour, lw=0, marker="x", label=f"q{r.query}: no path found"))
+        draw_queries(ax, scenario.queries, only=[r.query for r in run.results])
+        draw_rally(ax, scenario)
+        if paths:
+            legend_below(ax, self._key, paths)
         if figure_format(target) != "png":
             save(self.fig, target, layout=False)
             return
         # On the rendered map: everything added since, in drawing order, and the title.
-        canvas = self.fig.canvas
-        canvas.restore_region(self._base)
-        added = [a for a in ax.get_children() if a not in self._before and a.get_visible()]
-        for artist in sorted(added, key=lambda a: a.get_zorder()):
-            ax.draw_artist(artist)
+        self._draw_added()
         ax.draw_artist(ax.title)
         with atomic_path(target) as tmp:
-            _png_of_canvas(canvas, tmp)
+            _png_of_canvas(self.fig.canvas, tmp)
 
 

@@ -20,6 +20,7 @@ from mavplan.planning import plan_queries
 from mavplan.plotting import planner_figure
 from mavplan.scenario import load_scenario
 from mavplan.world import World
+from test_figures import figure_legends
 
 MISSIONS = Path(__file__).resolve().parent.parent / "missions"
 forking = pytest.mark.skipif(not figure_process._can_fork(), reason="needs fork and a second core")
@@ -153,7 +154,7 @@ def test_a_query_at_its_own_height_is_labelled_so_in_the_child_too(tmp_path, mon
     real = plotting._png_of_canvas
     monkeypatch.setattr(plotting, "_png_of_canvas", lambda canvas, target: drawn.append(canvas) or real(canvas, target))
     planner_figure(town, world, run, tmp_path / "here.png")
-    labels = [t.get_text() for t in drawn[0].figure.axes[0].get_legend().get_texts()]
+    labels = [t.get_text() for lg in figure_legends(drawn[0].figure.axes[0]) for t in lg.get_texts()]
     assert [label for label in labels if " at 60 m:" in label] and labels[0] == "area"
     assert np.array_equal(_pixels(tmp_path / "child.png"), _pixels(tmp_path / "here.png"))
 

@@ -56,6 +56,13 @@ def test_figures_stay_small_and_the_legend_stays_off_the_map(name, tmp_path):
     assert 0 < (tmp_path / "map.png").stat().st_size < LIMIT
 
 
+def figure_legends(ax) -> list:
+    """The key (the axes' legend), then the legends added below it."""
+    from matplotlib.legend import Legend
+
+    return [ax.get_legend(), *(a for a in ax.artists if isinstance(a, Legend))]
+
+
 def test_the_legend_names_every_layer_and_covers_nothing(tmp_path, monkeypatch):
     import mavplan.plotting as plotting
 
@@ -71,17 +78,22 @@ def test_the_legend_names_every_layer_and_covers_nothing(tmp_path, monkeypatch):
     planner_figure(city, world, run, tmp_path / "x.png", {r.query: list(range(len(r.smoothed))) for r in run.results})
     fig = seen["fig"]
     ax = fig.axes[0]
-    labels = [t.get_text() for t in ax.get_legend().get_texts()]
+    legends = figure_legends(ax)
+    assert len(legends) == 2  # the key, and the paths' below it
+    labels = [t.get_text() for lg in legends for t in lg.get_texts()]
     for needed in ("area", "obstacles that block", "grown by the wingspan", "flown over", "free-space boundary",
                    "roadmap edges", "roadmap nodes", "raw path", "smoothed path", "waypoint", "start", "goal",
                    "rally points"):
         assert any(needed in label for label in labels), needed
     assert sum(label.startswith("q") for label in labels) == 5
     fig.canvas.draw()
-    legend_box = ax.get_legend().get_window_extent()
+    key, paths = (lg.get_window_extent() for lg in legends)
     map_box = ax.get_window_extent()
-    assert legend_box.x0 > map_box.x1  # right of the map: no goal or path under it
-    assert legend_box.x1 <= fig.bbox.x1 + 1  # and inside the figure
+    for legend_box in (key, paths):
+        assert legend_box.x0 > map_box.x1  # right of the map: no goal or path under it
+        assert legend_box.x1 <= fig.bbox.x1 + 1  # and inside the figure
+    assert paths.y1 < key.y0 and key.y0 - paths.y1 < 20  # just below the key, not over it
+    assert paths.y0 >= fig.bbox.y0  # and within the figure
     # waypoints numbered, and longitude / latitude on the other two axes
     numbers = [t.get_text() for t in ax.texts if t.get_text().isdigit()]
     assert len(numbers) > 10
