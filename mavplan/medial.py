@@ -55,34 +55,60 @@ def narrow_points(world, room: float, thin: float, tight: float = 0.0) -> tuple[
     The boundary is sampled every wingspan (coarser on large maps, to at most NARROW_SITES
     points): between two walls ``d`` apart (6 m for a wingspan of room), sites ``s`` apart put the
     Voronoi vertices within about s^2 / (8 d) of the middle, well inside a passage with a
-    wingspan of room while s is under 2 d."""
-    from scipy.spatial import QhullError, Voronoi, cKDTree
+    wingspan of room while s is under 2 d.
+
+    The Voronoi diagram is taken as the dual of the Delaunay triangulation (scipy's Qhull):
+    its vertices are the triangles' circumcentres, its finite ridges join the centres of
+    neighbouring triangles, and the distance from a vertex to its nearest sites is the
+    circumradius. scipy's Voronoi gives the same, but builds its ridges and regions as Python
+    lists, which took twice as long as the triangulation on 8000 sites."""
+    from scipy.spatial import Delaunay, QhullError
 
     none = (np.zeros((0, 2)), np.zeros((0, 2), np.int64))
     sites = boundary_sites(world, site_spacing(world, base=1.0, most=NARROW_SITES))
     if len(sites) < 4:
         return none
     try:
-        vor = Voronoi(sites)
+        tri = Delaunay(sites)
     except QhullError:
         return none
-    vertices = vor.vertices
+    vertices, radius = circumcircles(sites[tri.simplices])
     lo, hi = world.bounds[:2], world.bounds[2:]
-    usable = np.all((vertices >= lo) & (vertices <= hi), axis=1)
+    usable = np.all((vertices >= lo) & (vertices <= hi), axis=1)  # (False for a sliver's infinite centre)
     usable[usable] = world.points_free(vertices[usable])
     room_at = np.full(len(vertices), np.inf)
-    room_at[usable] = cKDTree(sites).query(vertices[usable])[0] - world.inflation
+    room_at[usable] = radius[usable] - world.inflation
     narrow = np.flatnonzero(room_at <= room)
     # one point per cell, the narrowest: the axis through a passage, not every vertex along it
     order = narrow[np.argsort(room_at[narrow], kind="stable")]
     cell = np.floor((vertices[order] - lo) / thin).astype(np.int64)
     _, first = np.unique(cell, axis=0, return_index=True)
     keep = set(order[first].tolist())
-    ridges = np.asarray(vor.ridge_vertices, dtype=np.int64).reshape(-1, 2)
-    ridges = ridges[(ridges >= 0).all(axis=1)]
+    ridges = dual_ridges(tri.neighbors)
     ridges = ridges[usable[ridges].all(axis=1) & (room_at[ridges] <= tight).any(axis=1)]
     ridges = ridges[world.segments_free(vertices[ridges[:, 0]], vertices[ridges[:, 1]])] if len(ridges) else ridges
     chosen = np.array(sorted(keep | set(np.unique(ridges).tolist())), np.int64)
     index = np.full(len(vertices), -1, np.int64)
     index[chosen] = np.arange(len(chosen))
     return vertices[chosen], index[ridges]
+
+
+def circumcircles(triangles: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Centres (M, 2) and radii (M,) of the circles through each triangle's corners (M, 3, 2);
+    inf for a degenerate (collinear) triangle. Computed about the first corner, for precision."""
+    a = triangles[:, 0]
+    b, c = triangles[:, 1] - a, triangles[:, 2] - a
+    d = 2.0 * (b[:, 0] * c[:, 1] - b[:, 1] * c[:, 0])
+    bb, cc = np.einsum("ij,ij->i", b, b), np.einsum("ij,ij->i", c, c)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        u = np.stack([(c[:, 1] * bb - b[:, 1] * cc) / d, (b[:, 0] * cc - c[:, 0] * bb) / d], axis=1)
+    u[~np.isfinite(u).all(axis=1)] = np.inf
+    return a + u, np.hypot(u[:, 0], u[:, 1])
+
+
+def dual_ridges(neighbors: np.ndarray) -> np.ndarray:
+    """The finite Voronoi ridges as pairs of neighbouring Delaunay triangles (E, 2), each once."""
+    own = np.repeat(np.arange(len(neighbors)), neighbors.shape[1])
+    other = neighbors.ravel()
+    pair = (other >= 0) & (own < other)
+    return np.stack([own[pair], other[pair]], axis=1).astype(np.int64)
