@@ -55,24 +55,17 @@ def narrow_points(world, room: float, thin: float, tight: float = 0.0) -> tuple[
     The boundary is sampled every wingspan (coarser on large maps, to at most NARROW_SITES
     points): between two walls ``d`` apart (6 m for a wingspan of room), sites ``s`` apart put the
     Voronoi vertices within about s^2 / (8 d) of the middle, well inside a passage with a
-    wingspan of room while s is under 2 d.
-
-    The Voronoi diagram is taken as the dual of the Delaunay triangulation (scipy's Qhull):
-    its vertices are the triangles' circumcentres, its finite ridges join the centres of
-    neighbouring triangles, and the distance from a vertex to its nearest sites is the
-    circumradius. scipy's Voronoi gives the same, but builds its ridges and regions as Python
-    lists, which took twice as long as the triangulation on 8000 sites."""
-    from scipy.spatial import Delaunay, QhullError
+    wingspan of room while s is under 2 d."""
+    from scipy.spatial import QhullError
 
     none = (np.zeros((0, 2)), np.zeros((0, 2), np.int64))
     sites = boundary_sites(world, site_spacing(world, base=1.0, most=NARROW_SITES))
     if len(sites) < 4:
         return none
     try:
-        tri = Delaunay(sites)
+        vertices, radius, all_ridges = voronoi_diagram(sites)
     except QhullError:
         return none
-    vertices, radius = circumcircles(sites[tri.simplices])
     lo, hi = world.bounds[:2], world.bounds[2:]
     usable = np.all((vertices >= lo) & (vertices <= hi), axis=1)  # (False for a sliver's infinite centre)
     usable[usable] = world.points_free(vertices[usable])
@@ -84,13 +77,29 @@ def narrow_points(world, room: float, thin: float, tight: float = 0.0) -> tuple[
     cell = np.floor((vertices[order] - lo) / thin).astype(np.int64)
     _, first = np.unique(cell, axis=0, return_index=True)
     keep = set(order[first].tolist())
-    ridges = dual_ridges(tri.neighbors)
-    ridges = ridges[usable[ridges].all(axis=1) & (room_at[ridges] <= tight).any(axis=1)]
+    ridges = all_ridges[usable[all_ridges].all(axis=1) & (room_at[all_ridges] <= tight).any(axis=1)]
     ridges = ridges[world.segments_free(vertices[ridges[:, 0]], vertices[ridges[:, 1]])] if len(ridges) else ridges
     chosen = np.array(sorted(keep | set(np.unique(ridges).tolist())), np.int64)
     index = np.full(len(vertices), -1, np.int64)
     index[chosen] = np.arange(len(chosen))
     return vertices[chosen], index[ridges]
+
+
+def voronoi_diagram(sites: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The Voronoi diagram of ``sites`` (N, 2): its vertices (M, 2), each vertex's distance to
+    its nearest sites (M,), and its finite ridges as pairs of vertices (E, 2).
+
+    Taken as the dual of the Delaunay triangulation (scipy's Qhull): the vertices are the
+    triangles' circumcentres, in the order of scipy's Voronoi vertices, a finite ridge joins
+    the centres of two neighbouring triangles, and the distance to the nearest sites is the
+    circumradius. scipy's Voronoi gives the same, but also builds every ridge and region as a
+    Python list, which takes as long again as the triangulation (45 against 25 ms on 8000
+    sites). Raises scipy's QhullError as Voronoi does."""
+    from scipy.spatial import Delaunay
+
+    tri = Delaunay(sites)
+    vertices, radius = circumcircles(np.asarray(sites, float)[tri.simplices])
+    return vertices, radius, dual_ridges(tri.neighbors)
 
 
 def circumcircles(triangles: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

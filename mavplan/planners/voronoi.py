@@ -18,7 +18,7 @@ import numpy as np
 import shapely
 
 from mavplan.graph import Graph, find_routes
-from mavplan.medial import boundary_sites, site_spacing
+from mavplan.medial import boundary_sites, site_spacing, voronoi_diagram
 from mavplan.planners.base import AlternativeRoutes, MemoryEstimate, Planner, PlannerError, QueryOutcome, Roadmap, param, register
 
 
@@ -57,16 +57,14 @@ class VoronoiPlanner(Planner):
         return MemoryEstimate(1800 * sites, f"sites=boundary with spacing={spacing:g} m ({sites:,} sites)")
 
     def build(self, rng: np.random.Generator) -> None:
-        from scipy.spatial import QhullError, Voronoi, cKDTree
+        from scipy.spatial import QhullError, cKDTree
 
         sites = self._boundary_sites() if self.params.sites == "boundary" else self._random_sites(rng)
         try:
-            vor = Voronoi(sites)
+            vertices, _, ridges = voronoi_diagram(sites)  # finite ridges only: no rays to infinity
         except QhullError as exc:
             raise PlannerError(f"planners.voronoi: cannot build a Voronoi diagram of these sites ({exc})") from None
-        ridges = np.asarray(vor.ridge_vertices, dtype=np.int64)
-        ridges = ridges[(ridges >= 0).all(axis=1)]  # drop rays to infinity
-        vertices = vor.vertices
+        vertices = np.where(np.isfinite(vertices), vertices, np.nan)  # a flat triangle's centre is nowhere
         inside = self.world.points_free(vertices)
         ridges = ridges[inside[ridges].all(axis=1)]
         ridges = ridges[self.world.segments_free(vertices[ridges[:, 0]], vertices[ridges[:, 1]])]
