@@ -106,8 +106,12 @@ def _drain(link, quiet: float = 0.03) -> None:
         link.receive(0.02)
 
 
-def _first_reply(link, msg, wait: float, src: int | None = None):
-    """Send ``msg`` and return the first mission-protocol message addressed to us, summarised."""
+def _first_reply(link, msg, wait: float, src: int | None = None, crossed=None):
+    """Send ``msg`` and return the first mission-protocol message addressed to us, summarised.
+
+    ``crossed``: the vehicle's last request. Sent again by its own timer (ArduPilot re-requests
+    after 1 s of its time, 0.1 s at speedup 10), it can cross ``msg`` on the wire; it is then
+    not the answer to ``msg``, and what comes next within ``wait`` is (else ``crossed`` again)."""
     _drain(link)
     if src is not None:
         own = link.mav.srcSystem
@@ -116,19 +120,28 @@ def _first_reply(link, msg, wait: float, src: int | None = None):
     if src is not None:
         link.mav.srcSystem = own
     end = time.monotonic() + wait
+    seen = None
     while time.monotonic() < end:
         for m in link.receive(0.05):
             kind = m.get_type()
             if kind not in PROTOCOL or getattr(m, "target_system", 255) not in (0, src or 255):
                 continue
-            if kind == "MISSION_ACK":
-                return kind, int(m.type), int(m.mission_type)
-            if kind == "MISSION_COUNT":
-                return kind, int(m.count), int(m.mission_type)
-            if kind in ("MISSION_ITEM", "MISSION_ITEM_INT"):
-                return kind, int(m.seq), int(m.frame), int(m.command)
-            return kind, int(m.seq), int(m.mission_type)
-    return None
+            reply = _summary(m)
+            if crossed is None or reply != crossed:
+                return reply
+            seen = reply
+    return seen
+
+
+def _summary(m) -> tuple:
+    kind = m.get_type()
+    if kind == "MISSION_ACK":
+        return kind, int(m.type), int(m.mission_type)
+    if kind == "MISSION_COUNT":
+        return kind, int(m.count), int(m.mission_type)
+    if kind in ("MISSION_ITEM", "MISSION_ITEM_INT"):
+        return kind, int(m.seq), int(m.frame), int(m.command)
+    return kind, int(m.seq), int(m.mission_type)
 
 
 def _script(link) -> list:
@@ -163,7 +176,14 @@ def _script(link) -> list:
         (m("MISSION_CLEAR_ALL", mission_type=FENCE), 0.5, None),
         (m("MISSION_CLEAR_ALL", mission_type=MISSION), 0.5, None),
     ]
-    return [_first_reply(link, msg, wait, src) for msg, wait, src in steps]
+    replies, last_request = [], None
+    for msg, wait, src in steps:
+        sends_item = msg.get_type() in ("MISSION_ITEM_INT", "MISSION_ITEM")
+        reply = _first_reply(link, msg, wait, src, crossed=last_request if sends_item else None)
+        replies.append(reply)
+        if src is None and reply is not None:
+            last_request = reply if reply[0] in ("MISSION_REQUEST", "MISSION_REQUEST_INT") else None
+    return replies
 
 
 def test_the_simulated_ardupilot_answers_as_arducopter_does(sitl_link):
