@@ -142,8 +142,9 @@ BLAS_THREAD_VARIABLES = ("OPENBLAS_NUM_THREADS",)
 def limit_blas_threads() -> None:
     """One BLAS thread, unless the user chose otherwise: mavplan's arrays are small (a few
     thousand points), so a BLAS thread pool never has work here. Its threads still start and
-    spin when numpy and scipy load (OpenBLAS, one pool each), about 0.1 s of CPU taken from the
-    second core, where `plan` draws its figures. Set before numpy is first imported."""
+    spin when numpy and scipy load (OpenBLAS, one pool each): a `plan` of the 150-obstacle map
+    used 0.3 s more CPU with them, taken from the second core, where it draws its figures. Set
+    before numpy is first imported."""
     for name in BLAS_THREAD_VARIABLES:
         os.environ.setdefault(name, "1")
 
@@ -156,8 +157,8 @@ def collect_less_often() -> None:
     """The cycle collector every 10 000 allocations, not every 700, unless the program set its
     own thresholds: nearly everything mavplan makes lives until it exits (modules, the world,
     numpy arrays), so each collection finds little, and each full one walks every module. In a
-    `plan` of the 150-obstacle map that was 130 collections and 30 ms in each of the two
-    processes; now 9, and 8 ms."""
+    `plan` of the 150-obstacle map that was 130 collections and about 30 ms in each of its two
+    processes; now 1 to 9, and 8 to 15 ms."""
     import gc
 
     if gc.get_threshold() == PYTHON_GC_THRESHOLDS:
