@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import json
 import math
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -55,28 +56,38 @@ def obstacle_rings(scenario: Scenario) -> list[tuple[str, list[tuple[float, floa
     return out
 
 
-_last_obstacles: tuple[Scenario | None, list[dict[str, Any]], list[str] | None] = (None, [], None)
+@dataclass
+class _Obstacles:
+    """The obstacles' features of the last scenario, and the same dumped as lines: `plan` writes
+    a file per query and planner of one scenario, and projecting every outline again was most
+    of a file's cost, dumping them most of what remained (on a map of 150 obstacles)."""
+
+    scenario: Scenario | None = None
+    features: list[dict[str, Any]] = field(default_factory=list)
+    lines: list[str] | None = None  # dumped when a file is first written
+
+
+_last_obstacles = _Obstacles()
+
+
+def _obstacles_of(scenario: Scenario) -> _Obstacles:
+    global _last_obstacles
+    if _last_obstacles.scenario is not scenario:
+        _last_obstacles = _Obstacles(scenario, [_feature({"type": "Polygon", "coordinates": [_ring(ring)]},
+                                                         kind="obstacle", source=source, **extra)
+                                                for source, ring, extra in obstacle_rings(scenario)])
+    return _last_obstacles
 
 
 def _obstacle_features(scenario: Scenario) -> list[dict[str, Any]]:
-    """The obstacles' features, kept for the last scenario: `plan` writes a file per query and
-    planner of one scenario, and projecting every outline again is most of a file's cost."""
-    global _last_obstacles
-    if _last_obstacles[0] is not scenario:
-        _last_obstacles = (scenario, [_feature({"type": "Polygon", "coordinates": [_ring(ring)]}, kind="obstacle",
-                                               source=source, **extra)
-                                      for source, ring, extra in obstacle_rings(scenario)], None)
-    return [dict(f) for f in _last_obstacles[1]]  # copies: a caller may edit its document
+    return [dict(f) for f in _obstacles_of(scenario).features]  # copies: a caller may edit its document
 
 
 def _obstacle_lines(scenario: Scenario) -> list[str]:
-    """The obstacles' features as dumped lines, kept with them: the next file of the same
-    scenario repeats them (on a map of 150 obstacles, dumping them was most of a file's time)."""
-    global _last_obstacles
-    features = _obstacle_features(scenario)
-    if _last_obstacles[2] is None:
-        _last_obstacles = (*_last_obstacles[:2], [_dumps(f) for f in features])
-    return list(_last_obstacles[2])
+    cache = _obstacles_of(scenario)
+    if cache.lines is None:
+        cache.lines = [_dumps(f) for f in cache.features]
+    return cache.lines
 
 
 def _features(mission: Mission, scenario: Scenario | None,

@@ -60,11 +60,10 @@ class VoronoiPlanner(Planner):
         from scipy.spatial import QhullError, cKDTree
 
         sites = self._boundary_sites() if self.params.sites == "boundary" else self._random_sites(rng)
-        try:
-            vertices, _, ridges = voronoi_diagram(sites)  # finite ridges only: no rays to infinity
+        try:  # finite ridges only; a flat triangle's centre is at inf, in no free space
+            vertices, _, ridges = voronoi_diagram(sites)
         except QhullError as exc:
             raise PlannerError(f"planners.voronoi: cannot build a Voronoi diagram of these sites ({exc})") from None
-        vertices = np.where(np.isfinite(vertices), vertices, np.nan)  # a flat triangle's centre is nowhere
         inside = self.world.points_free(vertices)
         ridges = ridges[inside[ridges].all(axis=1)]
         ridges = ridges[self.world.segments_free(vertices[ridges[:, 0]], vertices[ridges[:, 1]])]
