@@ -20,7 +20,8 @@ from mavplan.planning import plan_queries
 from mavplan.plotting import planner_figure
 from mavplan.scenario import load_scenario
 from mavplan.world import World
-from test_figures import figure_legends
+
+from figure_helpers import figure_legends
 
 MISSIONS = Path(__file__).resolve().parent.parent / "missions"
 forking = pytest.mark.skipif(not figure_process._can_fork(), reason="needs fork and a second core")

@@ -18,6 +18,8 @@ from mavplan.plotting import (GROWN_COLOUR, OVERFLOWN_COLOUR, QUERY_COLOURS, RAW
 from mavplan.scenario import load_scenario
 from mavplan.world import World
 
+from figure_helpers import figure_legends
+
 MISSIONS = Path(__file__).resolve().parent.parent / "missions"
 LIMIT = 300 * 1024
 
@@ -54,13 +56,6 @@ def test_figures_stay_small_and_the_legend_stays_off_the_map(name, tmp_path):
     assert 0 < target.stat().st_size < LIMIT
     scenario_figure(scenario, world, tmp_path / "map.png")
     assert 0 < (tmp_path / "map.png").stat().st_size < LIMIT
-
-
-def figure_legends(ax) -> list:
-    """The key (the axes' legend), then the legends added below it."""
-    from matplotlib.legend import Legend
-
-    return [ax.get_legend(), *(a for a in ax.artists if isinstance(a, Legend))]
 
 
 def test_the_legend_names_every_layer_and_covers_nothing(tmp_path, monkeypatch):
