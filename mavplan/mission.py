@@ -9,7 +9,8 @@ own missions do.
 
 Coordinates are kept as float degrees (``x`` = latitude, ``y`` = longitude) and turned into
 the int32 degE7 fields of MISSION_ITEM_INT only at the message boundary (:meth:`MissionItem.x_int`).
-Command and frame numbers always come from pymavlink's ``mavutil.mavlink`` constants.
+Command and frame numbers always come from pymavlink's constants (the MAVLink 2 ``ardupilotmega``
+dialect, :mod:`mavplan.mavlink.dialect`).
 """
 
 from __future__ import annotations
@@ -20,16 +21,15 @@ from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any, Iterable, Sequence
 
 import numpy as np
-from pymavlink import mavutil
 
 from mavplan.errors import MavplanError
 from mavplan.frame import GeoPoint
+from mavplan.mavlink.dialect import MAV
 from mavplan.scenario import Scenario
 
 if TYPE_CHECKING:  # pragma: no cover - typing only
     from mavplan.world import World
 
-MAV = mavutil.mavlink
 
 MISSION = MAV.MAV_MISSION_TYPE_MISSION
 FENCE = MAV.MAV_MISSION_TYPE_FENCE
