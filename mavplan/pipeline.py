@@ -118,10 +118,11 @@ def planner_params(scenario: Scenario, planner: str, overrides: dict[str, Any] |
 def run_planner(scenario: Scenario, world: World, planner: str, queries: Sequence[int] | None = None,
                 seed: int = 0, params: dict[str, Any] | None = None,
                 smoothing: SmoothOptions = SmoothOptions(),
-                on_built: Callable[[Planner], None] | None = None) -> PlannerRun:
+                on_built: Callable[[Planner], None] | None = None,
+                on_result: Callable[["QueryResult"], None] | None = None) -> PlannerRun:
     """Build one planner and answer the chosen queries (default: all), timing each stage.
     ``on_built`` is given the planner once it is built, before the queries (figures start
-    drawing its roadmap then)."""
+    drawing its roadmap then), and ``on_result`` each query's result as soon as it is smoothed."""
     cls = get_planner(planner)
     # Check each source of parameters under its own name, so that a message says whether the
     # scenario file or the command line is wrong; then merge.
@@ -141,7 +142,11 @@ def run_planner(scenario: Scenario, world: World, planner: str, queries: Sequenc
         on_built(instance)
     stats = instance.roadmap.stats() if instance.roadmap is not None else None
     chosen = range(len(scenario.queries)) if queries is None else queries
-    results = [_answer(scenario, world, instance, planner, q, seed, smoothing, build_s, stats) for q in chosen]
+    results = []
+    for q in chosen:
+        results.append(_answer(scenario, world, instance, planner, q, seed, smoothing, build_s, stats))
+        if on_result is not None:
+            on_result(results[-1])
     return PlannerRun(instance, results, build_s)
 
 

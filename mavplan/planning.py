@@ -39,11 +39,13 @@ def query_smoothing(scenario: Scenario, query: int, smoothing: SmoothOptions, op
 
 def plan_queries(scenario: Scenario, worlds: Worlds, planner: str, queries: Sequence[int], seed: int = 0,
                  params: dict[str, Any] | None = None, smoothing: SmoothOptions = SmoothOptions(),
-                 options: Any = None, on_roadmap: Callable[[Any], None] | None = None) -> PlannerRun:
+                 options: Any = None, on_roadmap: Callable[[Any], None] | None = None,
+                 on_result: Callable[[QueryResult], None] | None = None) -> PlannerRun:
     """One planner's results for ``queries``, each planned in the world of its altitude. The run
     returned carries the planner built on the vehicle's own altitude (for the figures) where a
     query flies there, else the first one built; ``on_roadmap`` is given that planner's roadmap
-    as soon as it is built."""
+    as soon as it is built, and ``on_result`` each final result as soon as it and those of the
+    queries before it in ``queries`` are done (so in that order)."""
     groups: dict[tuple[bytes, float | None], list[int]] = {}
     for q in queries:
         world = worlds.for_query(q)
@@ -55,15 +57,22 @@ def plan_queries(scenario: Scenario, worlds: Worlds, planner: str, queries: Sequ
     shown = next((i for i, qs in enumerate(in_order) if worlds.for_query(qs[0]) is main), 0)
     runs: list[PlannerRun] = []
     by_query: dict[int, QueryResult] = {}
+    told = 0  # how many of ``queries`` on_result has been given
+
+    def done(r: QueryResult, world) -> None:
+        nonlocal told
+        by_query[r.query] = _clear_of_low_obstacles(scenario, worlds, world, planner, r, seed, params, smoothing,
+                                                     options)
+        while on_result is not None and told < len(queries) and queries[told] in by_query:
+            on_result(by_query[queries[told]])
+            told += 1
+
     for i, qs in enumerate(in_order):
         world = worlds.for_query(qs[0])
         built = (lambda p: on_roadmap(p.roadmap)) if on_roadmap is not None and i == shown else None
-        run = run_planner(scenario, world, planner, qs, seed, params, query_smoothing(scenario, qs[0], smoothing,
-                                                                                       options), on_built=built)
-        runs.append(run)
-        for r in run.results:
-            by_query[r.query] = _clear_of_low_obstacles(scenario, worlds, world, planner, r, seed, params, smoothing,
-                                                        options)
+        runs.append(run_planner(scenario, world, planner, qs, seed, params,
+                                query_smoothing(scenario, qs[0], smoothing, options), on_built=built,
+                                on_result=lambda r, world=world: done(r, world)))
     chosen = runs[shown]
     return PlannerRun(chosen.planner, [by_query[q] for q in queries], chosen.build_s)
 

@@ -85,6 +85,100 @@ def test_a_roadmap_sent_ahead_gives_the_figure_drawn_here(city, tmp_path):
     assert np.array_equal(_pixels(tmp_path / "child.png"), _pixels(tmp_path / "here.png"))
 
 
+@forking
+def test_the_child_starts_before_the_world_is_known_and_is_not_waited_for_when_no_figure_is_asked():
+    """plan starts it first of all (it imports matplotlib meanwhile); when the run fails before
+    asking for a figure, the child is stopped at once, not left to finish its imports."""
+    with Figures(enabled=True) as figures:
+        child = figures._proc
+        assert child is not None and child.is_alive()
+    assert figures._proc is None and not child.is_alive() and child.exitcode is not None
+
+
+@forking
+def test_paths_sent_as_each_query_is_done_give_the_figure_drawn_here(city, tmp_path):
+    """plan sends each query's result as soon as it is smoothed, after the roadmap."""
+    scenario, world, run = city
+    seqs = {r.query: list(range(len(r.smoothed))) for r in run.results}
+    with Figures(scenario, world, ["prm"]) as figures:
+        figures.roadmap("prm", run.roadmap)
+        for r in run.results:
+            figures.path("prm", r, seqs[r.query])
+        figures.draw(run, tmp_path / "child.png", seqs)
+        figures.finish()
+    planner_figure(scenario, world, run, tmp_path / "here.png", seqs)
+    assert np.array_equal(_pixels(tmp_path / "child.png"), _pixels(tmp_path / "here.png"))
+
+
+def test_paths_drawn_before_their_roadmap_are_refused(city, tmp_path):
+    from mavplan.figure_process import figure_run
+    from mavplan.plotting import PlannerFigure
+
+    scenario, world, run = city
+    shown = figure_run(run, world)
+    figure = PlannerFigure(scenario, world, "prm")
+    figure.add_path(shown.results[0])
+    with pytest.raises(ValueError, match="before the roadmap"):
+        figure.finish(shown, tmp_path / "x.png")
+    assert not (tmp_path / "x.png").exists()
+
+
+def test_plan_gives_each_result_in_query_order_as_soon_as_it_is_done(city):
+    import dataclasses
+
+    town = load_scenario(MISSIONS / "town.yaml")
+    queries = list(town.queries)
+    queries[0] = dataclasses.replace(queries[0], alt=60.0)  # a world of its own: planned after the others
+    town = dataclasses.replace(town, queries=tuple(queries))
+    world = World.from_scenario(town)
+    told, roadmaps = [], []
+    run = plan_queries(town, Worlds(town, world), "prm", range(len(town.queries)), on_roadmap=roadmaps.append,
+                       on_result=told.append)
+    assert [r.query for r in told] == list(range(len(town.queries)))
+    assert all(a is b for a, b in zip(told, run.results))  # the final results, not a step before them
+    assert len(roadmaps) == 1
+
+
+@pytest.mark.parametrize("why", ["no roadmap", "too many nodes to show"])
+def test_a_key_drawn_on_a_wrong_guess_is_taken_back(city, tmp_path, monkeypatch, why):
+    """The child draws the key before the roadmap comes, guessing that it has nodes to show;
+    when the run proves it wrong, the image is the one drawn with the right key at once."""
+    import mavplan.plotting as plotting
+    from mavplan.figure_process import FigureRun, figure_run
+    from mavplan.plotting import PlannerFigure
+
+    scenario, world, run = city
+    shown = figure_run(run, world)
+    if why == "no roadmap":
+        shown = FigureRun(shown.results, None)
+    else:
+        monkeypatch.setattr(plotting, "MAX_NODES_SHOWN", len(shown.roadmap.nodes) - 1)
+    guessed = PlannerFigure(scenario, world, "prm")
+    guessed.add_key(guess=True)
+    labels = [t.get_text() for t in guessed.ax.get_legend().get_texts()]
+    assert "roadmap nodes" in labels
+    guessed.finish(shown, tmp_path / "guessed.png")
+    assert "roadmap nodes" not in [t.get_text() for lg in figure_legends(guessed.ax) for t in lg.get_texts()]
+    PlannerFigure(scenario, world, "prm").finish(shown, tmp_path / "right.png")
+    assert np.array_equal(_pixels(tmp_path / "guessed.png"), _pixels(tmp_path / "right.png"))
+
+
+def test_a_key_guessed_right_stays(city, tmp_path):
+    from mavplan.figure_process import figure_run
+    from mavplan.plotting import PlannerFigure
+
+    scenario, world, run = city
+    shown = figure_run(run, world)
+    guessed = PlannerFigure(scenario, world, "prm")
+    guessed.add_key(guess=True)
+    key = guessed.ax.get_legend()
+    guessed.add_roadmap(shown.roadmap)
+    guessed.finish(shown.without_roadmap(), tmp_path / "guessed.png")
+    assert guessed.ax.get_legend() is key
+    PlannerFigure(scenario, world, "prm").finish(shown, tmp_path / "right.png")
+    assert np.array_equal(_pixels(tmp_path / "guessed.png"), _pixels(tmp_path / "right.png"))
+
+
 def test_a_roadmap_drawn_ahead_leaves_the_pixels_of_one_drawn_with_the_paths(city, tmp_path):
     from mavplan.figure_process import figure_run
     from mavplan.plotting import PlannerFigure

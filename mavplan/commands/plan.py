@@ -72,6 +72,15 @@ def choose_queries(text: str, count: int) -> list[int]:
 
 
 def run(args: argparse.Namespace) -> int:
+    from mavplan.figure_process import Figures
+
+    # Started first of all: the figure process imports matplotlib while this one reads the
+    # scenario, and renders the maps while it plans.
+    with Figures(enabled=not args.no_figures) as figures:
+        return _plan(args, figures)
+
+
+def _plan(args: argparse.Namespace, figures) -> int:
     from mavplan.export import mission_options_from_args
     from mavplan.outputset import StagedOutputs
     from mavplan.pipeline import PlannerRun, result_document
@@ -81,6 +90,7 @@ def run(args: argparse.Namespace) -> int:
 
     scenario, world = load_world(args.scenario)
     names = available() if args.planner == "all" else [args.planner]
+    figures.show(scenario, world, names)
     overrides = parse_overrides(args.param)
     for planner in overrides:
         if planner not in names:
@@ -104,39 +114,45 @@ def run(args: argparse.Namespace) -> int:
     # Fence and rally points do not depend on the path: if they cannot fit, say so now.
     check_fence_fits(scenario, world, options)
 
-    from mavplan.figure_process import Figures
+    from mavplan.heights import Worlds
+    from mavplan.planning import plan_queries, query_smoothing
 
-    # The maps of the figures are laid out and rendered while the planners run (matplotlib).
-    with Figures(scenario, world, [] if args.no_figures else names) as figures:
-        from mavplan.heights import Worlds
-        from mavplan.planning import plan_queries, query_smoothing
+    worlds = Worlds(scenario, world)
+    missions = _Missions(scenario, world, options)
+    runs: list["PlannerRun"] = []
+    for name in names:
+        def done(result, name=name) -> None:  # its mission now, and its paths drawn while the next is planned
+            missions.add(result)
+            figures.path(name, result, missions.seqs.get((name, result.query)))
 
-        worlds = Worlds(scenario, world)
-        runs: list["PlannerRun"] = []
-        for name in names:
-            runs.append(plan_queries(scenario, worlds, name, queries, args.seed, overrides.get(name), smoothing,
-                                     options, on_roadmap=lambda roadmap, name=name: figures.roadmap(name, roadmap)))
-        results = [r for run_ in runs for r in run_.results]
-        doc = result_document(scenario, args.seed, results)
+        runs.append(plan_queries(scenario, worlds, name, queries, args.seed, overrides.get(name), smoothing,
+                                 options, on_roadmap=lambda roadmap, name=name: figures.roadmap(name, roadmap),
+                                 on_result=done))
+    results = [r for run_ in runs for r in run_.results]
+    doc = result_document(scenario, args.seed, results)
+    failures, fences, seqs = missions.failures, missions.fences, missions.seqs
 
-        # The whole output set is staged and swapped in at once: a failure part-way (a full disk)
-        # leaves the previous set as it was, and files of an earlier run that this one does not
-        # write again (mission files of other planners or queries, figures) are removed, since
-        # they would look current.
-        with StagedOutputs(out_dir, is_plan_output, "--out" if args.out else "output directory") as stage, \
-                step("writing mission files" + ("" if args.no_figures else " and figures")):
-            failures, fences, seqs, missions = _build_missions(scenario, world, results, options)
+    # The whole output set is staged and swapped in at once: a failure part-way (a full disk)
+    # leaves the previous set as it was, and files of an earlier run that this one does not
+    # write again (mission files of other planners or queries, figures) are removed, since
+    # they would look current.
+    with StagedOutputs(out_dir, is_plan_output, "--out" if args.out else "output directory") as stage, \
+            step("writing mission files" + ("" if args.no_figures else " and figures")):
+        try:
             if not args.no_figures:
                 for run_ in runs:
                     name = run_.results[0].planner if run_.results else "plan"
                     figures.draw(run_, stage.dir / f"{name}.png", {q: s for (p, q), s in seqs.items() if p == name})
-            _write_mission_files(args, scenario, missions, stage.dir, options)
+            _write_mission_files(args, scenario, missions.built, stage.dir, options)
             if "html" in (getattr(args, "formats", None) or ()):
                 from mavplan.html import plan_page
 
                 atomic.write_text(stage.dir / "plan.html", plan_page(scenario, world, runs, seqs, fences))
             atomic.write_text(stage.dir / "result.json", json.dumps(doc, indent=1) + "\n")
             figures.finish()
+        except BaseException:
+            figures.abandon()  # before the staged outputs are removed: nothing writes there after
+            raise
     written, removed = stage.written, stage.removed
 
     for r in results:
@@ -190,27 +206,32 @@ def is_plan_output(name: str) -> bool:
         re.fullmatch(rf"({planners})(\.png|_q\d+({suffixes}))", name) is not None
 
 
-def _build_missions(scenario, world, results, options) -> tuple[list, list, dict, list]:
-    """The mission of every path found, checked; paths whose mission does not fit the
-    autopilot are returned with the reason instead (their result stays in result.json). Also
-    returns how each mission's fence was fitted, and each mission's sequence number per point."""
-    failures: list[tuple[Any, str]] = []
-    fences: list[tuple[str, Any, Any]] = []
-    seqs: dict[tuple[str, int], Any] = {}
-    missions: list[tuple[Any, Any]] = []  # (result, its world)
-    for r in results:
-        if r.found:
-            where = f"{scenario.file}: {r.planner} query {r.query}: mission"
-            qworld = r.world or world
-            try:
-                mission = build_checked_mission(scenario, qworld, r.smoothed, options, where, query=r.query)
-            except MavplanError as exc:
-                failures.append((r, str(exc)))
-                continue
-            fences.append((f"{r.planner:>10} query {r.query}", mission.fence_report, qworld))
-            seqs[(r.planner, r.query)] = mission.point_seq
-            missions.append((r, qworld))
-    return failures, fences, seqs, missions
+class _Missions:
+    """The mission of every path found, built and checked as each path is done. Paths whose
+    mission does not fit the autopilot are kept with the reason instead (their result stays in
+    result.json); also kept: how each mission's fence was fitted, and each mission's sequence
+    number per point of its path (the figures number the waypoints with them)."""
+
+    def __init__(self, scenario, world, options):
+        self.scenario, self.world, self.options = scenario, world, options
+        self.failures: list[tuple[Any, str]] = []
+        self.fences: list[tuple[str, Any, Any]] = []
+        self.seqs: dict[tuple[str, int], Any] = {}
+        self.built: list[tuple[Any, Any]] = []  # (result, its world)
+
+    def add(self, r) -> None:
+        if not r.found:
+            return
+        where = f"{self.scenario.file}: {r.planner} query {r.query}: mission"
+        qworld = r.world or self.world
+        try:
+            mission = build_checked_mission(self.scenario, qworld, r.smoothed, self.options, where, query=r.query)
+        except MavplanError as exc:
+            self.failures.append((r, str(exc)))
+            return
+        self.fences.append((f"{r.planner:>10} query {r.query}", mission.fence_report, qworld))
+        self.seqs[(r.planner, r.query)] = mission.point_seq
+        self.built.append((r, qworld))
 
 
 def _write_mission_files(args, scenario, missions, out_dir: Path, options) -> None:
