@@ -64,27 +64,64 @@ def conservative_buffer(geom, distance: float, quad_segs: int = ARC_QUAD_SEGS):
     distance call), and grow the radius by exactly the shortfall ratio until none is left.
     Negative distances erode, and the same correction keeps the result inside the true erosion.
     """
+    return conservative_buffers([geom], distance, quad_segs)[0]
+
+
+def conservative_buffers(geoms, distance: float, quad_segs: int = ARC_QUAD_SEGS) -> list:
+    """:func:`conservative_buffer` of each geometry, all in the same few vectorised calls: a
+    map's obstacles are buffered together, not one Python round trip each."""
+    geoms = np.asarray(geoms, dtype=object).ravel()
     target = abs(distance)
-    boundary = shapely.boundary(geom)
-    radius = distance / math.cos(math.pi / (4 * quad_segs))
+    boundaries = shapely.boundary(geoms)
+    radii = np.full(len(geoms), distance / math.cos(math.pi / (4 * quad_segs)))
+    out = np.empty(len(geoms), dtype=object)
+    todo = np.arange(len(geoms))
     for _ in range(8):
-        out = shapely.buffer(geom, radius, quad_segs=quad_segs)
-        closest = min_edge_distance(out, boundary)
-        if closest >= target:
-            return out
-        radius *= (target / max(closest, 1e-12)) * (1 + 1e-9)
-    raise RuntimeError("conservative buffer did not converge")
+        if not len(todo):
+            break
+        out[todo] = shapely.buffer(geoms[todo], radii[todo], quad_segs=quad_segs)
+        closest = min_edge_distances(out[todo], boundaries[todo])
+        short = closest < target
+        radii[todo[short]] *= (target / np.maximum(closest[short], 1e-12)) * (1 + 1e-9)
+        todo = todo[short]
+    if len(todo):
+        raise RuntimeError("conservative buffer did not converge")
+    return list(out)
 
 
 def min_edge_distance(polygon, boundary) -> float:
     """Smallest distance from any edge of ``polygon`` (all rings) to the geometry ``boundary``."""
-    rings = shapely.get_rings(polygon)
+    return float(min_edge_distances([polygon], [boundary])[0])
+
+
+def min_edge_distances(polygons, boundaries) -> np.ndarray:
+    """For each polygon, the smallest distance from any edge of it (all rings) to its boundary
+    geometry in ``boundaries`` (inf for an empty polygon)."""
+    polygons = np.asarray(polygons, dtype=object).ravel()
+    rings, ring_of = shapely.get_rings(polygons, return_index=True)
+    closest = np.full(len(polygons), math.inf)
     if len(rings) == 0:
-        return math.inf
+        return closest
     coords, ring_idx = shapely.get_coordinates(rings, return_index=True)
     same = ring_idx[1:] == ring_idx[:-1]
+    owner = ring_of[ring_idx[:-1][same]]
     segs = shapely.linestrings(np.stack([coords[:-1][same], coords[1:][same]], axis=1))
-    return float(shapely.distance(boundary, segs).min())
+    np.minimum.at(closest, owner, shapely.distance(np.asarray(boundaries, dtype=object).ravel()[owner], segs))
+    return closest
+
+
+def inflate(obstacles, grow: float) -> list:
+    """Each obstacle grown by ``grow``, conservatively: circles as circumscribed polygons,
+    polygons by :func:`conservative_buffers` (together)."""
+    out: list = [None] * len(obstacles)
+    polygons = [i for i, o in enumerate(obstacles) if not isinstance(o, CircleObstacle)]
+    for i, o in enumerate(obstacles):
+        if isinstance(o, CircleObstacle):
+            out[i] = conservative_circle(o.center, o.radius + grow)
+    if polygons:
+        for i, grown in zip(polygons, conservative_buffers([obstacles[i].polygon() for i in polygons], grow)):
+            out[i] = grown
+    return out
 
 
 @dataclass(frozen=True)
@@ -125,11 +162,7 @@ class World:
         self.circles = np.array([[c.center[0], c.center[1], c.radius] for c in circles], float).reshape(-1, 3)
         self.raw_polygons = [o.polygon() for o in self.obstacles if not isinstance(o, CircleObstacle)]
         self.raw_polygon_union = shapely.union_all(self.raw_polygons) if self.raw_polygons else None
-        self.inflated = [
-            conservative_circle(o.center, o.radius + grow) if isinstance(o, CircleObstacle)
-            else conservative_buffer(o.polygon(), grow)
-            for o in self.obstacles
-        ]
+        self.inflated = inflate(self.obstacles, grow)
         eroded = conservative_buffer(area, -grow)
         self.eroded_area = eroded
         self.blocked = shapely.union_all(self.inflated) if self.inflated else Polygon()
@@ -170,9 +203,7 @@ class World:
         """The overflown obstacles grown by the inflation distance, as the blocking ones are."""
         if self._overflown_inflated is None:
             grow = self.inflation + SAFETY_EPS
-            self._overflown_inflated = [
-                conservative_circle(o.center, o.radius + grow) if isinstance(o, CircleObstacle)
-                else conservative_buffer(o.polygon(), grow) for o in self.overflown]
+            self._overflown_inflated = inflate(self.overflown, grow)
         return self._overflown_inflated
 
     @property
