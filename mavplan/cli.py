@@ -7,7 +7,7 @@ the reader of stdout goes away (``mavplan check | head -2``) mavplan stops quiet
 code 141, the status of a process ended by SIGPIPE, as other command-line tools do.
 
 Start-up: `mavplan --help` and `mavplan --version` import every module in COMMANDS and call its
-``register(subparsers)``, so a command module, at import and in ``register``, imports only light
+``register(subparsers)`` (a run of one command registers only that one), so a command module, at import and in ``register``, imports only light
 modules (the standard library, mavplan.errors, mavplan.flags, mavplan.atomic,
 mavplan.commands.common). numpy, shapely, scipy, matplotlib, pyproj, yaml, pymavlink and
 anything that imports them (scenario, world, planners, mission, formats, plotting, bench) are
@@ -44,14 +44,16 @@ class Parser(argparse.ArgumentParser):
         self.exit(USAGE_ERROR, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
 
 
-def build_parser() -> argparse.ArgumentParser:
+def build_parser(only: str | None = None) -> argparse.ArgumentParser:
+    """The whole command line, or (``only``) the program's options and that one command: all
+    a run of it parses, without importing and registering the ten others (20 ms)."""
     parser = Parser(prog="mavplan", description="Plan obstacle-avoiding drone flights and "
                                      "turn them into MAVLink missions.")
     parser.add_argument("--version", action="version", version=f"mavplan {__version__}")
     parser.add_argument("-q", "--quiet", action="store_true", help=QUIET_HELP)
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=Parser)
     sub.required = True
-    for name in COMMANDS:
+    for name in COMMANDS if only is None else (only,):
         import_module(f"mavplan.commands.{name}").register(sub)
     for command in sub.choices.values():  # every command takes it too, also after its name
         if "--quiet" not in command._option_string_actions:
@@ -79,9 +81,22 @@ def _join_signed_values(argv: list[str]) -> list[str]:
     return out
 
 
+def command_run(argv: list[str]) -> str | None:
+    """The command these arguments run, when only it need be registered to parse them: it comes
+    first, after nothing but -q/--quiet. Anything else before it (--help, --version, an
+    abbreviation, a mistake) and an unknown command get the whole parser, whose help and usage
+    errors list every command."""
+    for arg in argv:
+        if arg in ("-q", "--quiet"):
+            continue
+        return arg if arg in COMMANDS else None
+    return None
+
+
 def main(argv: list[str] | None = None) -> int:
-    parser = build_parser()
-    args = parser.parse_args(_join_signed_values(list(sys.argv[1:] if argv is None else argv)))
+    argv = _join_signed_values(list(sys.argv[1:] if argv is None else argv))
+    parser = build_parser(only=command_run(argv))
+    args = parser.parse_args(argv)
     progress.set_quiet(args.quiet)
     try:
         code = int(args.func(args) or 0)

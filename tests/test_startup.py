@@ -76,3 +76,27 @@ def test_light_copies_of_choices_agree():
     assert set(flags.DEFAULT_FORMATS) <= set(flags.FORMATS)
     assert bench.EXECUTORS == mavplan.bench.EXECUTORS
     assert plan.DEFAULT_MIN_LEG == SmoothOptions.min_leg
+
+
+@pytest.mark.parametrize("argv, registered", [
+    (["plan", "--help"], ["plan"]),
+    (["-q", "check", "--help"], ["check"]),
+    (["--help"], list(COMMANDS)),
+    (["--quiet", "--help", "plan"], list(COMMANDS)),
+    (["--qu", "plan", "--help"], list(COMMANDS)),  # an abbreviation: the whole parser reads it
+    (["plann"], list(COMMANDS)),  # an unknown command: the usage error lists them all
+])
+def test_a_run_of_one_command_registers_only_it(argv, registered):
+    from mavplan.cli import build_parser, command_run
+
+    parser = build_parser(only=command_run(argv))
+    commands = next(a for a in parser._actions if a.dest == "command")
+    assert list(commands.choices) == registered
+
+
+def test_a_command_parsed_alone_reads_its_arguments_as_the_whole_parser_does():
+    from mavplan.cli import build_parser
+
+    argv = ["-q", "plan", "missions/paper.yaml", "--planner", "voronoi", "--seed", "3", "--turn-radius", "12"]
+    alone, whole = build_parser(only="plan").parse_args(argv), build_parser().parse_args(argv)
+    assert {k: v for k, v in vars(alone).items() if k != "func"} == {k: v for k, v in vars(whole).items() if k != "func"}
