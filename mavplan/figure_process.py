@@ -178,8 +178,12 @@ class Figures:
                 self._pending.pop(0)
                 if not ok:
                     errors.append(message)
-        finally:
-            self._stop()
+        except BaseException:
+            self.abandon()
+            raise
+        # Told now that nothing more comes, the child ends by itself while this process keeps
+        # its outputs; leaving the context waits for it.
+        self._close()
         if errors:
             raise MavplanError(errors[0])
 
@@ -208,16 +212,24 @@ class Figures:
         self._stop()
 
     def _stop(self) -> None:
-        if self._proc is not None and not self._pending:
-            # Nothing asked for is being drawn (all done, the run failed, or no figures are
-            # wanted): no need to wait for the child to finish importing or rendering a map.
-            self._proc.kill()
+        """End the child: wait for it when it was told to end (finish), else kill it, unless it
+        is drawing what it was asked for (then it is told to end when that is done)."""
+        if self._proc is not None and self._conn is not None and not self._pending:
+            self._proc.kill()  # no need to wait for it to finish importing or rendering a map
+        self._close()
+        self._reap()
+
+    def _close(self) -> None:
+        """No more messages: the child ends when it has read those sent before."""
         if self._conn is not None:
-            self._post(None)  # the child's end, after what it was sent before
+            self._post(None)
             self._outbox.put(None)
             self._sender.join(timeout=30.0)
             self._conn.close()
             self._conn = None
+
+    def _reap(self) -> None:
+        """Wait for the child's end (it has ended or been told to), then collect as before."""
         if self._proc is not None:
             self._proc.join(timeout=5.0)
             if self._proc.is_alive():
@@ -245,7 +257,7 @@ class Figures:
     def __exit__(self, kind, *exc) -> None:
         if kind is not None:
             self.abandon()
-        self._stop()
+        self._stop()  # after finish(): the child has ended, or is ending, by itself
 
 
 def _can_fork() -> bool:

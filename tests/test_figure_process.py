@@ -43,9 +43,11 @@ def test_a_figure_drawn_in_the_child_is_the_one_drawn_here(city, tmp_path):
     scenario, world, run = city
     seqs = {r.query: list(range(len(r.smoothed))) for r in run.results}
     with Figures(scenario, world, ["prm"]) as figures:
-        assert figures._proc is not None and figures._proc.pid != os.getpid()
+        child = figures._proc
+        assert child is not None and child.pid != os.getpid()
         figures.draw(run, tmp_path / "child.png", seqs)
         figures.finish()
+    assert child.exitcode == 0  # told after its last figure that nothing more comes, it ended by itself
     planner_figure(scenario, world, run, tmp_path / "here.png", seqs)
     assert np.array_equal(_pixels(tmp_path / "child.png"), _pixels(tmp_path / "here.png"))
 
