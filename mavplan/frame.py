@@ -8,7 +8,8 @@ tens of kilometres, which is all a mission area needs. Altitudes pass through un
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 from pyproj import CRS, Geod, Transformer
@@ -28,19 +29,26 @@ class GeoPoint:
 
 @dataclass(frozen=True)
 class LocalFrame:
-    """A local east/north frame in metres whose (0, 0) is ``origin``."""
+    """A local east/north frame in metres whose (0, 0) is ``origin``. Each direction's
+    transformer is made when first used (6 ms each): a scenario in local metres never needs
+    the way in, and the figures never the way in either."""
 
     origin: GeoPoint
-    _to_local: Transformer = field(init=False, repr=False, compare=False)
-    _to_geo: Transformer = field(init=False, repr=False, compare=False)
 
-    def __post_init__(self) -> None:
-        local = CRS.from_proj4(
+    @cached_property
+    def _local_crs(self) -> CRS:
+        return CRS.from_proj4(
             f"+proj=aeqd +lat_0={self.origin.lat!r} +lon_0={self.origin.lon!r} "
             "+x_0=0 +y_0=0 +datum=WGS84 +units=m +no_defs"
         )
-        object.__setattr__(self, "_to_local", Transformer.from_crs(WGS84, local, always_xy=True))
-        object.__setattr__(self, "_to_geo", Transformer.from_crs(local, WGS84, always_xy=True))
+
+    @cached_property
+    def _to_local(self) -> Transformer:
+        return Transformer.from_crs(WGS84, self._local_crs, always_xy=True)
+
+    @cached_property
+    def _to_geo(self) -> Transformer:
+        return Transformer.from_crs(self._local_crs, WGS84, always_xy=True)
 
     def to_local(self, lat: np.ndarray | float, lon: np.ndarray | float) -> np.ndarray:
         """Geodetic degrees -> local metres, shape (N, 2) (or (2,) for scalars)."""
