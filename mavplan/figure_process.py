@@ -107,6 +107,11 @@ class Figures:
         """Fork the child now, if figures are wanted and there is a second core for it."""
         if not self.enabled or self._proc is not None or not _can_fork():
             return self
+        # What the child needs that this process needs too (the world model, and numpy, shapely,
+        # pyproj and yaml under it) is imported before the fork, once, not again in the child:
+        # the same start for the child on two free cores, and 0.15 s less work on a busy machine.
+        import mavplan.world  # noqa: F401
+
         ctx = multiprocessing.get_context("fork")
         parent, child = ctx.Pipe()
         sys.stdout.flush()
