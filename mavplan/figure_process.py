@@ -5,8 +5,9 @@ On a machine with a second core, a child forked when `plan` starts, before the s
 even read, imports matplotlib meanwhile; it lays out and renders each planner's map as soon as
 the world is sent to it, draws each roadmap as soon as it is built, and each query's paths as
 soon as they are smoothed (``mavplan.plotting.PlannerFigure``'s steps). What is left when the
-run arrives is the markers, the legends and the PNG. Without ``fork`` or a second core the
-same steps run in this process, one after the other, when the run is done.
+run arrives is what goes on top of every path (waypoints, their numbers, start and goal
+markers), the paths' legend and the PNG. Without ``fork`` or a second core the same steps run
+in this process, one after the other, when the run is done.
 
 What crosses the pipe is only what a figure shows (``figure_run``): the scenario and world,
 paths, lengths and the roadmap's nodes and edges, not the planner. Messages are pickled here,
