@@ -438,8 +438,7 @@ class PlannerFigure:
         before it comes; without either, it waits for ``finish``."""
         if self._key is not None or (self._roadmap is None and not guess):
             return
-        nodes = self._roadmap[0] if self._roadmap is not None else 0
-        self._make_key(nodes)
+        self._make_key(self._roadmap[0] if self._roadmap is not None else 0)
         if self._roadmap is None:  # a guess: keep what it covers, to take it back
             renderer = self.fig.canvas.get_renderer()
             self._under_key = self.fig.canvas.copy_from_bbox(self._key.get_window_extent(renderer).padded(2.0))
@@ -466,14 +465,14 @@ class PlannerFigure:
         laid out now and drawn last, over every path."""
         if result.query in self.drawn:
             return
+        from matplotlib.text import Text
+
         if result.found:
             colour = query_colour(result.query)
             draw_path(self.ax, result.path, color=colour, lw=1.0, ls="--", alpha=0.8)
             draw_path(self.ax, result.smoothed, color=colour, lw=2.0)
             self._draw(self._added())
             draw_waypoints(self.ax, result.smoothed, seqs, colour, self._spacing)
-            from matplotlib.text import Text
-
             waypoints = self._added()
             renderer = self.fig.canvas.get_renderer()
             for artist in waypoints:
@@ -533,7 +532,7 @@ class PlannerFigure:
         if self._roadmap is None and roadmap is not None and len(roadmap.edges):
             self.add_roadmap(roadmap)
         self._settle_key()
-        if self._key is None:
+        if self._key is None:  # for the roadmap drawn, or for none
             self._make_key(self._roadmap[0] if self._roadmap is not None else None)
             self._draw([self._key])
         for r in run.results:

@@ -38,6 +38,15 @@ def _pixels(path: Path) -> np.ndarray:
     return np.asarray(Image.open(path).convert("RGB"))
 
 
+def _same_as_drawn_at_once(drawn: Path, scenario, world, shown) -> bool:
+    """Whether a figure drawn in steps is the one drawn from ``shown`` (a FigureRun) in one go."""
+    from mavplan.plotting import PlannerFigure
+
+    at_once = drawn.with_name(f"{drawn.stem}-at-once.png")
+    PlannerFigure(scenario, world, "prm").finish(shown, at_once)
+    return np.array_equal(_pixels(drawn), _pixels(at_once))
+
+
 @forking
 def test_a_figure_drawn_in_the_child_is_the_one_drawn_here(city, tmp_path):
     scenario, world, run = city
@@ -161,8 +170,7 @@ def test_a_key_drawn_on_a_wrong_guess_is_taken_back(city, tmp_path, monkeypatch,
     assert "roadmap nodes" in labels
     guessed.finish(shown, tmp_path / "guessed.png")
     assert "roadmap nodes" not in [t.get_text() for lg in figure_legends(guessed.ax) for t in lg.get_texts()]
-    PlannerFigure(scenario, world, "prm").finish(shown, tmp_path / "right.png")
-    assert np.array_equal(_pixels(tmp_path / "guessed.png"), _pixels(tmp_path / "right.png"))
+    assert _same_as_drawn_at_once(tmp_path / "guessed.png", scenario, world, shown)
 
 
 def test_a_key_guessed_right_stays(city, tmp_path):
@@ -177,8 +185,7 @@ def test_a_key_guessed_right_stays(city, tmp_path):
     guessed.add_roadmap(shown.roadmap)
     guessed.finish(shown.without_roadmap(), tmp_path / "guessed.png")
     assert guessed.ax.get_legend() is key
-    PlannerFigure(scenario, world, "prm").finish(shown, tmp_path / "right.png")
-    assert np.array_equal(_pixels(tmp_path / "guessed.png"), _pixels(tmp_path / "right.png"))
+    assert _same_as_drawn_at_once(tmp_path / "guessed.png", scenario, world, shown)
 
 
 def test_a_roadmap_drawn_ahead_leaves_the_pixels_of_one_drawn_with_the_paths(city, tmp_path):
@@ -190,8 +197,7 @@ def test_a_roadmap_drawn_ahead_leaves_the_pixels_of_one_drawn_with_the_paths(cit
     ahead = PlannerFigure(scenario, world, "prm")
     ahead.add_roadmap(shown.roadmap)
     ahead.finish(shown.without_roadmap(), tmp_path / "ahead.png")
-    PlannerFigure(scenario, world, "prm").finish(shown, tmp_path / "at-once.png")
-    assert np.array_equal(_pixels(tmp_path / "ahead.png"), _pixels(tmp_path / "at-once.png"))
+    assert _same_as_drawn_at_once(tmp_path / "ahead.png", scenario, world, shown)
 
 
 def test_a_roadmap_drawn_ahead_that_is_not_the_runs_is_refused(city, tmp_path):
