@@ -438,11 +438,10 @@ class PlannerFigure:
         before it comes; without either, it waits for ``finish``."""
         if self._key is not None or (self._roadmap is None and not guess):
             return
-        self._make_key(self._roadmap[0] if self._roadmap is not None else 0)
-        if self._roadmap is None:  # a guess: keep what it covers, to take it back
-            renderer = self.fig.canvas.get_renderer()
-            self._under_key = self.fig.canvas.copy_from_bbox(self._key.get_window_extent(renderer).padded(2.0))
-        self._draw([self._key])
+        if self._roadmap is None:
+            self._draw_key(0, guess=True)
+        else:
+            self._draw_key(self._roadmap[0])
 
     def add_roadmap(self, roadmap) -> None:
         """Draw a roadmap (a :class:`mavplan.figure_process.FigureRoadmap`) on the rendered map as
@@ -492,6 +491,15 @@ class PlannerFigure:
             self._key = None
         self._under_key = None
 
+    def _draw_key(self, nodes: int | None, guess: bool = False) -> None:
+        """Make the key for a roadmap of ``nodes`` nodes (None: none) and draw it; for a
+        ``guess``, keep what it covers first, so that it can be taken back."""
+        self._make_key(nodes)
+        if guess:
+            renderer = self.fig.canvas.get_renderer()
+            self._under_key = self.fig.canvas.copy_from_bbox(self._key.get_window_extent(renderer).padded(2.0))
+        self._draw([self._key])
+
     def _make_key(self, nodes: int | None) -> None:
         from matplotlib.lines import Line2D
 
@@ -533,8 +541,7 @@ class PlannerFigure:
             self.add_roadmap(roadmap)
         self._settle_key()
         if self._key is None:  # for the roadmap drawn, or for none
-            self._make_key(self._roadmap[0] if self._roadmap is not None else None)
-            self._draw([self._key])
+            self._draw_key(self._roadmap[0] if self._roadmap is not None else None)
         for r in run.results:
             self.add_path(r, (waypoint_seqs or {}).get(r.query))
         paths = []

@@ -84,12 +84,16 @@ def test_what_the_child_inherits_is_left_to_it_by_the_collector_until_the_figure
 
 
 @forking
-def test_a_roadmap_sent_ahead_gives_the_figure_drawn_here(city, tmp_path):
-    """plan sends the roadmap as soon as it is built, and the run (without it) after the queries."""
+@pytest.mark.parametrize("paths_ahead", [False, True], ids=["roadmap-ahead", "roadmap-and-paths-ahead"])
+def test_what_is_sent_ahead_gives_the_figure_drawn_here(city, tmp_path, paths_ahead):
+    """plan sends the roadmap as soon as it is built and each query's result as soon as it is
+    smoothed, then the run (without the roadmap) after the queries."""
     scenario, world, run = city
     seqs = {r.query: list(range(len(r.smoothed))) for r in run.results}
     with Figures(scenario, world, ["prm"]) as figures:
         figures.roadmap("prm", run.roadmap)
+        for r in run.results if paths_ahead else ():
+            figures.path("prm", r, seqs[r.query])
         figures.draw(run, tmp_path / "child.png", seqs)
         figures.finish()
     planner_figure(scenario, world, run, tmp_path / "here.png", seqs)
@@ -104,21 +108,6 @@ def test_the_child_starts_before_the_world_is_known_and_is_not_waited_for_when_n
         child = figures._proc
         assert child is not None and child.is_alive()
     assert figures._proc is None and not child.is_alive() and child.exitcode is not None
-
-
-@forking
-def test_paths_sent_as_each_query_is_done_give_the_figure_drawn_here(city, tmp_path):
-    """plan sends each query's result as soon as it is smoothed, after the roadmap."""
-    scenario, world, run = city
-    seqs = {r.query: list(range(len(r.smoothed))) for r in run.results}
-    with Figures(scenario, world, ["prm"]) as figures:
-        figures.roadmap("prm", run.roadmap)
-        for r in run.results:
-            figures.path("prm", r, seqs[r.query])
-        figures.draw(run, tmp_path / "child.png", seqs)
-        figures.finish()
-    planner_figure(scenario, world, run, tmp_path / "here.png", seqs)
-    assert np.array_equal(_pixels(tmp_path / "child.png"), _pixels(tmp_path / "here.png"))
 
 
 def test_paths_drawn_before_their_roadmap_are_refused(city, tmp_path):
