@@ -189,25 +189,72 @@ def query_handles() -> list:
             Line2D([], [], marker="*", color="grey", mec="black", lw=0, ms=11, label="goal Fn")]
 
 
-def draw_waypoints(ax, path: np.ndarray, seqs: Sequence[int] | None, colour: str, spacing: float) -> None:
+# Where a waypoint number may go, in points from its waypoint (its text's left or right end,
+# its baseline), nearest first: below right, where a lone one goes; the other three corners;
+# left and right; a row further out below and above. Rows are a box's height apart.
+NUMBER_PLACES = ((3, -8, "left"), (3, 4, "left"), (-3, -8, "right"), (-3, 4, "right"),
+                 (7, -2, "left"), (-7, -2, "right"), (3, -18, "left"), (-3, -18, "right"),
+                 (3, 14, "left"), (-3, 14, "right"))
+
+
+def draw_waypoints(ax, path: np.ndarray, seqs: Sequence[int] | None, colour: str, spacing: float,
+                   taken: list | None = None) -> None:
     """The path's waypoints as dots, each numbered with its mission sequence number (points the
     mission does not fly to, such as a plane's climb-out, get none). Numbers closer than
-    ``spacing`` (m) to the last one drawn are left out, so that arcs stay readable."""
+    ``spacing`` (m) to the last one drawn are left out, so that arcs stay readable.
+
+    ``taken``: boxes (display x0, y0, x1, y1) already labelled, such as other queries' numbers
+    where paths meet. Each number goes in the first of NUMBER_PLACES round its point that
+    overlaps none of them, and its box is added; where none is clear, a start's or goal's
+    number goes below right all the same, and another waypoint's is left out."""
     path = np.asarray(path, float)
     ax.scatter(path[:, 0], path[:, 1], s=9, c=colour, edgecolors="black", linewidths=0.4, zorder=6)
     if seqs is None:
         return
     last = None
-    below = offset_points(ax, 3, -8)
+    places = [offset_points(ax, dx, dy) for dx, dy, _ in NUMBER_PLACES]
     box = {"boxstyle": "round,pad=0.12", "fc": "white", "ec": colour, "lw": 0.6, "alpha": 0.85}
+    renderer = ax.figure.canvas.get_renderer()
+    pad = 2.5  # px: the box's padding and edge round the text, and a gap
     for k, (xy, seq) in enumerate(zip(path, seqs)):
         if seq < 0:
             continue
         ends = k == 0 or k == len(path) - 1
         if last is not None and not ends and np.hypot(*(xy - last)) < spacing:
             continue
-        ax.text(*xy, str(int(seq)), transform=below, fontsize=6, color="black", zorder=8, bbox=box)
+        text = ax.text(*xy, str(int(seq)), transform=places[0], fontsize=6, color="black", zorder=8, bbox=box)
+        if taken is not None:
+            boxes = np.asarray(taken, float).reshape(-1, 4)
+            for place, (_, _, align) in zip(places, NUMBER_PLACES):
+                text.set_transform(place)
+                text.set_horizontalalignment(align)
+                x0, y0, x1, y1 = text.get_window_extent(renderer).padded(pad).extents
+                if not np.any((boxes[:, 0] < x1) & (x0 < boxes[:, 2]) & (boxes[:, 1] < y1) & (y0 < boxes[:, 3])):
+                    break
+            else:  # nowhere clear
+                if not ends:
+                    text.remove()
+                    continue
+                text.set_transform(places[0])
+                text.set_horizontalalignment("left")
+                x0, y0, x1, y1 = text.get_window_extent(renderer).padded(pad).extents
+            taken.append((x0, y0, x1, y1))
         last = xy
+
+
+def query_label_boxes(ax, queries: Sequence) -> list:
+    """Display boxes (x0, y0, x1, y1) of the start and goal labels draw_queries puts beside each
+    query's ends, for draw_waypoints to keep clear of."""
+    from matplotlib.text import Text
+
+    renderer = ax.figure.canvas.get_renderer()
+    beside = offset_points(ax, 4, 4)
+    boxes = []
+    for i, q in enumerate(queries):
+        for name, xy in ((f"S{i}", q.start), (f"F{i}", q.goal)):
+            label = Text(*xy, name, fontsize=8, transform=beside, figure=ax.figure)
+            boxes.append(tuple(label.get_window_extent(renderer).extents))
+    return boxes
 
 
 def offset_points(ax, dx: float, dy: float):
@@ -427,6 +474,7 @@ class PlannerFigure:
         xmin, ymin, xmax, ymax = world.area.bounds
         self._spacing = 0.035 * max(xmax - xmin, ymax - ymin)  # m between waypoint numbers
         self.drawn: set[int] = set()  # queries whose paths are drawn
+        self._labelled: list | None = None  # display boxes of the labels laid out so far
 
     @property
     def key_pending(self) -> bool:
@@ -464,20 +512,17 @@ class PlannerFigure:
         laid out now and drawn last, over every path."""
         if result.query in self.drawn:
             return
-        from matplotlib.text import Text
-
         if result.found:
             colour = query_colour(result.query)
             draw_path(self.ax, result.path, color=colour, lw=1.0, ls="--", alpha=0.8)
             draw_path(self.ax, result.smoothed, color=colour, lw=2.0)
             self._draw(self._added())
-            draw_waypoints(self.ax, result.smoothed, seqs, colour, self._spacing)
-            waypoints = self._added()
-            renderer = self.fig.canvas.get_renderer()
-            for artist in waypoints:
-                if isinstance(artist, Text):
-                    artist.get_window_extent(renderer)  # laid out now (matplotlib keeps it), not in the last step
-            self._deferred += waypoints
+            if self._labelled is None:
+                self._labelled = query_label_boxes(self.ax, self.scenario.queries)
+            # laid out now, clear of the numbers before them (matplotlib keeps the layout), and
+            # drawn in the last step
+            draw_waypoints(self.ax, result.smoothed, seqs, colour, self._spacing, self._labelled)
+            self._deferred += self._added()
         self.drawn.add(result.query)
 
     def _settle_key(self) -> None:

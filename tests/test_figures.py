@@ -132,3 +132,37 @@ def test_the_map_rendered_first_and_the_run_drawn_on_it_is_the_whole_figure_rend
     top_axis = [c for c in figure.ax.child_axes if c.get_xlabel() == "longitude [deg]"][0]
     assert title.y0 >= top_axis.get_tightbbox(renderer).y1 - 1  # above the longitudes, not over them
     assert Image.open(tmp_path / "two-steps.png").size == figure.fig.canvas.get_width_height()
+
+
+def test_waypoint_numbers_where_paths_meet_keep_clear_of_each_other_and_of_the_end_labels(tmp_path, monkeypatch):
+    """On the paper map three queries' waypoints meet at F1: their numbers go round the point,
+    not on top of each other (nor on the S/F labels); only middle waypoints' may be left out."""
+    import mavplan.plotting as plotting
+
+    paper = load_scenario(None)
+    world = World.from_scenario(paper)
+    run = plan_queries(paper, Worlds(paper, world), "prm", range(5))
+    seen = {}
+    monkeypatch.setattr(plotting, "_png_of_canvas", lambda canvas, target: seen.update(fig=canvas.figure))
+    seqs = {r.query: list(range(3, 3 + len(r.smoothed))) for r in run.results}
+    planner_figure(paper, world, run, tmp_path / "x.png", seqs)
+    fig = seen["fig"]
+    ax = fig.axes[0]
+    renderer = fig.canvas.get_renderer()
+    numbers = [t for t in ax.texts if t.get_text().isdigit()]
+    ends = [t for t in ax.texts if t.get_text()[:1] in "SF" and t.get_text()[1:].isdigit()]
+    assert len(ends) == 10 and len(numbers) > 20
+    boxes = [t.get_bbox_patch().get_window_extent(renderer) for t in numbers]
+    for (i, a), (j, b) in itertools.combinations(enumerate(boxes), 2):
+        assert not a.overlaps(b), f"numbers {numbers[i].get_text()} and {numbers[j].get_text()} overlap"
+    for t, box in zip(numbers, boxes):
+        for label in ends:
+            assert not box.overlaps(label.get_window_extent(renderer)), f"{t.get_text()} on {label.get_text()}"
+    # the map does make them move: some number is not where a lone one goes (below right)
+    moved = [t for t in numbers
+             if t.get_horizontalalignment() != "left"
+             or t.get_window_extent(renderer).y1 > ax.transData.transform(t.get_position())[1]]
+    assert moved
+    for r in run.results:  # every start's and goal's number is there
+        for k in (0, len(r.smoothed) - 1):
+            assert str(seqs[r.query][k]) in {t.get_text() for t in numbers}
