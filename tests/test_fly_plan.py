@@ -85,3 +85,34 @@ def test_a_px4_copter_faces_each_leg_and_ardupilot_keeps_its_own_yaw(paper):
     fixed = dataclasses.replace(paper, mission=dataclasses.replace(paper.mission, yaw=90.0))
     told = plan_flight(fixed, "visibility", [0], here, "px4")
     assert {told.mission.mission[int(s)].param4 for s in told.mission.point_seq if s >= 0} == {90.0}
+
+
+def test_the_hop_to_a_tight_goal_and_the_metres_before_it_are_flown_slowly(paper):
+    """PX4 SIH ran 1.3 m past a hop's start when it came at 3 m/s. The mission slows to
+    HOP_SPEED on a point on the last leg HOP_APPROACH_M before the hop (the path is unchanged),
+    flies the hop slowly, and takes its own speed again after the goal."""
+    from mavplan.fly.plan import HOP_APPROACH_M, HOP_SPEED
+    from mavplan.mavlink.dialect import MAV
+
+    plan = plan_flight(paper, "visibility", [0, 1, 2, 3, 4], np.asarray(paper.queries[0].start, float), "px4")
+    items = plan.mission.mission
+    seq = [int(s) for s in plan.mission.point_seq]
+    query1 = next(leg for leg in plan.legs if leg.kind == "query" and leg.query == 1)
+    goal, entry, slow = query1.last, query1.last - 1, query1.slow_from
+    assert slow == entry - 1 and np.allclose(plan.path[goal], paper.queries[1].goal)
+    # the slow point lies on the straight way to the hop's start, HOP_APPROACH_M before it
+    before, w, e = plan.path[slow - 1], plan.path[slow], plan.path[entry]
+    assert np.hypot(*(e - w)) == pytest.approx(HOP_APPROACH_M)
+    assert abs(np.cross(w - before, e - before)) < 1e-6 * np.hypot(*(e - before)) ** 2
+
+    def speed_between(a: int, b: int) -> list[float]:
+        return [it.param2 for it in items[seq[a] + 1:seq[b]] if it.command == MAV.MAV_CMD_DO_CHANGE_SPEED]
+
+    assert speed_between(slow, entry) == [HOP_SPEED]  # from the slow point on
+    assert speed_between(entry, goal) == []  # the hop too
+    assert speed_between(slow - 1, slow) == []  # not before
+    assert speed_between(goal, goal + 1) == [3.0]  # PX4's mission speed again after the goal
+    changes = [it.param2 for it in items if it.command == MAV.MAV_CMD_DO_CHANGE_SPEED]
+    assert changes == [3.0, HOP_SPEED, 3.0]  # query 1's goal is the map's only tight end
+    # the flight's path is the planned one: the slow point adds no corner (and no stop)
+    assert items[seq[slow]].param1 == 0.0

@@ -46,6 +46,12 @@ DEFAULT_CORNER_HOLD_S = 1.0
 # and starts rounding the corner, once within it (its default, NAV_ACC_RAD, is 2 m);
 # ArduCopter ignores it and stops on the point.
 CORNER_ACCEPT_M = 0.3
+# A hop into the margin is flown slowly, and so are the last metres before it: PX4 SIH, arriving
+# at a hop's start at 3 m/s, ran 1.3 m past it towards the obstacle the hop leads to (and 0.8 m
+# past the goal after), 1.99 m from it with a 2 m wingspan. A stop cannot take back an overshoot
+# that the margin no longer covers there.
+HOP_SPEED = 1.0  # m/s
+HOP_APPROACH_M = 5.0  # slow from this far before the hop's start
 
 
 class FlightPlanError(MavplanError):
@@ -59,6 +65,7 @@ class Leg:
     path: np.ndarray  # local metres
     first: int = 0  # index of its first point in the flight path
     last: int = 0  # index of its last point
+    slow_from: int | None = None  # index of the point from which it flies slowly into a hop (HOP_SPEED)
 
 
 @dataclass
@@ -217,26 +224,66 @@ def plan_flight(scenario: Scenario, planner: str, queries: list[int], here_xy: n
         path = np.asarray(result.smoothed, float)
         head = [a] if np.hypot(*(ea - a)) > 1e-9 else []
         tail = [b] if np.hypot(*(eb - b)) > 1e-9 else []
-        legs.append(Leg(kind_, q, np.asarray([*head, *path, *tail], float)))
+        slow_from = None
+        if tail and kind != "plane":
+            path, slow_from = _approach(path)
+            slow_from += len(head)
+        legs.append(Leg(kind_, q, np.asarray([*head, *path, *tail], float), slow_from=slow_from))
     points = [here]
     for leg in legs:
         p = leg.path
-        if np.hypot(*(p[0] - points[-1])) < 1e-6:
-            leg.first = len(points) - 1  # it starts where the previous leg ended
-            p = p[1:]
-        else:
-            leg.first = len(points)
-        points.extend(p)
+        shared = np.hypot(*(p[0] - points[-1])) < 1e-6
+        offset = len(points) - 1 if shared else len(points)  # (a leg starts where the last ended)
+        leg.first = offset
+        if leg.slow_from is not None:
+            leg.slow_from += offset
+        points.extend(p[1:] if shared else p)
         leg.last = len(points) - 1
     path = np.asarray(points, float)
-    # each leg flies with its query's settings (a transit with those of the query it leads to)
-    settings = [(0 if k == 0 else leg.first, leg_settings(planning, leg.query, options)) for k, leg in enumerate(legs)]
+    settings = _leg_speeds(legs, [leg_settings(planning, leg.query, options) for leg in legs])
     mission = _mission(planning, world, path, options, hold, settings)
     seqs = [int(s) for s in mission.point_seq if s >= 0]
     first_seq = seqs[0] if seqs else 0
     plan = FlightPlan(scenario, planning, world, legs, path, mission, margin, hold, first_seq, list(queries))
     plan.skipped_points = int(mission.profile.skipped) if mission.profile is not None else 0
     return plan
+
+
+def _approach(path: np.ndarray) -> tuple[np.ndarray, int]:
+    """``path`` (ending at a hop's start) with a point HOP_APPROACH_M before its end, on its
+    last segment (where that is longer), and that point's index: where the slow approach begins."""
+    path = np.asarray(path, float)
+    if len(path) < 2:
+        return path, len(path) - 1
+    end, before = path[-1], path[-2]
+    length = float(np.hypot(*(end - before)))
+    if length <= HOP_APPROACH_M + 1.0:  # short: slow from the corner before it
+        return path, len(path) - 2
+    w = end + (before - end) * (HOP_APPROACH_M / length)
+    return np.concatenate([path[:-1], w[None], path[-1:]]), len(path) - 1
+
+
+def _leg_speeds(legs: list[Leg], settings: list) -> list:
+    """(first path index, LegSettings) for the mission: each leg's own (a transit has those of
+    the query it leads to), and HOP_SPEED on the way to each point after where a leg's slow
+    approach begins, up to its goal. (A point's speed is the one it is flown to at: the mission
+    changes speed before its waypoint. The goal is the next leg's first point when they share
+    it: it is flown to slowly too, and the next leg's own speed comes after it.)"""
+    out = []
+    for k, (leg, own) in enumerate(zip(legs, settings)):
+        start = 0 if k == 0 else leg.first
+        previous = legs[k - 1] if k else None
+        if previous is not None and previous.slow_from is not None and previous.last == leg.first:
+            out.append((start, dataclasses.replace(own, speed=min(own.speed, HOP_SPEED))))
+            start += 1
+        out.append((start, own))
+        if leg.slow_from is not None:
+            out.append((leg.slow_from + 1, dataclasses.replace(own, speed=min(own.speed, HOP_SPEED))))
+    # a later entry at the same index wins (a leg of one point after a hop)
+    merged: dict[int, object] = {}
+    for first, leg_setting in out:
+        merged[first] = leg_setting
+    return sorted(merged.items(), key=lambda kv: kv[0])
 
 
 def _mission(scenario: Scenario, world: World, path: np.ndarray, options: MissionOptions, hold: float,
