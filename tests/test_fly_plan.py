@@ -103,7 +103,8 @@ def test_the_hop_to_a_tight_goal_and_the_metres_before_it_are_flown_slowly(paper
     # the slow point lies on the straight way to the hop's start, HOP_APPROACH_M before it
     before, w, e = plan.path[slow - 1], plan.path[slow], plan.path[entry]
     assert np.hypot(*(e - w)) == pytest.approx(HOP_APPROACH_M)
-    assert abs(np.cross(w - before, e - before)) < 1e-6 * np.hypot(*(e - before)) ** 2
+    (ux, uy), (vx, vy) = w - before, e - before
+    assert abs(ux * vy - uy * vx) < 1e-6 * np.hypot(vx, vy) ** 2  # collinear
 
     def speed_between(a: int, b: int) -> list[float]:
         return [it.param2 for it in items[seq[a] + 1:seq[b]] if it.command == MAV.MAV_CMD_DO_CHANGE_SPEED]
