@@ -174,11 +174,22 @@ def draw_queries(ax, queries: Sequence, labels: bool = True, only: Iterable[int]
         c = query_colour(i)
         ax.plot(*q.start, marker="o", color=c, ms=7, mec="black", zorder=7)
         ax.plot(*q.goal, marker="*", color=c, ms=11, mec="black", zorder=7)
-        if labels:
-            beside = offset_points(ax, 4, 4)
-            ax.text(*q.start, f"S{i}", transform=beside, fontsize=8, zorder=8)
-            ax.text(*q.goal, f"F{i}", transform=beside, fontsize=8, zorder=8)
+    if labels:
+        beside = offset_points(ax, *END_LABEL_OFFSET_PT)
+        for name, xy in end_labels(queries, chosen):
+            ax.text(*xy, name, transform=beside, fontsize=END_LABEL_FONTSIZE, zorder=8)
     return query_handles()
+
+
+END_LABEL_OFFSET_PT = (4, 4)  # a start's or goal's label, up and right of its marker
+END_LABEL_FONTSIZE = 8
+
+
+def end_labels(queries: Sequence, chosen: Iterable[int] | None = None) -> list[tuple[str, tuple]]:
+    """(label, point) of each chosen query's start (S0, S1, ...) and goal (F0, ...)."""
+    keep = set(range(len(queries))) if chosen is None else set(chosen)
+    return [(name, xy) for i, q in enumerate(queries) if i in keep
+            for name, xy in ((f"S{i}", q.start), (f"F{i}", q.goal))]
 
 
 def query_handles() -> list:
@@ -248,13 +259,9 @@ def query_label_boxes(ax, queries: Sequence) -> list:
     from matplotlib.text import Text
 
     renderer = ax.figure.canvas.get_renderer()
-    beside = offset_points(ax, 4, 4)
-    boxes = []
-    for i, q in enumerate(queries):
-        for name, xy in ((f"S{i}", q.start), (f"F{i}", q.goal)):
-            label = Text(*xy, name, fontsize=8, transform=beside, figure=ax.figure)
-            boxes.append(tuple(label.get_window_extent(renderer).extents))
-    return boxes
+    beside = offset_points(ax, *END_LABEL_OFFSET_PT)
+    return [tuple(Text(*xy, name, fontsize=END_LABEL_FONTSIZE, transform=beside, figure=ax.figure)
+                  .get_window_extent(renderer).extents) for name, xy in end_labels(queries)]
 
 
 def offset_points(ax, dx: float, dy: float):
