@@ -30,8 +30,8 @@ class GeoPoint:
 @dataclass(frozen=True)
 class LocalFrame:
     """A local east/north frame in metres whose (0, 0) is ``origin``. Each direction's
-    transformer is made when first used (6 ms each): a scenario in local metres never needs
-    the way in, and the figures never the way in either."""
+    transformer is made when first used (6 ms each): a scenario in local metres and the
+    figures need only the way out, to latitude and longitude."""
 
     origin: GeoPoint
 

@@ -279,7 +279,8 @@ def _leg_speeds(legs: list[Leg], settings: list) -> list:
         out.append((start, own))
         if leg.slow_from is not None:
             out.append((leg.slow_from + 1, dataclasses.replace(own, speed=min(own.speed, HOP_SPEED))))
-    # a later entry at the same index wins (a leg of one point after a hop)
+    # a later entry at the same index wins: a leg whose slow approach begins at the goal it
+    # shares with the leg before starts slowly at once
     merged: dict[int, object] = {}
     for first, leg_setting in out:
         merged[first] = leg_setting
