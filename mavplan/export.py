@@ -14,7 +14,7 @@ from typing import Sequence
 import numpy as np
 
 from mavplan.atomic import write_text
-from mavplan.fence import DEFAULT_MARGIN_M
+from mavplan.fence import AUTO_MARGIN
 # The flags live in mavplan.flags (light, for the command line); importable from here as before.
 from mavplan.flags import DEFAULT_FORMATS, add_mission_arguments, parse_formats, whole_number  # noqa: F401
 from mavplan.formats import SUFFIXES, render
@@ -33,7 +33,7 @@ def mission_options_from_args(args: argparse.Namespace) -> MissionOptions:
         max_fence_items=getattr(args, "max_fence_items", None),
         max_polygon_vertices=getattr(args, "max_fence_vertices", None),
         max_rally_items=getattr(args, "max_rally_items", None),
-        fence_margin=getattr(args, "fence_margin", DEFAULT_MARGIN_M),
+        fence_margin=getattr(args, "fence_margin", AUTO_MARGIN),
     )
 
 

@@ -7,9 +7,12 @@ path, the straight return leg of RTL, the rally points) in local metres:
 * Every fence shape contains its raw obstacles: shapes only ever grow (a polygon loses a
   vertex by filling a notch or by extending its two neighbouring edges until they meet;
   neighbours merge into their convex hull; any shape may become its enclosing circle).
-* Every shape keeps ``margin`` (``--fence-margin``, ArduPilot's FENCE_MARGIN default of 2 m)
-  from the route: a step that would come closer is never taken. An obstacle that is itself
-  closer is an error that names it and says by how much.
+* Every shape keeps ``margin`` from the route: a step that would come closer is never taken.
+  With ``margin="auto"`` (the default of ``--fence-margin``) the margin is the largest, up to
+  ArduPilot's FENCE_MARGIN default of 2 m, that every obstacle and the area's edge leave: the
+  plan keeps only the wingspan from them, and the fence is a backstop, so a narrow wingspan
+  must not make a valid plan fail. A margin given in metres is kept strictly: an obstacle
+  that is itself closer is an error that names it and says by how much.
 * Obstacles within ``NEAR_M`` of the route must be fenced. Farther ones are fenced as long as
   the items allow; when they do not, the farthest are left out first.
 
@@ -42,6 +45,7 @@ from mavplan.errors import MavplanError
 from mavplan.scenario import CircleObstacle, Scenario
 
 DEFAULT_MARGIN_M = 2.0  # ArduPilot's FENCE_MARGIN default: AC_FENCE_MARGIN_DEFAULT 2.0f (libraries/AC_Fence/AC_Fence.h)
+AUTO_MARGIN = "auto"  # the largest margin up to DEFAULT_MARGIN_M that the route leaves (see auto_margin)
 NEAR_M = 50.0  # obstacles this close to the route must be fenced
 # Beyond this, an obstacle is only ever left out, never simplified or merged: leaving it out
 # costs (NEAR_M / d)^2 = 1/16 of its area per item or less, less than any step would add.
@@ -96,7 +100,9 @@ class FittedFence:
     shapes: list[FenceShape2D]
     left_out: list[tuple[int, float]] = field(default_factory=list)  # (obstacle index, distance to route)
     simplified: int = 0  # obstacles whose shape is not their raw outline
-    margin: float = DEFAULT_MARGIN_M
+    margin: float = DEFAULT_MARGIN_M  # what every shape keeps from the route, m
+    auto_margin: bool = False  # the margin was chosen from the route (AUTO_MARGIN), not given
+    margin_limited_by: str | None = None  # with auto_margin: what holds it below DEFAULT_MARGIN_M
 
     @property
     def items(self) -> int:
@@ -397,26 +403,30 @@ class _Fitter:
                 self.neighbours[other].discard(gid)
 
 
-def fit_fence(scenario: Scenario, route, max_items: int, max_vertices: int, margin: float = DEFAULT_MARGIN_M,
+def fit_fence(scenario: Scenario, route, max_items: int, max_vertices: int, margin: float | str = DEFAULT_MARGIN_M,
               where: str = "fence") -> FittedFence:
     """The fitted fence for ``scenario`` around ``route`` (see route_geometry), or
-    FenceFitError saying which obstacle or limit makes that impossible."""
+    FenceFitError saying which obstacle or limit makes that impossible. ``margin`` is metres,
+    or AUTO_MARGIN for the largest the route leaves up to DEFAULT_MARGIN_M (FittedFence.margin
+    says which was used)."""
     from mavplan.humanize import metres
 
-    if not (math.isfinite(margin) and margin >= 0):
-        raise FenceFitError(f"{where}: the fence margin must be 0 or more metres, got {margin}")
+    raw = [Point(ob.center).buffer(ob.radius, quad_segs=32) if isinstance(ob, CircleObstacle) else Polygon(ob.points)
+           for ob in scenario.obstacles]
+    gaps = _obstacle_gaps(scenario, route, raw)
+    auto = margin == AUTO_MARGIN
+    limited_by = None
+    if auto:
+        margin, limited_by = auto_margin(scenario, route, gaps)
+    elif isinstance(margin, str) or not (math.isfinite(margin) and margin >= 0):
+        raise FenceFitError(f"{where}: the fence margin must be 0 or more metres, or {AUTO_MARGIN}, got {margin}")
     inclusion = _fit_area(scenario, route, margin, max_vertices, where)
     if len(inclusion) > max_items:
         raise FenceFitError(f"{where}: the area alone needs {len(inclusion)} fence items, more than the {max_items} "
                             "the vehicle stores (--max-fence-items); use --fence none")
     budget = max_items - len(inclusion)
-    raw = [Point(ob.center).buffer(ob.radius, quad_segs=32) if isinstance(ob, CircleObstacle) else Polygon(ob.points)
-           for ob in scenario.obstacles]
     fitter = _Fitter(scenario, route, margin, budget, max_vertices, raw)
-    gaps = np.full(len(raw), math.inf) if route.is_empty else shapely.distance(route, np.asarray(raw, dtype=object))
     for i, ob in enumerate(scenario.obstacles):
-        if isinstance(ob, CircleObstacle) and not route.is_empty:
-            gaps[i] = float(route.distance(Point(ob.center))) - ob.radius  # exact, not the 128-gon's
         gap = float(gaps[i])
         if gap <= 1e-9:
             raise FenceFitError(f"{where}: the planned route runs through {ob.source}: no fence can keep off it "
@@ -467,7 +477,38 @@ def fit_fence(scenario: Scenario, route, max_items: int, max_vertices: int, marg
             simplified.update(s.members)
     # polygons first, then circles: the order a .plan file stores them (see mission.build_fence)
     shapes.sort(key=lambda s: (s.kind != "polygon", min(s.members)))
-    return FittedFence(inclusion, shapes, sorted(fitter.left_out), len(simplified), margin)
+    return FittedFence(inclusion, shapes, sorted(fitter.left_out), len(simplified), margin, auto, limited_by)
+
+
+def _obstacle_gaps(scenario: Scenario, route, raw: list[shapely.Geometry]) -> np.ndarray:
+    """Each raw obstacle's distance from the route (inf without a route; a circle's exact)."""
+    if route.is_empty or not raw:
+        return np.full(len(raw), math.inf)
+    gaps = np.asarray(shapely.distance(route, np.asarray(raw, dtype=object)), float)
+    for i, ob in enumerate(scenario.obstacles):
+        if isinstance(ob, CircleObstacle):
+            gaps[i] = float(route.distance(Point(ob.center))) - ob.radius  # exact, not the 128-gon's
+    return gaps
+
+
+def auto_margin(scenario: Scenario, route, gaps: np.ndarray | None = None) -> tuple[float, str | None]:
+    """The largest fence margin, up to DEFAULT_MARGIN_M and in whole centimetres, that every
+    obstacle and the area's edge leave from the route (every fence shape can then still contain
+    its raw obstacle), and what limits it below DEFAULT_MARGIN_M (an obstacle's source, or
+    "the area's edge"; None when nothing does). A route that touches an obstacle gives 0, and
+    fit_fence refuses it."""
+    if route.is_empty:
+        return DEFAULT_MARGIN_M, None
+    if gaps is None:
+        raw = [Point(ob.center).buffer(ob.radius, quad_segs=32) if isinstance(ob, CircleObstacle)
+               else Polygon(ob.points) for ob in scenario.obstacles]
+        gaps = _obstacle_gaps(scenario, route, raw)
+    edge = float(route.distance(Polygon(_ccw(scenario.area)).exterior))
+    nearest = int(np.argmin(gaps)) if len(gaps) else -1
+    room, what = (edge, "the area's edge") if nearest < 0 or edge <= gaps[nearest] else \
+        (float(gaps[nearest]), scenario.obstacles[nearest].source)
+    margin = max(0.0, min(DEFAULT_MARGIN_M, math.floor(room * 100 + 1e-6) / 100))
+    return margin, (what if margin < DEFAULT_MARGIN_M else None)
 
 
 def _touching_groups(raw: list[shapely.Geometry]) -> list[tuple[int, ...]]:
@@ -541,5 +582,5 @@ def _fit_area(scenario: Scenario, route, margin: float, max_vertices: int, where
     return ring
 
 
-__all__ = ["fit_fence", "route_geometry", "FittedFence", "FenceShape2D", "FenceFitError", "DEFAULT_MARGIN_M",
-           "NEAR_M"]
+__all__ = ["fit_fence", "auto_margin", "route_geometry", "FittedFence", "FenceShape2D", "FenceFitError",
+           "DEFAULT_MARGIN_M", "AUTO_MARGIN", "NEAR_M"]

@@ -21,6 +21,7 @@ ALT_FRAME_NAMES = ("relative", "amsl", "terrain")
 FENCE_MODES = ("raw", "none")
 # as in mavplan.fence
 DEFAULT_FENCE_MARGIN_M = 2.0  # ArduPilot's FENCE_MARGIN default
+AUTO_FENCE_MARGIN = "auto"
 
 
 def parse_formats(text: str) -> tuple[str, ...]:
@@ -45,6 +46,16 @@ def parse_plan_formats(text: str) -> tuple[str, ...]:
         raise argparse.ArgumentTypeError(f"unknown format {', '.join(bad) or repr(text)} "
                                          f"(choose from {', '.join(PLAN_FORMATS)}, comma separated)")
     return names
+
+
+def fence_margin(text: str) -> float | str:
+    """An argparse type: ``auto`` or a distance in metres (checked against its range by MissionOptions)."""
+    if text.strip().lower() == AUTO_FENCE_MARGIN:
+        return AUTO_FENCE_MARGIN
+    try:
+        return float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected metres or {AUTO_FENCE_MARGIN}, got {text!r}") from None
 
 
 def whole_number(text: str) -> int:
@@ -74,9 +85,11 @@ def add_mission_arguments(parser: argparse.ArgumentParser, *, with_formats: bool
                    help="geofence: raw, the area and the obstacles, fitted to the autopilot's item limits (every "
                         "shape contains its obstacles and keeps --fence-margin from the route; the farthest "
                         "obstacles are left out first), or none (default: raw)")
-    g.add_argument("--fence-margin", type=float, default=DEFAULT_FENCE_MARGIN_M, metavar="M", dest="fence_margin",
-                   help="distance every fence edge keeps from the path and the return leg, m (default: "
-                        f"{DEFAULT_FENCE_MARGIN_M:g}, ArduPilot's FENCE_MARGIN default)")
+    g.add_argument("--fence-margin", type=fence_margin, default=AUTO_FENCE_MARGIN, metavar="M|auto",
+                   dest="fence_margin",
+                   help="distance every fence edge keeps from the path and the return leg, m; auto: the largest "
+                        f"up to {DEFAULT_FENCE_MARGIN_M:g} m (ArduPilot's FENCE_MARGIN default) that the route "
+                        "leaves, said on stderr when it is less (default: auto)")
     g.add_argument("--speed-item", action=argparse.BooleanOptionalAction, default=True, dest="speed_item",
                    help="add DO_CHANGE_SPEED with the query's speed after takeoff (default: yes; where legs of "
                         "a flight change speed, DO_CHANGE_SPEED is added there either way)")

@@ -275,6 +275,9 @@ class Mission:
     # How build_mission fitted the fence (mavplan.fence.FittedFence): what was simplified or
     # left out. None for missions read from files.
     fence_report: Any = field(default=None, compare=False, repr=False)
+    # What every fence edge keeps from the route, m (ArduPilot's FENCE_MARGIN must be no more):
+    # from the fitting, or from a .plan that records it; None when unknown or without a fence.
+    fence_margin: float | None = field(default=None, compare=False)
     # mission seq of each planned path point's item (-1: not flown to, e.g. a plane's climb-out),
     # and the vertical profile (mavplan.profile) it was built with; None for missions from files
     point_seq: Any = field(default=None, compare=False, repr=False)
@@ -361,7 +364,9 @@ class MissionOptions:
     max_fence_items: int | None = None
     max_polygon_vertices: int | None = None
     max_rally_items: int | None = None
-    fence_margin: float = 2.0  # m every fence edge keeps from the route (ArduPilot FENCE_MARGIN default)
+    # m every fence edge keeps from the route, or "auto": the largest up to ArduPilot's
+    # FENCE_MARGIN default of 2 m that the route leaves (mavplan.fence.auto_margin)
+    fence_margin: float | str = "auto"
 
     def __post_init__(self) -> None:
         for name, value, allowed in (("end", self.end or "rtl", ENDS), ("alt_frame", self.alt_frame, tuple(ALT_FRAMES)),
@@ -372,9 +377,10 @@ class MissionOptions:
             value = getattr(self, name)
             if value is not None and (isinstance(value, bool) or not isinstance(value, int) or value < 0):
                 raise MissionError("options", f"{name} must be a non-negative integer, got {value!r}")
-        if isinstance(self.fence_margin, bool) or not isinstance(self.fence_margin, (int, float)) \
-                or not 0 <= self.fence_margin <= MAX_FENCE_MARGIN_M:
-            raise MissionError("options", f"--fence-margin must be 0 to {MAX_FENCE_MARGIN_M:g} m, "
+        if self.fence_margin != "auto" and (isinstance(self.fence_margin, bool)
+                                            or not isinstance(self.fence_margin, (int, float))
+                                            or not 0 <= self.fence_margin <= MAX_FENCE_MARGIN_M):
+            raise MissionError("options", f"--fence-margin must be auto or 0 to {MAX_FENCE_MARGIN_M:g} m, "
                                           f"got {self.fence_margin!r}")
 
     def limits(self, autopilot: str) -> Limits:
@@ -605,6 +611,7 @@ def build_mission(scenario: Scenario, path_xy: np.ndarray, options: MissionOptio
     mission = Mission.assemble(autopilot, home, built.items, fence, rally, cruise_speed=float(point_legs[0].speed),
                                hover_speed=float(point_legs[0].speed), vehicle_type=MAV_TYPES[vehicle.type])
     mission.fence_report = fitted
+    mission.fence_margin = float(fitted.margin) if fitted is not None else None
     offset_seq = 1 if mission.has_home_item else 0
     mission.point_seq = np.where(built.point_item >= 0, built.point_item + offset_seq, -1)
     mission.profile = profile

@@ -4,6 +4,7 @@ Checked with shapely here, and from the .plan file by tests/independent_fence.py
 
 from __future__ import annotations
 
+import json
 import math
 
 import numpy as np
@@ -204,14 +205,42 @@ def test_the_independent_check_catches_a_fence_on_the_path(city_plan, tmp_path):
 
 
 def test_plan_cli_fence_margin_flag(tmp_path, capsys):
+    """The default margin is the largest the route leaves up to 2 m, recorded and said in one
+    line; a margin given in metres is kept strictly."""
     path = tmp_path / "s.yaml"
     path.write_text(yaml.safe_dump({"name": "s", "origin": ORIGIN, "area": [[0, 0], [100, 0], [100, 100], [0, 100]],
                                     "vehicle": {"wingspan": 1.0}, "obstacles": [box(45, 30, 55, 70)],
                                     "queries": [{"start": [10, 50], "goal": [90, 50]}]}))
-    assert main(["plan", str(path), "--out", str(tmp_path / "o"), "--no-figures"]) == 2
+    assert main(["plan", str(path), "--out", str(tmp_path / "o"), "--no-figures"]) == 0
+    warnings = [line for line in capsys.readouterr().err.splitlines() if "warning" in line]
+    assert len(warnings) == 1 and "the fence keeps 1.01 m from the route" in warnings[0] \
+        and "FENCE_MARGIN to 1.01 or less" in warnings[0] and "obstacles[0].polygon" in warnings[0]
+    doc = json.loads((tmp_path / "o" / "result.json").read_text())
+    assert doc["fence"] == {"margin_m": 1.01, "margin": "auto"}
+    assert doc["results"][0]["fence"]["margin_m"] == 1.01
+    plan = json.loads((tmp_path / "o" / "prm_q0.plan").read_text())
+    assert plan["geoFence"]["margin_m"] == 1.01
+    assert fence_problems(tmp_path / "o" / "prm_q0.plan", load_scenario(path), 255, margin=1.01) == []
+    assert main(["plan", str(path), "--out", str(tmp_path / "o"), "--no-figures", "--fence-margin", "2"]) == 2
     err = capsys.readouterr().err.strip().splitlines()[-1]
     assert "obstacles[0].polygon is 1.01 m from the planned route" in err and "--fence-margin 1.01 or less" in err
     assert main(["plan", str(path), "--out", str(tmp_path / "o"), "--no-figures", "--fence-margin", "1"]) == 0
+    assert json.loads((tmp_path / "o" / "result.json").read_text())["fence"] == {"margin_m": 1.0, "margin": "given"}
+
+
+def test_the_automatic_margin_is_what_the_route_leaves():
+    s = parse_scenario({"name": "s", "origin": ORIGIN, "area": [[0, 0], [100, 0], [100, 100], [0, 100]],
+                        "vehicle": {"wingspan": 1.5}, "obstacles": [box(45, 30, 55, 70)],
+                        "queries": [{"start": [10, 50], "goal": [90, 50]}]})
+    route = route_geometry([np.array([[10.0, 50.0], [45.0 - 1.537, 50.0]])])
+    fitted = fit_fence(s, route, 255, 255, margin="auto")
+    assert fitted.auto_margin and fitted.margin == 1.53 and fitted.margin_limited_by == "obstacles[0].polygon"
+    check(fitted, s, route, 255, margin=1.53)
+    far = route_geometry([np.array([[10.0, 50.0], [20.0, 50.0]])])
+    assert fit_fence(s, far, 255, 255, margin="auto").margin == 2.0  # never more than ArduPilot's default
+    assert fit_fence(s, far, 255, 255, margin="auto").margin_limited_by is None
+    near_edge = route_geometry([np.array([[0.8, 50.0], [20.0, 50.0]])])
+    assert fit_fence(s, near_edge, 255, 255, margin="auto").margin_limited_by == "the area's edge"
 
 
 def test_a_city_block_of_35_buildings_fits_px4():

@@ -17,8 +17,9 @@ from mavplan.scenario import load_scenario, parse_scenario
 from mavplan.world import World
 
 TOP_KEYS = {"scenario", "seed", "results"}
-# An addition to the contract: where the scenario came from (the export command uses it).
-EXTRA_TOP_KEYS = {"scenario_file"}
+# Additions to the contract: where the scenario came from (the export command uses it),
+# and the smallest margin any mission's fence keeps from its route (FENCE_MARGIN must be no more).
+EXTRA_TOP_KEYS = {"scenario_file", "fence"}
 RESULT_KEYS = {"query", "planner", "found", "start", "goal", "path", "smoothed", "length_m", "smoothed_length_m",
                "min_clearance_m", "build_s", "query_s", "smooth_s", "roadmap"}
 ORIGIN = {"lat": -35.363262, "lon": 149.165237, "alt": 584.0}
@@ -44,7 +45,8 @@ WALLED_IN = [box(60, 60, 80, 62), box(60, 78, 80, 80), box(60, 60, 62, 80), box(
 
 
 def check_result(r, scenario):
-    assert set(r) == RESULT_KEYS | ({"reason", "no_path_reason"} if not r["found"] else set()), sorted(r)
+    # (a path's mission with a fence adds "fence": its margin and items)
+    assert set(r) - {"fence"} == RESULT_KEYS | ({"reason", "no_path_reason"} if not r["found"] else set()), sorted(r)
     q = scenario.queries[r["query"]]
     assert r["start"] == list(q.start) and r["goal"] == list(q.goal)
     for key in ("build_s", "query_s", "smooth_s"):

@@ -72,6 +72,7 @@ def test_light_copies_of_choices_agree():
     assert flags.ALT_FRAME_NAMES == tuple(mavplan.mission.ALT_FRAMES)
     assert flags.FENCE_MODES == mavplan.mission.FENCE_MODES
     assert flags.DEFAULT_FENCE_MARGIN_M == mavplan.fence.DEFAULT_MARGIN_M
+    assert flags.AUTO_FENCE_MARGIN == mavplan.fence.AUTO_MARGIN == mavplan.mission.MissionOptions().fence_margin
     assert mavplan.export.DEFAULT_FORMATS == flags.DEFAULT_FORMATS
     assert set(flags.DEFAULT_FORMATS) <= set(flags.FORMATS)
     assert bench.EXECUTORS == mavplan.bench.EXECUTORS

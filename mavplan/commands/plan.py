@@ -13,7 +13,7 @@ from typing import Any
 
 from mavplan import atomic
 from mavplan.commands.common import (add_scenario_argument, build_checked_mission, check_fence_fits,
-                                     check_planner_memory, info, load_world, safe_name)
+                                     check_planner_memory, info, load_world, safe_name, warn)
 from mavplan.errors import MavplanError
 from mavplan.flags import DEFAULT_FORMATS, SUFFIXES, add_mission_arguments, whole_number
 from mavplan.progress import step
@@ -118,6 +118,10 @@ def _plan(args: argparse.Namespace, figures) -> int:
     from mavplan.planning import plan_queries, query_smoothing
 
     worlds = Worlds(scenario, world)
+    from mavplan.tight_ends import tight_end_warnings
+
+    for line in tight_end_warnings(scenario, worlds):
+        warn(line)
     missions = _Missions(scenario, world, options)
     runs: list["PlannerRun"] = []
     for name in names:
@@ -131,6 +135,7 @@ def _plan(args: argparse.Namespace, figures) -> int:
     results = [r for run_ in runs for r in run_.results]
     doc = result_document(scenario, args.seed, results)
     failures, fences, seqs = missions.failures, missions.fences, missions.seqs
+    margin_note = _record_fence_margins(doc, missions.fitted, options)
 
     # The whole output set is staged and swapped in at once: a failure part-way (a full disk)
     # leaves the previous set as it was, and files of an earlier run that this one does not
@@ -168,6 +173,8 @@ def _plan(args: argparse.Namespace, figures) -> int:
     for label, fitted, fworld in fences:  # what the fence had to simplify or leave out to fit the autopilot
         if fitted is not None and (fitted.simplified or fitted.left_out):
             info(f"{label}: {fitted.summary(fenced_scenario(scenario, fworld))}")
+    if margin_note:
+        warn(margin_note)
     if removed:
         names = ", ".join(p.name for p in removed[:6]) + (f" and {len(removed) - 6} more" if len(removed) > 6 else "")
         info(f"removed {len(removed)} files of an earlier run that this one did not write: {names}")
@@ -179,6 +186,29 @@ def _plan(args: argparse.Namespace, figures) -> int:
         more = f"; {len(failures) - 1} other paths do not fit either" if len(failures) > 1 else ""
         raise MavplanError(f"{failures[0][1]}{more}; the paths are in {out_dir / 'result.json'}")
     return 3 if any(not r.found for r in results) else 0
+
+
+def _record_fence_margins(doc: dict, fitted: dict, options) -> str | None:
+    """Each result's fence (``fence``: the margin its edges keep from the route, and its items)
+    and, at the top, the smallest margin of them all: ArduPilot's FENCE_MARGIN must be no more.
+    Returns the warning to give when an automatic margin came out below ArduPilot's default."""
+    from mavplan.fence import DEFAULT_MARGIN_M
+    from mavplan.humanize import metres
+
+    for r in doc["results"]:
+        f = fitted.get((r["planner"], r["query"]))
+        if f is not None:
+            r["fence"] = {"margin_m": f.margin, "items": f.items}
+    if not fitted:
+        return None
+    tightest = min(fitted.values(), key=lambda f: f.margin)
+    doc["fence"] = {"margin_m": tightest.margin, "margin": "auto" if tightest.auto_margin else "given"}
+    if not tightest.auto_margin or tightest.margin >= DEFAULT_MARGIN_M:
+        return None
+    return (f"the fence keeps {metres(tightest.margin)} from the route, less than ArduPilot's default "
+            f"{metres(DEFAULT_MARGIN_M)} margin ({tightest.margin_limited_by} is only that far from it): set "
+            f"FENCE_MARGIN to {tightest.margin:g} or less on the vehicle (mavplan fly does it; mavplan upload "
+            "--set-params does)")
 
 
 def _turn_note(asked: float | None, flown: float | None) -> str:
@@ -218,6 +248,7 @@ class _Missions:
         self.fences: list[tuple[str, Any, Any]] = []
         self.seqs: dict[tuple[str, int], Any] = {}
         self.built: list[tuple[Any, Any]] = []  # (result, its world)
+        self.fitted: dict[tuple[str, int], Any] = {}  # (planner, query) -> its fitted fence
 
     def add(self, r) -> None:
         if not r.found:
@@ -230,6 +261,8 @@ class _Missions:
             self.failures.append((r, str(exc)))
             return
         self.fences.append((f"{r.planner:>10} query {r.query}", mission.fence_report, qworld))
+        if mission.fence_report is not None:
+            self.fitted[(r.planner, r.query)] = mission.fence_report
         self.seqs[(r.planner, r.query)] = mission.point_seq
         self.built.append((r, qworld))
 

@@ -45,6 +45,7 @@ FENCE_POLYGON_VERSION = 1
 FENCE_CIRCLE_VERSION = 1
 RALLY_VERSION = 2
 GROUND_STATION = "QGroundControl"
+FENCE_MARGIN_KEY = "margin_m"  # in geoFence: mavplan's fence margin, m
 AUTOPILOT_BY_FIRMWARE = {MAV.MAV_AUTOPILOT_ARDUPILOTMEGA: "ardupilot", MAV.MAV_AUTOPILOT_PX4: "px4"}
 
 # QGroundControlQmlGlobal AltitudeFrame (formerly AltMode) values, and the MAV_FRAME each
@@ -102,13 +103,18 @@ def plan_document(mission: Mission) -> dict[str, Any]:
             assert shape.center is not None
             circles.append({"version": FENCE_CIRCLE_VERSION, "inclusion": shape.inclusion,
                             "circle": {"center": [shape.center[0], shape.center[1]], "radius": shape.radius}})
+    geofence: dict[str, Any] = {"version": GEOFENCE_VERSION, "polygons": polygons, "circles": circles}
+    if mission.fence and mission.fence_margin is not None:
+        # mavplan's own key (QGC and MAVSDK ignore keys they do not know): what every fence edge
+        # keeps from the route, so that an upload can hold ArduPilot's FENCE_MARGIN to it
+        geofence[FENCE_MARGIN_KEY] = mission.fence_margin
     return {
         "fileType": PLAN_FILE_TYPE,
         "version": PLAN_VERSION,
         "groundStation": GROUND_STATION,
         "mission": mission_obj,
         # Always present, even empty: PlanMasterController requires both objects.
-        "geoFence": {"version": GEOFENCE_VERSION, "polygons": polygons, "circles": circles},
+        "geoFence": geofence,
         "rallyPoints": {"version": RALLY_VERSION, "points": [[r.x, r.y, r.z] for r in mission.rally]},
     }
 
@@ -279,6 +285,12 @@ def loads_plan(text: str, label: str = "<plan>", autopilot: str | None = None) -
             extra[name] = r.num(m[key], f"mission.{key}")
     if "vehicleType" in m:
         extra["vehicle_type"] = r.integer(m["vehicleType"], "mission.vehicleType")
+    geofence = top.get("geoFence")
+    if isinstance(geofence, dict) and FENCE_MARGIN_KEY in geofence:
+        margin = r.num(geofence[FENCE_MARGIN_KEY], f"geoFence.{FENCE_MARGIN_KEY}")
+        if not 0 <= margin < 1e6:
+            r.fail(f"geoFence.{FENCE_MARGIN_KEY}", f"must be 0 or more metres, got {margin:g}")
+        extra["fence_margin"] = margin
     return Mission.assemble(autopilot, home, planned, fence, rally, **extra)
 
 
