@@ -47,6 +47,37 @@ def one_error_line(err: str) -> str:
     return lines[0]
 
 
+def test_upload_with_no_file_sends_the_built_in_scenario(sim):
+    s = sim()
+    r = mavplan("upload", "--connect", s.url, "--json")
+    assert r.returncode == 0, r.stderr
+    assert [json.loads(line)["type"] for line in r.stdout.splitlines()] == ["mission", "fence", "rally"]
+    assert "from <builtin>/paper.yaml" in r.stderr and "fence: FENCE_MARGIN is 2 m, within" in r.stderr
+
+
+def test_a_plan_whose_fence_keeps_less_than_fence_margin_is_warned_and_set_on_request(sim, tmp_path):
+    """The .plan records its fence margin; ArduPilot's FENCE_MARGIN (2 m) is held to it."""
+    import yaml
+
+    doc = yaml.safe_load((MISSIONS / "paper.yaml").read_text())
+    doc["vehicle"]["wingspan"] = 1.5
+    (tmp_path / "narrow.yaml").write_text(yaml.safe_dump(doc))
+    plan = tmp_path / "narrow.plan"
+    r = mavplan("export", tmp_path / "narrow.yaml", "-o", plan)
+    assert r.returncode == 0, r.stderr
+    assert json.loads(plan.read_text())["geoFence"]["margin_m"] == pytest.approx(1.51)
+    s = sim()
+    r = mavplan("upload", plan, "--connect", s.url)
+    assert r.returncode == 0 and "warning: FENCE_MARGIN is 2 m, more than the 1.51 m" in r.stderr, r.stderr
+    r = mavplan("upload", plan, "--connect", s.url, "--set-params")
+    assert r.returncode == 0 and "set FENCE_MARGIN = 1.51 (was 2)" in r.stderr, r.stderr
+    r = mavplan("upload", plan, "--connect", s.url, "--type", "mission")
+    assert r.returncode == 0 and "FENCE_MARGIN" not in r.stderr  # no fence sent: nothing to say
+    px4 = sim("--autopilot", "px4")  # PX4 has no FENCE_MARGIN: nothing is read or said
+    r = mavplan("upload", tmp_path / "narrow.yaml", "--connect", px4.url)
+    assert r.returncode == 0 and "fence: 13 items uploaded" in r.stderr and "FENCE_MARGIN" not in r.stderr, r.stderr
+
+
 def test_upload_a_scenario_prints_one_json_object_per_list_and_the_download_matches(sim, tmp_path):
     s = sim("--autopilot", "px4")
     r = mavplan("upload", MISSIONS / "paper.yaml", "--planner", "visibility", "--connect", s.url, "--json")

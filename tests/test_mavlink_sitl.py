@@ -97,6 +97,36 @@ def test_mavplan_upload_command_against_sitl(arducopter, tmp_path):
     assert r.returncode == 0, r.stderr
 
 
+def test_upload_with_no_file_sends_the_built_in_scenario_and_holds_fence_margin(arducopter, tmp_path):
+    """`mavplan upload --connect URL`: the built-in scenario, planned and verified. A scenario
+    whose fence keeps less than ArduCopter's FENCE_MARGIN from the route is warned about, and
+    --set-params sets the parameter (ArduCopter's PARAM_VALUE confirms it)."""
+    import yaml
+
+    r = subprocess.run([sys.executable, "-m", "mavplan", "upload", "--connect", arducopter.url], capture_output=True,
+                       text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+    assert "from <builtin>/paper.yaml" in r.stderr and "fence: FENCE_MARGIN is 2 m, within" in r.stderr
+    doc = yaml.safe_load((MISSIONS / "paper.yaml").read_text())
+    doc["vehicle"]["wingspan"] = 1.5
+    narrow = tmp_path / "narrow.yaml"
+    narrow.write_text(yaml.safe_dump(doc))
+    base = [sys.executable, "-m", "mavplan", "upload", narrow, "--connect", arducopter.url]
+    r = subprocess.run(base, capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+    assert "warning: FENCE_MARGIN is 2 m, more than the 1.51 m the fence keeps" in r.stderr
+    r = subprocess.run([*base, "--set-params"], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0 and "set FENCE_MARGIN = 1.51 (was 2)" in r.stderr, r.stderr
+    r = subprocess.run(base, capture_output=True, text=True, timeout=120)
+    assert "FENCE_MARGIN is 1.51 m, within the fence's margin of 1.51 m" in r.stderr, r.stderr
+    with vehicle_link(arducopter.url, wait=20) as link:  # leave the session's SITL as it was
+        from mavplan.mavlink.params import read_param, write_param
+
+        write_param(link, "FENCE_MARGIN", 2.0)
+        assert read_param(link, "FENCE_MARGIN") == 2.0
+        assert read_param(link, "NO_SUCH_PARAM", timeout=0.3, retries=1) is None
+
+
 # ---------------------------------------------------------------------------- the sim against the real thing
 
 def _drain(link, quiet: float = 0.03) -> None:

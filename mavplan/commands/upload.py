@@ -24,6 +24,9 @@ def register(sub) -> None:
     g.add_argument("--on-fail", choices=("keep", "clear"), default="keep", dest="on_fail",
                    help="after a failed upload: keep what the vehicle holds, or clear that list (an ArduPilot "
                         "vehicle holds a mix of old and new items after a failed mission upload) (default: keep)")
+    g.add_argument("--set-params", action="store_true", dest="set_params",
+                   help="set the vehicle parameters the upload needs (ArduPilot's FENCE_MARGIN, when it is larger "
+                        "than the margin the fence keeps from the route) instead of only warning")
     p.set_defaults(func=run)
 
 
@@ -34,6 +37,7 @@ def run(args: argparse.Namespace) -> int:
     from mavplan.errors import MavplanError
     from mavplan.mavlink.operations import upload
     from mavplan.mavlink.results import TYPE_NAMES
+    from mavplan.mavlink.dialect import MAV
 
     source = load_source(args)  # input errors (exit 2) before any connection
     types = selected_types(args.type, source.types)
@@ -50,7 +54,15 @@ def run(args: argparse.Namespace) -> int:
         info(f"uploading {counts} items from {source.label}")
         results = upload(link, mission, types, verify=args.verify, timing=timing, on_fail=args.on_fail,
                          progress=progress)
+        note = None
+        if MAV.MAV_MISSION_TYPE_FENCE in types and mission.fence and all(r.ok for r in results):
+            from mavplan.mavlink.fence_margin import hold_fence_margin
+
+            note = hold_fence_margin(link, mission.fence_margin, set_it=args.set_params)
     finally:
         progress.end()
         link.close()
-    return report(results, args.json, "uploaded")
+    code = report(results, args.json, "uploaded")
+    if note:
+        info(f"fence: {note}")
+    return code

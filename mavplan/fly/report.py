@@ -110,6 +110,7 @@ def build_report(result, scenario, track: Sequence[Sample] | None = None, track_
         "track_source": track_source,
         "wingspan_m": wingspan,
         "tracking_margin_m": plan.margin if plan is not None else None,
+        "plan_notes": list(plan.notes) if plan is not None else [],
         "corner_hold_s": plan.corner_hold_s if plan is not None else None,
         "all_waypoints_reached": all_reached,
         "kept_wingspan": keeps,

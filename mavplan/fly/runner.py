@@ -133,10 +133,18 @@ def fly(link, scenario, options: FlyOptions, progress: Progress | None = None) -
         result.plan = plan
         legs = ", ".join(f"{leg.kind} {leg.query}" for leg in plan.legs)
         say(f"planned {legs}: {_length(plan.path):.0f} m, {len(plan.mission.mission)} mission items")
+        for note in plan.notes:
+            say(f"warning: {note}")
         result.uploads = ops.upload(link, plan.mission, timing=options.timing)
         failed = next((r for r in result.uploads if not r.ok), None)
         if failed is not None:
             raise MavlinkError(f"{failed.type_name} upload failed: {failed.error}", failed.failure)
+        if plan.mission.fence:
+            from mavplan.mavlink.fence_margin import hold_fence_margin
+
+            note = hold_fence_margin(link, plan.mission.fence_margin, set_it=True)
+            if note:
+                say(note)
         start(cmd)
         result.armed_at = t.vehicle_time()
         t.recording = True

@@ -263,29 +263,16 @@ class Commander:
 
     def set_param(self, name: str, value: float, param_type: int = MAV.MAV_PARAM_TYPE_INT32,
                   timeout: float = 1.0, retries: int = 3) -> float:
-        """PARAM_SET, confirmed by the PARAM_VALUE the vehicle answers with."""
-        got: list = []
+        """PARAM_SET, confirmed by the PARAM_VALUE the vehicle answers with (mavplan.mavlink.params)."""
+        from mavplan.mavlink.params import write_param
 
-        def watch(msg, now):
-            if msg.get_type() == "PARAM_VALUE" and msg.param_id == name:
-                got.append(float(msg.param_value))
+        return write_param(self.link, name, value, param_type, timeout, retries)
 
-        self.link.observers.append(watch)
-        try:
-            for _ in range(retries + 1):
-                self.link.send(message("PARAM_SET", target_system=self.target[0], target_component=self.target[1],
-                                       param_id=name.encode(), param_value=float(value), param_type=param_type))
-                end = time.monotonic() + timeout
-                while time.monotonic() < end and not got:
-                    self.pump(0.05)
-                if got:
-                    if abs(got[-1] - value) > 1e-6:
-                        raise MavlinkError(f"the vehicle kept {name} = {got[-1]:g} instead of {value:g}",
-                                           Failure.REFUSED)
-                    return got[-1]
-        finally:
-            self.link.observers.remove(watch)
-        raise MavlinkError(f"no PARAM_VALUE for {name} after {retries + 1} tries", Failure.TIMEOUT)
+    def get_param(self, name: str, timeout: float = 1.0, retries: int = 3) -> float | None:
+        """The vehicle's value of ``name`` (PARAM_REQUEST_READ), None when it has no such parameter."""
+        from mavplan.mavlink.params import read_param
+
+        return read_param(self.link, name, timeout, retries)
 
     # ------------------------------------------------------------------ modes
     def mode_number(self, name: str) -> tuple[int, int, int]:

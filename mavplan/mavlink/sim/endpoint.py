@@ -30,6 +30,7 @@ from mavplan.mavlink.server import FLAVOURS, MissionServer, MissionStore, Transf
 from mavplan.mavlink.signing import Signing
 from mavplan.mavlink.sim.faults import FaultyChannel, LinkFaults
 from mavplan.mavlink.sim.flight import FlightConfig, SimAutopilot
+from mavplan.mavlink.sim.params import SimParams
 
 # ArduPilot SITL's default home (CMAC, Tools/autotest/locations.txt; ../run-sitl's default).
 DEFAULT_HOME = GeoPoint(-35.363262, 149.165237, 584.0)
@@ -97,6 +98,7 @@ class SimVehicle:
         self.store = MissionStore(flavour, config.home, plane=config.plane)
         self.server = MissionServer(flavour, self.store, sysid=config.sysid, faults=config.transfer,
                                     capacity=config.capacity)
+        self.params = SimParams(config.autopilot)
         self.autopilot: SimAutopilot | None = None
         if config.fly:
             flight = config.flight if config.flight.plane == config.plane else replace(config.flight, plane=config.plane)
@@ -226,8 +228,8 @@ class SimVehicle:
         kind = msg.get_type()
         if kind == "COMMAND_LONG":
             out = self._command(msg, sim_now)
-        elif kind == "PARAM_SET" and self.autopilot is not None and int(msg.target_system) == self.config.sysid:
-            out = self.autopilot.handle_param_set(msg, (msg.get_srcSystem(), msg.get_srcComponent()), sim_now)
+        elif kind in ("PARAM_SET", "PARAM_REQUEST_READ") and int(msg.target_system) == self.config.sysid:
+            out = self.params.handle_set(msg) if kind == "PARAM_SET" else self.params.handle_read(msg)
         else:
             out = self.server.handle(msg, sim_now)
         self.send(out)

@@ -102,7 +102,6 @@ class SimAutopilot:
         self.rtl_phase = "none"  # "climb" | "return" | "land" | "loiter"
         self.drifted = False
         self.completed = False
-        self.params: dict[str, float] = {}
         self._store_changes = store.changes
         self.mission_checked_at = 0.0  # PX4: when its check of the newest mission is done
 
@@ -122,15 +121,6 @@ class SimAutopilot:
     def mission_items(self) -> list:
         items = self.store.lists[MISSION]
         return items
-
-    # ------------------------------------------------------------------ parameters
-    def handle_param_set(self, msg, partner, now: float) -> list:
-        """PARAM_SET: stored and echoed in PARAM_VALUE (no parameter changes the flight here)."""
-        name = msg.param_id if isinstance(msg.param_id, str) else msg.param_id.decode()
-        self.params[name] = float(msg.param_value)
-        return [message("PARAM_VALUE", param_id=name.encode()[:16], param_value=float(msg.param_value),
-                        param_type=int(msg.param_type), param_count=len(self.params),
-                        param_index=list(self.params).index(name))]
 
     # ------------------------------------------------------------------ commands
     def handle_command(self, msg, partner, now: float) -> list:
