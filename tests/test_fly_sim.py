@@ -85,8 +85,11 @@ def test_a_vehicle_away_from_the_start_flies_a_planned_transit_first(sim, tmp_pa
     assert doc["kept_wingspan"]
 
 
+CMAC = "-35.363262,149.165237,584"  # ArduPilot SITL's default home: the paper area's corner (0, 0)
+
+
 def test_a_vehicle_outside_the_free_space_is_refused_with_the_start_to_use(sim):
-    s = sim()  # the default home, CMAC, is the paper area's corner: outside the free space
+    s = sim("--home", CMAC)  # outside the free space
     r = fly(MISSIONS / "paper.yaml", "--connect", s.url)
     assert r.returncode == 2
     line = next(ln for ln in r.stderr.splitlines() if ln.startswith("mavplan: error"))
@@ -181,3 +184,34 @@ def test_a_refused_arm_on_px4_ends_the_flight_with_the_reason(sim):
     r = fly(MISSIONS / "paper.yaml", "--connect", s.url, "--query", "0")
     assert r.returncode == 5
     assert "refused MAV_CMD_MISSION_START" in r.stderr and "Battery too low" in r.stderr
+
+
+def test_with_no_options_the_sim_stands_at_the_built_in_start_and_fly_flies_it(sim):
+    """`mavplan sim --fly` then `mavplan fly --connect URL --json`: nothing else to give."""
+    s = sim()
+    r = fly("--connect", s.url, "--json")
+    assert r.returncode == 0, r.stderr
+    doc = json.loads(r.stdout)
+    assert doc["ok"] and doc["kept_wingspan"] and doc["all_waypoints_reached"]
+    assert "fly: planned query 0" in r.stderr  # the built-in scenario's first query, from where the sim stands
+    assert "FENCE_MARGIN is 2 m, within the fence's margin of 2 m" in r.stderr
+
+
+def test_the_sim_stands_at_its_scenario_first_start(tmp_path):
+    from mavplan.commands.sim import BUILTIN_START, scenario_start
+
+    start = query_start_home(0)  # computed from the scenario through pyproj
+    assert ",".join(f"{v:.7f}" for v in BUILTIN_START[:2]) == ",".join(start.split(",")[:2])
+    assert BUILTIN_START[2] == float(start.split(",")[2])
+    city = scenario_start(str(MISSIONS / "city.yaml"))
+    want = query_start_home(0, load_scenario(MISSIONS / "city.yaml")).split(",")
+    assert (f"{city.lat:.7f}", f"{city.lon:.7f}", city.alt) == (want[0], want[1], float(want[2]))
+    s = SimProcess("--scenario", MISSIONS / "city.yaml", "--duration", "1")
+    try:
+        line = s.proc.stderr.readline()
+    finally:
+        s.stop()
+    assert f"home {want[0]},{want[1]}" in line
+    bad = subprocess.run([sys.executable, "-m", "mavplan", "sim", "--listen", "udpin:127.0.0.1:0", "--scenario",
+                          tmp_path / "missing.yaml"], capture_output=True, text=True, timeout=60)
+    assert bad.returncode == 2 and len(bad.stderr.strip().splitlines()) == 1 and "missing.yaml" in bad.stderr

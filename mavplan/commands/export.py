@@ -32,7 +32,8 @@ def register(sub) -> None:
         description="Turn a planned path into one mission file. SOURCE is either a scenario file, planned "
                     "here with --planner (default prm), or a result.json written by `mavplan plan`, whose "
                     "smoothed path for --query (and --planner) is used as it is.")
-    p.add_argument("source", metavar="SCENARIO|RESULT", help="scenario file (YAML/JSON) or result.json")
+    p.add_argument("source", metavar="SCENARIO|RESULT", nargs="?", default=None,
+                   help="scenario file (YAML/JSON) or result.json; default: the built-in paper scenario")
     p.add_argument("--format", choices=FORMATS, default=None,
                    help="file format (default: from the output file's suffix)")
     p.add_argument("-o", "--output", required=True, metavar="FILE",
@@ -74,7 +75,7 @@ def run(args: argparse.Namespace) -> int:
     to_stdout = args.output == STDOUT
     if not to_stdout:
         target = real_target(args.output)  # a FIFO, directory, device or missing directory fails before planning
-        if Path(args.source).exists() and target.resolve() == Path(args.source).resolve():
+        if args.source and Path(args.source).exists() and target.resolve() == Path(args.source).resolve():
             raise MavplanError(f"-o {args.output}: is the input file itself; write the mission somewhere else")
     options = mission_options_from_args(args)
     scenario, world, smoothed = load_path(args)
@@ -98,8 +99,8 @@ def run(args: argparse.Namespace) -> int:
 def load_path(args: argparse.Namespace) -> tuple[Scenario, World, np.ndarray]:
     """The scenario, the world of the query's altitude and the smoothed path (local metres) the
     file is made from."""
-    source = Path(args.source)
-    doc = _result_document(source)
+    source = Path(args.source) if args.source else None
+    doc = _result_document(source) if source is not None else None
     if doc is not None:
         return _from_result(source, doc, args.planner, args.query)
     return _from_scenario(args.source, args.planner or "prm", args.query, args.seed)

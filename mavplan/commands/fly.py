@@ -18,7 +18,8 @@ def register(sub) -> None:
                     "it to the end. Exit codes: 0 flown and cleared; 2 bad input; 3 no path; 4 no vehicle or "
                     "link lost; 5 a command or upload refused; 7 the flight was aborted (fence breach, time-out, "
                     "early disarm); 8 flown, but the track came closer than the wingspan to an obstacle.")
-    p.add_argument("source", metavar="SCENARIO|RESULT", help="a scenario file, or a result.json of mavplan plan")
+    p.add_argument("source", metavar="SCENARIO|RESULT", nargs="?", default=None,
+                   help="a scenario file, or a result.json of mavplan plan (default: the built-in paper scenario)")
     p.add_argument("--planner", default=None, help="planner (default: prm, or the result's first planner)")
     p.add_argument("--query", default="0", help="query index, or 'all' to fly them in turn (default: 0)")
     p.add_argument("--seed", type=int, default=0, help="random seed for the planner (default: 0)")
@@ -56,12 +57,12 @@ def run(args: argparse.Namespace) -> int:
     from mavplan.atomic import check_writable_dir
     from pathlib import Path
 
-    source = Path(args.source)
-    if source.suffix.lower() in (".plan", ".waypoints"):
+    source = Path(args.source) if args.source else None
+    if source is not None and source.suffix.lower() in (".plan", ".waypoints"):
         raise MavplanError(f"{args.source}: mavplan fly needs the scenario (to plan transits and to prove "
                            "clearance); give the scenario file or the result.json of mavplan plan")
     planner = args.planner
-    doc = _result_document(source)
+    doc = _result_document(source) if source is not None else None
     location = args.source
     if doc is not None:
         ref = doc.get("scenario_file")

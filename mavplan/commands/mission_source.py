@@ -53,8 +53,9 @@ class MissionSource:
 
 
 def add_source_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("source", metavar="FILE|SCENARIO",
-                   help="a .plan, a .waypoints file, a mavplan result.json, or a scenario to plan now")
+    p.add_argument("source", metavar="FILE|SCENARIO", nargs="?", default=None,
+                   help="a .plan, a .waypoints file, a mavplan result.json, or a scenario to plan now "
+                        "(default: the built-in paper scenario)")
     g = p.add_argument_group("planning (result.json and scenario inputs)")
     g.add_argument("--planner", default=None, metavar="NAME",
                    help="planner to run on a scenario (default prm), or whose path to take from a result.json "
@@ -69,8 +70,8 @@ def load_source(args: argparse.Namespace) -> MissionSource:
     from mavplan.commands.export import _result_document, load_path
     from mavplan.export import mission_options_from_args
 
-    path = Path(args.source)
-    suffix = path.suffix.lower()
+    path = Path(args.source) if args.source else Path()
+    suffix = path.suffix.lower() if args.source else ""
     if suffix == ".plan":
         from mavplan.formats.qgc_plan import read_plan
 
@@ -82,7 +83,7 @@ def load_source(args: argparse.Namespace) -> MissionSource:
     options = mission_options_from_args(args)
     if getattr(args, "type", None) in ("mission", "rally"):  # no fence is sent: none need fit the path
         options = dataclasses.replace(options, fence="none")
-    doc = _result_document(path)
+    doc = _result_document(path) if args.source else None
     shim = argparse.Namespace(source=args.source, planner=args.planner, query=args.query, seed=args.seed)
     if doc is not None and (shim.query is None or shim.planner is None):
         first = _first_found(doc, args.planner, args.query)

@@ -52,6 +52,28 @@ def home_spec(text: str):
     return GeoPoint(lat, lon, alt)
 
 
+# Where the simulated vehicle stands by default: the start of the built-in scenario's query 0
+# (missions/paper.yaml, (10, 90) m from its origin), as LAT, LON, ALT AMSL; written out so that
+# the command starts without pyproj, and checked against the scenario by the tests.
+BUILTIN_START = (-35.3624508, 149.165347, 584.0)
+
+
+def scenario_start(path: str | None):
+    """The home a vehicle for ``path`` stands at: its first query's start, on the ground at the
+    origin's altitude (mavplan.fly.plan.start_as_home); the built-in scenario's without a path."""
+    from mavplan.frame import GeoPoint
+
+    if path is None:
+        return GeoPoint(*BUILTIN_START)
+    import numpy as np
+
+    from mavplan.scenario import load_scenario
+
+    scenario = load_scenario(path)
+    lat, lon = scenario.frame.to_geodetic(np.asarray(scenario.queries[0].start, float))
+    return GeoPoint(round(float(lat), 7), round(float(lon), 7), scenario.origin.alt)
+
+
 def register(sub) -> None:
     p = sub.add_parser(
         "sim", help="run a simulated vehicle that serves the MAVLink mission protocol like PX4 or ArduPilot",
@@ -68,7 +90,11 @@ def register(sub) -> None:
                    help="mission items it stores (default: ArduPilot SITL's 650, PX4 SITL's 65534)")
     p.add_argument("--frame", choices=("copter", "plane"), default="copter", help="airframe (default: copter)")
     p.add_argument("--home", type=home_spec, default=None, metavar="LAT,LON,ALT",
-                   help="home position (default: ArduPilot SITL's CMAC, -35.363262,149.165237,584)")
+                   help="home position (default: the first query's start of --scenario, else of the built-in "
+                        "paper scenario: %s)" % ",".join(f"{v:g}" for v in BUILTIN_START))
+    p.add_argument("--scenario", default=None, metavar="FILE",
+                   help="stand at this scenario's first query's start (unless --home is given), so that "
+                        "`mavplan fly FILE` flies from there")
     p.add_argument("--speedup", type=positive_seconds, default=1.0, metavar="N",
                    help="simulation time runs N times faster than the wall clock (default: 1)")
     f = p.add_argument_group("flying (with --fly)")
@@ -109,7 +135,7 @@ def run(args: argparse.Namespace) -> int:
     from mavplan.errors import MavplanError
     from mavplan.mavlink.server import TransferFaults
     from mavplan.mavlink.signing import parse_key
-    from mavplan.mavlink.sim import DEFAULT_HOME, LinkFaults, SimConfig, SimVehicle
+    from mavplan.mavlink.sim import LinkFaults, SimConfig, SimVehicle
     from mavplan.mavlink.sim.flight import FlightConfig, FlightFaults
 
     try:
@@ -117,10 +143,11 @@ def run(args: argparse.Namespace) -> int:
     except ValueError as exc:
         raise MavplanError(str(exc)) from None
     key = parse_key(args.signing_key) if args.signing_key is not None else None
+    home = args.home or scenario_start(args.scenario)
     config = SimConfig(autopilot=args.autopilot, sysid=args.sysid, capacity=args.capacity, link=faults,
                        transfer=TransferFaults(reject=dict(args.reject), stall_at=args.stall_at,
                                                vanish_at=args.vanish_at, corrupt_at=args.corrupt_at),
-                       signing_key=key, seed=args.seed, speedup=args.speedup, home=args.home or DEFAULT_HOME,
+                       signing_key=key, seed=args.seed, speedup=args.speedup, home=home,
                        plane=args.frame == "plane", fly=args.fly,
                        flight=FlightConfig(plane=args.frame == "plane", ready_s=max(args.ready_after, 0.0),
                                            faults=FlightFaults(refuse_arm=args.refuse_arm,
@@ -132,7 +159,8 @@ def run(args: argparse.Namespace) -> int:
     except ValueError as exc:
         raise MavplanError(f"--listen {args.listen}: not a connection string pymavlink understands ({exc})") \
             from None
-    info(f"mavplan sim: {args.autopilot} {args.frame}, system {args.sysid}, on {args.listen}"
+    info(f"mavplan sim: {args.autopilot} {args.frame}, system {args.sysid}, on {args.listen}, home "
+         f"{home.lat:.7f},{home.lon:.7f},{home.alt:g}"
          + (f", faults: drop {args.drop:g}, duplicate {args.duplicate:g}, reorder {args.reorder:g}, "
             f"delay {args.delay_ms:g} ms, seed {args.seed}" if faults.any else ""))
     try:
