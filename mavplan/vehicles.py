@@ -34,6 +34,29 @@ MAV_TYPE_FIXED_WING = 1
 MAV_TYPE_VTOL_FIXEDROTOR = 22
 MAV_TYPES = {"multicopter": MAV_TYPE_QUADROTOR, "plane": MAV_TYPE_FIXED_WING, "vtol": MAV_TYPE_VTOL_FIXEDROTOR}
 
+# --- tracking margins
+# How far beyond the wingspan `mavplan fly` plans, for the vehicle's tracking error, per
+# (autopilot, airframe), from the flights measured on SITL (docs/flying.md): ArduCopter strays
+# at most 0.43 m from legs it flies between stops (0.04 m beside obstacles); PX4 SIH lags its own
+# setpoints sideways by up to 1 m at corner stops, whatever its speed (2 or 3 m/s) or speedup,
+# and its estimate errs by up to 0.6 m more from SIH's true position; ArduPlane cuts its planned
+# arcs by up to 1.2 m.
+TRACKING_MARGINS_M = {("ardupilot", "copter"): 0.25, ("px4", "copter"): 1.5, ("generic", "copter"): 1.5,
+                      ("ardupilot", "plane"): 5.0, ("px4", "plane"): 5.0, ("generic", "plane"): 5.0}
+AUTOPILOT_NAMES = {"ardupilot": "ArduPilot", "px4": "PX4", "generic": "a generic autopilot"}
+
+
+def tracking_margin(autopilot: str, vehicle_type: str) -> float:
+    """The tracking margin for an autopilot ("ardupilot", "px4", "generic") and a vehicle type
+    (a VTOL cruises as a plane)."""
+    frame = "copter" if vehicle_type == "multicopter" or vehicle_type == "copter" else "plane"
+    return TRACKING_MARGINS_M[(autopilot if autopilot in AUTOPILOT_NAMES else "generic", frame)]
+
+
+def autopilot_name(autopilot: str) -> str:
+    return AUTOPILOT_NAMES.get(autopilot, autopilot)
+
+
 # --- plane take-off
 # NAV_TAKEOFF param1 is the minimum pitch, whole degrees for ArduPlane (Plane::do_takeoff keeps
 # (int16_t)cmd.p1 * 100 centidegrees and uses 4 degrees for 0); PX4 takes its own

@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from mavplan.fly.plan import FlightPlanError, Hops, plan_flight
+from mavplan.fly.plan import ARRIVAL_HOPS_M, OVERSHOOT_M, FlightPlanError, Hops, plan_flight
 from mavplan.scenario import load_scenario
 from mavplan.world import World
 
@@ -32,10 +32,38 @@ def test_the_margin_holds_everywhere_but_on_the_hop_to_a_tight_goal(paper):
     assert tight and all(np.allclose(path[i], goal1) or np.allclose(path[i + 1], goal1) for i in tight)
     for i in tight:
         hop = path[i:i + 2]
-        assert np.hypot(*(hop[1] - hop[0])) < plan.margin
         assert path_clearance_to_raw_obstacles(paper, hop) >= wingspan
+        if np.allclose(hop[0], goal1):  # leaving the goal: the shortest way out of the margin
+            assert np.hypot(*(hop[1] - hop[0])) < plan.margin
+        else:  # coming in: along the obstacle's edge, at most the longest hop looked at
+            assert np.hypot(*(hop[1] - hop[0])) <= max(ARRIVAL_HOPS_M) + 1e-9
     query1 = next(leg for leg in plan.legs if leg.kind == "query" and leg.query == 1)
     assert np.allclose(query1.path[-1], goal1) and np.allclose(query1.path[0], paper.queries[1].start)
+
+
+def test_a_tight_goal_is_come_into_along_the_obstacle_so_that_an_overshoot_runs_away_from_it(paper):
+    """Query 1's goal is 2.83 m from the corner of obstacles[1] (wingspan 2 m, PX4 margin 1.5 m):
+    the hop into it comes along the obstacle, and a vehicle that runs on past the goal by
+    OVERSHOOT_M in the hop's direction ends farther from every obstacle than the goal is, not
+    nearer (the nearest-point hop it replaces ran straight at the corner)."""
+    import dataclasses
+
+    plan = plan_flight(paper, "visibility", [1], np.asarray(paper.queries[1].start, float), "px4")
+    goal = np.asarray(paper.queries[1].goal, float)
+    leg = next(leg for leg in plan.legs if leg.kind == "query")
+    hop_start, end = leg.path[-2], leg.path[-1]
+    assert np.allclose(end, goal)
+    way = (goal - hop_start) / np.hypot(*(goal - hop_start))
+    past = goal + OVERSHOOT_M * way
+    at_goal = path_clearance_to_raw_obstacles(paper, goal[None])
+    assert path_clearance_to_raw_obstacles(paper, np.stack([goal, past])) >= at_goal - 1e-9
+    assert path_clearance_to_raw_obstacles(paper, past[None]) > at_goal
+    grown = World.from_scenario(dataclasses.replace(paper, vehicle=dataclasses.replace(paper.vehicle, wingspan=3.5)))
+    nearest = Hops(grown, World.from_scenario(paper)).entry(goal)
+    old_way = (goal - nearest) / np.hypot(*(goal - nearest))
+    assert path_clearance_to_raw_obstacles(paper, (goal + OVERSHOOT_M * old_way)[None]) < at_goal
+    # the hop and the metres before it are flown at HOP_SPEED
+    assert leg.slow_from is not None and leg.slow_from <= leg.last - 1
 
 
 def test_a_point_inside_the_wingspan_has_no_entry(paper):
@@ -100,11 +128,15 @@ def test_the_hop_to_a_tight_goal_and_the_metres_before_it_are_flown_slowly(paper
     query1 = next(leg for leg in plan.legs if leg.kind == "query" and leg.query == 1)
     goal, entry, slow = query1.last, query1.last - 1, query1.slow_from
     assert slow == entry - 1 and np.allclose(plan.path[goal], paper.queries[1].goal)
-    # the slow point lies on the straight way to the hop's start, HOP_APPROACH_M before it
+    # the slow point lies on the straight way to the hop's start, HOP_APPROACH_M before it, or
+    # is the corner before that when the last leg is shorter than HOP_APPROACH_M + 1 m
     before, w, e = plan.path[slow - 1], plan.path[slow], plan.path[entry]
-    assert np.hypot(*(e - w)) == pytest.approx(HOP_APPROACH_M)
-    (ux, uy), (vx, vy) = w - before, e - before
-    assert abs(ux * vy - uy * vx) < 1e-6 * np.hypot(vx, vy) ** 2  # collinear
+    added = bool(np.isclose(np.hypot(*(e - w)), HOP_APPROACH_M))
+    if added:
+        (ux, uy), (vx, vy) = w - before, e - before
+        assert abs(ux * vy - uy * vx) < 1e-6 * np.hypot(vx, vy) ** 2  # collinear
+    else:
+        assert np.hypot(*(e - w)) <= HOP_APPROACH_M + 1.0
 
     def speed_between(a: int, b: int) -> list[float]:
         return [it.param2 for it in items[seq[a] + 1:seq[b]] if it.command == MAV.MAV_CMD_DO_CHANGE_SPEED]
@@ -115,5 +147,5 @@ def test_the_hop_to_a_tight_goal_and_the_metres_before_it_are_flown_slowly(paper
     assert speed_between(goal, goal + 1) == [3.0]  # PX4's mission speed again after the goal
     changes = [it.param2 for it in items if it.command == MAV.MAV_CMD_DO_CHANGE_SPEED]
     assert changes == [3.0, HOP_SPEED, 3.0]  # query 1's goal is the map's only tight end
-    # the flight's path is the planned one: the slow point adds no corner (and no stop)
-    assert items[seq[slow]].param1 == 0.0
+    if added:  # the flight's path is the planned one: the slow point adds no corner (and no stop)
+        assert items[seq[slow]].param1 == 0.0

@@ -36,6 +36,11 @@ def run(args: argparse.Namespace) -> int:
     n_poly = len(scenario.obstacles) - n_circ
     print(f"obstacles {len(scenario.obstacles)} ({_count(n_circ, 'circle')}, {_count(n_poly, 'polygon')})")
     worlds = Worlds(scenario, world)
+    from mavplan.commands.common import warn
+    from mavplan.tight_ends import tight_end_warnings
+
+    for line in tight_end_warnings(scenario, worlds):
+        warn(line)
     if has_heights(scenario):
         _heights(scenario, worlds)
     print(f"free space {100 * world.free_fraction:.1f} % of the area (obstacles and boundary grown by "

@@ -27,17 +27,13 @@ import numpy as np
 from mavplan.errors import MavplanError
 from mavplan.mission import MAV, Mission, MissionOptions
 from mavplan.scenario import Query, Scenario
+from mavplan.vehicles import TRACKING_MARGINS_M
 from mavplan.world import World
 
 AT_START_M = 3.0  # a vehicle this close to the start flies the query from where it stands
 CORNER_DEG = 2.0  # turns sharper than this get a stop: a run of gentle turns round a grown corner adds up
-# Tracking margins beyond the wingspan, from the flights measured on SITL (docs/flying.md):
-# ArduCopter strays at most 0.43 m from legs it flies between stops (0.04 m beside obstacles);
-# PX4 SIH lags its own setpoints sideways by up to 1 m at corner stops, whatever its speed (2 or
-# 3 m/s) or speedup, and its estimate errs by up to 0.6 m more from SIH's true position;
-# ArduPlane cuts its planned arcs by up to 1.2 m.
-DEFAULT_MARGINS = {("ardupilot", "copter"): 0.25, ("px4", "copter"): 1.5, ("generic", "copter"): 1.5,
-                   ("ardupilot", "plane"): 5.0, ("px4", "plane"): 5.0, ("generic", "plane"): 5.0}
+# Tracking margins beyond the wingspan, per (autopilot, airframe): mavplan.vehicles
+DEFAULT_MARGINS = TRACKING_MARGINS_M
 # PX4 multicopters fly missions at most this fast (DO_CHANGE_SPEED): slower, they overshoot a
 # corner stop less, and come into the next leg nearer its line.
 PX4_COPTER_MAX_SPEED = 3.0
@@ -52,10 +48,21 @@ CORNER_ACCEPT_M = 0.3
 # that the margin no longer covers there.
 HOP_SPEED = 1.0  # m/s
 HOP_APPROACH_M = 5.0  # slow from this far before the hop's start
+# A hop into a goal within the margin comes in along the obstacle's edge: one of these lengths
+# and directions, judged by where an overshoot this long past the goal would end (PX4 SIH ran
+# 0.7 to 1.2 m past goals it stopped at).
+ARRIVAL_HOPS_M = (3.0, 5.0, 8.0, 12.0)
+ARRIVAL_DIRECTIONS = 72
+OVERSHOOT_M = 1.5
+RUN_AWAY_M = 0.05  # an overshoot that ends at least this much farther from the obstacles "runs away"
 
 
 class FlightPlanError(MavplanError):
     """The flight cannot be planned from where the vehicle is (exit code 2; 3 when no path)."""
+
+    def __init__(self, message: str, exit_code: int = 2):
+        super().__init__(message)
+        self.exit_code = exit_code
 
 
 @dataclass
@@ -81,6 +88,7 @@ class FlightPlan:
     first_waypoint_seq: int  # mission seq of the first path point flown to
     queries: list[int] = field(default_factory=list)
     skipped_points: int = 0  # leading path points a plane does not fly to (its climb-out)
+    notes: list[str] = field(default_factory=list)  # what to say before take-off (mavplan.fly.margin_check)
 
     def seq_of_point(self, i: int) -> int:
         """The mission seq of path point i, or of the first point after it that is flown to
@@ -103,7 +111,10 @@ class Hops:
 
     def entry(self, p: np.ndarray) -> np.ndarray | None:
         """Where the planned part of a leg begins or ends for point ``p``: ``p`` itself when it
-        keeps the margin, the hop's other end when it does not, None when neither works."""
+        keeps the margin; else the hop's other end: the nearest point that keeps the margin
+        when the straight hop there keeps the wingspan, or the nearest of the hops that
+        ``arrival`` looks at (round a cusp of the margin's outline the nearest point may not
+        do); None when none works."""
         import shapely
         from shapely.ops import nearest_points
 
@@ -117,12 +128,46 @@ class Hops:
         e = edge + step / max(float(np.hypot(*step)), 1e-12) * self.NUDGE_M
         if bool(self.world.points_free(e[None])[0]) and bool(self.bare.segments_free(p[None], e[None])[0]):
             return e
-        return None
+        starts, lengths, _, ok = self._hops(p)
+        return starts[np.flatnonzero(ok)[np.argmin(lengths[ok])]] if ok.any() else None
 
     def end(self, p: np.ndarray) -> np.ndarray:
         """``entry(p)``, or ``p`` itself where there is none (the planner then says why)."""
         e = self.entry(p)
         return np.asarray(p, float) if e is None else e
+
+    def _hops(self, p: np.ndarray):
+        """Hops into ``p`` (ARRIVAL_HOPS_M long, ARRIVAL_DIRECTIONS ways): their starts, lengths,
+        the runs past ``p`` (OVERSHOOT_M on in the hop's direction), and which start keeping the
+        margin and keep the wingspan, the run past included."""
+        angle = np.linspace(0.0, 2 * np.pi, ARRIVAL_DIRECTIONS, endpoint=False)
+        ways = np.tile(np.c_[np.cos(angle), np.sin(angle)], (len(ARRIVAL_HOPS_M), 1))
+        lengths = np.repeat(np.asarray(ARRIVAL_HOPS_M, float), ARRIVAL_DIRECTIONS)
+        starts = p + lengths[:, None] * ways
+        past = p - OVERSHOOT_M * ways
+        here = np.repeat(p[None], len(starts), 0)
+        ok = self.world.points_free(starts) & self.bare.segments_free(here, starts) & \
+            self.bare.segments_free(here, past)
+        return starts, lengths, past, ok
+
+    def arrival(self, p: np.ndarray) -> np.ndarray:
+        """Where a leg that ends at ``p`` stops being planned: ``p`` when it keeps the margin;
+        else the start of a hop that comes into ``p`` along the obstacle's edge: of the hops
+        ``_hops`` looks at, the shortest whose run past ``p`` ends farther from every obstacle
+        than ``p`` (by RUN_AWAY_M), the one that runs farthest of those, so that a vehicle that
+        overshoots the goal runs along the edge and away, not into it (where none does, the one
+        that runs farthest); ``end(p)`` where no hop works."""
+        p = np.asarray(p, float).reshape(2)
+        if bool(self.world.points_free(p[None])[0]) or not bool(self.bare.points_free(p[None])[0]):
+            return self.end(p)
+        starts, lengths, past, ok = self._hops(p)
+        if not ok.any():
+            return self.end(p)
+        room = np.where(ok, self.bare.clearance(past), -np.inf)
+        away = room >= float(self.bare.clearance(p[None])[0]) + RUN_AWAY_M
+        # the shortest hop whose overshoot runs away from every obstacle; else the best one
+        pool = np.flatnonzero(away & (lengths == lengths[away].min())) if away.any() else np.flatnonzero(ok)
+        return starts[pool[np.argmax(room[pool])]]
 
 
 def vehicle_xy(scenario: Scenario, lat: float, lon: float) -> np.ndarray:
@@ -178,9 +223,10 @@ def plan_flight(scenario: Scenario, planner: str, queries: list[int], here_xy: n
     # obstacles block: the vehicle changes altitude on the legs between queries.
     altitude = min(planning.cruise_altitude(q) for q in queries)
     world = World.from_scenario(planning, altitude=altitude)
+    bare = World.from_scenario(dataclasses.replace(scenario, vehicle=base_vehicle), altitude=altitude) \
+        if margin > 0 else None
     # (a plane cannot fly a hop's sharp corners: its ends must keep the whole margin)
-    hops = Hops(world, World.from_scenario(dataclasses.replace(scenario, vehicle=base_vehicle), altitude=altitude)) \
-        if margin > 0 and kind != "plane" else None
+    hops = Hops(world, bare) if bare is not None and kind != "plane" else None
     here = np.asarray(here_xy, float).reshape(2)
     first = scenario.queries[queries[0]]
     if not (bool(world.points_free(here[None])[0]) or (hops is not None and hops.entry(here) is not None)):
@@ -211,15 +257,22 @@ def plan_flight(scenario: Scenario, planner: str, queries: list[int], here_xy: n
         # RTL flies straight home; where that line is blocked, fly a planned way back first
         # (shorter than the whole flight in reverse, which is what a mission on its own would do).
         wanted.append((at, here, "return", queries[-1]))
-    # Ends within the margin are planned from and to their entry points, and hopped to
-    ends = [(hops.end(a), hops.end(b)) if hops is not None else (a, b) for a, b, _, _ in wanted]
+    # Ends within the margin are planned from and to their entry points, and hopped to (an
+    # arrival along the obstacle's edge, so that an overshoot runs past it, not into it)
+    ends = [(hops.end(a), hops.arrival(b)) if hops is not None else (a, b) for a, b, _, _ in wanted]
     legs_scenario = dataclasses.replace(planning, queries=tuple(Query(tuple(a), tuple(b)) for a, b in ends))
     run = run_planner(legs_scenario, world, planner, None, seed, params, smoothing or SmoothOptions())
+    margin_cost = _MarginCost(scenario, planning, bare, world, planner, seed, params, smoothing, margin) \
+        if bare is not None else None
     legs: list[Leg] = []
     for (a, b, kind_, q), (ea, eb), result in zip(wanted, ends, run.results):
         if not result.found:
             what = {"transit": f"transit to query {q}'s start", "query": f"path for query {q}",
                     "return": "way back to the take-off point"}[kind_]
+            closed = margin_cost.closed(q, a, b) if margin_cost is not None and kind_ == "query" else None
+            if closed is not None:
+                raise FlightPlanError(f"{scenario.file}: planner {planner} found no {what}: {closed}; or move "
+                                      "the vehicle's ends, or use --margin", exit_code=3)
             raise FlightPlanError(f"{scenario.file}: planner {planner} found no {what}: {result.reason}")
         path = np.asarray(result.smoothed, float)
         head = [a] if np.hypot(*(ea - a)) > 1e-9 else []
@@ -245,8 +298,63 @@ def plan_flight(scenario: Scenario, planner: str, queries: list[int], here_xy: n
     seqs = [int(s) for s in mission.point_seq if s >= 0]
     first_seq = seqs[0] if seqs else 0
     plan = FlightPlan(scenario, planning, world, legs, path, mission, margin, hold, first_seq, list(queries))
+    if margin_cost is not None:
+        plan.notes = margin_cost.detours(legs)
     plan.skipped_points = int(mission.profile.skipped) if mission.profile is not None else 0
     return plan
+
+
+class _MarginCost:
+    """The plan's own route for each query (the wingspan alone, as `mavplan plan` flies it), and
+    what the flight's margin costs against it (mavplan.fly.margin_check)."""
+
+    def __init__(self, scenario, planning, bare, world, planner, seed, params, smoothing, margin):
+        self.scenario, self.bare, self.world, self.margin = scenario, bare, world, margin
+        self.planning = dataclasses.replace(planning, vehicle=dataclasses.replace(
+            planning.vehicle, wingspan=scenario.vehicle.wingspan))
+        self.planner, self.seed, self.params, self.smoothing = planner, seed, params, smoothing
+        self.routes: dict[int, np.ndarray | None] = {}
+
+    def route(self, q: int) -> np.ndarray | None:
+        """The plan's route for query ``q`` (None: it has none either)."""
+        from mavplan.pipeline import run_planner
+        from mavplan.smoothing import SmoothOptions
+
+        if q not in self.routes:
+            query = self.scenario.queries[q]
+            legs = dataclasses.replace(self.planning, queries=(Query(tuple(query.start), tuple(query.goal)),))
+            r = run_planner(legs, self.bare, self.planner, None, self.seed, self.params,
+                            self.smoothing or SmoothOptions()).results[0]
+            self.routes[q] = np.asarray(r.smoothed, float) if r.found else None
+        return self.routes[q]
+
+    def closed(self, q: int, a: np.ndarray, b: np.ndarray) -> str | None:
+        from mavplan.fly.margin_check import closed_note, find_gap
+
+        route = self.route(q)
+        if route is None:
+            return None
+        return closed_note(self.scenario, q, self.margin, route, find_gap(self.scenario, self.bare, self.world, route))
+
+    def detours(self, legs: list[Leg]) -> list[str]:
+        from mavplan.fly.margin_check import LONGER_BY, detour_note, find_gap
+
+        out = []
+        for leg in legs:
+            if leg.kind != "query":
+                continue
+            route = self.route(leg.query)
+            if route is None or _length(leg.path) <= (1 + LONGER_BY) * _length(route):
+                continue
+            gap = find_gap(self.scenario, self.bare, self.world, route)
+            note = detour_note(self.scenario, leg.query, self.margin, leg.path, route, gap)
+            if note:
+                out.append(note)
+        return out
+
+
+def _length(path: np.ndarray) -> float:
+    return float(np.sum(np.hypot(*np.diff(np.asarray(path, float), axis=0).T))) if len(path) > 1 else 0.0
 
 
 def _approach(path: np.ndarray) -> tuple[np.ndarray, int]:
