@@ -26,6 +26,7 @@ def test_fly_sim_example(tmp_path):
     assert "pass" in r.stdout and (tmp_path / "flight.json").exists() and (tmp_path / "flight.png").exists()
 
 
+@pytest.mark.sitl
 def test_fly_sitl_example(tmp_path):
     if not os.environ.get(SITL_ENV):
         pytest.skip(NOT_SET)
