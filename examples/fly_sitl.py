@@ -1,8 +1,11 @@
 """Plan, upload and fly the paper scenario on ArduCopter SITL, and prove clearance from its own log.
 
-    MAVPLAN_SITL=../shared/sitl/run-sitl python examples/fly_sitl.py [--speedup 20] [--out DIR]
+    MAVPLAN_SITL=PATH/TO/LAUNCHER python examples/fly_sitl.py [--speedup 20] [--out DIR]
 
-Starts ArduCopter SITL (the launcher in $MAVPLAN_SITL) at query 0's start, flies every query
+Starts ArduCopter SITL at query 0's start through a launcher (the program in $MAVPLAN_SITL,
+called as ``LAUNCHER copter WORKDIR --speedup N --instance I --wipe --home LAT,LON,ALT,YAW``;
+a few lines of shell round ArduPilot's `arducopter` binary do: docs/flying.md says how to get
+SITL and how it is started), flies every query
 with `mavplan fly`'s Python API, reads the track from the dataflash log the autopilot wrote,
 and exits 0 when every waypoint was reached and the logged track kept the wingspan from every
 obstacle.
@@ -40,7 +43,8 @@ def main() -> int:
     args = ap.parse_args()
     launcher = os.environ.get("MAVPLAN_SITL")
     if not launcher:
-        print("set MAVPLAN_SITL to ArduPilot's SITL launcher (../shared/sitl/run-sitl)", file=sys.stderr)
+        print("set MAVPLAN_SITL to an ArduPilot SITL launcher (see this script's docstring and docs/flying.md)",
+              file=sys.stderr)
         return 2
 
     scenario = load_scenario(None)
