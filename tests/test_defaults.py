@@ -1,0 +1,58 @@
+"""Defaults that never refuse a valid scenario: every map in missions/, with its own wingspan
+and with 0.5, 1.5, 2 and 5 m, plans with `mavplan plan FILE --planner P` alone (figures off,
+output to a temporary directory). The only refusals allowed are the scenario's own: a start or
+goal within the grown obstacles (`mavplan check` refuses it too, exit 2) or no path at all at
+that wingspan (exit 3, every failure "unreachable"). benchmarks/bench_defaults.py runs the same
+over the generated maps too, as processes."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+import yaml
+
+from mavplan.cli import main
+
+MISSIONS = Path(__file__).resolve().parent.parent / "missions"
+WINGSPANS = (None, 0.5, 1.5, 2.0, 5.0)
+# every planner on the small maps; the exact planner alone on the maze (43 obstacles, a 6.5 m gap)
+PLANNERS = {"maze": "visibility"}
+
+
+def _variant(tmp_path: Path, name: str, wingspan: float | None) -> Path:
+    doc = yaml.safe_load((MISSIONS / f"{name}.yaml").read_text())
+    if wingspan is not None:
+        doc["vehicle"]["wingspan"] = wingspan
+    for ob in doc.get("obstacles", []):
+        if "geojson" in ob:
+            ob["geojson"] = str(MISSIONS / ob["geojson"])
+    path = tmp_path / f"{name}.yaml"
+    path.write_text(yaml.safe_dump(doc))
+    return path
+
+
+@pytest.mark.parametrize("wingspan", WINGSPANS, ids=lambda w: "file" if w is None else f"w{w:g}")
+@pytest.mark.parametrize("name", sorted(p.stem for p in MISSIONS.glob("*.yaml")))
+def test_every_map_plans_with_the_defaults(name, wingspan, tmp_path, capsys):
+    scenario = _variant(tmp_path, name, wingspan)
+    out = tmp_path / "out"
+    code = main(["plan", str(scenario), "--planner", PLANNERS.get(name, "all"), "--no-figures", "--out", str(out)])
+    err = capsys.readouterr().err
+    assert "internal error" not in err and "Traceback" not in err
+    if code == 2:  # only a scenario that is itself invalid at this wingspan
+        assert main(["check", str(scenario)]) == 2, err
+        assert wingspan is not None, f"{name} as written is refused: {err}"
+        return
+    doc = json.loads((out / "result.json").read_text())
+    if code == 3:
+        reasons = {r["no_path_reason"] for r in doc["results"] if not r["found"]}
+        assert reasons == {"unreachable"}, err
+        assert wingspan is not None, f"{name} as written has no path: {err}"
+        return
+    assert code == 0, err
+    assert all(r["found"] for r in doc["results"])
+    assert 0 < doc["fence"]["margin_m"] <= 2.0 and doc["fence"]["margin"] == "auto"
+    if (wingspan or 2.0) >= 2.0:
+        assert doc["fence"]["margin_m"] == 2.0  # the plan keeps the wingspan, so 2 m fits
