@@ -24,6 +24,8 @@ import numpy as np
 
 from mavplan.errors import MavplanError
 from mavplan.frame import GeoPoint
+from mavplan.item_checks import (FLOAT32_MAX, GLOBAL_FRAMES, INT32_MAX, INT32_MIN, MAX_ITEM_ALTITUDE_M, item_problem,
+                                 name_of, xy_scale)
 from mavplan.mavlink.dialect import MAV
 from mavplan.scenario import Scenario
 
@@ -49,12 +51,6 @@ FENCE_MODES = ("raw", "none")
 
 FIRMWARE_TYPES = {"ardupilot": MAV.MAV_AUTOPILOT_ARDUPILOTMEGA, "px4": MAV.MAV_AUTOPILOT_PX4}
 
-# Frames whose x/y are latitude/longitude (degE7 in MISSION_ITEM_INT). The *_INT frames are
-# synonyms of the plain ones since MAVLink 2024-03 (common.xml, MAV_FRAME "superseded").
-GLOBAL_FRAMES = frozenset({
-    MAV.MAV_FRAME_GLOBAL, MAV.MAV_FRAME_GLOBAL_RELATIVE_ALT, MAV.MAV_FRAME_GLOBAL_TERRAIN_ALT,
-    MAV.MAV_FRAME_GLOBAL_INT, MAV.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, MAV.MAV_FRAME_GLOBAL_TERRAIN_ALT_INT,
-})
 FRAME_SYNONYMS = {
     MAV.MAV_FRAME_GLOBAL_INT: MAV.MAV_FRAME_GLOBAL,
     MAV.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT: MAV.MAV_FRAME_GLOBAL_RELATIVE_ALT,
@@ -69,9 +65,6 @@ LOCATION_COMMANDS = frozenset({
 })
 POLYGON_COMMANDS = (MAV.MAV_CMD_NAV_FENCE_POLYGON_VERTEX_INCLUSION, MAV.MAV_CMD_NAV_FENCE_POLYGON_VERTEX_EXCLUSION)
 CIRCLE_COMMANDS = (MAV.MAV_CMD_NAV_FENCE_CIRCLE_INCLUSION, MAV.MAV_CMD_NAV_FENCE_CIRCLE_EXCLUSION)
-
-INT32_MAX = 2**31 - 1
-INT32_MIN = -(2**31)
 
 # The vehicle class written into .plan files. Scenarios do not say what airframe flies them;
 # the paper's vehicle (5 m/s, hovering at corners) is a multirotor.
@@ -209,12 +202,7 @@ class MissionItem:
 
 
 def _to_int(value: float, frame: int) -> int:
-    if is_global(frame):
-        out = int(round(value * 1e7))
-    elif frame == MAV.MAV_FRAME_MISSION:
-        out = int(round(value))
-    else:  # local frames: metres * 1e4 (MISSION_ITEM_INT field doc)
-        out = int(round(value * 1e4))
+    out = int(round(value * xy_scale(frame)))
     if not INT32_MIN <= out <= INT32_MAX:
         raise MissionError("", f"{value!r} does not fit the int32 field of MISSION_ITEM_INT")
     return out
@@ -279,6 +267,9 @@ class Mission:
     # and the vertical profile (mavplan.profile) it was built with; None for missions from files
     point_seq: Any = field(default=None, compare=False, repr=False)
     profile: Any = field(default=None, compare=False, repr=False)
+    # where each item stands in the file it was read from (mavplan.item_checks.ItemPlaces), so
+    # that checks made for the vehicle name the file's field; None for built missions
+    places: Any = field(default=None, compare=False, repr=False)
 
     @property
     def firmware_type(self) -> int:
@@ -421,49 +412,13 @@ def check_polygon_size(n: int, limits: Limits, where: str, what: str) -> None:
                                   "polygon may have (--max-fence-vertices N if this vehicle takes more)")
 
 
-# MISSION_ITEM_INT's param1..4 and z are float32: a larger finite double becomes inf on the wire.
-FLOAT32_MAX = 3.4028234663852886e38
-# ArduPilot answers a location item with |z| >= 83000 m with MAV_MISSION_INVALID_PARAM7
-# (AP_Mission::mavlink_int_to_mission_cmd, LOCATION_ALT_MAX_M in libraries/AP_Common/Location.h);
-# PX4 stores the float, but no vehicle flies there: the bound holds for both.
-MAX_ITEM_ALTITUDE_M = 83_000.0
-
-
 def check_item(it: MissionItem, where: str = "mission") -> None:
-    """Finite values that fit their MAVLink fields: params and altitude in float32, an
-    altitude ArduPilot accepts, latitude/longitude on the globe and x/y that fit int32 degE7."""
-    from mavplan.humanize import degrees, number
-
-    for name in ("param1", "param2", "param3", "param4"):
-        value = getattr(it, name)
-        if math.isinf(value):
-            raise MissionError(where, f"{it.describe()}: {name} is infinite")
-        if abs(value) > FLOAT32_MAX:
-            raise MissionError(where, f"{it.describe()}: {name} {number(value)} does not fit MAVLink's float32 field")
-    if not math.isfinite(it.z):
-        raise MissionError(where, f"{it.describe()}: altitude {number(it.z)} is not a finite number")
-    if is_global(it.frame) and abs(it.z) >= MAX_ITEM_ALTITUDE_M:
-        raise MissionError(where, f"{it.describe()}: altitude {number(it.z)} m is beyond the +-{number(MAX_ITEM_ALTITUDE_M)}"
-                                  " m ArduPilot accepts (MAV_MISSION_INVALID_PARAM7)")
-    if abs(it.z) > FLOAT32_MAX:
-        raise MissionError(where, f"{it.describe()}: z {number(it.z)} does not fit MAVLink's float32 field")
-    if is_global(it.frame):
-        for name, value, bound in (("latitude", it.x, 90.0), ("longitude", it.y, 180.0)):
-            if not math.isfinite(value):
-                raise MissionError(where, f"{it.describe()}: {name} {number(value)} is not a finite number")
-            if abs(value) > bound:
-                raise MissionError(where, f"{it.describe()}: {name} {degrees(value)} is outside +-{bound:g} degrees")
-            e7 = round(value * 1e7)
-            if not INT32_MIN <= e7 <= INT32_MAX:  # unreachable after the bound check; kept as the real contract
-                raise MissionError(where, f"{it.describe()}: {name} {number(value)} does not fit int32 degE7")
-    else:
-        for name, value in (("x", it.x), ("y", it.y)):
-            if not math.isfinite(value):
-                raise MissionError(where, f"{it.describe()}: {name} {number(value)} is not a finite number")
-            try:
-                _to_int(value, it.frame)
-            except MissionError:
-                raise MissionError(where, f"{it.describe()}: {name} {number(value)} does not fit the int32 field") from None
+    """An item that MISSION_ITEM_INT carries as MAVLink defines it (mavplan.item_checks), or one
+    clear error that names the item and the field."""
+    found = item_problem(it)
+    if found is not None:
+        attr, problem = found
+        raise MissionError(where, f"{it.describe()}: {name_of(it, attr)} {problem}")
 
 
 # --------------------------------------------------------------------------- fence shapes

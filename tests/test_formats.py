@@ -446,7 +446,7 @@ MP_FILE = ("QGC WPL 110\r\n"
            "1  0  3  22  0.0  0.0  0.0  0.0  -35.3632  149.1652  20.0  1\r\n"
            "\r\n"
            "2\t0\t3\t16\t0.000000\t0.000000\t0.000000\t0.000000\t-35.36280000\t149.16540000\t20.000000\t1\r\n"
-           "7\t0\t3\t21\t0\t0\t0\t0\t-35.3629\t149.1655\t0\t1\r\n")
+           "3\t0\t3\t21\t0\t0\t0\t0\t-35.3629\t149.1655\t0\t1\r\n")
 
 
 def test_waypoints_from_other_tools_load():
@@ -461,9 +461,9 @@ def test_waypoints_from_other_tools_load():
     ("QGC WPL 120\n0\t0\t0\t16\t0\t0\t0\t0\t1\t2\t3\t1\n", "line 1: expected the header"),
     ("QGC WPL 110\n0\t0\t0\t16\t0\t0\t0\t0\t1\t2\t3\t1\n1\t0\t3\t16\t0\t0\t0\t1\t2\t3\t1\n", "line 3: expected 12"),
     ("QGC WPL 110\n0\t0\t0\t16\t0\t0\t0\t0\t1\t2\t3\t1\n\n1\t0\tx\t16\t0\t0\t0\t0\t1\t2\t3\t1\n",
-     "line 4: field frame must be an integer"),
+     "line 4: frame: must be an integer"),
     ("QGC WPL 110\n0\t0\t0\t16\t0\t0\t0\t0\t1\t2\t3\t1\n1\t0\t3\t16\t0\t0\tabc\t0\t1\t2\t3\t1\n",
-     "line 3: field param3 must be a number"),
+     "line 3: param3: must be a number"),
     ("QGC WPL 110\n", "no home line"),
     ("QGC WPL 110\n0\t0\t2\t178\t0\t0\t0\t0\t1\t2\t3\t1\n", "line 2: the home line must have a global frame"),
 ])

@@ -32,9 +32,10 @@ from mavplan.atomic import write_text
 from mavplan.errors import read_text_file
 from mavplan.formats import FormatError
 from mavplan.frame import GeoPoint
+from mavplan.item_checks import ItemPlaces, Place, count_problem, enum_name, item_problem
 from mavplan.mission import (
-    FENCE, LOCATION_COMMANDS, MAV, FenceShape, Mission, MissionItem, fence_items_from_shapes, fence_shapes,
-    rally_item,
+    FENCE, LOCATION_COMMANDS, MAV, MISSION, RALLY, FenceShape, Mission, MissionItem, fence_items_from_shapes,
+    fence_shapes, home_item, rally_item,
 )
 
 PLAN_FILE_TYPE = "Plan"
@@ -59,6 +60,15 @@ ALT_MODE_BY_FRAME = {
 }
 # Complex items whose expanded SimpleItems QGC stores in TransectStyleComplexItem.Items.
 TRANSECT_COMPLEX_TYPES = ("survey", "CorridorScan")
+# Each MissionItem attribute's place in a .plan, after the JSON path of what holds the item:
+# params[4..6] are latitude, longitude and altitude (docs/mavlink.md).
+_PARAMS = {f"param{k}": f".params[{k - 1}]" for k in range(1, 5)}
+ITEM_NAMES = {"command": ".command", "frame": ".frame", "autocontinue": ".autoContinue", **_PARAMS,
+              "x": ".params[4]", "y": ".params[5]", "z": ".params[6]"}
+COORDINATE_ITEM_NAMES = {**ITEM_NAMES, **{f"param{k}": f".param{k}" for k in range(1, 5)},
+                         "x": ".coordinate[0]", "y": ".coordinate[1]", "z": ".coordinate[2]"}
+POINT_NAMES = {"x": "[0]", "y": "[1]", "z": "[2]"}  # [lat, lon, alt]: home, fence vertices, rally points
+CIRCLE_NAMES = {"x": ".center[0]", "y": ".center[1]", "param1": ".radius"}
 
 
 def _json_num(value: float) -> float | int | None:
@@ -197,6 +207,18 @@ class _Reader:
             return None
         return self.integer(obj["version"], _join(where, "version"))
 
+    def check(self, it: MissionItem, place: Place) -> MissionItem:
+        """The item, if MISSION_ITEM_INT can carry it (mavplan.item_checks); else fail at its field."""
+        found = item_problem(it)
+        if found is not None:
+            self.fail(place.field(found[0]), found[1])
+        return it
+
+    def count(self, n: int, where: str, home_item: bool = False) -> None:
+        problem = count_problem(n, home_item)
+        if problem is not None:
+            self.fail(where, problem)
+
     def coord(self, value: Any, where: str, n: int) -> list[float]:
         a = self.arr(value, where)
         if len(a) < n:
@@ -239,21 +261,30 @@ def loads_plan(text: str, label: str = "<plan>", autopilot: str | None = None) -
     if mv is not None and mv != MISSION_VERSION:
         r.fail("mission.version", f"only version {MISSION_VERSION} is supported, got {mv}")
     firmware = r.integer(r.key(m, "firmwareType", "mission"), "mission.firmwareType")
+    if enum_name("MAV_AUTOPILOT", firmware) is None:
+        r.fail("mission.firmwareType", f"{firmware} is not a MAV_AUTOPILOT (3 ArduPilot, 12 PX4)")
     if autopilot is None:
         autopilot = AUTOPILOT_BY_FIRMWARE.get(firmware, "px4")
+    offset = 1 if autopilot == "ardupilot" else 0
     h = r.coord(r.key(m, "plannedHomePosition", "mission"), "mission.plannedHomePosition", 3)
     home = GeoPoint(h[0], h[1], h[2])
+    places = ItemPlaces(label, Place("mission.plannedHomePosition", POINT_NAMES),
+                        count_field={MISSION: "mission.items", FENCE: "geoFence", RALLY: "rallyPoints.points"})
+    r.check(home_item(home), places.home)
     raw_items = r.arr(r.key(m, "items", "mission"), "mission.items")
+    r.count(len(raw_items) + offset, "mission.items", bool(offset))  # before reading 70 000 items one by one
     planned: list[MissionItem] = []
     jump_ids: list[int | None] = []
+    item_places: list[Place] = []
     for i, item in enumerate(raw_items):
         where = f"mission.items[{i}]"
         obj = r.obj(item, where)
         kind = r.key(obj, "type", where)
         if kind == "SimpleItem":
-            it, jid = _read_simple(r, obj, where)
+            it, jid, place = _read_simple(r, obj, where)
             planned.append(it)
             jump_ids.append(jid)
+            item_places.append(place)
         elif kind == "ComplexItem":
             ctype = r.key(obj, "complexItemType", where)
             if ctype not in TRANSECT_COMPLEX_TYPES:
@@ -264,25 +295,29 @@ def loads_plan(text: str, label: str = "<plan>", autopilot: str | None = None) -
                         _join(where, "TransectStyleComplexItem.Items"))
             for j, s in enumerate(sub):
                 swhere = f"{where}.TransectStyleComplexItem.Items[{j}]"
-                it, jid = _read_simple(r, r.obj(s, swhere), swhere)
+                it, jid, place = _read_simple(r, r.obj(s, swhere), swhere)
                 planned.append(it)
                 jump_ids.append(jid)
+                item_places.append(place)
+            r.count(len(planned) + offset, "mission.items", bool(offset))
         else:
             r.fail(_join(where, "type"), f"unknown item type {kind!r} (expected SimpleItem or ComplexItem)")
-    offset = 1 if autopilot == "ardupilot" else 0
     planned = _resolve_jumps(r, planned, jump_ids, offset)
-    fence = _read_fence(r, top.get("geoFence"))
-    rally = _read_rally(r, top.get("rallyPoints"))
+    places.lists[MISSION] = item_places
+    fence = _read_fence(r, top.get("geoFence"), places)
+    rally = _read_rally(r, top.get("rallyPoints"), places)
     extra: dict[str, Any] = {}
     for key, name in (("cruiseSpeed", "cruise_speed"), ("hoverSpeed", "hover_speed")):
         if key in m:
             extra[name] = r.num(m[key], f"mission.{key}")
     if "vehicleType" in m:
         extra["vehicle_type"] = r.integer(m["vehicleType"], "mission.vehicleType")
-    return Mission.assemble(autopilot, home, planned, fence, rally, **extra)
+        if enum_name("MAV_TYPE", extra["vehicle_type"]) is None:
+            r.fail("mission.vehicleType", f"{extra['vehicle_type']} is not a MAV_TYPE (2 quadrotor, 1 fixed wing)")
+    return Mission.assemble(autopilot, home, planned, fence, rally, places=places, **extra)
 
 
-def _read_simple(r: _Reader, obj: dict, where: str) -> tuple[MissionItem, int | None]:
+def _read_simple(r: _Reader, obj: dict, where: str) -> tuple[MissionItem, int | None, Place]:
     command = r.integer(r.key(obj, "command", where), _join(where, "command"))
     frame = r.integer(r.key(obj, "frame", where), _join(where, "frame"))
     auto = r.boolean(r.key(obj, "autoContinue", where), _join(where, "autoContinue"))
@@ -291,19 +326,22 @@ def _read_simple(r: _Reader, obj: dict, where: str) -> tuple[MissionItem, int | 
         if len(params) != 7:
             r.fail(_join(where, "params"), f"expected 7 values, got {len(params)}")
         p = [r.num(v, f"{where}.params[{k}]", nullable=True) for k, v in enumerate(params)]
+        place = Place(where, ITEM_NAMES)
     elif "coordinate" in obj:
         # Older QGC items: param1..param4 keys (V1) or a 4-value params array (V2) plus a
         # "coordinate" [lat, lon, alt]; QGC converts both on load (_convertJsonV1ToV2/V2ToV3).
         c = r.coord(obj["coordinate"], _join(where, "coordinate"), 3)
         p4 = [r.num(obj.get(f"param{k}", 0.0), f"{where}.param{k}", nullable=True) for k in range(1, 5)]
         p = p4 + c
+        place = Place(where, COORDINATE_ITEM_NAMES)
     else:
         r.fail(_join(where, "params"), "missing required key")
     jid = None
     if "doJumpId" in obj:
         jid = r.integer(obj["doJumpId"], _join(where, "doJumpId"))
-    return MissionItem(seq=0, frame=frame, command=command, autocontinue=int(auto), param1=p[0], param2=p[1],
-                       param3=p[2], param4=p[3], x=p[4], y=p[5], z=p[6]), jid
+    it = MissionItem(seq=0, frame=frame, command=command, autocontinue=int(auto), param1=p[0], param2=p[1],
+                     param3=p[2], param4=p[3], x=p[4], y=p[5], z=p[6])
+    return r.check(it, place), jid, place
 
 
 def _resolve_jumps(r: _Reader, planned: list[MissionItem], jump_ids: list[int | None], offset: int) -> list[MissionItem]:
@@ -320,7 +358,7 @@ def _resolve_jumps(r: _Reader, planned: list[MissionItem], jump_ids: list[int | 
     return out
 
 
-def _read_fence(r: _Reader, value: Any) -> list[MissionItem]:
+def _read_fence(r: _Reader, value: Any, places: ItemPlaces) -> list[MissionItem]:
     if value is None:
         return []
     g = r.obj(value, "geoFence")
@@ -329,7 +367,15 @@ def _read_fence(r: _Reader, value: Any) -> list[MissionItem]:
         return []  # GeoFenceController::load ignores old version 1 data
     if version != GEOFENCE_VERSION:
         r.fail("geoFence.version", f"only version {GEOFENCE_VERSION} is supported, got {version}")
-    shapes: list[FenceShape] = []
+    items: list[MissionItem] = []
+    fence_places: list[Place] = []
+
+    def add(shape: FenceShape, shape_places: list[Place]) -> None:
+        for it, place in zip(fence_items_from_shapes([shape]), shape_places):
+            items.append(r.check(it.replace(mission_type=FENCE), place))
+            fence_places.append(place)
+        r.count(len(items), "geoFence")
+
     for i, poly in enumerate(r.arr(r.key(g, "polygons", "geoFence"), "geoFence.polygons")):
         where = f"geoFence.polygons[{i}]"
         p = r.obj(poly, where)
@@ -338,7 +384,8 @@ def _read_fence(r: _Reader, value: Any) -> list[MissionItem]:
         if len(pts) < 3:
             r.fail(_join(where, "polygon"), f"a fence polygon needs at least 3 vertices, got {len(pts)}")
         verts = [tuple(r.coord(v, f"{where}.polygon[{k}]", 2)) for k, v in enumerate(pts)]
-        shapes.append(FenceShape("polygon", inclusion, points=tuple(verts)))  # type: ignore[arg-type]
+        add(FenceShape("polygon", inclusion, points=tuple(verts)),  # type: ignore[arg-type]
+            [Place(f"{where}.polygon[{k}]", POINT_NAMES) for k in range(len(verts))])
     for i, circ in enumerate(r.arr(r.key(g, "circles", "geoFence"), "geoFence.circles")):
         where = f"geoFence.circles[{i}]"
         c = r.obj(circ, where)
@@ -348,12 +395,13 @@ def _read_fence(r: _Reader, value: Any) -> list[MissionItem]:
         radius = r.num(r.key(body, "radius", _join(where, "circle")), f"{where}.circle.radius")
         if not radius > 0:
             r.fail(f"{where}.circle.radius", f"must be positive, got {radius:g}")
-        shapes.append(FenceShape("circle", inclusion, center=(center[0], center[1]), radius=radius))
-    items = fence_items_from_shapes(shapes)
-    return [it.replace(mission_type=FENCE) for it in items]
+        add(FenceShape("circle", inclusion, center=(center[0], center[1]), radius=radius),
+            [Place(f"{where}.circle", CIRCLE_NAMES)])
+    places.lists[FENCE] = fence_places
+    return items
 
 
-def _read_rally(r: _Reader, value: Any) -> list[MissionItem]:
+def _read_rally(r: _Reader, value: Any, places: ItemPlaces) -> list[MissionItem]:
     if value is None:
         return []
     obj = r.obj(value, "rallyPoints")
@@ -362,10 +410,13 @@ def _read_rally(r: _Reader, value: Any) -> list[MissionItem]:
         return []  # RallyPointController::load ignores old version 1 data
     if version != RALLY_VERSION:
         r.fail("rallyPoints.version", f"only version {RALLY_VERSION} is supported, got {version}")
+    points = r.arr(r.key(obj, "points", "rallyPoints"), "rallyPoints.points")
+    r.count(len(points), "rallyPoints.points")
     out = []
-    for i, pt in enumerate(r.arr(r.key(obj, "points", "rallyPoints"), "rallyPoints.points")):
-        lat, lon, alt = r.coord(pt, f"rallyPoints.points[{i}]", 3)
-        out.append(rally_item(lat, lon, alt))
+    places.lists[RALLY] = [Place(f"rallyPoints.points[{i}]", POINT_NAMES) for i in range(len(points))]
+    for pt, place in zip(points, places.lists[RALLY]):
+        lat, lon, alt = r.coord(pt, place.prefix, 3)
+        out.append(r.check(rally_item(lat, lon, alt), place))
     return out
 
 

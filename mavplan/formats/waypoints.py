@@ -24,11 +24,17 @@ from mavplan.atomic import write_text
 from mavplan.errors import read_text_file
 from mavplan.formats import FormatError
 from mavplan.frame import GeoPoint
-from mavplan.mission import Mission, MissionItem, home_item, is_global, renumber
+from mavplan.item_checks import ItemPlaces, Place, count_problem, item_problem
+from mavplan.mission import MAV, MISSION, Mission, MissionItem, home_item, is_global, renumber
 
 HEADER = "QGC WPL 110"
 FIELDS = ("index", "current", "frame", "command", "param1", "param2", "param3", "param4",
           "latitude", "longitude", "altitude", "autocontinue")
+# Each MissionItem attribute's column, named after the line: "line 4: frame" (docs/mavlink.md).
+COLUMN_NAMES = {attr: f": {name}" for attr, name in (
+    ("current", "current"), ("frame", "frame"), ("command", "command"), ("param1", "param1"), ("param2", "param2"),
+    ("param3", "param3"), ("param4", "param4"), ("x", "latitude"), ("y", "longitude"), ("z", "altitude"),
+    ("autocontinue", "autocontinue"))}
 LATLON_DECIMALS = 8
 VALUE_DECIMALS = 6
 
@@ -99,11 +105,7 @@ def loads_items(text: str, label: str, mission_type: int) -> list[MissionItem]:
     if not lines or lines[0].strip() != HEADER:
         first = lines[0].strip() if lines else ""
         raise FormatError(label, "line 1", f"expected the header {HEADER!r}, got {first[:40]!r}")
-    items = []
-    for number, line in enumerate(lines[1:], start=2):
-        stripped = line.strip()
-        if stripped and not stripped.startswith("#"):
-            items.append(_parse_line(stripped, label, number))
+    items, _ = _parse_lines(lines, label)
     return renumber(items, mission_type)  # as Mission.assemble numbers a fence or rally list
 
 
@@ -122,7 +124,7 @@ def loads_waypoints(text: str, label: str = "<waypoints>", autopilot: str = "ard
 
     Tolerates what other tools write: CRLF, blank lines, ``#`` comments (pymavlink), spaces
     instead of tabs, and Mission Planner's home written with command 0 (pymavlink turns it
-    into NAV_WAYPOINT, as here). The file's index column is not trusted; items are renumbered.
+    into NAV_WAYPOINT, as here). The index column must run 0, 1, 2, ... as the lines do.
     """
     if text.startswith("\ufeff"):
         text = text[1:]
@@ -130,14 +132,7 @@ def loads_waypoints(text: str, label: str = "<waypoints>", autopilot: str = "ard
     if not lines or lines[0].strip() != HEADER:
         first = lines[0].strip() if lines else ""
         raise FormatError(label, "line 1", f"expected the header {HEADER!r}, got {first[:40]!r}")
-    items: list[MissionItem] = []
-    first_line = 0
-    for number, line in enumerate(lines[1:], start=2):
-        stripped = line.strip()
-        if not stripped or stripped.startswith("#"):
-            continue
-        items.append(_parse_line(stripped, label, number))
-        first_line = first_line or number
+    items, places = _parse_lines(lines, label, home_line=True)
     if not items:
         raise FormatError(label, "line 2", "no home line (a QGC WPL 110 file starts with home on its first line)")
     if autopilot not in ("ardupilot", "px4"):
@@ -147,12 +142,37 @@ def loads_waypoints(text: str, label: str = "<waypoints>", autopilot: str = "ard
     # Mission Planner sometimes writes it with command 0, which pymavlink also accepts.
     first = items[0]
     if not is_global(first.frame):
-        raise FormatError(label, f"line {first_line}", f"the home line must have a global frame (0, 3 or 10), got {first.frame}")
+        raise FormatError(label, places[0].prefix, f"the home line must have a global frame (0, 3 or 10), got {first.frame}")
     home = GeoPoint(first.x, first.y, first.z)
-    return Mission.assemble(autopilot, home, items[1:])
+    return Mission.assemble(autopilot, home, items[1:], places=ItemPlaces(label, places[0], {MISSION: places[1:]}))
 
 
-def _parse_line(line: str, label: str, number: int) -> MissionItem:
+def _parse_lines(lines: list[str], label: str, home_line: bool = False) -> tuple[list[MissionItem], list[Place]]:
+    """The items of every line after the header (blank and ``#`` lines skipped), each checked
+    (mavplan.item_checks), with its place in the file. Mission Planner writes home with command
+    0, which is taken for NAV_WAYPOINT on the home line."""
+    items: list[MissionItem] = []
+    places: list[Place] = []
+    for number, line in enumerate(lines[1:], start=2):
+        stripped = line.strip()
+        if not stripped or stripped.startswith("#"):
+            continue
+        place = Place(f"line {number}", COLUMN_NAMES)
+        it = _parse_line(stripped, label, number, len(items))
+        home = home_line and not items
+        found = item_problem(it.replace(command=MAV.MAV_CMD_NAV_WAYPOINT) if home and it.command == 0 else it)
+        if found is not None:
+            raise FormatError(label, place.field(found[0]), found[1])
+        items.append(it)
+        places.append(place)
+    problem = count_problem(len(items))
+    if problem is not None:
+        raise FormatError(label, "", problem)
+    return items, places
+
+
+def _parse_line(line: str, label: str, number: int, index: int) -> MissionItem:
+    """The item on one line, whose index column must be ``index``."""
     parts = line.split("\t") if "\t" in line else line.split()
     parts = [p.strip() for p in parts]
     if len(parts) != len(FIELDS):
@@ -163,20 +183,19 @@ def _parse_line(line: str, label: str, number: int) -> MissionItem:
         try:
             ints[FIELDS[k]] = int(parts[k])
         except ValueError:
-            raise FormatError(label, f"line {number}", f"field {FIELDS[k]} must be an integer, got {parts[k]!r}") from None
+            raise FormatError(label, f"line {number}: {FIELDS[k]}", f"must be an integer, got {parts[k][:40]!r}") \
+                from None
+    if ints["index"] != index:
+        raise FormatError(label, f"line {number}: index", f"{ints['index']} where {index} belongs (the indices run "
+                                                          "0, 1, 2, ... in the order of the lines)")
     floats: dict[str, float] = {}
     for k in range(4, 11):
         try:
-            value = float(parts[k])
+            floats[FIELDS[k]] = float(parts[k])
         except ValueError:
-            raise FormatError(label, f"line {number}", f"field {FIELDS[k]} must be a number, got {parts[k]!r}") from None
-        if math.isinf(value):
-            raise FormatError(label, f"line {number}", f"field {FIELDS[k]} is infinite")
-        floats[FIELDS[k]] = value
-    frame = ints["frame"]
-    if is_global(frame) and not (math.isfinite(floats["latitude"]) and math.isfinite(floats["longitude"])):
-        raise FormatError(label, f"line {number}", "latitude and longitude must be numbers")
-    return MissionItem(seq=0, frame=frame, command=ints["command"], current=ints["current"],
+            raise FormatError(label, f"line {number}: {FIELDS[k]}", f"must be a number, got {parts[k][:40]!r}") \
+                from None
+    return MissionItem(seq=0, frame=ints["frame"], command=ints["command"], current=ints["current"],
                        autocontinue=ints["autocontinue"], param1=floats["param1"], param2=floats["param2"],
                        param3=floats["param3"], param4=floats["param4"], x=floats["latitude"],
                        y=floats["longitude"], z=floats["altitude"])

@@ -22,6 +22,7 @@ from typing import Callable, Iterable, Sequence
 
 from mavplan.frame import GeoPoint
 from mavplan.mavlink.link import Link
+from mavplan.mavlink.refusals import check_for_vehicle
 from mavplan.mavlink.results import Failure, MavlinkError, TYPE_NAMES, TransferResult
 from mavplan.mavlink.transfer import Clear, Download, Timing, Upload
 from mavplan.mavlink.verify import compare
@@ -32,13 +33,17 @@ Progress = Callable[[object], None]
 
 
 def upload(link: Link, mission: Mission, types: Sequence[int] = ALL_TYPES, verify: bool = True,
-           timing: Timing = Timing(), on_fail: str = "keep", progress: Progress | None = None) -> list[TransferResult]:
+           timing: Timing = Timing(), on_fail: str = "keep", progress: Progress | None = None,
+           check: bool = True) -> list[TransferResult]:
     """Upload the chosen lists in turn (mission, fence, rally), stopping at the first failure.
 
     ``on_fail="clear"`` clears a list whose upload failed, so that an ArduPilot vehicle is not
-    left with part of a new mission mixed with its old one.
+    left with part of a new mission mixed with its old one. ``check`` first refuses (exit 2,
+    nothing sent) what the vehicle's autopilot would refuse (mavplan.mavlink.refusals).
     """
     vehicle = _vehicle(link)
+    if check:
+        check_for_vehicle(mission, vehicle.flavour, types)
     results = []
     for mtype in types:
         items = mission.items(mtype)

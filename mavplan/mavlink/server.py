@@ -20,6 +20,14 @@ Flavour differences it reproduces:
 | mission seq 0 | first real item | home, filled in by the vehicle |
 | download | expected seq or the one before; anything else: ACK ERROR | any seq below the count; beyond: MISSION_COUNT then ACK ERROR |
 | clear during a transfer | ignored ("IGN CLEAR CMD: Busy") | ACK ERROR |
+| unknown or unsupported command | UNSUPPORTED (command 0 too) | UNSUPPORTED (command 0: INVALID) |
+| unknown or unsupported frame | UNSUPPORTED_FRAME for every item | UNSUPPORTED_FRAME for located commands only |
+| latitude, longitude, altitude off the globe | accepted, stored | INVALID_PARAM5_X / 6_Y / 7 |
+| NaN or inf param | accepted | INVALID_PARAMn (NaN allowed in a few yaw params) |
+| NaN fence vertex count, NaN rally altitude | ERROR / accepted | the vehicle stops (SITL aborts) |
+
+The item rules are in :mod:`mavplan.mavlink.refusals`, with their sources and the answers of
+ArduCopter 4.6.2 SITL and PX4 1.15.4 SIH, measured item by item.
 """
 
 from __future__ import annotations
@@ -30,14 +38,11 @@ from typing import Callable
 
 from mavplan.frame import GeoPoint
 from mavplan.mavlink.dialect import MAV, message
+from mavplan.mavlink.refusals import VANISH, fence_complete_refusal, refusal
 from mavplan.mavlink.storage import stored_form
-from mavplan.mission import FENCE, MISSION, RALLY, MissionItem, POLYGON_COMMANDS, home_item
+from mavplan.mission import FENCE, MISSION, RALLY, MissionItem, home_item
 
 TYPES = (MISSION, FENCE, RALLY)
-FENCE_COMMANDS = frozenset({
-    MAV.MAV_CMD_NAV_FENCE_RETURN_POINT, *POLYGON_COMMANDS, MAV.MAV_CMD_NAV_FENCE_CIRCLE_INCLUSION,
-    MAV.MAV_CMD_NAV_FENCE_CIRCLE_EXCLUSION,
-})
 
 
 @dataclass(frozen=True)
@@ -322,6 +327,12 @@ class MissionServer:
         result = self.faults.reject.get(it.seq, MAV.MAV_MISSION_ACCEPTED)
         if result == MAV.MAV_MISSION_ACCEPTED:
             result = self.validate(it)
+        if result == VANISH:  # ArduCopter 4.6.2 SITL aborts on a floating-point exception
+            self.upload = None
+            self.vanished = True
+            return []
+        if result == MAV.MAV_MISSION_ACCEPTED and up.mission_type == FENCE and up.seq + 1 == up.count:
+            result = fence_complete_refusal(self.flavour.name, [*up.buffer, it]) or result
         if result != MAV.MAV_MISSION_ACCEPTED:
             self.upload = None
             if px4:
@@ -437,59 +448,10 @@ class MissionServer:
 
 
 def check_item(flavour: Flavour, it: MissionItem) -> int:
-    """The MAV_MISSION_RESULT the autopilot answers an item with (the checks that matter to mavplan)."""
-    if not (math.isfinite(it.x) and math.isfinite(it.y)) and it.frame != MAV.MAV_FRAME_MISSION:
-        return MAV.MAV_MISSION_INVALID_PARAM5_X
-    located = it.frame in (MAV.MAV_FRAME_GLOBAL, MAV.MAV_FRAME_GLOBAL_RELATIVE_ALT, MAV.MAV_FRAME_GLOBAL_INT,
-                           MAV.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, MAV.MAV_FRAME_GLOBAL_TERRAIN_ALT,
-                           MAV.MAV_FRAME_GLOBAL_TERRAIN_ALT_INT)
-    if located and it.frame not in (MAV.MAV_FRAME_MISSION,):
-        if abs(it.x) > 90:
-            return MAV.MAV_MISSION_INVALID_PARAM5_X
-        if abs(it.y) > 180:
-            return MAV.MAV_MISSION_INVALID_PARAM6_Y
-    if it.mission_type == MISSION and (it.command in FENCE_COMMANDS or it.command == MAV.MAV_CMD_NAV_RALLY_POINT):
-        return MAV.MAV_MISSION_ERROR if flavour.name == "px4" else MAV.MAV_MISSION_UNSUPPORTED
-    if it.mission_type == FENCE:
-        if it.command not in FENCE_COMMANDS:
-            return MAV.MAV_MISSION_UNSUPPORTED
-        if it.command in POLYGON_COMMANDS and it.param1 < 3 and flavour.name == "px4":
-            return MAV.MAV_MISSION_ERROR  # PX4: "Fence: too few vertices"
-    if it.mission_type == RALLY and it.command != MAV.MAV_CMD_NAV_RALLY_POINT:
-        return MAV.MAV_MISSION_UNSUPPORTED
-    if flavour.name == "px4":
-        if it.frame in (MAV.MAV_FRAME_GLOBAL_TERRAIN_ALT, MAV.MAV_FRAME_GLOBAL_TERRAIN_ALT_INT) or \
-                it.frame not in (MAV.MAV_FRAME_GLOBAL, MAV.MAV_FRAME_GLOBAL_RELATIVE_ALT, MAV.MAV_FRAME_GLOBAL_INT,
-                                 MAV.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, MAV.MAV_FRAME_MISSION):
-            return MAV.MAV_MISSION_UNSUPPORTED_FRAME
-        if it.mission_type == MISSION and it.frame != MAV.MAV_FRAME_MISSION and it.command not in PX4_LOCATED:
-            return MAV.MAV_MISSION_UNSUPPORTED  # e.g. RTL in a global frame (parse_mavlink_mission_item)
-        if it.frame == MAV.MAV_FRAME_MISSION and it.command not in PX4_UNLOCATED:
-            return MAV.MAV_MISSION_UNSUPPORTED
-    else:
-        if it.mission_type == RALLY and it.frame not in (MAV.MAV_FRAME_GLOBAL_RELATIVE_ALT,
-                                                         MAV.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT):
-            return MAV.MAV_MISSION_UNSUPPORTED_FRAME  # MissionItemProtocol_Rally
-        if it.mission_type == MISSION and it.command == MAV.MAV_CMD_DO_JUMP and it.param1 < 1:
-            return MAV.MAV_MISSION_ERROR
-    return MAV.MAV_MISSION_ACCEPTED
+    """The MAV_MISSION_RESULT the autopilot answers an item with (mavplan.mavlink.refusals), or
+    VANISH where the real one stops."""
+    found = refusal(flavour.name, it)
+    return MAV.MAV_MISSION_ACCEPTED if found is None else found.result
 
-
-# PX4 parse_mavlink_mission_item: commands taken in a global frame, and in frame MISSION.
-PX4_LOCATED = frozenset({
-    MAV.MAV_CMD_NAV_WAYPOINT, MAV.MAV_CMD_NAV_LOITER_UNLIM, MAV.MAV_CMD_NAV_LOITER_TIME, MAV.MAV_CMD_NAV_LAND,
-    MAV.MAV_CMD_NAV_TAKEOFF, MAV.MAV_CMD_NAV_LOITER_TO_ALT, MAV.MAV_CMD_DO_SET_ROI, MAV.MAV_CMD_NAV_ROI,
-    MAV.MAV_CMD_DO_SET_ROI_LOCATION, MAV.MAV_CMD_NAV_VTOL_TAKEOFF, MAV.MAV_CMD_NAV_VTOL_LAND,
-    MAV.MAV_CMD_CONDITION_GATE,
-})
-PX4_UNLOCATED = frozenset({
-    MAV.MAV_CMD_DO_JUMP, MAV.MAV_CMD_NAV_ROI, MAV.MAV_CMD_DO_SET_ROI, MAV.MAV_CMD_DO_WINCH, MAV.MAV_CMD_DO_GRIPPER,
-    MAV.MAV_CMD_DO_CHANGE_SPEED, MAV.MAV_CMD_DO_SET_HOME, MAV.MAV_CMD_DO_LAND_START, MAV.MAV_CMD_DO_TRIGGER_CONTROL,
-    MAV.MAV_CMD_DO_DIGICAM_CONTROL, MAV.MAV_CMD_DO_MOUNT_CONFIGURE, MAV.MAV_CMD_DO_MOUNT_CONTROL,
-    MAV.MAV_CMD_IMAGE_START_CAPTURE, MAV.MAV_CMD_IMAGE_STOP_CAPTURE, MAV.MAV_CMD_VIDEO_START_CAPTURE,
-    MAV.MAV_CMD_VIDEO_STOP_CAPTURE, MAV.MAV_CMD_DO_CONTROL_VIDEO, MAV.MAV_CMD_DO_SET_CAM_TRIGG_DIST,
-    MAV.MAV_CMD_DO_SET_CAM_TRIGG_INTERVAL, MAV.MAV_CMD_DO_VTOL_TRANSITION, MAV.MAV_CMD_NAV_DELAY,
-    MAV.MAV_CMD_NAV_RETURN_TO_LAUNCH, MAV.MAV_CMD_CONDITION_DELAY, MAV.MAV_CMD_CONDITION_DISTANCE,
-})
 
 __all__ = ["MissionServer", "MissionStore", "Flavour", "FLAVOURS", "PX4", "ARDUPILOT", "TransferFaults", "check_item"]
