@@ -15,6 +15,7 @@ from typing import Callable
 from mavplan.frame import GeoPoint
 from mavplan.mavlink import operations as ops
 from mavplan.mavlink.dialect import MAV, message, result_name
+from mavplan.mavlink.transfer import Timing
 from mavplan.mission import FENCE, MISSION, RALLY, Mission, MissionItem
 
 HOME = GeoPoint(-35.363262, 149.165237, 584.0)
@@ -41,6 +42,7 @@ class Case:
     name: str
     mission_type: int
     broken: Callable[[MissionItem], MissionItem]  # item 1 of the list, broken
+    stops_ardupilot: bool = False  # ArduCopter 4.6.2 SITL aborts on it (a floating-point exception)
 
     def items(self) -> list[MissionItem]:
         make = {MISSION: _wp, FENCE: _vertex, RALLY: _rally}[self.mission_type]
@@ -79,22 +81,57 @@ CASES = [
     Case("autocontinue 2", MISSION, lambda it: it.replace(autocontinue=2)),
     Case("fence vertex frame 77", FENCE, lambda it: it.replace(frame=77)),
     Case("fence vertex latitude 123", FENCE, lambda it: it.replace(x=123.0)),
-    Case("fence vertex param1 NaN", FENCE, lambda it: it.replace(param1=math.nan)),
+    Case("fence vertex param1 NaN", FENCE, lambda it: it.replace(param1=math.nan), stops_ardupilot=True),
     Case("fence command NAV_WAYPOINT", FENCE, lambda it: it.replace(command=MAV.MAV_CMD_NAV_WAYPOINT)),
     Case("rally frame 77", RALLY, lambda it: it.replace(frame=77)),
     Case("rally latitude 123", RALLY, lambda it: it.replace(x=123.0)),
     Case("rally command NAV_WAYPOINT", RALLY, lambda it: it.replace(command=MAV.MAV_CMD_NAV_WAYPOINT)),
-    Case("rally altitude NaN", RALLY, lambda it: it.replace(z=math.nan)),
+    Case("rally altitude NaN", RALLY, lambda it: it.replace(z=math.nan), stops_ardupilot=True),
 ]
 
 
-def outcome(link, case: Case) -> str:
-    """``accepted``, or the MAV_MISSION_RESULT name and the item it came at."""
+# What ArduCopter 4.6.2 SITL and PX4 1.15.4 SIH answered, case by case (measured with this
+# file; "at N" is the mission seq, ArduPilot's home being seq 0). LINK_LOST: SITL aborted.
+_AP = {
+    "command 60000 (no MAV_CMD)": "MAV_MISSION_UNSUPPORTED at 2", "command 0": "MAV_MISSION_INVALID at 2",
+    "command MAV_CMD_NAV_PATHPLANNING (81)": "MAV_MISSION_UNSUPPORTED at 2",
+    "frame 77 (no MAV_FRAME), NAV_WAYPOINT": "MAV_MISSION_UNSUPPORTED_FRAME at 2",
+    "frame 77, DO_CHANGE_SPEED": "accepted", "frame LOCAL_NED, NAV_WAYPOINT": "MAV_MISSION_UNSUPPORTED_FRAME at 2",
+    "frame MISSION, NAV_WAYPOINT": "accepted", "frame GLOBAL_RELATIVE_ALT, DO_CHANGE_SPEED": "accepted",
+    "latitude 123": "MAV_MISSION_INVALID_PARAM5_X at 2", "longitude 200": "MAV_MISSION_INVALID_PARAM6_Y at 2",
+    "altitude NaN": "MAV_MISSION_INVALID_PARAM7 at 2", "altitude 90000 m": "MAV_MISSION_INVALID_PARAM7 at 2",
+    "param1 NaN, NAV_WAYPOINT": "MAV_MISSION_INVALID_PARAM1 at 2", "param4 NaN, NAV_WAYPOINT": "accepted",
+    "param3 NaN, NAV_LAND": "MAV_MISSION_INVALID_PARAM3 at 2",
+    "param2 NaN, DO_CHANGE_SPEED": "MAV_MISSION_INVALID_PARAM2 at 2",
+    "param4 NaN, DO_CHANGE_SPEED": "MAV_MISSION_INVALID_PARAM4 at 2", "param4 NaN, NAV_LOITER_UNLIM": "accepted",
+    "param1 inf, NAV_WAYPOINT": "MAV_MISSION_INVALID_PARAM1 at 2", "current 2": "accepted",
+    "autocontinue 2": "accepted", "fence vertex frame 77": "MAV_MISSION_UNSUPPORTED_FRAME at 1",
+    "fence vertex latitude 123": "MAV_MISSION_ERROR at 2", "fence vertex param1 NaN": "LINK_LOST",
+    "fence command NAV_WAYPOINT": "MAV_MISSION_UNSUPPORTED at 1", "rally frame 77": "MAV_MISSION_UNSUPPORTED_FRAME at 1",
+    "rally latitude 123": "MAV_MISSION_INVALID_PARAM5_X at 1", "rally command NAV_WAYPOINT": "MAV_MISSION_UNSUPPORTED at 1",
+    "rally altitude NaN": "LINK_LOST",
+}
+_PX4 = {
+    "command 60000 (no MAV_CMD)": "MAV_MISSION_UNSUPPORTED at 1", "command 0": "MAV_MISSION_UNSUPPORTED at 1",
+    "command MAV_CMD_NAV_PATHPLANNING (81)": "MAV_MISSION_UNSUPPORTED at 1",
+    "frame 77 (no MAV_FRAME), NAV_WAYPOINT": "MAV_MISSION_UNSUPPORTED_FRAME at 1",
+    "frame 77, DO_CHANGE_SPEED": "MAV_MISSION_UNSUPPORTED_FRAME at 1",
+    "frame LOCAL_NED, NAV_WAYPOINT": "MAV_MISSION_UNSUPPORTED_FRAME at 1",
+    "frame MISSION, NAV_WAYPOINT": "MAV_MISSION_UNSUPPORTED at 1",
+    "frame GLOBAL_RELATIVE_ALT, DO_CHANGE_SPEED": "MAV_MISSION_UNSUPPORTED at 1",
+    "fence vertex frame 77": "MAV_MISSION_UNSUPPORTED_FRAME at 1", "fence vertex param1 NaN": "MAV_MISSION_ERROR at 1",
+    "rally frame 77": "MAV_MISSION_UNSUPPORTED_FRAME at 1",
+}
+MEASURED = {"ardupilot": _AP}
+
+
+def outcome(link, case: Case, timing: Timing = Timing()) -> str:
+    """``accepted``, or the MAV_MISSION_RESULT name and the item it came at (or how it failed)."""
     autopilot = "ardupilot" if link.vehicle.flavour == "ardupilot" else "px4"
     items = case.items()
     lists = {MISSION: (items, (), ()), FENCE: ([], items, ()), RALLY: ([], (), items)}[case.mission_type]
     mission = Mission.assemble(autopilot, HOME, *lists)
-    r = ops.upload(link, mission, [case.mission_type], verify=False, check=False)[0]
+    r = ops.upload(link, mission, [case.mission_type], verify=False, timing=timing, check=False)[0]
     if r.ok:
         return "accepted"
     if r.result_code is None:
@@ -122,10 +159,16 @@ def count_outcome(link, mission_type: int, count: int) -> str:
 
 
 COUNTS = [("mission count 65535", MISSION, 65535), ("fence count 256", FENCE, 256), ("rally count 256", RALLY, 256)]
+MEASURED["px4"] = {case.name: _PX4.get(case.name, "accepted") for case in CASES}
+for _name, _, _ in COUNTS:
+    MEASURED["ardupilot"][_name] = MEASURED["px4"][_name] = "MAV_MISSION_NO_SPACE"
 
 
-def answers(link) -> dict[str, str]:
-    out = {case.name: outcome(link, case) for case in CASES}
+def answers(link, stopping: bool = False) -> dict[str, str]:
+    """The vehicle's answer to every case (and count); ``stopping`` includes the cases that stop
+    an ArduPilot vehicle."""
+    ardupilot = link.vehicle.flavour == "ardupilot"
+    out = {case.name: outcome(link, case) for case in CASES if stopping or not (ardupilot and case.stops_ardupilot)}
     for name, mtype, count in COUNTS:
         out[name] = count_outcome(link, mtype, count)
         ops.clear(link, [mtype])

@@ -33,6 +33,7 @@ def run(args: argparse.Namespace) -> int:
     from mavplan.commands.mission_source import load_source
     from mavplan.errors import MavplanError
     from mavplan.mavlink.operations import upload
+    from mavplan.mavlink.refusals import check_for_vehicle
     from mavplan.mavlink.results import TYPE_NAMES
 
     source = load_source(args)  # input errors (exit 2) before any connection
@@ -46,10 +47,11 @@ def run(args: argparse.Namespace) -> int:
     progress = TransferProgress()
     try:
         mission = source.for_vehicle(vehicle.flavour)
+        check_for_vehicle(mission, vehicle.flavour, types)  # what it would refuse (exit 2), before MISSION_COUNT
         counts = ", ".join(f"{len(mission.items(t))} {TYPE_NAMES[t]}" for t in types)
         info(f"uploading {counts} items from {source.label}")
         results = upload(link, mission, types, verify=args.verify, timing=timing, on_fail=args.on_fail,
-                         progress=progress)
+                         progress=progress, check=False)
     finally:
         progress.end()
         link.close()
