@@ -27,9 +27,9 @@ from mavplan.frame import GeoPoint
 from mavplan.item_checks import (FLOAT32_MAX, GLOBAL_FRAMES, INT32_MAX, INT32_MIN, MAX_ITEM_ALTITUDE_M, item_problem,
                                  name_of, xy_scale)
 from mavplan.mavlink.dialect import MAV
-from mavplan.scenario import Scenario
 
 if TYPE_CHECKING:  # pragma: no cover - typing only
+    from mavplan.scenario import Scenario
     from mavplan.world import World
 
 

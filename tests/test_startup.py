@@ -29,7 +29,7 @@ def modules_loaded(argv: list[str] | None, extra: str = "") -> tuple[list[str], 
         "    build_parser()\n"
         "else:\n"
         "    try:\n"
-        "        main(argv)\n"
+        "        code = main(argv) or 0\n"
         "    except SystemExit as exc:\n"
         "        code = exc.code or 0\n"
         f"{extra}"
@@ -100,3 +100,16 @@ def test_a_command_parsed_alone_reads_its_arguments_as_the_whole_parser_does():
     argv = ["-q", "plan", "missions/paper.yaml", "--planner", "voronoi", "--seed", "3", "--turn-radius", "12"]
     alone, whole = build_parser(only="plan").parse_args(argv), build_parser().parse_args(argv)
     assert {k: v for k, v in vars(alone).items() if k != "func"} == {k: v for k, v in vars(whole).items() if k != "func"}
+
+
+def test_upload_checks_a_plan_without_shapely_scipy_matplotlib_or_yaml(tmp_path):
+    doc = {"fileType": "Plan", "version": 1, "geoFence": {"version": 2, "polygons": [], "circles": []},
+           "rallyPoints": {"version": 2, "points": []},
+           "mission": {"version": 2, "firmwareType": 3, "plannedHomePosition": [-35.36, 149.16, 584], "items": [
+               {"type": "SimpleItem", "command": 16, "frame": 77, "autoContinue": True,
+                "params": [0, 0, 0, None, -35.36, 149.16, 20]}]}}
+    path = tmp_path / "m.plan"
+    path.write_text(json.dumps(doc))
+    heavy, code = modules_loaded(["upload", str(path), "--connect", "udpout:127.0.0.1:9"])
+    assert code == 2  # frame 77: refused before any connection
+    assert not {"scipy", "shapely", "matplotlib", "yaml"} & set(heavy), heavy
