@@ -39,10 +39,19 @@ def _rally(i: int) -> MissionItem:
 
 @dataclass(frozen=True)
 class Case:
+    """One broken item, and what ArduCopter 4.6.2 SITL and PX4 1.15.4 SIH answered it with
+    (measured with this file; "at N" is the mission seq, ArduPilot's home being seq 0;
+    LINK_LOST: SITL aborted)."""
+
     name: str
     mission_type: int
     broken: Callable[[MissionItem], MissionItem]  # item 1 of the list, broken
-    stops_ardupilot: bool = False  # ArduCopter 4.6.2 SITL aborts on it (a floating-point exception)
+    ardupilot: str
+    px4: str = "accepted"
+
+    @property
+    def stops_ardupilot(self) -> bool:
+        return self.ardupilot == "LINK_LOST"  # ArduCopter 4.6.2 SITL aborts (a floating-point exception)
 
     def items(self) -> list[MissionItem]:
         make = {MISSION: _wp, FENCE: _vertex, RALLY: _rally}[self.mission_type]
@@ -56,73 +65,45 @@ def _speed(it: MissionItem, **kw) -> MissionItem:
     return it.replace(**{**fields, **kw})
 
 
+def _set(**kw) -> Callable[[MissionItem], MissionItem]:
+    return lambda it: it.replace(**kw)
+
+
+NAN = math.nan
 CASES = [
-    Case("command 60000 (no MAV_CMD)", MISSION, lambda it: it.replace(command=60000)),
-    Case("command 0", MISSION, lambda it: it.replace(command=0)),
-    Case("command MAV_CMD_NAV_PATHPLANNING (81)", MISSION, lambda it: it.replace(command=81)),
-    Case("frame 77 (no MAV_FRAME), NAV_WAYPOINT", MISSION, lambda it: it.replace(frame=77)),
-    Case("frame 77, DO_CHANGE_SPEED", MISSION, lambda it: _speed(it, frame=77)),
-    Case("frame LOCAL_NED, NAV_WAYPOINT", MISSION, lambda it: it.replace(frame=MAV.MAV_FRAME_LOCAL_NED)),
-    Case("frame MISSION, NAV_WAYPOINT", MISSION, lambda it: it.replace(frame=MSN)),
-    Case("frame GLOBAL_RELATIVE_ALT, DO_CHANGE_SPEED", MISSION, lambda it: _speed(it, frame=REL)),
-    Case("latitude 123", MISSION, lambda it: it.replace(x=123.0)),
-    Case("longitude 200", MISSION, lambda it: it.replace(y=200.0)),
-    Case("altitude NaN", MISSION, lambda it: it.replace(z=math.nan)),
-    Case("altitude 90000 m", MISSION, lambda it: it.replace(z=90_000.0)),
-    Case("param1 NaN, NAV_WAYPOINT", MISSION, lambda it: it.replace(param1=math.nan)),
-    Case("param4 NaN, NAV_WAYPOINT", MISSION, lambda it: it.replace(param4=math.nan)),
-    Case("param3 NaN, NAV_LAND", MISSION, lambda it: it.replace(command=MAV.MAV_CMD_NAV_LAND, param3=math.nan)),
-    Case("param2 NaN, DO_CHANGE_SPEED", MISSION, lambda it: _speed(it, param2=math.nan)),
-    Case("param4 NaN, DO_CHANGE_SPEED", MISSION, lambda it: _speed(it, param4=math.nan)),
-    Case("param4 NaN, NAV_LOITER_UNLIM", MISSION,
-         lambda it: it.replace(command=MAV.MAV_CMD_NAV_LOITER_UNLIM, param4=math.nan)),
-    Case("param1 inf, NAV_WAYPOINT", MISSION, lambda it: it.replace(param1=math.inf)),
-    Case("current 2", MISSION, lambda it: it.replace(current=2)),
-    Case("autocontinue 2", MISSION, lambda it: it.replace(autocontinue=2)),
-    Case("fence vertex frame 77", FENCE, lambda it: it.replace(frame=77)),
-    Case("fence vertex latitude 123", FENCE, lambda it: it.replace(x=123.0)),
-    Case("fence vertex param1 NaN", FENCE, lambda it: it.replace(param1=math.nan), stops_ardupilot=True),
-    Case("fence command NAV_WAYPOINT", FENCE, lambda it: it.replace(command=MAV.MAV_CMD_NAV_WAYPOINT)),
-    Case("rally frame 77", RALLY, lambda it: it.replace(frame=77)),
-    Case("rally latitude 123", RALLY, lambda it: it.replace(x=123.0)),
-    Case("rally command NAV_WAYPOINT", RALLY, lambda it: it.replace(command=MAV.MAV_CMD_NAV_WAYPOINT)),
-    Case("rally altitude NaN", RALLY, lambda it: it.replace(z=math.nan), stops_ardupilot=True),
+    Case("command 60000 (no MAV_CMD)", MISSION, _set(command=60000), "UNSUPPORTED at 2", "UNSUPPORTED at 1"),
+    Case("command 0", MISSION, _set(command=0), "INVALID at 2", "UNSUPPORTED at 1"),
+    Case("command MAV_CMD_NAV_PATHPLANNING (81)", MISSION, _set(command=81), "UNSUPPORTED at 2", "UNSUPPORTED at 1"),
+    Case("frame 77 (no MAV_FRAME), NAV_WAYPOINT", MISSION, _set(frame=77), "UNSUPPORTED_FRAME at 2",
+         "UNSUPPORTED_FRAME at 1"),
+    Case("frame 77, DO_CHANGE_SPEED", MISSION, lambda it: _speed(it, frame=77), "accepted", "UNSUPPORTED_FRAME at 1"),
+    Case("frame LOCAL_NED, NAV_WAYPOINT", MISSION, _set(frame=MAV.MAV_FRAME_LOCAL_NED), "UNSUPPORTED_FRAME at 2",
+         "UNSUPPORTED_FRAME at 1"),
+    Case("frame MISSION, NAV_WAYPOINT", MISSION, _set(frame=MSN), "accepted", "UNSUPPORTED at 1"),
+    Case("frame GLOBAL_RELATIVE_ALT, DO_CHANGE_SPEED", MISSION, lambda it: _speed(it, frame=REL), "accepted",
+         "UNSUPPORTED at 1"),
+    Case("latitude 123", MISSION, _set(x=123.0), "INVALID_PARAM5_X at 2"),
+    Case("longitude 200", MISSION, _set(y=200.0), "INVALID_PARAM6_Y at 2"),
+    Case("altitude NaN", MISSION, _set(z=NAN), "INVALID_PARAM7 at 2"),
+    Case("altitude 90000 m", MISSION, _set(z=90_000.0), "INVALID_PARAM7 at 2"),
+    Case("param1 NaN, NAV_WAYPOINT", MISSION, _set(param1=NAN), "INVALID_PARAM1 at 2"),
+    Case("param4 NaN, NAV_WAYPOINT", MISSION, _set(param4=NAN), "accepted"),
+    Case("param3 NaN, NAV_LAND", MISSION, _set(command=MAV.MAV_CMD_NAV_LAND, param3=NAN), "INVALID_PARAM3 at 2"),
+    Case("param2 NaN, DO_CHANGE_SPEED", MISSION, lambda it: _speed(it, param2=NAN), "INVALID_PARAM2 at 2"),
+    Case("param4 NaN, DO_CHANGE_SPEED", MISSION, lambda it: _speed(it, param4=NAN), "INVALID_PARAM4 at 2"),
+    Case("param4 NaN, NAV_LOITER_UNLIM", MISSION, _set(command=MAV.MAV_CMD_NAV_LOITER_UNLIM, param4=NAN), "accepted"),
+    Case("param1 inf, NAV_WAYPOINT", MISSION, _set(param1=math.inf), "INVALID_PARAM1 at 2"),
+    Case("current 2", MISSION, _set(current=2), "accepted"),
+    Case("autocontinue 2", MISSION, _set(autocontinue=2), "accepted"),
+    Case("fence vertex frame 77", FENCE, _set(frame=77), "UNSUPPORTED_FRAME at 1", "UNSUPPORTED_FRAME at 1"),
+    Case("fence vertex latitude 123", FENCE, _set(x=123.0), "ERROR at 2"),
+    Case("fence vertex param1 NaN", FENCE, _set(param1=NAN), "LINK_LOST", "ERROR at 1"),
+    Case("fence command NAV_WAYPOINT", FENCE, _set(command=MAV.MAV_CMD_NAV_WAYPOINT), "UNSUPPORTED at 1"),
+    Case("rally frame 77", RALLY, _set(frame=77), "UNSUPPORTED_FRAME at 1", "UNSUPPORTED_FRAME at 1"),
+    Case("rally latitude 123", RALLY, _set(x=123.0), "INVALID_PARAM5_X at 1"),
+    Case("rally command NAV_WAYPOINT", RALLY, _set(command=MAV.MAV_CMD_NAV_WAYPOINT), "UNSUPPORTED at 1"),
+    Case("rally altitude NaN", RALLY, _set(z=NAN), "LINK_LOST"),
 ]
-
-
-# What ArduCopter 4.6.2 SITL and PX4 1.15.4 SIH answered, case by case (measured with this
-# file; "at N" is the mission seq, ArduPilot's home being seq 0). LINK_LOST: SITL aborted.
-_AP = {
-    "command 60000 (no MAV_CMD)": "MAV_MISSION_UNSUPPORTED at 2", "command 0": "MAV_MISSION_INVALID at 2",
-    "command MAV_CMD_NAV_PATHPLANNING (81)": "MAV_MISSION_UNSUPPORTED at 2",
-    "frame 77 (no MAV_FRAME), NAV_WAYPOINT": "MAV_MISSION_UNSUPPORTED_FRAME at 2",
-    "frame 77, DO_CHANGE_SPEED": "accepted", "frame LOCAL_NED, NAV_WAYPOINT": "MAV_MISSION_UNSUPPORTED_FRAME at 2",
-    "frame MISSION, NAV_WAYPOINT": "accepted", "frame GLOBAL_RELATIVE_ALT, DO_CHANGE_SPEED": "accepted",
-    "latitude 123": "MAV_MISSION_INVALID_PARAM5_X at 2", "longitude 200": "MAV_MISSION_INVALID_PARAM6_Y at 2",
-    "altitude NaN": "MAV_MISSION_INVALID_PARAM7 at 2", "altitude 90000 m": "MAV_MISSION_INVALID_PARAM7 at 2",
-    "param1 NaN, NAV_WAYPOINT": "MAV_MISSION_INVALID_PARAM1 at 2", "param4 NaN, NAV_WAYPOINT": "accepted",
-    "param3 NaN, NAV_LAND": "MAV_MISSION_INVALID_PARAM3 at 2",
-    "param2 NaN, DO_CHANGE_SPEED": "MAV_MISSION_INVALID_PARAM2 at 2",
-    "param4 NaN, DO_CHANGE_SPEED": "MAV_MISSION_INVALID_PARAM4 at 2", "param4 NaN, NAV_LOITER_UNLIM": "accepted",
-    "param1 inf, NAV_WAYPOINT": "MAV_MISSION_INVALID_PARAM1 at 2", "current 2": "accepted",
-    "autocontinue 2": "accepted", "fence vertex frame 77": "MAV_MISSION_UNSUPPORTED_FRAME at 1",
-    "fence vertex latitude 123": "MAV_MISSION_ERROR at 2", "fence vertex param1 NaN": "LINK_LOST",
-    "fence command NAV_WAYPOINT": "MAV_MISSION_UNSUPPORTED at 1", "rally frame 77": "MAV_MISSION_UNSUPPORTED_FRAME at 1",
-    "rally latitude 123": "MAV_MISSION_INVALID_PARAM5_X at 1", "rally command NAV_WAYPOINT": "MAV_MISSION_UNSUPPORTED at 1",
-    "rally altitude NaN": "LINK_LOST",
-}
-_PX4 = {
-    "command 60000 (no MAV_CMD)": "MAV_MISSION_UNSUPPORTED at 1", "command 0": "MAV_MISSION_UNSUPPORTED at 1",
-    "command MAV_CMD_NAV_PATHPLANNING (81)": "MAV_MISSION_UNSUPPORTED at 1",
-    "frame 77 (no MAV_FRAME), NAV_WAYPOINT": "MAV_MISSION_UNSUPPORTED_FRAME at 1",
-    "frame 77, DO_CHANGE_SPEED": "MAV_MISSION_UNSUPPORTED_FRAME at 1",
-    "frame LOCAL_NED, NAV_WAYPOINT": "MAV_MISSION_UNSUPPORTED_FRAME at 1",
-    "frame MISSION, NAV_WAYPOINT": "MAV_MISSION_UNSUPPORTED at 1",
-    "frame GLOBAL_RELATIVE_ALT, DO_CHANGE_SPEED": "MAV_MISSION_UNSUPPORTED at 1",
-    "fence vertex frame 77": "MAV_MISSION_UNSUPPORTED_FRAME at 1", "fence vertex param1 NaN": "MAV_MISSION_ERROR at 1",
-    "rally frame 77": "MAV_MISSION_UNSUPPORTED_FRAME at 1",
-}
-MEASURED = {"ardupilot": _AP}
 
 
 def outcome(link, case: Case, timing: Timing = Timing()) -> str:
@@ -136,7 +117,11 @@ def outcome(link, case: Case, timing: Timing = Timing()) -> str:
         return "accepted"
     if r.result_code is None:
         return r.failure.name
-    return f"{result_name(r.result_code)} at {r.at_item}"
+    return f"{_short(r.result_code)} at {r.at_item}"
+
+
+def _short(result: int) -> str:
+    return result_name(result).removeprefix("MAV_MISSION_")
 
 
 def count_outcome(link, mission_type: int, count: int) -> str:
@@ -148,7 +133,7 @@ def count_outcome(link, mission_type: int, count: int) -> str:
     for _ in range(40):
         for m in link.receive(0.05):
             if m.get_type() == "MISSION_ACK":
-                answer = result_name(m.type)
+                answer = _short(m.type)
             elif m.get_type() in ("MISSION_REQUEST", "MISSION_REQUEST_INT") and answer == "no answer":
                 answer = f"{m.get_type()} {m.seq}"
         if answer != "no answer":
@@ -159,9 +144,9 @@ def count_outcome(link, mission_type: int, count: int) -> str:
 
 
 COUNTS = [("mission count 65535", MISSION, 65535), ("fence count 256", FENCE, 256), ("rally count 256", RALLY, 256)]
-MEASURED["px4"] = {case.name: _PX4.get(case.name, "accepted") for case in CASES}
-for _name, _, _ in COUNTS:
-    MEASURED["ardupilot"][_name] = MEASURED["px4"][_name] = "MAV_MISSION_NO_SPACE"
+# The recorded answers by autopilot: each case's, and NO_SPACE from both to each count.
+MEASURED = {autopilot: {**{c.name: getattr(c, autopilot) for c in CASES}, **{n: "NO_SPACE" for n, _, _ in COUNTS}}
+            for autopilot in ("ardupilot", "px4")}
 
 
 def answers(link, stopping: bool = False) -> dict[str, str]:
