@@ -53,7 +53,7 @@ def test_px4_refuses_rtl_in_a_global_frame_and_keeps_its_mission(px4_link):
     good = Mission.assemble("px4", home, wps(5))
     assert ops.upload(px4_link, good, [MISSION])[0].ok
     bad = wps(4) + [MissionItem(0, MAV.MAV_FRAME_GLOBAL_RELATIVE_ALT, MAV.MAV_CMD_NAV_RETURN_TO_LAUNCH)]
-    r = ops.upload(px4_link, Mission.assemble("px4", home, bad), [MISSION])[0]
+    r = ops.upload(px4_link, Mission.assemble("px4", home, bad), [MISSION], check=False)[0]  # PX4's own answer
     assert r.failure is Failure.REFUSED and r.result_code == MAV.MAV_MISSION_UNSUPPORTED and r.at_item == 4
     assert "keeps its previous mission" in r.error
     held, _ = ops.download(px4_link, [MISSION])
@@ -62,14 +62,14 @@ def test_px4_refuses_rtl_in_a_global_frame_and_keeps_its_mission(px4_link):
 
 def test_px4_refuses_terrain_frames(px4_link):
     items = [it.replace(frame=MAV.MAV_FRAME_GLOBAL_TERRAIN_ALT) for it in wps(3)]
-    r = ops.upload(px4_link, Mission.assemble("px4", paper_mission().home, items), [MISSION])[0]
+    r = ops.upload(px4_link, Mission.assemble("px4", paper_mission().home, items), [MISSION], check=False)[0]
     assert r.failure is Failure.REFUSED and r.result_code == MAV.MAV_MISSION_UNSUPPORTED_FRAME and r.at_item == 0
 
 
 def test_px4_refuses_a_fence_larger_than_it_stores(px4_link):
     fence = [MissionItem(0, MAV.MAV_FRAME_GLOBAL, MAV.MAV_CMD_NAV_FENCE_CIRCLE_EXCLUSION, param1=5,
                          x=-35.3630 + i * 1e-4, y=149.1652, mission_type=FENCE) for i in range(300)]
-    r = ops.upload(px4_link, Mission.assemble("px4", paper_mission().home, [], fence=fence), [FENCE])[0]
+    r = ops.upload(px4_link, Mission.assemble("px4", paper_mission().home, [], fence=fence), [FENCE], check=False)[0]
     assert r.failure is Failure.REFUSED and r.result_code == MAV.MAV_MISSION_NO_SPACE
 
 
@@ -154,13 +154,13 @@ def test_the_simulated_px4_answers_as_px4_does():
 
 def test_px4_answers_to_out_of_range_items(px4_link):
     """What PX4 does with items a ground station should never send; mavplan's own checks
-    (mission.check_item) refuse these before any upload."""
+    (mavplan.item_checks, and mavplan.mavlink.refusals before MISSION_COUNT) refuse these."""
     home = paper_mission("px4").home
     bad_lat = [w.replace(x=95.0) if i == 1 else w for i, w in enumerate(wps(3))]
-    r = ops.upload(px4_link, Mission.assemble("px4", home, bad_lat), [MISSION])[0]
+    r = ops.upload(px4_link, Mission.assemble("px4", home, bad_lat), [MISSION], check=False)[0]
     outcome_lat = "accepted" if r.ok else (r.result_code, r.at_item)
     bad_cmd = [w.replace(command=60000) if i == 1 else w for i, w in enumerate(wps(3))]
-    r2 = ops.upload(px4_link, Mission.assemble("px4", home, bad_cmd), [MISSION])[0]
+    r2 = ops.upload(px4_link, Mission.assemble("px4", home, bad_cmd), [MISSION], check=False)[0]
     assert r2.failure is Failure.REFUSED and r2.result_code == MAV.MAV_MISSION_UNSUPPORTED and r2.at_item == 1
     # PX4 1.15 does not range-check latitude on upload (parse_mavlink_mission_item copies it);
     # the upload is then either refused or, when accepted, verified as stored.

@@ -71,13 +71,13 @@ def test_a_refused_item_leaves_a_partial_mission_and_on_fail_clear_clears_it(sit
     assert ops.upload(sitl_link, Mission.assemble("ardupilot", home, wps(12, -35.3630)), [MISSION])[0].ok
     bad = wps(8, -35.3620)
     bad[5] = bad[5].replace(x=95.0)  # ArduPilot: MAV_MISSION_INVALID_PARAM5_X
-    r = ops.upload(sitl_link, Mission.assemble("ardupilot", home, bad), [MISSION])[0]
+    r = ops.upload(sitl_link, Mission.assemble("ardupilot", home, bad), [MISSION], check=False)[0]  # its own answer
     assert r.failure is Failure.REFUSED and r.result_code == MAV.MAV_MISSION_INVALID_PARAM5_X and r.at_item == 6
     assert "partial mission" in r.error
     held, _ = ops.download(sitl_link, [MISSION])
     lats = [it.x for it in held.mission[1:]]
     assert len(lats) == 8 and lats[0] == pytest.approx(-35.3620) and lats[6] == pytest.approx(-35.3630 + 6e-6)
-    r = ops.upload(sitl_link, Mission.assemble("ardupilot", home, bad), [MISSION], on_fail="clear")[0]
+    r = ops.upload(sitl_link, Mission.assemble("ardupilot", home, bad), [MISSION], on_fail="clear", check=False)[0]
     assert "was cleared" in r.error
     held, _ = ops.download(sitl_link, [MISSION])
     assert held.planned_items() == []
