@@ -152,10 +152,8 @@ class ItemPlaces:
     count_field: dict[int, str] = field(default_factory=dict)  # mission type -> the field holding the list
 
     def place(self, mission: "Mission", mission_type: int, seq: int) -> Place | None:
-        from mavplan.mission import MISSION
-
         index = seq
-        if mission_type == MISSION and mission.has_home_item:
+        if mission_type == MAV.MAV_MISSION_TYPE_MISSION and mission.has_home_item:
             if seq == 0:
                 return self.home
             index = seq - 1

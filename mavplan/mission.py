@@ -24,8 +24,7 @@ import numpy as np
 
 from mavplan.errors import MavplanError
 from mavplan.frame import GeoPoint
-from mavplan.item_checks import (FLOAT32_MAX, GLOBAL_FRAMES, INT32_MAX, INT32_MIN, MAX_ITEM_ALTITUDE_M, item_problem,
-                                 name_of, xy_scale)
+from mavplan.item_checks import GLOBAL_FRAMES, INT32_MAX, INT32_MIN, item_problem, name_of, xy_scale
 from mavplan.mavlink.dialect import MAV
 
 if TYPE_CHECKING:  # pragma: no cover - typing only

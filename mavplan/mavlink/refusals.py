@@ -40,7 +40,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Sequence
+from typing import TYPE_CHECKING, Callable, Sequence
 
 from mavplan.errors import InputFileError, MavplanError
 from mavplan.humanize import number
@@ -152,7 +152,7 @@ def _ardupilot_mission(it: "MissionItem") -> Refusal | None:
     if it.command == MAV.MAV_CMD_DO_JUMP and it.param1 < 1:
         return Refusal(MAV.MAV_MISSION_ERROR, "param1")
     if it.command in ARDUPILOT_LOCATED:
-        located = _ardupilot_location(it)
+        located = _ardupilot_location(it, _below_location_alt_max)
         if located is not None:
             return located
         if it.frame not in ARDUPILOT_LOCATION_FRAMES:
@@ -160,7 +160,15 @@ def _ardupilot_mission(it: "MissionItem") -> Refusal | None:
     return None
 
 
-def _ardupilot_location(it: "MissionItem", alt_ok=lambda z: abs(z) < MAX_ITEM_ALTITUDE_M) -> Refusal | None:
+def _below_location_alt_max(z: float) -> bool:
+    return abs(z) < MAX_ITEM_ALTITUDE_M  # AP_Mission: fabsf(packet.z) >= LOCATION_ALT_MAX_M is refused
+
+
+def _int16(z: float) -> bool:
+    return -32768 <= z <= 32767  # MissionItemProtocol_Rally: the altitude is stored as int16 metres
+
+
+def _ardupilot_location(it: "MissionItem", altitude_ok: Callable[[float], bool]) -> Refusal | None:
     """check_lat / check_lng on the degE7 values, then the altitude."""
     if not (math.isfinite(it.x) and abs(it.x) <= 90):
         return Refusal(MAV.MAV_MISSION_INVALID_PARAM5_X, "x")
@@ -168,7 +176,7 @@ def _ardupilot_location(it: "MissionItem", alt_ok=lambda z: abs(z) < MAX_ITEM_AL
         return Refusal(MAV.MAV_MISSION_INVALID_PARAM6_Y, "y")
     if math.isnan(it.z):
         return Refusal(VANISH if it.mission_type == RALLY else MAV.MAV_MISSION_INVALID_PARAM7, "z")
-    if not alt_ok(it.z):
+    if not altitude_ok(it.z):
         return Refusal(MAV.MAV_MISSION_INVALID_PARAM7, "z")
     return None
 
@@ -188,7 +196,7 @@ def _ardupilot_rally(it: "MissionItem") -> Refusal | None:
         return Refusal(MAV.MAV_MISSION_UNSUPPORTED, "command")
     if it.frame not in REL_FRAMES:
         return Refusal(MAV.MAV_MISSION_UNSUPPORTED_FRAME, "frame")
-    return _ardupilot_location(it, alt_ok=lambda z: -32768 <= z <= 32767)  # stored as int16 metres
+    return _ardupilot_location(it, _int16)
 
 
 def fence_complete_refusal(autopilot: str, items: Sequence["MissionItem"]) -> int | None:
@@ -219,7 +227,7 @@ def check_for_vehicle(mission: "Mission", flavour: str, types: Sequence[int]) ->
             problem = (f"{len(items)} {kind} items: more than the {limit} any {name} vehicle stores (it would "
                        "answer MAV_MISSION_NO_SPACE)")
             field = places.count_field.get(mtype, "") if places is not None else ""
-            _fail(mission, places, field, problem)
+            _fail(places, field, problem)
         for it in items:
             found = refusal(flavour, it)
             if found is None:
@@ -235,10 +243,10 @@ def check_for_vehicle(mission: "Mission", flavour: str, types: Sequence[int]) ->
             place = places.place(mission, mtype, it.seq) if places is not None else None
             if place is None:
                 problem = f"{it.describe()}: {name_of(it, found.attr)} {problem}"
-            _fail(mission, places, place.field(found.attr) if place is not None else "", problem)
+            _fail(places, place.field(found.attr) if place is not None else "", problem)
 
 
-def _fail(mission: "Mission", places, field: str, problem: str) -> None:
+def _fail(places, field: str, problem: str) -> None:
     if places is not None:
         raise InputFileError(places.label, field, problem)
     raise MavplanError(problem)
