@@ -231,3 +231,58 @@ def test_mavplan_upload_of_changed_files_exits_2_or_4_with_one_line(exported, tm
 
     run()
     assert set(codes) == {2, 4}
+
+
+# --------------------------------------------------------------------------- every field, each bad value
+
+
+BAD_JSON = [None, True, -1, 2, 77, 99999, 2**64, 1e39, BIG, "x", [], {}]
+
+
+def field_kinds(doc: Any) -> list[tuple]:
+    """One path for each kind of field: list indices beyond the first two of a list are the
+    same kind of field as those (items[5].frame is items[1].frame's kind), params keep theirs."""
+    seen, out = set(), []
+    for path in leaves(doc):
+        kind = tuple(min(k, 2) if isinstance(k, int) and (i == 0 or path[i - 1] != "params") else k
+                     for i, k in enumerate(path))
+        if kind not in seen:
+            seen.add(kind)
+            out.append(path)
+    return out
+
+
+@pytest.mark.parametrize("name", ["paper.plan", "city.plan"])
+def test_every_plan_field_with_each_bad_value(exported, name):
+    base = json.loads(exported[name])
+    outcomes = []
+    for path in field_kinds(base):
+        for value in BAD_JSON + ["delete"]:
+            doc = json.loads(exported[name])
+            mutate(doc, path, value, value == "delete")
+            text = json.dumps(doc).replace(f'"{BIG}"', BIG)
+            outcomes.append(read_as_upload(lambda: loads_plan(text, name)))
+    assert len(outcomes) > 300 and {"ok", "refused"} <= set(outcomes)
+
+
+BAD_CELLS = ["", "x", "-1", "2", "99", "70000", "nan", "inf", "1e39", "95", "-400", "99999999999999999999"]
+
+
+@pytest.mark.parametrize("name", ["paper.waypoints", "paper.fence.txt"])
+def test_every_waypoints_column_of_every_line_with_each_bad_value(exported, name):
+    base = exported[name]
+    rows = len(base.splitlines()) - 1
+    home = loads_waypoints(exported["paper.waypoints"], "h").home
+    outcomes = []
+    for row in range(rows):
+        for col in range(12):
+            for cell in BAD_CELLS:
+                text = lines_text(base, [("cell", row, col, cell)])
+                if name.endswith(".waypoints"):
+                    outcomes.append(read_as_upload(lambda: loads_waypoints(text, name)))
+                else:
+                    from mavplan.mission import Mission
+
+                    outcomes.append(read_as_upload(lambda: Mission.assemble("ardupilot", home, [],
+                                                                            loads_items(text, name, FENCE))))
+    assert {"ok", "refused"} <= set(outcomes)
