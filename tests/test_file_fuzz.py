@@ -11,7 +11,6 @@ file, 4 for a good one that no vehicle answers), and asserts one line on stderr,
 from __future__ import annotations
 
 import json
-import math
 from pathlib import Path
 from typing import Any
 
