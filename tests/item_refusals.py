@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 import sys
+import time
 from dataclasses import dataclass
 from typing import Callable
 
@@ -125,17 +126,22 @@ def _short(result: int) -> str:
 
 
 def count_outcome(link, mission_type: int, count: int) -> str:
-    """What the vehicle answers a MISSION_COUNT of ``count`` with (then the transfer is cancelled)."""
+    """What the vehicle answers a MISSION_COUNT of ``count`` with (then the transfer is cancelled).
+    What is still on its way from the previous upload (PX4 acks a repeated last item again) is
+    let arrive first, and only an answer for this list counts."""
+    end = time.monotonic() + 0.3
+    while time.monotonic() < end:
+        link.receive(0.05)
     t = link.vehicle.target
     link.send(message("MISSION_COUNT", target_system=t[0], target_component=t[1], count=count,
                       mission_type=mission_type))
     answer = "no answer"
     for _ in range(40):
         for m in link.receive(0.05):
-            if m.get_type() == "MISSION_ACK":
-                answer = _short(m.type)
-            elif m.get_type() in ("MISSION_REQUEST", "MISSION_REQUEST_INT") and answer == "no answer":
-                answer = f"{m.get_type()} {m.seq}"
+            if m.get_type() not in ("MISSION_ACK", "MISSION_REQUEST", "MISSION_REQUEST_INT") \
+                    or m.mission_type != mission_type or answer != "no answer":
+                continue
+            answer = _short(m.type) if m.get_type() == "MISSION_ACK" else f"{m.get_type()} {m.seq}"
         if answer != "no answer":
             break
     link.send(message("MISSION_ACK", target_system=t[0], target_component=t[1],
