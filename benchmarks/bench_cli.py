@@ -55,10 +55,10 @@ def alternate(commands: dict[str, list[str]], runs: int, cwd: str | None = None,
 
 
 def figure_times(runs: int) -> dict[str, float]:
-    from mavplan.generate import generate_scenario
-    from mavplan.pipeline import run_planner
+    from mavplan.scenario.generate import generate_scenario
+    from mavplan.planning.pipeline import run_planner
     from mavplan.plotting import planner_figure, scenario_figure
-    from mavplan.world import World
+    from mavplan.world.free_space import World
 
     scenario = generate_scenario(500, 2000.0, 5, 0)
     world = World.from_scenario(scenario)
@@ -85,7 +85,7 @@ def main() -> int:
 
     import yaml
 
-    from mavplan.generate import generate_document
+    from mavplan.scenario.generate import generate_document
 
     startup = alternate({"python": [sys.executable, "-c", "pass"], "version": [*MAVPLAN, "--version"],
                          "help": [*MAVPLAN, "--help"], "check": [*MAVPLAN, "check"]}, args.runs)

@@ -34,8 +34,8 @@ WINGSPANS = (None, 0.5, 1.5, 2.0, 5.0)  # None: as the file has it
 
 def maps(quick: bool) -> list[tuple[str, dict, Path]]:
     """(label, document, directory its relative paths are read from)."""
-    from mavplan.generate import generate_document
-    from mavplan.hardmaps import HARD_KINDS, hard_document
+    from mavplan.scenario.generate import generate_document
+    from mavplan.scenario.hardmaps import HARD_KINDS, hard_document
 
     out = []
     for path in sorted((ROOT / "missions").glob("*.yaml")):

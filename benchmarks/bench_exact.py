@@ -36,9 +36,9 @@ BARS = {"prepare_s": 2.0, "query_s": 0.050, "rss_mib": 1024.0, "rel_length": 1e-
 
 
 def load(name: str):
-    from mavplan.generate import generate_scenario
-    from mavplan.scenario import load_scenario
-    from mavplan.world import World
+    from mavplan.scenario.generate import generate_scenario
+    from mavplan.scenario.files import load_scenario
+    from mavplan.world.free_space import World
 
     if name.startswith("generated"):
         n, size, q, seed = json.loads(name.split(":", 1)[1])
@@ -53,7 +53,7 @@ def map_names() -> list[str]:
 
 
 def lengths(name: str, pairs: str) -> list[float | None]:
-    from mavplan.pipeline import run_planner
+    from mavplan.planning.pipeline import run_planner
 
     scenario, world = load(name)
     run = run_planner(scenario, world, "visibility", params={"pairs": pairs})
@@ -62,7 +62,7 @@ def lengths(name: str, pairs: str) -> list[float | None]:
 
 def child_big() -> None:
     """One cold run on the big map, in this (fresh) process: timings, lengths and peak RSS."""
-    from mavplan.pipeline import run_planner
+    from mavplan.planning.pipeline import run_planner
 
     t0 = time.perf_counter()
     scenario, world = load(f"generated:{json.dumps(list(BIG))}")
@@ -90,7 +90,7 @@ def big_map(runs: int) -> dict:
 
 
 def paper_speed(runs: int) -> dict:
-    from mavplan.pipeline import run_planner
+    from mavplan.planning.pipeline import run_planner
 
     scenario, world = load("paper.yaml")
     _, original = load("paper.yaml")

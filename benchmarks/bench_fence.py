@@ -3,7 +3,7 @@ within the limit; every fence polygon contains its raw obstacle, every obstacle 
 the path is fenced, and no fence edge comes within 2 m of the path or of the return leg,
 checked independently from the .plan file.
 
-Each map is `mavplan.generate` with 300 rotated rectangles (building footprints) on 2 km x 2 km,
+Each map is `mavplan.scenario.generate` with 300 rotated rectangles (building footprints) on 2 km x 2 km,
 one query, seeds `--seeds`; it is planned with `python -m mavplan plan --planner prm` as a user
 would, and the .plan it writes is checked by tests/independent_fence.py (its own JSON reading,
 its own projection, plain shapely). The table gives, per map and autopilot, the exit code, the
@@ -31,8 +31,8 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "tests"))
 from independent_fence import fence_clearance, fence_problems, fenced_obstacles_within, read_plan_fence  # noqa: E402
 
-from mavplan.generate import generate_document  # noqa: E402
-from mavplan.scenario import load_scenario  # noqa: E402
+from mavplan.scenario.generate import generate_document  # noqa: E402
+from mavplan.scenario.files import load_scenario  # noqa: E402
 
 LIMITS = {"px4": 64, "ardupilot": 255}
 BUILDINGS = 300

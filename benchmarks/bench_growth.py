@@ -20,11 +20,11 @@ import time
 
 import numpy as np
 
-from mavplan.generate import generate_scenario
-from mavplan.graph import path_length
-from mavplan.pipeline import build_rng, query_rng
+from mavplan.scenario.generate import generate_scenario
+from mavplan.planners.graph import path_length
+from mavplan.planning.pipeline import build_rng, query_rng
 from mavplan.planners import get_planner
-from mavplan.world import World
+from mavplan.world.free_space import World
 
 SIZE = 2000.0
 BAR_S = 10.0

@@ -26,8 +26,8 @@ import shapely
 
 from mavplan.bench import ScenarioSource, ompl_comparison, run_bench
 from mavplan.bench.ompl import space_information
-from mavplan.scenario import load_scenario
-from mavplan.world import World
+from mavplan.scenario.files import load_scenario
+from mavplan.world.free_space import World
 
 SPEED_BAR = 50.0
 

@@ -32,11 +32,11 @@ TIME_BAR_S = 1.0
 ARGS = ["plan", "--param", "prm.nodes=100000000", "--no-figures"]
 PROBE = r"""
 import json, resource, sys
-from mavplan.generate import generate_scenario
-from mavplan.pipeline import build_rng
+from mavplan.scenario.generate import generate_scenario
+from mavplan.planning.pipeline import build_rng
 from mavplan.planners import get_planner
-from mavplan.scenario import load_scenario
-from mavplan.world import World
+from mavplan.scenario.files import load_scenario
+from mavplan.world.free_space import World
 planner, params, gen = sys.argv[1], json.loads(sys.argv[2]), int(sys.argv[3])
 s = generate_scenario(gen, 2000.0) if gen else load_scenario()
 w = World.from_scenario(s).prepare()

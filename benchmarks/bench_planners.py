@@ -5,7 +5,7 @@
 Each timing is the median of ``--runs`` runs (after one warm-up run) on one World, so the
 world's one-off set-up (free-space polygon, lazily built distance field) is measured on its
 own and not charged to the first planner. Builds, queries and smoothing go through
-mavplan.pipeline.run_planner (what `mavplan plan` runs, including smoothing every alternative
+mavplan.planning.pipeline.run_planner (what `mavplan plan` runs, including smoothing every alternative
 route a planner offers) and use the pipeline's own build_s, query_s and smooth_s. Bars:
 
   prm build (1500 nodes + expansion)        <= 30 ms
@@ -30,10 +30,10 @@ import time
 
 import numpy as np
 
-from mavplan.pipeline import build_rng, query_rng, run_planner
+from mavplan.planning.pipeline import build_rng, query_rng, run_planner
 from mavplan.planners import get_planner
-from mavplan.scenario import load_scenario, parse_scenario
-from mavplan.world import World
+from mavplan.scenario.files import load_scenario, parse_scenario
+from mavplan.world.free_space import World
 
 OPTIMUM = [111.892, 67.868, 100.181, 93.218, 91.458]  # planner anchors, exact optimum per query
 BUILD_BAR_MS = {"prm": 30.0, "voronoi": 15.0}

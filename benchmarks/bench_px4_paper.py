@@ -27,7 +27,7 @@ sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "tests"))
 
 from mavplan.fly.plan import start_as_home  # noqa: E402
-from mavplan.scenario import load_scenario  # noqa: E402
+from mavplan.scenario.files import load_scenario  # noqa: E402
 from sitl_support import clearance_of, start_px4  # noqa: E402  (the tests' PX4 start-up and clearance)
 
 

@@ -6,7 +6,7 @@ close to the optimum do their smoothed paths come?
     python benchmarks/bench_roadmaps.py --planner voronoi --param voronoi.sites=random   # other settings
 
 Maps: the built-in scenarios (paper, city, maze) and the generated hard-map family of
-mavplan.hardmaps (narrow passages, U-shaped traps, spirals, dense fields; seeds 0-2 of each).
+mavplan.scenario.hardmaps (narrow passages, U-shaped traps, spirals, dense fields; seeds 0-2 of each).
 Each planner runs with its defaults (a scenario's own `planners:` section is ignored; --param
 sets others), seeds 0..--seeds-1, every query. The optimum is the visibility planner's length.
 
@@ -33,8 +33,8 @@ BUILTIN = ["paper.yaml", "city.yaml", "maze.yaml"]
 
 
 def maps(hard_seeds: int):
-    from mavplan.hardmaps import HARD_KINDS, hard_scenario
-    from mavplan.scenario import load_scenario
+    from mavplan.scenario.hardmaps import HARD_KINDS, hard_scenario
+    from mavplan.scenario.files import load_scenario
 
     for name in BUILTIN:
         yield name, load_scenario(str(REPO / "missions" / name))
@@ -53,8 +53,8 @@ def parse_params(items: list[str]) -> dict[str, dict[str, str]]:
 
 
 def measure(planners: list[str], seeds: int, hard_seeds: int, params: dict) -> dict:
-    from mavplan.pipeline import run_planner
-    from mavplan.world import World
+    from mavplan.planning.pipeline import run_planner
+    from mavplan.world.free_space import World
 
     rows = []
     for name, scenario in maps(hard_seeds):

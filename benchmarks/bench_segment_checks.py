@@ -3,7 +3,7 @@
     python benchmarks/bench_segment_checks.py            # about a minute
     python benchmarks/bench_segment_checks.py --json checks.json
 
-Not a bar: it measures what ``mavplan.world.SIGHT_LINES_MIN_WORK`` is set from. Every batch
+Not a bar: it measures what ``mavplan.world.free_space.SIGHT_LINES_MIN_WORK`` is set from. Every batch
 of segments that prm and voronoi check while they build and answer their queries (and smooth
 the paths) on built-in and generated maps is recorded, then timed both ways (best of 3). For
 each threshold on segments x boundary vertices it prints the total time the checks would take
@@ -29,9 +29,9 @@ THRESHOLDS = [50_000, 150_000, 300_000, 500_000, 1_000_000]
 
 
 def load(spec):
-    from mavplan.generate import generate_scenario
-    from mavplan.scenario import load_scenario
-    from mavplan.world import World
+    from mavplan.scenario.generate import generate_scenario
+    from mavplan.scenario.files import load_scenario
+    from mavplan.world.free_space import World
 
     if len(spec) == 1:
         scenario = load_scenario(MISSIONS / spec[0])
@@ -45,8 +45,8 @@ def load(spec):
 
 def recorded_batches(scenario, world) -> list[tuple[np.ndarray, np.ndarray]]:
     """The (a, b) of every exact check that prm and voronoi make on this map."""
-    from mavplan.pipeline import run_planner
-    from mavplan.world import World
+    from mavplan.planning.pipeline import run_planner
+    from mavplan.world.free_space import World
 
     batches = []
     original = World._segments_free_checked
@@ -77,7 +77,7 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--json", help="also write the figures to this file")
     args = parser.parse_args()
-    from mavplan.world import SIGHT_LINES_MIN_WORK
+    from mavplan.world.free_space import SIGHT_LINES_MIN_WORK
 
     rows = []
     header = "".join(f"{t // 1000:>8}k" for t in THRESHOLDS)

@@ -100,7 +100,7 @@ class Importer:
 
 def bar_plane() -> dict:
     from mavplan.formats.qgc_plan import read_plan
-    from mavplan.scenario import load_scenario
+    from mavplan.scenario.files import load_scenario
 
     path = MISSIONS / "city_plane.yaml"
     scenario = load_scenario(path)
@@ -164,7 +164,7 @@ def bar_heights() -> dict:
 
     from mavplan.formats.qgc_plan import read_plan
     from mavplan.mission import fence_shapes
-    from mavplan.scenario import load_scenario
+    from mavplan.scenario.files import load_scenario
 
     path = MISSIONS / "town.yaml"
     scenario = load_scenario(path)

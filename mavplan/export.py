@@ -19,8 +19,8 @@ from mavplan.fence import AUTO_MARGIN
 from mavplan.flags import DEFAULT_FORMATS, add_mission_arguments, parse_formats, whole_number  # noqa: F401
 from mavplan.formats import SUFFIXES, render
 from mavplan.mission import MissionOptions, build_mission
-from mavplan.scenario import Scenario
-from mavplan.world import World
+from mavplan.scenario.model import Scenario
+from mavplan.world.free_space import World
 
 
 def mission_options_from_args(args: argparse.Namespace) -> MissionOptions:
@@ -43,7 +43,7 @@ def render_mission_files(scenario: Scenario, world: World | None, smoothed_xy: n
     """Format name -> file text, for every requested format (nothing is written).
 
     ``formats`` None means the default set, ``options`` None the default mission options;
-    ``query`` gives the mission its settings (altitude, speed, end: mavplan.legs).
+    ``query`` gives the mission its settings (altitude, speed, end: mavplan.scenario.legs).
     """
     mission = build_mission(scenario, smoothed_xy, options or MissionOptions(), world=world, query=query)
     chosen = dict.fromkeys(DEFAULT_FORMATS if formats is None else formats)

@@ -42,7 +42,7 @@ import shapely
 from shapely.geometry import LineString, MultiLineString, Point, Polygon
 
 from mavplan.errors import MavplanError
-from mavplan.scenario import CircleObstacle, Scenario
+from mavplan.scenario.model import CircleObstacle, Scenario
 
 DEFAULT_MARGIN_M = 2.0  # ArduPilot's FENCE_MARGIN default: AC_FENCE_MARGIN_DEFAULT 2.0f (libraries/AC_Fence/AC_Fence.h)
 AUTO_MARGIN = "auto"  # the largest margin up to DEFAULT_MARGIN_M that the route leaves (see auto_margin)

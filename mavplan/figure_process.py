@@ -111,7 +111,7 @@ class Figures:
         # What the child needs that this process needs too (the world model, and numpy, shapely,
         # pyproj and yaml under it) is imported before the fork, once, not again in the child:
         # the same start for the child on two free cores, and 0.15 s less work on a busy machine.
-        import mavplan.world  # noqa: F401
+        import mavplan.world.free_space  # noqa: F401
 
         ctx = multiprocessing.get_context("fork")
         parent, child = ctx.Pipe()

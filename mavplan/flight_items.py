@@ -8,7 +8,7 @@ The firmware rules each item follows are given where the item is made. In short:
   NAV_WAYPOINTs from the start on, then RTL, NAV_LAND, NAV_LOITER_UNLIM or nothing.
 - **plane** (ArduPlane, PX4 fixed wing): NAV_TAKEOFF with the minimum pitch in param1, to the
   take-off altitude, pointing along the first leg; the waypoints after the straight climb-out
-  (mavplan.profile); then either DO_LAND_START, the approach waypoints down the glide slope and
+  (mavplan.planning.profile); then either DO_LAND_START, the approach waypoints down the glide slope and
   NAV_LAND at the goal, or NAV_LOITER_UNLIM round the goal, or RTL where the way home is a free
   straight line.
 - **vtol** (QuadPlane, PX4 VTOL): NAV_VTOL_TAKEOFF (vertical climb, then the transition towards
@@ -23,7 +23,7 @@ from typing import Sequence
 
 import numpy as np
 
-from mavplan.legs import LegSettings
+from mavplan.scenario.legs import LegSettings
 from mavplan.mission import MAV, MissionError, MissionItem
 
 NAN = math.nan
@@ -90,7 +90,7 @@ def flight_items(vehicle_type: str, autopilot: str, frame: int, lat: np.ndarray,
     """Items for a path (lat/lon per point, local metres ``path``) flown with ``point_legs[i]``
     at point i. ``alt_offset`` turns altitudes above home into the frame's (AMSL: the origin's
     altitude), ``ground`` is the ground's altitude in the frame (for landings). ``profile`` is
-    the vertical profile (mavplan.profile) of a plane; ``rtl_back``: fly the path back before RTL
+    the vertical profile (mavplan.planning.profile) of a plane; ``rtl_back``: fly the path back before RTL
     (a multicopter whose straight line home is blocked)."""
     first, last = point_legs[0], point_legs[-1]
     items: list[MissionItem] = []
@@ -188,7 +188,7 @@ def _plane(items, point_item, loc, waypoint, speed_before, profile, lat, lon, pa
            ground, autopilot, frame, speed_first, vehicle_type, rtl_back, where) -> None:
     """A plane's items: take-off along the first leg, the waypoints after the climb-out, and the
     landing sequence or loiter."""
-    from mavplan.vehicles import PLANE_TAKEOFF_PITCH_DEG
+    from mavplan.scenario.vehicles import PLANE_TAKEOFF_PITCH_DEG
 
     first, last = point_legs[0], point_legs[-1]
     if rtl_back:

@@ -28,8 +28,8 @@ from mavplan.item_checks import GLOBAL_FRAMES, INT32_MAX, INT32_MIN, item_proble
 from mavplan.mavlink.dialect import MAV
 
 if TYPE_CHECKING:  # pragma: no cover - typing only
-    from mavplan.scenario import Scenario
-    from mavplan.world import World
+    from mavplan.scenario.model import Scenario
+    from mavplan.world.free_space import World
 
 
 MISSION = MAV.MAV_MISSION_TYPE_MISSION
@@ -266,7 +266,7 @@ class Mission:
     # from the fitting, or from a .plan that records it; None when unknown or without a fence.
     fence_margin: float | None = field(default=None, compare=False)
     # mission seq of each planned path point's item (-1: not flown to, e.g. a plane's climb-out),
-    # and the vertical profile (mavplan.profile) it was built with; None for missions from files
+    # and the vertical profile (mavplan.planning.profile) it was built with; None for missions from files
     point_seq: Any = field(default=None, compare=False, repr=False)
     profile: Any = field(default=None, compare=False, repr=False)
     # where each item stands in the file it was read from (mavplan.item_checks.ItemPlaces), so
@@ -345,7 +345,7 @@ MIN_POLYGON_VERTICES = 3  # common.xml MAV_CMD_NAV_FENCE_POLYGON_VERTEX_*: "Mini
 class MissionOptions:
     """What `--end`, `--alt-frame`, `--fence`, `--speed-item` and the `--max-*` flags chose."""
 
-    end: str | None = None  # None: the query's, the scenario's or the vehicle's default (mavplan.legs)
+    end: str | None = None  # None: the query's, the scenario's or the vehicle's default (mavplan.scenario.legs)
     loiter_radius: float = 0.0  # end="loiter": circle radius, m (0: the autopilot's default)
     alt_frame: str = "relative"
     fence: str = "raw"
@@ -503,19 +503,19 @@ def build_mission(scenario: Scenario, path_xy: np.ndarray, options: MissionOptio
     """Mission, fence and rally for a smoothed path (local metres), checked against the limits.
 
     Home is the path's first point. The waypoints fly with the settings of ``query``
-    (mavplan.legs: its altitude, speed, hold, acceptance radius, yaw and end), or, for a path
+    (mavplan.scenario.legs: its altitude, speed, hold, acceptance radius, yaw and end), or, for a path
     made of several legs (`mavplan fly`), with ``legs``: (first path index, LegSettings) pairs.
     ``world`` (built from the scenario at the query's altitude when not given) supplies free
     space, the obstacles that block there (only those are fenced) and the ones flown over;
     ``check_flight`` checks that what the vehicle flies beyond the path - a plane's climb-out
     and its loiter circle, the way home - is free, and that no climb or descent passes too low
-    over an obstacle (mavplan.profile); off only for the size checks that commands make before
+    over an obstacle (mavplan.planning.profile); off only for the size checks that commands make before
     planning.
     """
     from mavplan.flight_items import flight_items
-    from mavplan.legs import leg_settings
-    from mavplan.profile import vertical_profile
-    from mavplan.vehicles import MAV_TYPES
+    from mavplan.scenario.legs import leg_settings
+    from mavplan.planning.profile import vertical_profile
+    from mavplan.scenario.vehicles import MAV_TYPES
 
     where = f"{scenario.file}: mission"
     path = _check_path(path_xy, where)
@@ -586,7 +586,7 @@ def _check_turns(vehicle, profile, last, where: str) -> None:
     """A plane or VTOL cannot turn tighter than its turn radius at the leg's speed: a mission
     that asks it to is refused (it would overshoot the corner, towards whatever is there)."""
     from mavplan.humanize import metres, number, point
-    from mavplan.vehicles import flyable_radius
+    from mavplan.scenario.vehicles import flyable_radius
 
     need = vehicle.turn_radius(last.speed) or 0.0
     flown = profile.track if vehicle.type == "plane" else profile.waypoints
@@ -605,7 +605,7 @@ def check_flown(scenario: Scenario, world: "World", path: np.ndarray, profile, l
     no part of the flight may pass lower over an obstacle it flies over than its top plus the
     vertical clearance."""
     from mavplan.humanize import metres, point
-    from mavplan.profile import conflicts
+    from mavplan.planning.profile import conflicts
 
     vehicle = scenario.vehicle
     if vehicle.type == "plane":
@@ -723,7 +723,7 @@ def _straight_return_free(scenario: Scenario, world: "World", path: np.ndarray) 
 def _world(scenario: Scenario, world: "World | None", altitude: float | None = None) -> "World":
     if world is not None:
         return world
-    from mavplan.world import World  # local: world imports scenario, not the other way round
+    from mavplan.world.free_space import World  # local: world imports scenario, not the other way round
 
     return World.from_scenario(scenario, altitude=altitude)
 

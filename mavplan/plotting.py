@@ -28,8 +28,8 @@ from matplotlib.path import Path as MplPath
 
 from mavplan.atomic import atomic_path
 from mavplan.errors import MavplanError
-from mavplan.scenario import Scenario
-from mavplan.world import World
+from mavplan.scenario.model import Scenario
+from mavplan.world.free_space import World
 
 matplotlib.use("Agg")  # for figures made with pyplot (the bench's): no display needed
 

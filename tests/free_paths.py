@@ -10,9 +10,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from mavplan.pipeline import plan_scenario
-from mavplan.scenario import Scenario
-from mavplan.world import World
+from mavplan.planning.pipeline import plan_scenario
+from mavplan.scenario.model import Scenario
+from mavplan.world.free_space import World
 
 _CACHE: dict[tuple, np.ndarray] = {}
 

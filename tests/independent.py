@@ -1,7 +1,7 @@
 """Independent references for the planner tests: a safety checker and shortest-path bounds.
 
-Nothing here uses mavplan.world or mavplan.visgraph. The scenario's raw geometry is read from
-mavplan.scenario objects and rebuilt with plain shapely and numpy:
+Nothing here uses mavplan.world.free_space or mavplan.world.visgraph. The scenario's raw geometry is read from
+mavplan.scenario.model objects and rebuilt with plain shapely and numpy:
 
 * ``violations`` / ``assert_safe``: a polyline is safe when every segment keeps at least the
   wingspan (minus 1e-6 m) from every raw obstacle -- circles by the exact point-to-segment
@@ -35,7 +35,7 @@ import numpy as np
 import shapely
 from shapely.geometry import LinearRing, LineString, MultiPolygon, Point, Polygon
 
-from mavplan.scenario import CircleObstacle, Scenario
+from mavplan.scenario.model import CircleObstacle, Scenario
 
 TOL = 1e-6  # m
 

@@ -2,7 +2,7 @@
 
 Nothing here uses mavplan's fence, mission or format code: the .plan is read with ``json``,
 its latitudes and longitudes are turned into local metres with a pyproj transformer built
-here, and the raw obstacles come from the scenario file as parsed by mavplan.scenario (the
+here, and the raw obstacles come from the scenario file as parsed by mavplan.scenario.model (the
 same starting point as tests/independent.py). The route is what the .plan flies: its
 waypoints in order and, when it ends with RTL, the straight line back to home.
 
@@ -28,7 +28,7 @@ import shapely
 from pyproj import CRS, Transformer
 from shapely.geometry import LineString, Point, Polygon
 
-from mavplan.scenario import CircleObstacle, Scenario
+from mavplan.scenario.model import CircleObstacle, Scenario
 
 TOL = 1e-6  # m: the local <-> lat/lon round trip
 CMD_WAYPOINT, CMD_TAKEOFF, CMD_RTL, CMD_LAND = 16, 22, 20, 21

@@ -54,9 +54,9 @@ def paper_mission(autopilot: str = "ardupilot", query: int = 0) -> Mission:
     """The paper scenario's straight-line-free mission for one query, planned with the visibility graph."""
     import dataclasses
 
-    from mavplan.pipeline import plan_scenario
-    from mavplan.scenario import load_scenario
-    from mavplan.world import World
+    from mavplan.planning.pipeline import plan_scenario
+    from mavplan.scenario.files import load_scenario
+    from mavplan.world.free_space import World
 
     scenario = load_scenario(None)
     scenario = dataclasses.replace(scenario, vehicle=dataclasses.replace(scenario.vehicle, autopilot=autopilot),
@@ -91,7 +91,7 @@ class SimProcess:
 def query_start_home(query: int = 0, scenario=None) -> str:
     """A query's start (default: the paper scenario's) as LAT,LON,ALT, for --home."""
     from mavplan.fly.plan import start_as_home
-    from mavplan.scenario import load_scenario
+    from mavplan.scenario.files import load_scenario
 
     scenario = scenario or load_scenario(None)
     return start_as_home(scenario, scenario.queries[query])

@@ -25,7 +25,7 @@ import numpy as np
 import pytest
 import shapely
 
-from mavplan.scenario import CircleObstacle
+from mavplan.scenario.model import CircleObstacle
 
 SITL_ENV = "MAVPLAN_SITL"
 SITL_URL_ENV = "MAVPLAN_SITL_URL"

@@ -13,7 +13,8 @@ import pytest
 
 import mavplan
 from mavplan.cli import COMMANDS
-from mavplan.scenario import CircleObstacle, PolygonObstacle, load_scenario
+from mavplan.scenario.files import load_scenario
+from mavplan.scenario.model import CircleObstacle, PolygonObstacle
 
 REPO = Path(__file__).resolve().parent.parent
 MISSIONS = sorted(p for p in (REPO / "missions").iterdir() if p.suffix in (".yaml", ".yml", ".json"))

@@ -187,7 +187,7 @@ def test_a_fence_over_the_limit_is_fitted_to_it(tmp_path, capsys):
     """40 boxes need 164 fence items as drawn; with room for 100, the fence is fitted: every
     shape contains its boxes and keeps 2 m from the route, and the summary says what changed."""
     from independent_fence import fence_problems
-    from mavplan.scenario import load_scenario
+    from mavplan.scenario.files import load_scenario
 
     scen = scenario_file(tmp_path / "city.yaml", many_boxes(40), [{"start": [10, 10], "goal": [90, 40]}])
     out = tmp_path / "out"

@@ -4,9 +4,9 @@ import numpy as np
 import pytest
 import shapely
 
-from mavplan.generate import generate_scenario
-from mavplan.scenario import load_scenario
-from mavplan.world import World
+from mavplan.scenario.generate import generate_scenario
+from mavplan.scenario.files import load_scenario
+from mavplan.world.free_space import World
 
 
 def worlds():

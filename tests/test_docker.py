@@ -38,7 +38,7 @@ def test_the_autopilots_use_their_usual_mavlink_ports():
 
 def test_both_autopilots_start_at_the_first_query_of_the_scenario_they_fly():
     from mavplan.fly.plan import start_as_home
-    from mavplan.scenario import load_scenario
+    from mavplan.scenario.files import load_scenario
 
     scenario = load_scenario(None)
     lat, lon, alt = start_as_home(scenario, scenario.queries[0]).split(",")

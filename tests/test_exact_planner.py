@@ -20,13 +20,14 @@ import pytest
 import shapely
 
 import independent as ind
-from mavplan.generate import generate_scenario
-from mavplan.pipeline import run_planner
-from mavplan.scenario import load_scenario
-from mavplan.sightlines import SightLines, cells_touched
-from mavplan.visgraph import (all_pairs_corner_visibility_graph, all_tangent_pairs, bitangent_pairs, corner_nodes,
+from mavplan.scenario.generate import generate_scenario
+from mavplan.planning.pipeline import run_planner
+from mavplan.scenario.files import load_scenario
+from mavplan.world.sightlines import SightLines, cells_touched
+from mavplan.world.visgraph import (all_pairs_corner_visibility_graph, all_tangent_pairs, bitangent_pairs, corner_nodes,
                               corner_visibility_graph, tangent_pairs)
-from mavplan.world import SAFETY_EPS, Corners, World
+from mavplan.world.free_space import SAFETY_EPS, World
+from mavplan.world.geometry import Corners
 
 BUILTIN = ["paper.yaml", "city.yaml", "maze.yaml"]
 

@@ -15,7 +15,7 @@ from mavplan.cli import main
 from mavplan.export import DEFAULT_FORMATS, add_mission_arguments, mission_options_from_args, parse_formats
 from mavplan.formats.qgc_plan import read_plan
 from mavplan.mission import MissionOptions
-from mavplan.scenario import load_scenario
+from mavplan.scenario.files import load_scenario
 
 M = mavutil.mavlink
 ROOT = Path(__file__).resolve().parent.parent
@@ -92,8 +92,8 @@ def test_export_with_mission_options(tmp_path, capsys):
 
 
 def test_scenario_file_path_in_result(tmp_path, capsys):
-    from mavplan.pipeline import plan_scenario
-    from mavplan.world import World
+    from mavplan.planning.pipeline import plan_scenario
+    from mavplan.world.free_space import World
 
     city = load_scenario(ROOT / "missions" / "city.yaml")
     line = plan_scenario(city, World.from_scenario(city), "prm", queries=[0])[0].smoothed.tolist()
@@ -140,8 +140,8 @@ def test_bad_result_json(tmp_path, capsys, doc, message):
 
 
 def test_export_plans_a_scenario(tmp_path, capsys):
-    from mavplan.pipeline import plan_scenario
-    from mavplan.world import World
+    from mavplan.planning.pipeline import plan_scenario
+    from mavplan.world.free_space import World
 
     out = tmp_path / "paper_q1.waypoints"
     code, err = run(["export", str(PAPER), "--query", "1", "--seed", "3", "-o", str(out)], capsys)

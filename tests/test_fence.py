@@ -15,8 +15,9 @@ from shapely.geometry import LineString, Point, Polygon
 from independent_fence import fence_problems, fenced_obstacles_within
 from mavplan.cli import main
 from mavplan.fence import FenceFitError, fit_fence, route_geometry
-from mavplan.generate import generate_document
-from mavplan.scenario import CircleObstacle, load_scenario, parse_scenario
+from mavplan.scenario.generate import generate_document
+from mavplan.scenario.files import load_scenario, parse_scenario
+from mavplan.scenario.model import CircleObstacle
 
 ORIGIN = {"lat": 47.3769, "lon": 8.5417, "alt": 408.0}
 

@@ -13,7 +13,8 @@ from mavplan.cli import main
 from mavplan.errors import ScenarioError
 from mavplan.humanize import metres, number, point, size
 from mavplan.mission import MAV, MissionError, MissionItem, MissionOptions, build_mission, check_item
-from mavplan.scenario import parse_scenario, scenario_warnings
+from mavplan.scenario.files import parse_scenario
+from mavplan.scenario.model import scenario_warnings
 
 ORIGIN = {"lat": -35.363262, "lon": 149.165237, "alt": 584.0}
 

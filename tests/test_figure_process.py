@@ -15,11 +15,11 @@ from PIL import Image
 import mavplan.figure_process as figure_process
 from mavplan.errors import MavplanError
 from mavplan.figure_process import Figures
-from mavplan.heights import Worlds
-from mavplan.planning import plan_queries
+from mavplan.world.worlds import Worlds
+from mavplan.planning.queries import plan_queries
 from mavplan.plotting import planner_figure
-from mavplan.scenario import load_scenario
-from mavplan.world import World
+from mavplan.scenario.files import load_scenario
+from mavplan.world.free_space import World
 
 from figure_helpers import figure_legends
 

@@ -10,13 +10,13 @@ import numpy as np
 import pytest
 from matplotlib.colors import to_rgb
 
-from mavplan.generate import generate_scenario
-from mavplan.heights import Worlds
-from mavplan.planning import plan_queries
+from mavplan.scenario.generate import generate_scenario
+from mavplan.world.worlds import Worlds
+from mavplan.planning.queries import plan_queries
 from mavplan.plotting import (GROWN_COLOUR, OVERFLOWN_COLOUR, QUERY_COLOURS, RAW_COLOUR, RALLY_STYLE, map_axes,
                               planner_figure, scenario_figure)
-from mavplan.scenario import load_scenario
-from mavplan.world import World
+from mavplan.scenario.files import load_scenario
+from mavplan.world.free_space import World
 
 from figure_helpers import figure_legends
 

@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 
 from mavplan.fly.plan import ARRIVAL_HOPS_M, OVERSHOOT_M, FlightPlanError, Hops, plan_flight
-from mavplan.scenario import load_scenario
-from mavplan.world import World
+from mavplan.scenario.files import load_scenario
+from mavplan.world.free_space import World
 
 from independent import clearance as path_clearance_to_raw_obstacles
 

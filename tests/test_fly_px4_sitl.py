@@ -9,7 +9,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from mavplan.scenario import load_scenario
+from mavplan.scenario.files import load_scenario
 
 from mavlink_helpers import query_start_home
 from sitl_support import clearance_of, fly, record, start_px4

@@ -14,7 +14,8 @@ import numpy as np
 import pytest
 import shapely
 
-from mavplan.scenario import CircleObstacle, load_scenario
+from mavplan.scenario.files import load_scenario
+from mavplan.scenario.model import CircleObstacle
 
 from mavlink_helpers import SimProcess, query_start_home
 

@@ -11,7 +11,7 @@ from pathlib import Path
 
 import pytest
 
-from mavplan.scenario import load_scenario
+from mavplan.scenario.files import load_scenario
 
 from mavlink_helpers import query_start_home
 from sitl_support import clearance_of, fly, record, start_ardupilot

@@ -26,8 +26,9 @@ from mavplan.formats import FormatError, render
 from mavplan.formats.qgc_plan import loads_plan, read_plan
 from mavplan.formats.waypoints import loads_waypoints, read_waypoints
 from mavplan.mission import MissionItem, MissionOptions, build_mission, fence_shapes
-from mavplan.scenario import CircleObstacle, PolygonObstacle, Scenario, load_scenario
-from mavplan.world import World
+from mavplan.scenario.files import load_scenario
+from mavplan.scenario.model import CircleObstacle, PolygonObstacle, Scenario
+from mavplan.world.free_space import World
 
 M = mavutil.mavlink
 MISSIONS = Path(__file__).resolve().parent.parent / "missions"
@@ -198,7 +199,7 @@ def test_plan_parsed_by_mavsdk_gives_the_same_items(written, mavsdk_importer):
 
 def test_planned_paths_parse_in_mavsdk(tmp_path, mavsdk_importer):
     """Real smoothed paths from the pipeline (many points, rounded corners), not just zigzags."""
-    from mavplan.pipeline import plan_scenario
+    from mavplan.planning.pipeline import plan_scenario
 
     scenario = variant("paper.yaml")
     world = World.from_scenario(scenario)

@@ -2,10 +2,10 @@
 
 import numpy as np
 
-from mavplan.homotopy import same_class, winding_numbers
-from mavplan.pipeline import plan_scenario
-from mavplan.scenario import load_scenario
-from mavplan.world import World
+from mavplan.planners.homotopy import same_class, winding_numbers
+from mavplan.planning.pipeline import plan_scenario
+from mavplan.scenario.files import load_scenario
+from mavplan.world.free_space import World
 
 OPTIMUM_Q2 = 100.181  # planner-anchors.md, query 2 of the paper scenario
 

@@ -18,7 +18,7 @@ from mavplan.errors import READ_LIMITS, InputFileError, ScenarioError, read_byte
 from mavplan.formats import FormatError
 from mavplan.formats.qgc_plan import read_plan
 from mavplan.formats.waypoints import read_waypoints
-from mavplan.scenario import load_scenario
+from mavplan.scenario.files import load_scenario
 
 ORIGIN = {"lat": -35.363262, "lon": 149.165237, "alt": 584.0}
 

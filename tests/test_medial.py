@@ -8,9 +8,9 @@ from pathlib import Path
 import numpy as np
 from scipy.spatial import Delaunay, Voronoi
 
-from mavplan.medial import boundary_sites, circumcircles, dual_ridges, site_spacing
-from mavplan.scenario import load_scenario
-from mavplan.world import World
+from mavplan.world.medial import boundary_sites, circumcircles, dual_ridges, site_spacing
+from mavplan.scenario.files import load_scenario
+from mavplan.world.free_space import World
 
 MISSIONS = Path(__file__).resolve().parent.parent / "missions"
 

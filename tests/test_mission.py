@@ -22,9 +22,10 @@ from mavplan.mission import (
     DEFAULT_LIMITS, Limits, Mission, MissionError, MissionItem, MissionOptions, build_mission, check_item,
     check_mission, fence_shapes, home_item,
 )
-from mavplan.pipeline import plan_scenario
-from mavplan.scenario import CircleObstacle, PolygonObstacle, Scenario, load_scenario, parse_scenario
-from mavplan.world import World
+from mavplan.planning.pipeline import plan_scenario
+from mavplan.scenario.files import load_scenario, parse_scenario
+from mavplan.scenario.model import CircleObstacle, PolygonObstacle, Scenario
+from mavplan.world.free_space import World
 
 M = mavutil.mavlink
 MISSIONS = Path(__file__).resolve().parent.parent / "missions"

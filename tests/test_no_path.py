@@ -13,10 +13,10 @@ import numpy as np
 import pytest
 
 import independent as ind
-from mavplan.pipeline import plan_scenario
+from mavplan.planning.pipeline import plan_scenario
 from mavplan.planners import available
-from mavplan.scenario import parse_scenario
-from mavplan.world import World
+from mavplan.scenario.files import parse_scenario
+from mavplan.world.free_space import World
 
 ORIGIN = {"lat": -35.363262, "lon": 149.165237, "alt": 584.0}
 
@@ -101,7 +101,7 @@ def test_a_missed_passage_is_the_planners(planner, params):
 def test_random_maps_agree_with_the_independent_reference():
     """Many random queries on dense maps: "unreachable" only where the generous free space
     does not connect, "connected" only where a path truly exists (the planner finds it)."""
-    from mavplan.generate import generate_scenario
+    from mavplan.scenario.generate import generate_scenario
     checked, unreachable = 0, 0
     for seed in range(4):
         s = generate_scenario(80, 120.0, 6, seed=seed, coverage=0.8)

@@ -12,9 +12,9 @@ import yaml
 
 import independent as ind
 from mavplan.planners.prm import PRMPlanner
-from mavplan.pipeline import run_planner
-from mavplan.scenario import load_scenario, parse_scenario
-from mavplan.world import World
+from mavplan.planning.pipeline import run_planner
+from mavplan.scenario.files import load_scenario, parse_scenario
+from mavplan.world.free_space import World
 
 TOP_KEYS = {"scenario", "seed", "results"}
 # Additions to the contract: where the scenario came from (the export command uses it),

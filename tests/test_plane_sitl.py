@@ -7,14 +7,15 @@ from __future__ import annotations
 from pathlib import Path
 
 from mavlink_helpers import vehicle_link
-from mavplan.heights import Worlds
+from mavplan.world.worlds import Worlds
 from mavplan.mavlink import operations as ops
 from mavplan.mission import MISSION, MissionOptions, build_mission
 from mavplan.mavlink.dialect import MAV
 from mavplan.mavlink.verify import compare
-from mavplan.planning import plan_queries
-from mavplan.scenario import load_scenario
-from mavplan.world import World, check_queries
+from mavplan.planning.queries import plan_queries
+from mavplan.scenario.files import load_scenario
+from mavplan.world.checks import check_queries
+from mavplan.world.free_space import World
 from sitl_support import start_ardupilot
 
 MISSIONS = Path(__file__).resolve().parent.parent / "missions"

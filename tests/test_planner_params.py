@@ -14,8 +14,8 @@ from mavplan.cli import main
 from mavplan.planners import available, get_planner
 from mavplan.planners.base import PlannerError, check_memory, parse_params
 from mavplan.planners.prm import PRMPlanner
-from mavplan.scenario import load_scenario
-from mavplan.world import World
+from mavplan.scenario.files import load_scenario
+from mavplan.world.free_space import World
 
 
 @pytest.fixture(scope="module")

@@ -1,7 +1,7 @@
 """The planners on the paper scenario and on small hand-built maps, checked independently.
 
 Safety, lengths and "is there a path at all" are judged by tests/independent.py, which rebuilds
-the geometry from the raw scenario shapes without mavplan.world or mavplan.visgraph. The
+the geometry from the raw scenario shapes without mavplan.world.free_space or mavplan.world.visgraph. The
 optimum lengths are the table in the planner anchors (three independent implementations).
 """
 
@@ -14,13 +14,13 @@ import numpy as np
 import pytest
 
 import independent as ind
-from mavplan.graph import path_length
-from mavplan.pipeline import build_rng, plan_scenario, query_rng, run_planner
+from mavplan.planners.graph import path_length
+from mavplan.planning.pipeline import build_rng, plan_scenario, query_rng, run_planner
 from mavplan.planners import available, get_planner
 from mavplan.planners.base import PlannerError
-from mavplan.scenario import load_scenario, parse_scenario
-from mavplan.smoothing import SmoothOptions, round_corners, smooth, split_legs
-from mavplan.world import SAFETY_EPS, World
+from mavplan.scenario.files import load_scenario, parse_scenario
+from mavplan.planning.smoothing import SmoothOptions, round_corners, smooth, split_legs
+from mavplan.world.free_space import SAFETY_EPS, World
 
 # Exact optimum per query of the paper scenario (planner anchors, obstacles grown by 2 m).
 OPTIMUM = [111.892, 67.868, 100.181, 93.218, 91.458]

@@ -1,7 +1,7 @@
 """Property tests on many seeded random maps: zero collisions, and "no path" only when the
 independent reference agrees that there is none.
 
-Maps: mavplan.generate scenarios (circles and convex polygons, various sizes, counts,
+Maps: mavplan.scenario.generate scenarios (circles and convex polygons, various sizes, counts,
 coverages and wingspans) and hand-built ones (non-convex star polygons in L-shaped areas,
 walls with gaps around the critical width, rings around a query end). Every planner answers
 every query; every returned path, raw and smoothed, is checked by tests/independent.py.
@@ -28,12 +28,13 @@ from shapely.geometry import Point, Polygon
 
 import independent as ind
 from mavplan.errors import MavplanError
-from mavplan.generate import generate_scenario
-from mavplan.graph import path_length
-from mavplan.pipeline import plan_scenario
-from mavplan.scenario import parse_scenario
-from mavplan.smoothing import SmoothOptions, smooth
-from mavplan.world import World, check_queries
+from mavplan.scenario.generate import generate_scenario
+from mavplan.planners.graph import path_length
+from mavplan.planning.pipeline import plan_scenario
+from mavplan.scenario.files import parse_scenario
+from mavplan.planning.smoothing import SmoothOptions, smooth
+from mavplan.world.checks import check_queries
+from mavplan.world.free_space import World
 
 ORIGIN = {"lat": -35.363262, "lon": 149.165237, "alt": 584.0}
 # The world grows circles to circumscribed 64-gons and buffers by at most this factor more;

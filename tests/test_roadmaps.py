@@ -14,15 +14,15 @@ import pytest
 import shapely
 
 import independent as ind
-from mavplan.graph import ClassRoutes, Graph
-from mavplan.hardmaps import HARD_KINDS, GROW, hard_document, hard_scenario
-from mavplan.homotopy import class_weights, ray_crossings, same_class
-from mavplan.medial import boundary_sites, narrow_points
-from mavplan.pipeline import build_rng, plan_scenario, query_rng, run_planner
+from mavplan.planners.graph import ClassRoutes, Graph
+from mavplan.scenario.hardmaps import HARD_KINDS, GROW, hard_document, hard_scenario
+from mavplan.planners.homotopy import class_weights, ray_crossings, same_class
+from mavplan.world.medial import boundary_sites, narrow_points
+from mavplan.planning.pipeline import build_rng, plan_scenario, query_rng, run_planner
 from mavplan.planners import get_planner
 from mavplan.planners.base import PlannerError, parse_params
-from mavplan.scenario import load_scenario, parse_scenario
-from mavplan.world import World
+from mavplan.scenario.files import load_scenario, parse_scenario
+from mavplan.world.free_space import World
 
 ROADMAPS = ("prm", "voronoi")
 # The original planners' results on the paper scenario (raw, smoothed length; seed 0), as

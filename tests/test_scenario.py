@@ -23,7 +23,8 @@ from mavplan.cli import main
 from mavplan.commands.common import load_world
 from mavplan.errors import ScenarioError
 from mavplan.frame import GeoPoint, LocalFrame
-from mavplan.scenario import CircleObstacle, PolygonObstacle, load_scenario
+from mavplan.scenario.files import load_scenario
+from mavplan.scenario.model import CircleObstacle, PolygonObstacle
 
 ORIGIN = {"lat": -35.3632, "lon": 149.1652, "alt": 584.0}
 FRAME = LocalFrame(GeoPoint(ORIGIN["lat"], ORIGIN["lon"], ORIGIN["alt"]))
@@ -557,9 +558,10 @@ def test_exponent_numbers_without_a_dot_are_numbers(tmp_path):
 @pytest.mark.parametrize("name", ["paper.yaml", "city.yaml", "town.yaml", "plane.yaml"])
 def test_libyaml_and_the_python_parser_read_the_same_document(name):
     """Scenarios are parsed by libyaml for speed, with the same rules as the Python parser."""
-    from mavplan import scenario as module
+    from mavplan.scenario import documents as module
+    from mavplan.scenario import builtin_scenario_path
 
-    text = module.builtin_scenario_path(name).read_text()
+    text = builtin_scenario_path(name).read_text()
     fast = yaml.load(text, Loader=module._FastScenarioLoader)  # noqa: S506
     assert fast == yaml.load(text, Loader=module._ScenarioLoader)  # noqa: S506
     assert yaml.load("a: 1e3\nb: -2E-1\n", Loader=module._FastScenarioLoader) == {"a": 1000.0, "b": -0.2}  # noqa: S506

@@ -19,13 +19,13 @@ import numpy as np
 import pytest
 
 import independent as ind
-from mavplan.generate import generate_scenario
-from mavplan.graph import path_length
-from mavplan.homotopy import same_class
-from mavplan.pipeline import plan_scenario
-from mavplan.scenario import load_scenario, parse_scenario
-from mavplan.smoothing import SmoothOptions, merge_short_legs, smooth
-from mavplan.world import World
+from mavplan.scenario.generate import generate_scenario
+from mavplan.planners.graph import path_length
+from mavplan.planners.homotopy import same_class
+from mavplan.planning.pipeline import plan_scenario
+from mavplan.scenario.files import load_scenario, parse_scenario
+from mavplan.planning.smoothing import SmoothOptions, merge_short_legs, smooth
+from mavplan.world.free_space import World
 
 ORIGIN = {"lat": 45.0, "lon": -100.0, "alt": 0.0}
 TAUT = SmoothOptions(min_leg=None)  # tautening alone, no merge

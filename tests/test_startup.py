@@ -64,7 +64,7 @@ def test_light_copies_of_choices_agree():
     import mavplan.formats
     import mavplan.mission
     from mavplan.commands import bench, plan
-    from mavplan.smoothing import SmoothOptions
+    from mavplan.planning.smoothing import SmoothOptions
 
     assert flags.FORMATS == mavplan.formats.FORMATS
     assert flags.SUFFIXES == mavplan.formats.SUFFIXES

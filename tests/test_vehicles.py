@@ -23,12 +23,13 @@ from pymavlink import mavutil
 
 import independent as indep
 from mavplan.errors import MavplanError, ScenarioError
-from mavplan.heights import Worlds
-from mavplan.legs import leg_settings
+from mavplan.world.worlds import Worlds
+from mavplan.scenario.legs import leg_settings
 from mavplan.mission import MissionOptions, build_mission
-from mavplan.planning import plan_queries
-from mavplan.scenario import load_scenario, parse_scenario
-from mavplan.world import World, check_queries
+from mavplan.planning.queries import plan_queries
+from mavplan.scenario.files import load_scenario, parse_scenario
+from mavplan.world.checks import check_queries
+from mavplan.world.free_space import World
 
 M = mavutil.mavlink
 MISSIONS = Path(__file__).resolve().parent.parent / "missions"
@@ -372,7 +373,7 @@ def test_fly_plans_for_the_scenarios_type_and_says_when_the_heartbeat_disagrees(
 
 
 def test_the_vehicle_type_numbers_are_mavlinks():
-    from mavplan.vehicles import MAV_TYPES, heartbeat_type
+    from mavplan.scenario.vehicles import MAV_TYPES, heartbeat_type
 
     assert MAV_TYPES == {"multicopter": M.MAV_TYPE_QUADROTOR, "plane": M.MAV_TYPE_FIXED_WING,
                          "vtol": M.MAV_TYPE_VTOL_RESERVED2}  # 22: VTOL_FIXEDROTOR in today's common.xml

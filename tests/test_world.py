@@ -1,6 +1,6 @@
 """The world model's batch queries against slow, obvious references.
 
-The references are built here, independently of mavplan.world: circles are exact (distance to
+The references are built here, independently of mavplan.world.free_space: circles are exact (distance to
 the centre), polygons are plain shapely Polygons of the raw points, and every check is a loop
 of scalar shapely calls or a direct formula.
 
@@ -22,8 +22,10 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from shapely.geometry import LineString, Point, Polygon
 
-from mavplan.scenario import CircleObstacle, PolygonObstacle, load_scenario
-from mavplan.world import ARC_QUAD_SEGS, CIRCLE_SEGMENTS, SAFETY_EPS, World
+from mavplan.scenario.files import load_scenario
+from mavplan.scenario.model import CircleObstacle, PolygonObstacle
+from mavplan.world.free_space import SAFETY_EPS, World
+from mavplan.world.geometry import ARC_QUAD_SEGS, CIRCLE_SEGMENTS
 
 # Largest growth factor the model may apply to a distance: circles become circumscribed
 # polygons; buffers are scaled so that their chords clear the true arcs, and GEOS, before

@@ -18,7 +18,7 @@ from mavplan.bench.paper import resolve_planners
 from mavplan.bench.report import metadata
 from mavplan.bench.runs import BenchError, RunRecord, RunSpec, ScenarioSource
 from mavplan.bench.stats import _median, spread
-from mavplan.smoothing import SmoothOptions
+from mavplan.planning.smoothing import SmoothOptions
 
 # The parameter that sets a planner's roadmap size, for the growth grid.
 SIZE_PARAMS = {"prm": "nodes", "voronoi": "points", "ompl:PRM": "milestones", "ompl:PRMstar": "milestones"}
@@ -198,7 +198,7 @@ def growth_figure(g: Growth, rows: Sequence[dict[str, Any]], target: Path | None
 def growth_markdown(g: Growth, rows: Sequence[dict[str, Any]], figure: bool) -> str:
     meta = metadata(g.execution, g.memory)
     lines = ["# mavplan bench --grid: growth", "",
-             f"Random scenarios from mavplan.generate: a {g.area_m:g} m square, {g.queries} queries, seed {g.seed}, "
+             f"Random scenarios from mavplan.scenario.generate: a {g.area_m:g} m square, {g.queries} queries, seed {g.seed}, "
              f"obstacle counts {', '.join(map(str, g.obstacles))}; {g.runs} run(s) per cell (seeds "
              f"{g.seed}..{g.seed + g.runs - 1}). Paths are shortcut but not tautened (the grid measures the roadmap).",
              f"Executor {meta['executor']} with {meta['workers']} worker(s); wall time {meta['wall_s']:.1f} s; "

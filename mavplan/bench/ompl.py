@@ -30,11 +30,11 @@ import numpy as np
 import shapely
 
 from mavplan.errors import MavplanError
-from mavplan.graph import path_length
-from mavplan.pipeline import QueryResult, planner_params
+from mavplan.planners.graph import path_length
+from mavplan.planning.pipeline import QueryResult, planner_params
 from mavplan.planners.base import PlannerError, param, parse_params
-from mavplan.scenario import Scenario
-from mavplan.world import World
+from mavplan.scenario.model import Scenario
+from mavplan.world.free_space import World
 
 PREFIX = "ompl:"
 INSTALL_HINT = "pip install -e '.[ompl]'"

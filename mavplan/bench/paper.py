@@ -18,13 +18,13 @@ import numpy as np
 from mavplan.bench.executors import Execution, Progress, run_specs
 from mavplan.bench.ompl import check_ompl_name, is_ompl, parse_ompl_params
 from mavplan.bench.runs import BenchError, RunRecord, RunSpec, ScenarioSource, remember_world, warm_up
-from mavplan.pipeline import run_planner
+from mavplan.planning.pipeline import run_planner
 from mavplan.progress import step
 from mavplan.planners import available, get_planner
 from mavplan.planners.base import parse_params
 from mavplan.errors import ScenarioError
-from mavplan.scenario import Scenario
-from mavplan.world import World
+from mavplan.scenario.model import Scenario
+from mavplan.world.free_space import World
 
 # What the paper reports (section 3.3, Figs. 22-23; MATLAB, hardware not stated): averages only.
 PAPER = {

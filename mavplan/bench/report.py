@@ -22,7 +22,7 @@ from mavplan.bench.outputs import staged_outputs
 from mavplan.bench.paper import PAPER, Bench
 from mavplan.bench.runs import RunRecord
 from mavplan.bench.stats import by_planner, ompl_comparison, spread, summarize
-from mavplan.pipeline import scenario_reference
+from mavplan.planning.pipeline import scenario_reference
 
 MEMORY_METHOD = ("tracemalloc peak of Python and numpy allocations during an untimed repeat of the run "
                  "with the same seed (GEOS-internal memory not counted; none for OMPL planners, whose "

@@ -21,11 +21,13 @@ import numpy as np
 
 from mavplan.bench.ompl import is_ompl, run_ompl
 from mavplan.errors import MavplanError
-from mavplan.generate import generate_scenario
-from mavplan.pipeline import QueryResult, run_planner
-from mavplan.scenario import Scenario, load_scenario
-from mavplan.smoothing import SmoothOptions
-from mavplan.world import World, check_queries
+from mavplan.scenario.generate import generate_scenario
+from mavplan.planning.pipeline import QueryResult, run_planner
+from mavplan.scenario.files import load_scenario
+from mavplan.scenario.model import Scenario
+from mavplan.planning.smoothing import SmoothOptions
+from mavplan.world.checks import check_queries
+from mavplan.world.free_space import World
 
 CLEARANCE_TOL = 1e-6  # m
 
@@ -47,7 +49,7 @@ class BenchError(MavplanError):
 @dataclass(frozen=True)
 class ScenarioSource:
     """Where a worker finds its scenario: a file (None: the built-in paper scenario) or the
-    arguments of mavplan.generate. Small, picklable and hashable, so it is the cache key."""
+    arguments of mavplan.scenario.generate. Small, picklable and hashable, so it is the cache key."""
 
     path: str | None = None
     generate: tuple[int, float, int, int] | None = None  # (n_obstacles, size m, queries, seed)

@@ -129,7 +129,7 @@ def _source(args: argparse.Namespace) -> ScenarioSource:
 
 def check_generated(size: float, queries: int) -> None:
     from mavplan.bench import BenchError
-    from mavplan.generate import size_range
+    from mavplan.scenario.generate import size_range
 
     low, high = size_range()
     if not low <= size <= high:  # also nan and inf

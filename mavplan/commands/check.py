@@ -19,8 +19,10 @@ def register(sub) -> None:
 def run(args: argparse.Namespace) -> int:
     import numpy as np
 
-    from mavplan.heights import Worlds, has_heights
-    from mavplan.scenario import CircleObstacle
+    from mavplan.scenario.heights import has_heights
+
+    from mavplan.world.worlds import Worlds
+    from mavplan.scenario.model import CircleObstacle
 
     scenario, world = load_world(args.scenario)
     v = scenario.vehicle
@@ -37,7 +39,7 @@ def run(args: argparse.Namespace) -> int:
     print(f"obstacles {len(scenario.obstacles)} ({_count(n_circ, 'circle')}, {_count(n_poly, 'polygon')})")
     worlds = Worlds(scenario, world)
     from mavplan.commands.common import warn
-    from mavplan.tight_ends import tight_end_warnings
+    from mavplan.world.tight_ends import tight_end_warnings
 
     for line in tight_end_warnings(scenario, worlds):
         warn(line)

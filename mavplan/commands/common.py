@@ -18,8 +18,8 @@ if TYPE_CHECKING:  # pragma: no cover
     import numpy as np
 
     from mavplan.mission import Mission, MissionOptions
-    from mavplan.scenario import Scenario
-    from mavplan.world import World
+    from mavplan.scenario.model import Scenario
+    from mavplan.world.free_space import World
 
 SAFE_NAME_FALLBACK = "scenario"
 # Larger than any autopilot stores: build_mission then checks everything but the counts, which
@@ -37,8 +37,10 @@ def safe_name(name: str) -> str:
 
 def load_world(path: str | None) -> tuple[Scenario, World]:
     """Load and fully validate a scenario (schema, planner settings, geometry) and build its world."""
-    from mavplan.scenario import load_scenario, scenario_warnings
-    from mavplan.world import World, check_queries
+    from mavplan.scenario.files import load_scenario
+    from mavplan.scenario.model import scenario_warnings
+    from mavplan.world.checks import check_queries
+    from mavplan.world.free_space import World
 
     from mavplan.progress import step
 

@@ -17,8 +17,8 @@ from mavplan.humanize import point
 if TYPE_CHECKING:  # pragma: no cover
     import numpy as np
 
-    from mavplan.scenario import Scenario
-    from mavplan.world import World
+    from mavplan.scenario.model import Scenario
+    from mavplan.world.free_space import World
 
 BUILTIN_PREFIX = "<builtin>/"
 STDOUT = "-"
@@ -122,8 +122,8 @@ def _result_document(path: Path) -> dict | None:
 def _from_scenario(source: str, planner: str, query: int, seed: int) -> tuple[Scenario, World, np.ndarray]:
     import numpy as np
 
-    from mavplan.heights import Worlds
-    from mavplan.planning import plan_queries
+    from mavplan.world.worlds import Worlds
+    from mavplan.planning.queries import plan_queries
 
     scenario, world = load_world(source)
     if not 0 <= query < len(scenario.queries):
@@ -183,7 +183,9 @@ def _result_world(label: str, i: int, r: dict, scenario: Scenario, world: World,
     plane's may block more than its altitude alone), else those of the query's altitude."""
     import numpy as np
 
-    from mavplan.heights import Worlds, blocking_mask
+    from mavplan.scenario.heights import blocking_mask
+
+    from mavplan.world.worlds import Worlds
 
     worlds = Worlds(scenario, world)
     if not 0 <= query < len(scenario.queries):
@@ -233,7 +235,8 @@ def check_path_still_valid(xy: np.ndarray, scenario: Scenario, world: World, whe
 
 def _scenario_location(result_path: Path, ref: str) -> str | None:
     """"<builtin>/paper.yaml" -> None (the built-in default), other refs -> a path."""
-    from mavplan.scenario import DEFAULT_SCENARIO, builtin_scenario_path
+    from mavplan.scenario.files import builtin_scenario_path
+    from mavplan.scenario.model import DEFAULT_SCENARIO
 
     if ref.startswith(BUILTIN_PREFIX):
         name = ref[len(BUILTIN_PREFIX):]

@@ -83,10 +83,10 @@ def run(args: argparse.Namespace) -> int:
 def _plan(args: argparse.Namespace, figures) -> int:
     from mavplan.export import mission_options_from_args
     from mavplan.outputset import StagedOutputs
-    from mavplan.pipeline import PlannerRun, result_document
+    from mavplan.planning.pipeline import PlannerRun, result_document
     from mavplan.planners import available, get_planner
     from mavplan.planners.base import parse_params
-    from mavplan.smoothing import MIN_ARC_RADIUS, SmoothOptions
+    from mavplan.planning.smoothing import MIN_ARC_RADIUS, SmoothOptions
 
     scenario, world = load_world(args.scenario)
     names = available() if args.planner == "all" else [args.planner]
@@ -114,11 +114,11 @@ def _plan(args: argparse.Namespace, figures) -> int:
     # Fence and rally points do not depend on the path: if they cannot fit, say so now.
     check_fence_fits(scenario, world, options)
 
-    from mavplan.heights import Worlds
-    from mavplan.planning import plan_queries, query_smoothing
+    from mavplan.world.worlds import Worlds
+    from mavplan.planning.queries import plan_queries, query_smoothing
 
     worlds = Worlds(scenario, world)
-    from mavplan.tight_ends import tight_end_warnings
+    from mavplan.world.tight_ends import tight_end_warnings
 
     for line in tight_end_warnings(scenario, worlds):
         warn(line)

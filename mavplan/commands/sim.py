@@ -67,7 +67,7 @@ def scenario_start(path: str | None):
         return GeoPoint(*BUILTIN_START)
     import numpy as np
 
-    from mavplan.scenario import load_scenario
+    from mavplan.scenario.files import load_scenario
 
     scenario = load_scenario(path)
     lat, lon = scenario.frame.to_geodetic(np.asarray(scenario.queries[0].start, float))

@@ -2,7 +2,7 @@
 
 The steps a SITL test script needs, as a Python API::
 
-    from mavplan.scenario import load_scenario
+    from mavplan.scenario.files import load_scenario
     from mavplan.mavlink.link import connect
     from mavplan.fly import FlyOptions, fly, build_report, write_report
 

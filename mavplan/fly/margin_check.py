@@ -1,6 +1,6 @@
 """What the tracking margin costs a flight: the detour it forces, or the gap it closes.
 
-`mavplan fly` plans with the wingspan plus a tracking margin (mavplan.vehicles.tracking_margin);
+`mavplan fly` plans with the wingspan plus a tracking margin (mavplan.scenario.vehicles.tracking_margin);
 `mavplan plan` with the wingspan alone. Where the margin closes a gap the plan flies through
 (a 7 m gap, a 2 m wingspan and PX4's 1.5 m margin leave 7 - 2 x 3.5 = 0 m), the flight takes a
 longer way round, or has none. That is said before take-off, with the gap's two sides and the
@@ -15,8 +15,8 @@ from dataclasses import dataclass
 import numpy as np
 import shapely
 
-from mavplan.scenario import CircleObstacle
-from mavplan.world import SAFETY_EPS
+from mavplan.scenario.model import CircleObstacle
+from mavplan.world.free_space import SAFETY_EPS
 
 LONGER_BY = 0.05  # a flight more than 5 % longer than the plan's route is reported
 SAMPLE_M = 0.25  # the plan's route is looked at every this many metres for where the margin closes it

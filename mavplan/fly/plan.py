@@ -26,13 +26,13 @@ import numpy as np
 
 from mavplan.errors import MavplanError
 from mavplan.mission import MAV, Mission, MissionOptions
-from mavplan.scenario import Query, Scenario
-from mavplan.vehicles import TRACKING_MARGINS_M
-from mavplan.world import World
+from mavplan.scenario.model import Query, Scenario
+from mavplan.scenario.vehicles import TRACKING_MARGINS_M
+from mavplan.world.free_space import World
 
 AT_START_M = 3.0  # a vehicle this close to the start flies the query from where it stands
 CORNER_DEG = 2.0  # turns sharper than this get a stop: a run of gentle turns round a grown corner adds up
-# Tracking margins beyond the wingspan, per (autopilot, airframe): mavplan.vehicles
+# Tracking margins beyond the wingspan, per (autopilot, airframe): mavplan.scenario.vehicles
 DEFAULT_MARGINS = TRACKING_MARGINS_M
 # PX4 multicopters fly missions at most this fast (DO_CHANGE_SPEED): slower, they overshoot a
 # corner stop less, and come into the next leg nearer its line.
@@ -185,11 +185,11 @@ def plan_flight(scenario: Scenario, planner: str, queries: list[int], here_xy: n
                 params: dict | None = None, smoothing=None) -> FlightPlan:
     """Plan transits and queries from ``here_xy`` (the vehicle, local metres) and build the mission.
 
-    ``plane``: plan for a fixed-wing (mavplan.vehicles: turn arcs of the speed and bank limit,
+    ``plane``: plan for a fixed-wing (mavplan.scenario.vehicles: turn arcs of the speed and bank limit,
     the straight climb-out, a loiter or landing at the end), whatever the scenario's type."""
-    from mavplan.legs import leg_settings
-    from mavplan.pipeline import run_planner
-    from mavplan.smoothing import SmoothOptions
+    from mavplan.scenario.legs import leg_settings
+    from mavplan.planning.pipeline import run_planner
+    from mavplan.planning.smoothing import SmoothOptions
 
     kind = "plane" if plane else ("multicopter" if scenario.vehicle.type == "plane" else scenario.vehicle.type)
     frame_kind = "plane" if kind == "plane" else "copter"
@@ -317,8 +317,8 @@ class _MarginCost:
 
     def route(self, q: int) -> np.ndarray | None:
         """The plan's route for query ``q`` (None: it has none either)."""
-        from mavplan.pipeline import run_planner
-        from mavplan.smoothing import SmoothOptions
+        from mavplan.planning.pipeline import run_planner
+        from mavplan.planning.smoothing import SmoothOptions
 
         if q not in self.routes:
             query = self.scenario.queries[q]
@@ -421,8 +421,8 @@ def _mission(scenario: Scenario, world: World, path: np.ndarray, options: Missio
 
 
 def plane_turn_radius(speed: float, bank_deg: float = 45.0) -> float:
-    """The tightest turn a plane flies at ``speed`` (m/s) and ``bank_deg`` (mavplan.vehicles)."""
-    from mavplan.vehicles import turn_radius
+    """The tightest turn a plane flies at ``speed`` (m/s) and ``bank_deg`` (mavplan.scenario.vehicles)."""
+    from mavplan.scenario.vehicles import turn_radius
 
     return turn_radius(speed, bank_deg)
 

@@ -21,7 +21,7 @@ import shapely
 
 from mavplan.mavlink.control import Sample
 from mavplan.mission import MAV, command_name
-from mavplan.scenario import CircleObstacle
+from mavplan.scenario.model import CircleObstacle
 
 AIRBORNE_M = 0.5  # samples this high above home or more count as flown
 

@@ -173,7 +173,7 @@ def planned_type(scenario, vehicle, say: Progress) -> str:
     """What to plan for: the scenario's vehicle.type where the file gives one, else what the
     vehicle's HEARTBEAT says it is. A disagreement is said, and the scenario wins."""
     from mavplan.errors import MavplanError
-    from mavplan.vehicles import heartbeat_type
+    from mavplan.scenario.vehicles import heartbeat_type
 
     reported = heartbeat_type(vehicle.mav_type)
     if scenario.vehicle.typed:

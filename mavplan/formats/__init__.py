@@ -19,7 +19,7 @@ from mavplan.frame import GEOD
 
 if TYPE_CHECKING:  # pragma: no cover
     from mavplan.mission import Mission
-    from mavplan.scenario import Scenario
+    from mavplan.scenario.model import Scenario
 
 FORMATS = ("plan", "waypoints", "geojson", "kml", "fence", "rally")
 # fence and rally: QGC WPL 110 files of the fence and rally lists, which .waypoints cannot hold

@@ -19,7 +19,7 @@ from shapely.geometry.polygon import orient
 
 from mavplan.formats import geodesic_circle
 from mavplan.mission import LOCATION_COMMANDS, MAV, Mission, command_name, fence_shapes, is_global
-from mavplan.scenario import CircleObstacle, Scenario
+from mavplan.scenario.model import CircleObstacle, Scenario
 
 KINDS = {MAV.MAV_CMD_NAV_TAKEOFF: "takeoff", MAV.MAV_CMD_NAV_WAYPOINT: "waypoint", MAV.MAV_CMD_NAV_LAND: "land"}
 

@@ -15,7 +15,7 @@ import numpy as np
 from mavplan.formats import geodesic_circle
 from mavplan.formats.geojson import obstacle_rings, path_latlon
 from mavplan.mission import LOCATION_COMMANDS, MAV, Mission, command_name, fence_shapes, is_global
-from mavplan.scenario import Scenario
+from mavplan.scenario.model import Scenario
 
 KML_NS = "http://www.opengis.net/kml/2.2"
 STYLES = {  # id: (line colour aabbggrr, width, fill colour)

@@ -24,7 +24,7 @@ import numpy as np
 
 from mavplan.errors import MavplanError
 from mavplan.humanize import number, short_repr
-from mavplan.world import World
+from mavplan.world.free_space import World
 
 
 class PlannerError(MavplanError):
@@ -73,7 +73,7 @@ def param(default: Any, *, minimum: float | None = None, maximum: float | None =
 @dataclass(frozen=True)
 class AlternativeRoutes:
     """Parameters shared by the roadmap planners: besides the shortest route, the routes round
-    other sides of the obstacles (mavplan.graph.find_routes), which are smoothed too, since a
+    other sides of the obstacles (mavplan.planners.graph.find_routes), which are smoothed too, since a
     longer route may smooth shorter. A planner's ``Params`` subclasses this to take them."""
     alternatives: int = param(4, minimum=0, maximum=1000, doc="routes round other sides of the obstacles, smoothed too")
     alternative_ratio: float = param(1.5, minimum=1.0, maximum=1e3, doc="longest alternative, times the shortest route")

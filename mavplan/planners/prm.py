@@ -30,10 +30,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from mavplan.graph import Graph, find_routes
-from mavplan.medial import narrow_points
+from mavplan.planners.graph import Graph, find_routes
+from mavplan.world.medial import narrow_points
 from mavplan.planners.base import AlternativeRoutes, MemoryEstimate, Planner, QueryOutcome, Roadmap, param, register
-from mavplan.world import World
+from mavplan.world.free_space import World
 
 
 def prm_star_radius(world: World, n: int) -> float:

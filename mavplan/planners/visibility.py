@@ -3,8 +3,8 @@
 Obstacles are inflated conservatively by the world (circles as circumscribed polygons), so
 the optimum here is the true shortest path around those polygons, never cutting into the
 true inflated shapes. Only bitangent corner-to-corner edges are kept, found by line-angle
-bins and checked on the world's sight-line grid (see :mod:`mavplan.visgraph` and
-:mod:`mavplan.sightlines`); start and goal are joined to every corner they see along a line
+bins and checked on the world's sight-line grid (see :mod:`mavplan.world.visgraph` and
+:mod:`mavplan.world.sightlines`); start and goal are joined to every corner they see along a line
 tangent at the corner, and Dijkstra runs over the graph. ``pairs: all`` builds the same graph
 by testing every corner pair (O(corners^2)): the reference the fast one is checked against.
 """
@@ -15,9 +15,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from mavplan.graph import Graph
+from mavplan.planners.graph import Graph
 from mavplan.planners.base import Planner, QueryOutcome, Roadmap, param, register
-from mavplan.visgraph import all_pairs_corner_visibility_graph, corner_visibility_graph, tangent_at
+from mavplan.world.visgraph import all_pairs_corner_visibility_graph, corner_visibility_graph, tangent_at
 
 
 @register

@@ -17,8 +17,8 @@ from dataclasses import dataclass
 import numpy as np
 import shapely
 
-from mavplan.graph import Graph, find_routes
-from mavplan.medial import boundary_sites, site_spacing, voronoi_diagram
+from mavplan.planners.graph import Graph, find_routes
+from mavplan.world.medial import boundary_sites, site_spacing, voronoi_diagram
 from mavplan.planners.base import AlternativeRoutes, MemoryEstimate, Planner, PlannerError, QueryOutcome, Roadmap, param, register
 
 

@@ -13,7 +13,8 @@ from typing import Any
 
 import numpy as np
 
-from mavplan.scenario import MAX_AREA_REACH_M, Scenario, parse_scenario
+from mavplan.scenario.files import parse_scenario
+from mavplan.scenario.model import MAX_AREA_REACH_M, Scenario
 
 DEFAULT_ORIGIN = {"lat": -35.363262, "lon": 149.165237, "alt": 584.0}
 

@@ -10,7 +10,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from mavplan.homotopy import same_class
+from mavplan.planners.homotopy import same_class
 
 if TYPE_CHECKING:  # pragma: no cover
     from scipy.sparse import csr_matrix
@@ -151,7 +151,7 @@ class Graph:
 class ClassRoutes:
     """The shortest route of each homotopy class, for a roadmap whose nodes have coordinates:
     one search from each end, then every node's way round the obstacles as an H-signature
-    (mavplan.homotopy.ray_crossings) summed along both shortest-path trees.
+    (mavplan.planners.homotopy.ray_crossings) summed along both shortest-path trees.
 
     A route through node v goes start -> v -> goal along the two trees; its class is the
     difference of v's two signatures. Grouping the nodes by class and keeping, per class, the
@@ -162,7 +162,7 @@ class ClassRoutes:
     """
 
     def __init__(self, graph: "Graph", xy: np.ndarray, obstacle_points: np.ndarray):
-        from mavplan.homotopy import class_weights, ray_crossings
+        from mavplan.planners.homotopy import class_weights, ray_crossings
 
         self.graph, self.xy = graph, np.asarray(xy, float)
         self.points = np.asarray(obstacle_points, float).reshape(-1, 2)

@@ -2,7 +2,7 @@
 
 A query's start or goal is valid when it keeps the wingspan from every obstacle, and the plan
 holds it to that. A real vehicle strays from its setpoints by a tracking margin that depends on
-the autopilot (mavplan.vehicles.TRACKING_MARGINS_M, measured on SITL: docs/flying.md): PX4 SIH
+the autopilot (mavplan.scenario.vehicles.TRACKING_MARGINS_M, measured on SITL: docs/flying.md): PX4 SIH
 overshoots a goal it stops at by 0.7 to 1.2 m. An end point closer to an obstacle than the
 wingspan plus that margin can be flown, but whether the overshoot stays outside the wingspan is
 then luck: `check` and `plan` say so before anything is flown, and `fly` comes into such a
@@ -16,7 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 import shapely
 
-from mavplan.scenario import CircleObstacle, Scenario
+from mavplan.scenario.model import CircleObstacle, Scenario
 
 
 @dataclass(frozen=True)
@@ -61,8 +61,8 @@ def tight_ends(scenario: Scenario, obstacles, margin: float, queries=None) -> li
 
 def tight_end_warnings(scenario: Scenario, worlds) -> list[str]:
     """One line per tight end for the scenario's own autopilot and vehicle type, each judged
-    against the obstacles that block at its query's altitude (``worlds``: mavplan.heights.Worlds)."""
-    from mavplan.vehicles import autopilot_name, tracking_margin
+    against the obstacles that block at its query's altitude (``worlds``: mavplan.world.worlds.Worlds)."""
+    from mavplan.scenario.vehicles import autopilot_name, tracking_margin
 
     v = scenario.vehicle
     margin = tracking_margin(v.autopilot, v.type)

@@ -19,13 +19,13 @@ from typing import Any, Callable, Sequence
 import numpy as np
 
 from mavplan.errors import MavplanError
-from mavplan.graph import path_length
+from mavplan.planners.graph import path_length
 from mavplan.planners import get_planner
 from mavplan.planners.base import Planner, Roadmap, parse_params
 from mavplan.progress import step
-from mavplan.scenario import Scenario
-from mavplan.smoothing import SmoothOptions, SmoothReport, dedupe, shortcut, smooth
-from mavplan.world import World
+from mavplan.scenario.model import Scenario
+from mavplan.planning.smoothing import SmoothOptions, SmoothReport, dedupe, shortcut, smooth
+from mavplan.world.free_space import World
 
 
 class PlannerFault(MavplanError):
@@ -57,8 +57,8 @@ class QueryResult:
     # Length the short-leg merge added (m): the smoothed path is at most this much longer than
     # the raw one (without a turn radius), and it is at most 0.1 % of the path by default.
     merge_added_m: float = 0.0
-    # The world it was planned in (which obstacles block: mavplan.heights) and its cruise
-    # altitude, m above home; set by mavplan.planning.
+    # The world it was planned in (which obstacles block: mavplan.scenario.heights) and its cruise
+    # altitude, m above home; set by mavplan.planning.queries.
     world: Any = field(default=None, repr=False, compare=False)
     altitude_m: float | None = None
     # Without a path: "unreachable" (no collision-free path exists at all) or "planner" (one

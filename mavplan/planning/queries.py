@@ -8,7 +8,7 @@ no room for its turn radius.
 
 A plane climbs out after take-off and glides down to land, so near the ends of its path it is
 lower than its cruise altitude. When that puts it within ``vertical_clearance`` of an obstacle
-below the cruise altitude (mavplan.profile), the query is planned again with that obstacle
+below the cruise altitude (mavplan.planning.profile), the query is planned again with that obstacle
 blocking too, until no such conflict is left (at most MAX_REPLANS times).
 """
 
@@ -18,19 +18,20 @@ import dataclasses
 from typing import Any, Callable, Sequence
 
 from mavplan.errors import MavplanError
-from mavplan.heights import Worlds, has_heights
-from mavplan.legs import leg_settings
-from mavplan.pipeline import PlannerRun, QueryResult, run_planner
-from mavplan.profile import conflicts, vertical_profile
-from mavplan.scenario import Scenario
-from mavplan.smoothing import MIN_ARC_RADIUS, SmoothOptions
+from mavplan.scenario.heights import has_heights
+from mavplan.world.worlds import Worlds
+from mavplan.scenario.legs import leg_settings
+from mavplan.planning.pipeline import PlannerRun, QueryResult, run_planner
+from mavplan.planning.profile import conflicts, vertical_profile
+from mavplan.scenario.model import Scenario
+from mavplan.planning.smoothing import MIN_ARC_RADIUS, SmoothOptions
 
 MAX_REPLANS = 8
 
 
 def query_smoothing(scenario: Scenario, query: int, smoothing: SmoothOptions, options: Any = None) -> SmoothOptions:
     """The smoothing for a query: a plane or VTOL without --turn-radius gets the radius of its
-    speed and bank limit (v^2 / (g tan(bank)), mavplan.vehicles)."""
+    speed and bank limit (v^2 / (g tan(bank)), mavplan.scenario.vehicles)."""
     if smoothing.turn_radius is not None or not scenario.vehicle.is_plane:
         return smoothing
     radius = scenario.vehicle.turn_radius(leg_settings(scenario, query, options).speed) or 0.0
@@ -79,16 +80,16 @@ def plan_queries(scenario: Scenario, worlds: Worlds, planner: str, queries: Sequ
 
 def _depart_straight(scenario: Scenario, world, planner: str, result: QueryResult, seed: int, params,
                      smoothing: SmoothOptions, options) -> QueryResult:
-    """A plane climbs straight ahead after take-off (mavplan.profile): where the path turns
+    """A plane climbs straight ahead after take-off (mavplan.planning.profile): where the path turns
     before it could have climbed out, plan again from a point straight ahead of the start - in
     the direction of the first leg, of the goal, or up to 90 degrees either side of it - far
     enough for the climb-out and the turn onto the new path, and round the corner there."""
     import numpy as np
 
-    from mavplan.graph import path_length
-    from mavplan.scenario import Query
-    from mavplan.smoothing import round_corners
-    from mavplan.vehicles import PLANE_MIN_TAKEOFF_ALT_M, climb_out_distance
+    from mavplan.planners.graph import path_length
+    from mavplan.scenario.model import Query
+    from mavplan.planning.smoothing import round_corners
+    from mavplan.scenario.vehicles import PLANE_MIN_TAKEOFF_ALT_M, climb_out_distance
 
     v = scenario.vehicle
     if v.type != "plane" or not result.found or len(result.smoothed) < 3:
@@ -132,7 +133,7 @@ def _room_to_turn(scenario: Scenario, world, planner: str, result: QueryResult, 
     no room there): plan again keeping farther from the obstacles - half a turn radius, then a
     whole one, beyond the wingspan - so that the route takes gaps wide enough to turn in. The
     new path keeps more than the wingspan from every obstacle, so it is free in ``world`` too."""
-    from mavplan.world import World
+    from mavplan.world.free_space import World
 
     v = scenario.vehicle
     sm = query_smoothing(scenario, result.query, smoothing, options)

@@ -12,10 +12,10 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
-from mavplan.vehicles import LOITER_RADIUS_FACTOR, flies_as_plane
+from mavplan.scenario.vehicles import LOITER_RADIUS_FACTOR, flies_as_plane
 
 if TYPE_CHECKING:  # pragma: no cover
-    from mavplan.scenario import Scenario
+    from mavplan.scenario.model import Scenario
 
 DEFAULT_ENDS = {"multicopter": "rtl", "plane": "loiter", "vtol": "land"}
 

@@ -22,8 +22,9 @@ from typing import Any
 
 import numpy as np
 
-from mavplan.generate import DEFAULT_ORIGIN, _convex_polygon, _r
-from mavplan.scenario import Scenario, parse_scenario
+from mavplan.scenario.generate import DEFAULT_ORIGIN, _convex_polygon, _r
+from mavplan.scenario.files import parse_scenario
+from mavplan.scenario.model import Scenario
 
 HARD_KINDS = ("passage", "trap", "spiral", "field")
 SIZE = 100.0

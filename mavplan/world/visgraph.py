@@ -23,7 +23,8 @@ import math
 
 import numpy as np
 
-from mavplan.world import Corners, World
+from mavplan.world.free_space import World
+from mavplan.world.geometry import Corners
 
 ANGLE_BINS = 256  # line-angle bins over [0, pi): fewer bins, wider windows; 256 is near the optimum
 

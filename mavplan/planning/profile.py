@@ -6,7 +6,7 @@ wingspan from every obstacle) and flies the whole path at its cruise altitude, s
 below that altitude matters. A plane does not:
 
 - It takes off climbing straight ahead along the first leg to its take-off altitude
-  (mavplan.vehicles.takeoff_altitude: lower where the first leg is short, so that the plane
+  (mavplan.scenario.vehicles.takeoff_altitude: lower where the first leg is short, so that the plane
   can turn where the path does, but never below 12 m), reached ``climb_out_distance`` from the
   start. Where the first leg is shorter than that, the plane flies on past the first corner,
   and path points it would have to turn back for (within the climb-out plus one turn radius of
@@ -29,7 +29,7 @@ from dataclasses import dataclass
 import numpy as np
 import shapely
 
-from mavplan.vehicles import (APPROACH_LEG_M, LANDING_SLOPE_DEG, PLANE_CLIMB_DEG, approach_distance,
+from mavplan.scenario.vehicles import (APPROACH_LEG_M, LANDING_SLOPE_DEG, PLANE_CLIMB_DEG, approach_distance,
                               climb_out_distance, takeoff_altitude)
 
 PIECE_M = 5.0  # climbs and glides are checked in pieces this long, each at its lower end's altitude

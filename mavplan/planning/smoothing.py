@@ -36,9 +36,9 @@ import numpy as np
 import shapely
 
 from mavplan.errors import MavplanError
-from mavplan.graph import path_length, shortest_path
-from mavplan.visgraph import visibility_edges
-from mavplan.world import World
+from mavplan.planners.graph import path_length, shortest_path
+from mavplan.world.visgraph import visibility_edges
+from mavplan.world.free_space import World
 
 CLEARANCE_TOL = 1e-6  # m
 
@@ -62,7 +62,7 @@ class SmoothOptions:
     arc_step_deg: float = 15.0  # heading change per sampled arc waypoint
     max_leg: float | None = None  # m; None: legs of any length
     # A planner's routes round different sides of the obstacles: this many are smoothed in
-    # full, those with the shortest shortcut first (see mavplan.pipeline).
+    # full, those with the shortest shortcut first (see mavplan.planning.pipeline).
     candidates: int = 5
 
 
