@@ -42,12 +42,12 @@ from mavlink_helpers import free_udp_port, running_sim, vehicle_link  # noqa: E4
 
 from mavplan.frame import GeoPoint  # noqa: E402
 from mavplan.mavlink import operations as ops  # noqa: E402
-from mavplan.mavlink.dialect import MAV  # noqa: E402
+from mavplan.dialect import MAV  # noqa: E402
 from mavplan.mavlink.link import connect  # noqa: E402
 from mavplan.mavlink.sim import LinkFaults, SimConfig  # noqa: E402
 from mavplan.mavlink.transfer import Upload  # noqa: E402
 from mavplan.mavlink.verify import compare  # noqa: E402
-from mavplan.mission import MISSION, Mission, MissionItem  # noqa: E402
+from mavplan.mission.model import MISSION, Mission, MissionItem  # noqa: E402
 
 PEERS = ROOT / "tests" / "peers"
 PAUSE_S = 0.4  # between transfers: back-to-back transfers measure the other end's leftover work

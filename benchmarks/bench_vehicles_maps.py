@@ -163,7 +163,7 @@ def bar_heights() -> dict:
     import yaml
 
     from mavplan.formats.qgc_plan import read_plan
-    from mavplan.mission import fence_shapes
+    from mavplan.mission.fence_items import fence_shapes
     from mavplan.scenario.files import load_scenario
 
     path = MISSIONS / "town.yaml"

@@ -14,11 +14,13 @@ from typing import Sequence
 import numpy as np
 
 from mavplan.atomic import write_text
-from mavplan.fence import AUTO_MARGIN
+from mavplan.mission.fence_fit import AUTO_MARGIN
 # The flags live in mavplan.flags (light, for the command line); importable from here as before.
 from mavplan.flags import DEFAULT_FORMATS, add_mission_arguments, parse_formats, whole_number  # noqa: F401
-from mavplan.formats import SUFFIXES, render
-from mavplan.mission import MissionOptions, build_mission
+from mavplan.formats.base import SUFFIXES
+from mavplan.formats.render import render
+from mavplan.mission.builder import build_mission
+from mavplan.mission.options import MissionOptions
 from mavplan.scenario.model import Scenario
 from mavplan.world.free_space import World
 

@@ -2,7 +2,7 @@
 
 It imports nothing but argparse, so that commands can declare their options without loading
 numpy, shapely or pymavlink (see mavplan.cli: `mavplan --help` starts at once). The name tuples
-repeat those of mavplan.mission and mavplan.formats, which the tests check they equal.
+repeat those of mavplan.mission.model and mavplan.formats, which the tests check they equal.
 """
 
 from __future__ import annotations
@@ -15,11 +15,11 @@ SUFFIXES = {"plan": ".plan", "waypoints": ".waypoints", "geojson": ".geojson", "
             "fence": ".fence.txt", "rally": ".rally.txt"}
 # fence and rally files are written only when the mission has a fence or rally points
 DEFAULT_FORMATS = ("plan", "waypoints", "geojson", "fence", "rally")
-# as in mavplan.mission
+# as in mavplan.mission.model
 ENDS = ("rtl", "land", "loiter", "none")
 ALT_FRAME_NAMES = ("relative", "amsl", "terrain")
 FENCE_MODES = ("raw", "none")
-# as in mavplan.fence
+# as in mavplan.mission.fence_fit
 DEFAULT_FENCE_MARGIN_M = 2.0  # ArduPilot's FENCE_MARGIN default
 AUTO_FENCE_MARGIN = "auto"
 

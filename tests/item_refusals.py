@@ -15,9 +15,9 @@ from typing import Callable
 
 from mavplan.frame import GeoPoint
 from mavplan.mavlink import operations as ops
-from mavplan.mavlink.dialect import MAV, message, result_name
+from mavplan.dialect import MAV, message, result_name
 from mavplan.mavlink.transfer import Timing
-from mavplan.mission import FENCE, MISSION, RALLY, Mission, MissionItem
+from mavplan.mission.model import FENCE, MISSION, RALLY, Mission, MissionItem
 
 HOME = GeoPoint(-35.363262, 149.165237, 584.0)
 REL, MSN = MAV.MAV_FRAME_GLOBAL_RELATIVE_ALT, MAV.MAV_FRAME_MISSION

@@ -11,7 +11,9 @@ from typing import Iterator
 
 from mavplan.mavlink.link import Link, connect
 from mavplan.mavlink.sim import SimConfig, SimVehicle
-from mavplan.mission import Mission, MissionOptions, build_mission
+from mavplan.mission.builder import build_mission
+from mavplan.mission.model import Mission
+from mavplan.mission.options import MissionOptions
 
 FAST_BOOT = 0.0  # the tests that are not about ArduPilot's boot-time NO_SPACE skip it
 
@@ -103,7 +105,7 @@ def check_plan_round_trip(link, autopilot: str, tmp_path) -> None:
     from mavplan.formats.qgc_plan import read_plan, write_plan
     from mavplan.mavlink import operations as ops
     from mavplan.mavlink.verify import compare
-    from mavplan.mission import FENCE, MISSION, RALLY
+    from mavplan.mission.model import FENCE, MISSION, RALLY
 
     mission = paper_mission(autopilot)
     results = ops.upload(link, mission)

@@ -14,7 +14,7 @@ from pyproj import CRS, Transformer
 from mavplan.cli import main
 from mavplan.export import DEFAULT_FORMATS, add_mission_arguments, mission_options_from_args, parse_formats
 from mavplan.formats.qgc_plan import read_plan
-from mavplan.mission import MissionOptions
+from mavplan.mission.options import MissionOptions
 from mavplan.scenario.files import load_scenario
 
 M = mavutil.mavlink

@@ -14,7 +14,8 @@ from shapely.geometry import LineString, Point, Polygon
 
 from independent_fence import fence_problems, fenced_obstacles_within
 from mavplan.cli import main
-from mavplan.fence import FenceFitError, fit_fence, route_geometry
+from mavplan.mission.fence_fit import FenceFitError, fit_fence
+from mavplan.mission.fence_geometry import route_geometry
 from mavplan.scenario.generate import generate_document
 from mavplan.scenario.files import load_scenario, parse_scenario
 from mavplan.scenario.model import CircleObstacle
@@ -143,7 +144,8 @@ L_PATH = np.array([[20.0, 20.0], [180.0, 20.0], [180.0, 180.0]])  # out along th
 
 def test_the_route_includes_the_return_leg():
     """With RTL the straight line home is flown too: no fence may sit on it."""
-    from mavplan.mission import MissionOptions, build_mission
+    from mavplan.mission.builder import build_mission
+    from mavplan.mission.options import MissionOptions
 
     s = _lshape([box(100, 80, 120, 95)])  # its corner (100, 95) is 3.54 m from the diagonal home
     with pytest.raises(FenceFitError, match=r"obstacles\[0\].polygon is 3.536 m from the planned route"):
@@ -154,7 +156,8 @@ def test_the_route_includes_the_return_leg():
 
 
 def test_the_route_includes_the_rally_points():
-    from mavplan.mission import MissionOptions, build_mission
+    from mavplan.mission.builder import build_mission
+    from mavplan.mission.options import MissionOptions
 
     s = _lshape([box(63.5, 140, 80, 160)], rally=[[60, 150]])
     with pytest.raises(FenceFitError, match=r"obstacles\[0\].polygon is 3.5 m from the planned route"):

@@ -14,10 +14,10 @@ from pathlib import Path
 import pytest
 
 from mavplan.cli import main
-from mavplan.formats import format_for_path
+from mavplan.formats.base import format_for_path
 from mavplan.formats.qgc_plan import read_plan
 from mavplan.formats.waypoints import read_items
-from mavplan.mission import FENCE, RALLY
+from mavplan.mission.model import FENCE, RALLY
 
 MISSIONS = Path(__file__).resolve().parents[1] / "missions"
 LOADER = r"""

@@ -12,7 +12,10 @@ import pytest
 from mavplan.cli import main
 from mavplan.errors import ScenarioError
 from mavplan.humanize import metres, number, point, size
-from mavplan.mission import MAV, MissionError, MissionItem, MissionOptions, build_mission, check_item
+from mavplan.mission.builder import build_mission
+from mavplan.mission.checks import check_item
+from mavplan.mission.model import MAV, MissionError, MissionItem
+from mavplan.mission.options import MissionOptions
 from mavplan.scenario.files import parse_scenario
 from mavplan.scenario.model import scenario_warnings
 

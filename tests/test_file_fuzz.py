@@ -22,9 +22,9 @@ from mavplan.cli import main
 from mavplan.errors import MavplanError
 from mavplan.formats.qgc_plan import loads_plan
 from mavplan.formats.waypoints import loads_items, loads_waypoints
-from mavplan.mavlink.dialect import MAV
+from mavplan.dialect import MAV
 from mavplan.mavlink.refusals import check_for_vehicle
-from mavplan.mission import FENCE, MISSION, RALLY
+from mavplan.mission.model import FENCE, MISSION, RALLY
 
 from mavlink_helpers import free_udp_port
 
@@ -187,7 +187,7 @@ def test_any_changed_waypoints_field_is_read_or_refused_in_one_line(exported, na
     if name.endswith(".waypoints"):
         read = lambda text: loads_waypoints(text, name, "ardupilot")  # noqa: E731
     else:
-        from mavplan.mission import Mission
+        from mavplan.mission.model import Mission
 
         read = lambda text: Mission.assemble("ardupilot", loads_waypoints(exported["paper.waypoints"], "h").home,  # noqa: E731
                                              [], loads_items(text, name, FENCE))
@@ -280,7 +280,7 @@ def test_every_waypoints_column_of_every_line_with_each_bad_value(exported, name
                 if name.endswith(".waypoints"):
                     outcomes.append(read_as_upload(lambda: loads_waypoints(text, name)))
                 else:
-                    from mavplan.mission import Mission
+                    from mavplan.mission.model import Mission
 
                     outcomes.append(read_as_upload(lambda: Mission.assemble("ardupilot", home, [],
                                                                             loads_items(text, name, FENCE))))

@@ -91,7 +91,7 @@ def test_a_px4_copter_faces_each_leg_and_ardupilot_keeps_its_own_yaw(paper):
     import dataclasses
     import math
 
-    from mavplan.mavlink.dialect import MAV
+    from mavplan.dialect import MAV
 
     here = np.asarray(paper.queries[0].start, float)
     px4 = plan_flight(paper, "visibility", [0], here, "px4")
@@ -120,7 +120,7 @@ def test_the_hop_to_a_tight_goal_and_the_metres_before_it_are_flown_slowly(paper
     HOP_SPEED on a point on the last leg HOP_APPROACH_M before the hop (the path is unchanged),
     flies the hop slowly, and takes its own speed again after the goal."""
     from mavplan.fly.plan import HOP_APPROACH_M, HOP_SPEED
-    from mavplan.mavlink.dialect import MAV
+    from mavplan.dialect import MAV
 
     plan = plan_flight(paper, "visibility", [0, 1, 2, 3, 4], np.asarray(paper.queries[0].start, float), "px4")
     items = plan.mission.mission

@@ -153,7 +153,7 @@ def test_px4s_mission_start_arms_the_vehicle_and_a_refused_arming_leaves_it_disa
     next test sees it in the refusal's words.)"""
     from mavplan.mavlink import operations as ops
     from mavplan.mavlink.control import Commander
-    from mavplan.mavlink.dialect import MAV
+    from mavplan.dialect import MAV
     from mavplan.mavlink.results import MavlinkError
     from mavplan.mavlink.sim import SimConfig
     from mavplan.mavlink.sim.flight import FlightConfig, FlightFaults

@@ -22,10 +22,14 @@ import independent as indep
 from free_paths import free_polyline
 from mavplan.errors import MavplanError
 from mavplan.export import write_mission_files
-from mavplan.formats import FormatError, render
+from mavplan.formats.base import FormatError
+from mavplan.formats.render import render
 from mavplan.formats.qgc_plan import loads_plan, read_plan
 from mavplan.formats.waypoints import loads_waypoints, read_waypoints
-from mavplan.mission import MissionItem, MissionOptions, build_mission, fence_shapes
+from mavplan.mission.builder import build_mission
+from mavplan.mission.fence_items import fence_shapes
+from mavplan.mission.model import MissionItem
+from mavplan.mission.options import MissionOptions
 from mavplan.scenario.files import load_scenario
 from mavplan.scenario.model import CircleObstacle, PolygonObstacle, Scenario
 from mavplan.world.free_space import World

@@ -15,7 +15,7 @@ import yaml
 from mavplan import errors, scenario as scenario_module
 from mavplan.cli import main
 from mavplan.errors import READ_LIMITS, InputFileError, ScenarioError, read_bytes_limited
-from mavplan.formats import FormatError
+from mavplan.formats.base import FormatError
 from mavplan.formats.qgc_plan import read_plan
 from mavplan.formats.waypoints import read_waypoints
 from mavplan.scenario.files import load_scenario

@@ -15,15 +15,15 @@ import pytest
 
 from mavplan.cli import main
 from mavplan.errors import MavplanError
-from mavplan.formats import FormatError
+from mavplan.formats.base import FormatError
 from mavplan.formats.qgc_plan import dumps_plan, loads_plan
 from mavplan.formats.waypoints import dumps_waypoints, loads_items, loads_waypoints
-from mavplan.item_checks import MAX_LIST_ITEMS, count_problem, nan_allowed
-from mavplan.mavlink.dialect import MAV
+from mavplan.mission.item_checks import MAX_LIST_ITEMS, count_problem, nan_allowed
+from mavplan.dialect import MAV
 from mavplan.mavlink.refusals import check_for_vehicle
 from mavplan.mavlink.sim import SimConfig
 from mavplan.mavlink.transfer import Timing
-from mavplan.mission import FENCE, MISSION, RALLY, Mission, MissionItem
+from mavplan.mission.model import FENCE, MISSION, RALLY, Mission, MissionItem
 
 import item_refusals as cases
 from mavlink_helpers import free_udp_port, running_sim, vehicle_link

@@ -14,7 +14,7 @@ import pytest
 from mavplan.mavlink import operations as ops
 from mavplan.mavlink.sim import SimConfig
 from mavplan.mavlink.transfer import Timing
-from mavplan.mission import MISSION, Mission
+from mavplan.mission.model import MISSION, Mission
 
 import item_refusals as cases
 from mavlink_helpers import running_sim, vehicle_link

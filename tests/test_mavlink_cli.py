@@ -198,7 +198,7 @@ def test_waypoints_input_cannot_carry_a_fence(tmp_path):
 
 def test_plan_for_px4_refused_by_an_ardupilot_vehicle(sim, tmp_path):
     from mavplan.formats.qgc_plan import write_plan
-    from mavplan.mission import Mission
+    from mavplan.mission.model import Mission
 
     s = sim("--autopilot", "ardupilot")
     p = mavplan("plan", MISSIONS / "paper.yaml", "--query", "0", "--out", tmp_path, "--no-figures")

@@ -10,14 +10,14 @@ import pytest
 
 from mavplan.formats.qgc_plan import read_plan, write_plan
 from mavplan.mavlink import operations as ops
-from mavplan.mavlink.dialect import MAV
+from mavplan.dialect import MAV
 from mavplan.mavlink.results import Failure
 from mavplan.mavlink.server import TransferFaults
 from mavplan.mavlink.signing import Signing
 from mavplan.mavlink.sim import LinkFaults, SimConfig
 from mavplan.mavlink.transfer import Timing
 from mavplan.mavlink.verify import compare
-from mavplan.mission import FENCE, MISSION, RALLY, Mission, MissionItem
+from mavplan.mission.model import FENCE, MISSION, RALLY, Mission, MissionItem
 
 from mavlink_helpers import paper_mission, running_sim, vehicle_link
 

@@ -15,9 +15,9 @@ from pathlib import Path
 import pytest
 
 from mavplan.mavlink import operations as ops
-from mavplan.mavlink.dialect import MAV
+from mavplan.dialect import MAV
 from mavplan.mavlink.sim import SimConfig
-from mavplan.mission import FENCE, MISSION, RALLY, Mission, MissionItem
+from mavplan.mission.model import FENCE, MISSION, RALLY, Mission, MissionItem
 
 from mavlink_helpers import free_udp_port, paper_mission, running_sim, vehicle_link
 

@@ -9,11 +9,11 @@ import time
 import pytest
 
 from mavplan.mavlink import operations as ops
-from mavplan.mavlink.dialect import MAV, message
+from mavplan.dialect import MAV, message
 from mavplan.mavlink.results import Failure
 from mavplan.mavlink.sim import SimConfig
 from mavplan.mavlink.verify import compare
-from mavplan.mission import FENCE, MISSION, Mission, MissionItem
+from mavplan.mission.model import FENCE, MISSION, Mission, MissionItem
 
 from mavlink_helpers import check_clear_every_list, check_plan_round_trip, paper_mission, running_sim, vehicle_link
 from sitl_support import start_px4
@@ -154,7 +154,7 @@ def test_the_simulated_px4_answers_as_px4_does():
 
 def test_px4_answers_to_out_of_range_items(px4_link):
     """What PX4 does with items a ground station should never send; mavplan's own checks
-    (mavplan.item_checks, and mavplan.mavlink.refusals before MISSION_COUNT) refuse these."""
+    (mavplan.mission.item_checks, and mavplan.mavlink.refusals before MISSION_COUNT) refuse these."""
     home = paper_mission("px4").home
     bad_lat = [w.replace(x=95.0) if i == 1 else w for i, w in enumerate(wps(3))]
     r = ops.upload(px4_link, Mission.assemble("px4", home, bad_lat), [MISSION], check=False)[0]

@@ -10,10 +10,10 @@ import math
 import pytest
 
 from mavplan.frame import GeoPoint
-from mavplan.mavlink.dialect import MAV, message
+from mavplan.dialect import MAV, message
 from mavplan.mavlink.server import ARDUPILOT, PX4, MissionServer, MissionStore, TransferFaults
 from mavplan.mavlink.storage import ardupilot_form, px4_form
-from mavplan.mission import FENCE, MISSION, RALLY, MissionItem
+from mavplan.mission.model import FENCE, MISSION, RALLY, MissionItem
 
 GCS = (255, 190)
 HOME = GeoPoint(-35.363262, 149.165237, 584.0)

@@ -12,10 +12,10 @@ from pathlib import Path
 import pytest
 
 from mavplan.mavlink import operations as ops
-from mavplan.mavlink.dialect import MAV, message
+from mavplan.dialect import MAV, message
 from mavplan.mavlink.results import Failure
 from mavplan.mavlink.sim import SimConfig
-from mavplan.mission import FENCE, MISSION, Mission, MissionItem
+from mavplan.mission.model import FENCE, MISSION, Mission, MissionItem
 
 from mavlink_helpers import check_clear_every_list, check_plan_round_trip, paper_mission, running_sim, vehicle_link
 

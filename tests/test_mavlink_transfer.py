@@ -7,10 +7,10 @@ import math
 
 import pytest
 
-from mavplan.mavlink.dialect import MAV, message
+from mavplan.dialect import MAV, message
 from mavplan.mavlink.results import Failure
 from mavplan.mavlink.transfer import Clear, Download, RetryTimer, Timing, Upload
-from mavplan.mission import FENCE, MISSION, MissionItem
+from mavplan.mission.model import FENCE, MISSION, MissionItem
 
 V = (1, 1)  # the vehicle
 GCS = 255

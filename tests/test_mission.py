@@ -18,10 +18,11 @@ import independent as indep
 from free_paths import free_polyline
 from mavplan.errors import MavplanError
 from mavplan.frame import GeoPoint
-from mavplan.mission import (
-    DEFAULT_LIMITS, Limits, Mission, MissionError, MissionItem, MissionOptions, build_mission, check_item,
-    check_mission, fence_shapes, home_item,
-)
+from mavplan.mission.builder import build_mission
+from mavplan.mission.checks import check_item, check_mission
+from mavplan.mission.fence_items import fence_shapes
+from mavplan.mission.model import Mission, MissionError, MissionItem, home_item
+from mavplan.mission.options import DEFAULT_LIMITS, Limits, MissionOptions
 from mavplan.planning.pipeline import plan_scenario
 from mavplan.scenario.files import load_scenario, parse_scenario
 from mavplan.scenario.model import CircleObstacle, PolygonObstacle, Scenario

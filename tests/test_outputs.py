@@ -16,7 +16,7 @@ import yaml
 import mavplan.atomic as atomic
 import mavplan.plotting as plotting
 from mavplan.cli import main
-from mavplan.formats import FORMATS
+from mavplan.formats.base import FORMATS
 from mavplan.outputset import STAGING_PREFIX
 
 ORIGIN = {"lat": -35.363262, "lon": 149.165237, "alt": 584.0}

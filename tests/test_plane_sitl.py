@@ -9,8 +9,10 @@ from pathlib import Path
 from mavlink_helpers import vehicle_link
 from mavplan.world.worlds import Worlds
 from mavplan.mavlink import operations as ops
-from mavplan.mission import MISSION, MissionOptions, build_mission
-from mavplan.mavlink.dialect import MAV
+from mavplan.mission.builder import build_mission
+from mavplan.mission.model import MISSION
+from mavplan.mission.options import MissionOptions
+from mavplan.dialect import MAV
 from mavplan.mavlink.verify import compare
 from mavplan.planning.queries import plan_queries
 from mavplan.scenario.files import load_scenario

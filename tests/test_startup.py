@@ -59,20 +59,21 @@ def test_check_needs_no_scipy_matplotlib_or_pymavlink():
 def test_light_copies_of_choices_agree():
     import mavplan.bench
     import mavplan.export
-    import mavplan.fence
+    import mavplan.mission.fence_fit
     import mavplan.flags as flags
-    import mavplan.formats
-    import mavplan.mission
+    import mavplan.formats.base
+    import mavplan.mission.model
+    import mavplan.mission.options
     from mavplan.commands import bench, plan
     from mavplan.planning.smoothing import SmoothOptions
 
-    assert flags.FORMATS == mavplan.formats.FORMATS
-    assert flags.SUFFIXES == mavplan.formats.SUFFIXES
-    assert flags.ENDS == mavplan.mission.ENDS
-    assert flags.ALT_FRAME_NAMES == tuple(mavplan.mission.ALT_FRAMES)
-    assert flags.FENCE_MODES == mavplan.mission.FENCE_MODES
-    assert flags.DEFAULT_FENCE_MARGIN_M == mavplan.fence.DEFAULT_MARGIN_M
-    assert flags.AUTO_FENCE_MARGIN == mavplan.fence.AUTO_MARGIN == mavplan.mission.MissionOptions().fence_margin
+    assert flags.FORMATS == mavplan.formats.base.FORMATS
+    assert flags.SUFFIXES == mavplan.formats.base.SUFFIXES
+    assert flags.ENDS == mavplan.mission.model.ENDS
+    assert flags.ALT_FRAME_NAMES == tuple(mavplan.mission.model.ALT_FRAMES)
+    assert flags.FENCE_MODES == mavplan.mission.model.FENCE_MODES
+    assert flags.DEFAULT_FENCE_MARGIN_M == mavplan.mission.fence_fit.DEFAULT_MARGIN_M
+    assert flags.AUTO_FENCE_MARGIN == mavplan.mission.fence_fit.AUTO_MARGIN == mavplan.mission.options.MissionOptions().fence_margin
     assert mavplan.export.DEFAULT_FORMATS == flags.DEFAULT_FORMATS
     assert set(flags.DEFAULT_FORMATS) <= set(flags.FORMATS)
     assert bench.EXECUTORS == mavplan.bench.EXECUTORS

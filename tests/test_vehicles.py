@@ -25,7 +25,8 @@ import independent as indep
 from mavplan.errors import MavplanError, ScenarioError
 from mavplan.world.worlds import Worlds
 from mavplan.scenario.legs import leg_settings
-from mavplan.mission import MissionOptions, build_mission
+from mavplan.mission.builder import build_mission
+from mavplan.mission.options import MissionOptions
 from mavplan.planning.queries import plan_queries
 from mavplan.scenario.files import load_scenario, parse_scenario
 from mavplan.world.checks import check_queries
@@ -171,7 +172,7 @@ def test_town_only_the_taller_half_blocks_and_is_fenced_and_paths_are_shorter():
 
 
 def _fence_polygons(scenario, mission):
-    from mavplan.mission import fence_shapes
+    from mavplan.mission.fence_items import fence_shapes
 
     out = []
     for s in fence_shapes(mission.fence):

@@ -17,7 +17,8 @@ from mavplan.flags import add_scenario_argument  # noqa: F401  (commands import 
 if TYPE_CHECKING:  # pragma: no cover
     import numpy as np
 
-    from mavplan.mission import Mission, MissionOptions
+    from mavplan.mission.model import Mission
+    from mavplan.mission.options import MissionOptions
     from mavplan.scenario.model import Scenario
     from mavplan.world.free_space import World
 
@@ -85,8 +86,8 @@ def build_checked_mission(scenario: Scenario, world: World | None, path_xy: np.n
                           where: str, query: int | None = None, check_flight: bool = True) -> Mission:
     """build_mission, with the mission and rally counts checked here: the message says which
     limit was used (a flag's value or the autopilot's default) and what would make the mission
-    fit. The fence is fitted to its limits by build_mission itself (mavplan.fence)."""
-    from mavplan.mission import build_mission
+    fit. The fence is fitted to its limits by build_mission itself (mavplan.mission.fence_fit)."""
+    from mavplan.mission.builder import build_mission
 
     relaxed = dataclasses.replace(options, max_items=_NO_LIMIT, max_rally_items=_NO_LIMIT)
     mission = build_mission(scenario, path_xy, relaxed, world=world, query=query, check_flight=check_flight)
@@ -124,7 +125,8 @@ def check_fence_fits(scenario: Scenario, world: World, options: MissionOptions) 
                           dataclasses.replace(options, fence="none"), f"{scenario.file}: mission", query=0,
                           check_flight=False)
     if options.fence != "none":
-        from mavplan.fence import fit_fence, route_geometry
+        from mavplan.mission.fence_fit import fit_fence
+        from mavplan.mission.fence_geometry import route_geometry
 
         limits = options.limits(scenario.vehicle.autopilot)
         area_only = dataclasses.replace(scenario, obstacles=())

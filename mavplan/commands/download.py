@@ -24,7 +24,7 @@ def run(args: argparse.Namespace) -> int:
     from mavplan.commands.mavlink_common import TransferProgress, info, open_vehicle, report, selected_types, \
         timing_from_args
     from mavplan.errors import MavplanError
-    from mavplan.formats import render
+    from mavplan.formats.render import render
     from mavplan.mavlink.operations import download
     from mavplan.mavlink.results import TYPE_NAMES
 
@@ -67,7 +67,7 @@ def vehicle_home(link, vehicle, wait: float = 1.5):
     import time
 
     from mavplan.mavlink.control import Commander
-    from mavplan.mavlink.dialect import MAV
+    from mavplan.dialect import MAV
     from mavplan.mavlink.results import MavlinkError
 
     cmd = Commander(link, vehicle.flavour, vehicle.is_plane)

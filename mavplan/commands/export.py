@@ -49,7 +49,7 @@ def register(sub) -> None:
 
 def output_format(output: str, given: str | None) -> str:
     """--format, or the one the file name's suffix implies; a suffix of another format is an error."""
-    from mavplan.formats import format_for_path
+    from mavplan.formats.base import format_for_path
 
     if output == STDOUT:
         if given is None:
@@ -69,7 +69,7 @@ def output_format(output: str, given: str | None) -> str:
 
 def run(args: argparse.Namespace) -> int:
     from mavplan.export import mission_options_from_args
-    from mavplan.formats import render
+    from mavplan.formats.render import render
 
     fmt = output_format(args.output, args.format)
     to_stdout = args.output == STDOUT

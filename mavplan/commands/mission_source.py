@@ -21,7 +21,7 @@ MISSION_ONLY = (0,)
 class MissionSource:
     label: str
     kind: str  # "plan" | "waypoints" | "result" | "scenario"
-    mission: Any  # mavplan.mission.Mission, built for the input's own autopilot
+    mission: Any  # mavplan.mission.model.Mission, built for the input's own autopilot
     fixed_autopilot: bool  # a .plan names its firmware; other inputs can be built for any
     types: tuple[int, ...]  # the lists the input can carry
     scenario: Any = None
@@ -33,7 +33,7 @@ class MissionSource:
 
     def for_vehicle(self, flavour: str):
         """The mission in the vehicle's flavour ("ardupilot", "px4" or "generic")."""
-        from mavplan.mission import Mission
+        from mavplan.mission.model import Mission
 
         m = self.mission
         if flavour not in ("ardupilot", "px4") or flavour == m.autopilot:

@@ -168,7 +168,7 @@ def _plan(args: argparse.Namespace, figures) -> int:
                  + _turn_note(query_smoothing(scenario, r.query, smoothing, options).turn_radius, r.min_turn_radius_m))
         else:
             info(f"{r.planner:>10} query {r.query}: no path ({r.reason})")
-    from mavplan.mission import fenced_scenario
+    from mavplan.mission.builder import fenced_scenario
 
     for label, fitted, fworld in fences:  # what the fence had to simplify or leave out to fit the autopilot
         if fitted is not None and (fitted.simplified or fitted.left_out):
@@ -192,7 +192,7 @@ def _record_fence_margins(doc: dict, fitted: dict, options) -> str | None:
     """Each result's fence (``fence``: the margin its edges keep from the route, and its items)
     and, at the top, the smallest margin of them all: ArduPilot's FENCE_MARGIN must be no more.
     Returns the warning to give when an automatic margin came out below ArduPilot's default."""
-    from mavplan.fence import DEFAULT_MARGIN_M
+    from mavplan.mission.fence_fit import DEFAULT_MARGIN_M
     from mavplan.humanize import metres
 
     for r in doc["results"]:

@@ -9,7 +9,7 @@ from mavplan.commands.arg_types import item_seq, mavlink_id, positive_seconds, p
 
 def reject_spec(text: str) -> tuple[int, int]:
     """``NO_SPACE@3`` (or ``MAV_MISSION_NO_SPACE@3``, or ``4@3``) -> (seq 3, result 4)."""
-    from mavplan.mavlink.dialect import MAV
+    from mavplan.dialect import MAV
 
     name, sep, seq = text.partition("@")
     if not sep:

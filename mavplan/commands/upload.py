@@ -38,7 +38,7 @@ def run(args: argparse.Namespace) -> int:
     from mavplan.mavlink.operations import upload
     from mavplan.mavlink.refusals import check_for_vehicle
     from mavplan.mavlink.results import TYPE_NAMES
-    from mavplan.mavlink.dialect import MAV
+    from mavplan.dialect import MAV
 
     source = load_source(args)  # input errors (exit 2) before any connection
     types = selected_types(args.type, source.types)

@@ -25,7 +25,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from mavplan.errors import MavplanError
-from mavplan.mission import MAV, Mission, MissionOptions
+from mavplan.mission.model import MAV, Mission
+from mavplan.mission.options import MissionOptions
 from mavplan.scenario.model import Query, Scenario
 from mavplan.scenario.vehicles import TRACKING_MARGINS_M
 from mavplan.world.free_space import World
@@ -397,7 +398,7 @@ def _leg_speeds(legs: list[Leg], settings: list) -> list:
 
 def _mission(scenario: Scenario, world: World, path: np.ndarray, options: MissionOptions, hold: float,
              legs) -> Mission:
-    from mavplan.mission import build_mission
+    from mavplan.mission.builder import build_mission
 
     mission = build_mission(scenario, path, options, world=world, legs=legs)
     if hold <= 0:

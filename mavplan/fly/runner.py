@@ -27,10 +27,10 @@ import numpy as np
 
 from mavplan.mavlink import operations as ops
 from mavplan.mavlink.control import Commander, Sample
-from mavplan.mavlink.dialect import MAV
+from mavplan.dialect import MAV
 from mavplan.mavlink.results import Failure, MavlinkError, TransferResult
 from mavplan.mavlink.transfer import Timing
-from mavplan.mission import MissionOptions
+from mavplan.mission.options import MissionOptions
 
 EXIT_FLIGHT_FAILED = 7  # the flight was aborted (fence breach, time-out, disarmed early)
 EXIT_CLEARANCE = 8  # flown to the end, but the track came closer than the wingspan to an obstacle

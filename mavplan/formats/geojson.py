@@ -17,8 +17,9 @@ import numpy as np
 from shapely.geometry import Polygon
 from shapely.geometry.polygon import orient
 
-from mavplan.formats import geodesic_circle
-from mavplan.mission import LOCATION_COMMANDS, MAV, Mission, command_name, fence_shapes, is_global
+from mavplan.formats.base import geodesic_circle
+from mavplan.mission.fence_items import fence_shapes
+from mavplan.mission.model import LOCATION_COMMANDS, MAV, Mission, command_name, is_global
 from mavplan.scenario.model import CircleObstacle, Scenario
 
 KINDS = {MAV.MAV_CMD_NAV_TAKEOFF: "takeoff", MAV.MAV_CMD_NAV_WAYPOINT: "waypoint", MAV.MAV_CMD_NAV_LAND: "land"}

@@ -12,9 +12,10 @@ import xml.etree.ElementTree as ET
 
 import numpy as np
 
-from mavplan.formats import geodesic_circle
+from mavplan.formats.base import geodesic_circle
 from mavplan.formats.geojson import obstacle_rings, path_latlon
-from mavplan.mission import LOCATION_COMMANDS, MAV, Mission, command_name, fence_shapes, is_global
+from mavplan.mission.fence_items import fence_shapes
+from mavplan.mission.model import LOCATION_COMMANDS, MAV, Mission, command_name, is_global
 from mavplan.scenario.model import Scenario
 
 KML_NS = "http://www.opengis.net/kml/2.2"

@@ -30,13 +30,12 @@ from typing import Any
 
 from mavplan.atomic import write_text
 from mavplan.errors import read_text_file
-from mavplan.formats import FormatError
+from mavplan.formats.base import FormatError
 from mavplan.frame import GeoPoint
-from mavplan.item_checks import ItemPlaces, Place, count_problem, enum_name, item_problem
-from mavplan.mission import (
-    FENCE, LOCATION_COMMANDS, MAV, MISSION, RALLY, FenceShape, Mission, MissionItem, fence_items_from_shapes,
-    fence_shapes, home_item, rally_item,
-)
+from mavplan.mission.item_checks import ItemPlaces, Place, count_problem, enum_name, item_problem
+from mavplan.mission.fence_items import FenceShape, fence_items_from_shapes, fence_shapes
+from mavplan.mission.model import FENCE, LOCATION_COMMANDS, MAV, MISSION, RALLY, Mission, MissionItem, home_item
+from mavplan.mission.rally import rally_item
 
 PLAN_FILE_TYPE = "Plan"
 PLAN_VERSION = 1
@@ -214,7 +213,7 @@ class _Reader:
         return self.integer(obj["version"], _join(where, "version"))
 
     def check(self, it: MissionItem, place: Place) -> MissionItem:
-        """The item, if MISSION_ITEM_INT can carry it (mavplan.item_checks); else fail at its field."""
+        """The item, if MISSION_ITEM_INT can carry it (mavplan.mission.item_checks); else fail at its field."""
         found = item_problem(it)
         if found is not None:
             self.fail(place.field(found[0]), found[1])

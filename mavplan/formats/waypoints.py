@@ -22,10 +22,10 @@ from pathlib import Path
 
 from mavplan.atomic import write_text
 from mavplan.errors import read_text_file
-from mavplan.formats import FormatError
+from mavplan.formats.base import FormatError
 from mavplan.frame import GeoPoint
-from mavplan.item_checks import ItemPlaces, Place, count_problem, item_problem
-from mavplan.mission import MAV, MISSION, Mission, MissionItem, home_item, is_global, renumber
+from mavplan.mission.item_checks import ItemPlaces, Place, count_problem, item_problem
+from mavplan.mission.model import MAV, MISSION, Mission, MissionItem, home_item, is_global, renumber
 
 HEADER = "QGC WPL 110"
 FIELDS = ("index", "current", "frame", "command", "param1", "param2", "param3", "param4",
@@ -149,7 +149,7 @@ def loads_waypoints(text: str, label: str = "<waypoints>", autopilot: str = "ard
 
 def _parse_lines(lines: list[str], label: str, home_line: bool = False) -> tuple[list[MissionItem], list[Place]]:
     """The items of every line after the header (blank and ``#`` lines skipped), each checked
-    (mavplan.item_checks), with its place in the file. Mission Planner writes home with command
+    (mavplan.mission.item_checks), with its place in the file. Mission Planner writes home with command
     0, which is taken for NAV_WAYPOINT on the home line."""
     items: list[MissionItem] = []
     places: list[Place] = []

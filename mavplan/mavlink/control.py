@@ -16,7 +16,7 @@ import math
 import time
 from dataclasses import dataclass, field
 
-from mavplan.mavlink.dialect import MAV, message
+from mavplan.dialect import MAV, message
 from mavplan.mavlink.results import Failure, MavlinkError
 
 PREARM = MAV.MAV_SYS_STATUS_PREARM_CHECK  # 0x10000000

@@ -5,7 +5,7 @@ FENCE_MARGIN is the distance ArduPilot keeps from a fence's edge (its parameter 
 and margin notifications use it), so a vehicle whose FENCE_MARGIN exceeds the gap between the
 planned route and the fence acts on the fence while flying the plan. mavplan fits its fence with
 a margin of up to 2 m (the firmware's default), less where the route passes closer to an
-obstacle (mavplan.fence.auto_margin); the mission records it (Mission.fence_margin, a .plan's
+obstacle (mavplan.mission.fence_fit.auto_margin); the mission records it (Mission.fence_margin, a .plan's
 ``geoFence.margin_m``)."""
 
 from __future__ import annotations

@@ -24,7 +24,7 @@ from dataclasses import dataclass
 from typing import Callable, Iterable
 
 from mavplan.errors import MavplanError
-from mavplan.mavlink.dialect import GCS_COMPONENT, GCS_SYSTEM, MAV, use_mavlink2
+from mavplan.dialect import GCS_COMPONENT, GCS_SYSTEM, MAV, use_mavlink2
 from mavplan.mavlink.results import Failure, MavlinkError, TransferResult
 from mavplan.mavlink.signing import Signing
 from mavplan.mavlink.transfer import RoundTrip

@@ -26,7 +26,7 @@ from mavplan.mavlink.refusals import check_for_vehicle
 from mavplan.mavlink.results import Failure, MavlinkError, TYPE_NAMES, TransferResult
 from mavplan.mavlink.transfer import Clear, Download, Timing, Upload
 from mavplan.mavlink.verify import compare
-from mavplan.mission import FENCE, MISSION, RALLY, Mission, MissionItem
+from mavplan.mission.model import FENCE, MISSION, RALLY, Mission, MissionItem
 
 ALL_TYPES = (MISSION, FENCE, RALLY)
 Progress = Callable[[object], None]

@@ -11,7 +11,7 @@ from __future__ import annotations
 import time
 from typing import Callable
 
-from mavplan.mavlink.dialect import MAV, message
+from mavplan.dialect import MAV, message
 from mavplan.mavlink.results import Failure, MavlinkError
 
 # A value the vehicle stored is "the value asked for" within this (PARAM_VALUE carries a float32).

@@ -44,11 +44,11 @@ from typing import TYPE_CHECKING, Callable, Sequence
 
 from mavplan.errors import InputFileError, MavplanError
 from mavplan.humanize import number
-from mavplan.item_checks import GLOBAL_FRAMES, MAX_ITEM_ALTITUDE_M, enum_name, name_of
-from mavplan.mavlink.dialect import MAV, result_name
+from mavplan.mission.item_checks import GLOBAL_FRAMES, MAX_ITEM_ALTITUDE_M, enum_name, name_of
+from mavplan.dialect import MAV, result_name
 
 if TYPE_CHECKING:  # pragma: no cover
-    from mavplan.mission import Mission, MissionItem
+    from mavplan.mission.model import Mission, MissionItem
 
 MISSION, FENCE, RALLY = MAV.MAV_MISSION_TYPE_MISSION, MAV.MAV_MISSION_TYPE_FENCE, MAV.MAV_MISSION_TYPE_RALLY
 POLYGON_COMMANDS = (MAV.MAV_CMD_NAV_FENCE_POLYGON_VERTEX_INCLUSION, MAV.MAV_CMD_NAV_FENCE_POLYGON_VERTEX_EXCLUSION)

@@ -18,7 +18,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from mavplan.errors import MavplanError
-from mavplan.mavlink.dialect import MAV, result_name
+from mavplan.dialect import MAV, result_name
 
 EXIT_NO_VEHICLE = 4
 EXIT_REFUSED = 5

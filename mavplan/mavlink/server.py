@@ -37,10 +37,10 @@ from dataclasses import dataclass, field
 from typing import Callable
 
 from mavplan.frame import GeoPoint
-from mavplan.mavlink.dialect import MAV, message
+from mavplan.dialect import MAV, message
 from mavplan.mavlink.refusals import VANISH, fence_complete_refusal, refusal
 from mavplan.mavlink.storage import stored_form
-from mavplan.mission import FENCE, MISSION, RALLY, MissionItem, home_item
+from mavplan.mission.model import FENCE, MISSION, RALLY, MissionItem, home_item
 
 TYPES = (MISSION, FENCE, RALLY)
 

@@ -34,8 +34,8 @@ import math
 import struct
 from typing import Callable
 
-from mavplan.mavlink.dialect import MAV
-from mavplan.mission import FENCE, FRAME_SYNONYMS, MISSION, RALLY, MissionItem
+from mavplan.dialect import MAV
+from mavplan.mission.model import FENCE, FRAME_SYNONYMS, MISSION, RALLY, MissionItem
 
 # Commands whose location ArduPilot stores (AP_Mission::stored_in_location).
 AP_LOCATED = frozenset({

@@ -54,9 +54,9 @@ from abc import ABC, abstractmethod
 from dataclasses import dataclass
 from typing import Sequence
 
-from mavplan.mavlink.dialect import MAV, message
+from mavplan.dialect import MAV, message
 from mavplan.mavlink.results import Failure, TransferResult, TYPE_NAMES, result_words
-from mavplan.mission import MissionItem
+from mavplan.mission.model import MissionItem
 
 ACCEPTED = MAV.MAV_MISSION_ACCEPTED
 INVALID_SEQUENCE = MAV.MAV_MISSION_INVALID_SEQUENCE

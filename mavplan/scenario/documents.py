@@ -13,6 +13,7 @@ import yaml
 
 from mavplan.errors import ScenarioError, read_text_file
 
+
 class _ScenarioRules:
     """Two YAML 1.2 behaviours users expect, on top of PyYAML's safe loader: ``1e3`` is a
     number (YAML 1.1 requires a dot), and a key given twice in one mapping is an error rather

@@ -9,6 +9,7 @@ from mavplan.errors import ScenarioError
 from mavplan.humanize import number, short_repr
 from mavplan.scenario.model import MAX_POINTS
 
+
 class PointBudget:
     """Counts the coordinates a scenario (and the GeoJSON files it names) holds, and fails at
     the first one past MAX_POINTS, before it costs anything."""

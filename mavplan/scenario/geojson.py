@@ -16,6 +16,7 @@ from mavplan.scenario.fields import PointBudget, join, short
 from mavplan.scenario.model import (DEFAULT_LEVEL_HEIGHT_M, MAX_ALTITUDE_M, MAX_RADIUS_M, CircleObstacle, Obstacle, PolygonObstacle)
 from mavplan.scenario.rings import polygon_ring
 
+
 class GeoJsonReader:
     """Obstacles from a GeoJSON FeatureCollection in lon/lat (RFC 7946 axis order)."""
 

@@ -25,7 +25,7 @@ REQUIRED_TOP = ("origin", "area", "vehicle", "queries")
 VEHICLE_DEFAULTS = {"altitude": 20.0, "speed": 5.0, "autopilot": "ardupilot", "type": DEFAULT_VEHICLE_TYPE,
                     "max_bank_deg": DEFAULT_MAX_BANK_DEG, "vertical_clearance": DEFAULT_VERTICAL_CLEARANCE_M}
 VEHICLE_KEYS = {"wingspan", "altitude", "speed", "autopilot", "type", "max_bank_deg", "vertical_clearance"}
-# How a mission ends (as mavplan.mission.ENDS) and the yaw modes a mission may ask for.
+# How a mission ends (as mavplan.mission.model.ENDS) and the yaw modes a mission may ask for.
 ENDS = ("rtl", "land", "loiter", "none")
 YAW_MODES = ("auto", "path")
 # Per-waypoint settings a scenario's `mission:` section or a query may give.

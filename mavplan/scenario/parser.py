@@ -23,6 +23,7 @@ from mavplan.scenario.model import (AUTOPILOTS, DEFAULT_LEVEL_HEIGHT_M, ENDS, MA
 from mavplan.scenario.rings import polygon_ring
 from mavplan.scenario.vehicles import MAX_BANK_RANGE_DEG, VEHICLE_TYPES
 
+
 class Parser:
     """Turns a parsed document into a Scenario, raising ScenarioError with precise field paths."""
 

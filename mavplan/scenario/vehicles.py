@@ -1,5 +1,5 @@
 """What each kind of vehicle needs from a mission: the rules for multicopters, planes and VTOLs
-in one place, shared by `mavplan plan` (mavplan.mission) and `mavplan fly` (mavplan.fly).
+in one place, shared by `mavplan plan` (mavplan.mission.model) and `mavplan fly` (mavplan.fly).
 
 - **multicopter**: takes off and lands vertically, hovers, stops at corners if asked.
 - **plane**: cannot hover or turn on the spot. It turns no tighter than r = v^2 / (g tan(bank))

@@ -13,6 +13,7 @@ from mavplan.errors import ScenarioError
 from mavplan.scenario.model import CircleObstacle, Scenario
 from mavplan.world.free_space import SAFETY_EPS, World
 
+
 def check_queries(world: World, scenario: Scenario) -> None:
     """Every start, goal and rally point must be inside the area and outside every inflated
     obstacle, the ones flown over included: the vehicle takes off and lands there."""

@@ -7,6 +7,7 @@ import math
 import numpy as np
 import shapely
 
+
 class DistanceField:
     """A lower bound on the distance from any point to the blocked set, from a raster.
 

@@ -23,7 +23,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from mavplan.frame import GeoPoint
-from mavplan.mavlink.dialect import MAV, use_mavlink2
+from mavplan.dialect import MAV, use_mavlink2
 from mavplan.mavlink.link import decode_datagram
 from mavplan.mavlink.transport import transport_for
 from mavplan.mavlink.server import FLAVOURS, MissionServer, MissionStore, TransferFaults

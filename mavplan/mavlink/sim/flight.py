@@ -23,8 +23,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from mavplan.frame import GeoPoint, LocalFrame
-from mavplan.mavlink.dialect import MAV, message
-from mavplan.mission import FENCE, MISSION, fence_shapes
+from mavplan.dialect import MAV, message
+from mavplan.mission.fence_items import fence_shapes
+from mavplan.mission.model import FENCE, MISSION
 
 G = 9.81
 STREAM_DEFAULTS = {  # Hz of simulation time before a ground station asks for anything

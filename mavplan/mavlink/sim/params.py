@@ -8,7 +8,7 @@ simulated vehicle flies.
 
 from __future__ import annotations
 
-from mavplan.mavlink.dialect import MAV, message
+from mavplan.dialect import MAV, message
 
 REAL32, INT8, INT32 = MAV.MAV_PARAM_TYPE_REAL32, MAV.MAV_PARAM_TYPE_INT8, MAV.MAV_PARAM_TYPE_INT32
 

@@ -24,7 +24,7 @@ from typing import Sequence
 import numpy as np
 
 from mavplan.scenario.legs import LegSettings
-from mavplan.mission import MAV, MissionError, MissionItem
+from mavplan.mission.model import MAV, MissionError, MissionItem
 
 NAN = math.nan
 

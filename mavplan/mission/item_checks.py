@@ -3,10 +3,10 @@ that every file reader, the mission builder and the uploader use, so each rule i
 
 It needs only pymavlink's dialect enums and the standard library: checking a file costs no
 numpy or pyproj. :func:`item_problem` names the first field of an item that cannot be sent as
-a :class:`~mavplan.mission.MissionItem` attribute and a problem that reads after the field's
+a :class:`~mavplan.mission.model.MissionItem` attribute and a problem that reads after the field's
 name; each reader turns the attribute into its own field name (:class:`Place`), so a message
 names the JSON path or the line and column of the file, and the mission builder names the
-item (:func:`mavplan.mission.check_item`).
+item (:func:`mavplan.mission.checks.check_item`).
 """
 
 from __future__ import annotations
@@ -17,10 +17,10 @@ from functools import lru_cache
 from typing import TYPE_CHECKING, Mapping
 
 from mavplan.humanize import degrees, number
-from mavplan.mavlink.dialect import MAV
+from mavplan.dialect import MAV
 
 if TYPE_CHECKING:  # pragma: no cover
-    from mavplan.mission import Mission, MissionItem
+    from mavplan.mission.model import Mission, MissionItem
 
 # Frames whose x/y are latitude/longitude (degE7 in MISSION_ITEM_INT). The *_INT frames are
 # synonyms of the plain ones since MAVLink 2024-03 (common.xml, MAV_FRAME "superseded").
