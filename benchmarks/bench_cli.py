@@ -57,7 +57,8 @@ def alternate(commands: dict[str, list[str]], runs: int, cwd: str | None = None,
 def figure_times(runs: int) -> dict[str, float]:
     from mavplan.scenario.generate import generate_scenario
     from mavplan.planning.pipeline import run_planner
-    from mavplan.plotting import planner_figure, scenario_figure
+    from mavplan.figures.map import scenario_figure
+    from mavplan.figures.process import planner_figure
     from mavplan.world.free_space import World
 
     scenario = generate_scenario(500, 2000.0, 5, 0)

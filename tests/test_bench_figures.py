@@ -46,7 +46,7 @@ def figure():
 
     def keep(fig):
         made.append(fig)
-        fig.tight_layout()  # as mavplan.plotting.save does
+        fig.tight_layout()  # as mavplan.figures.map.save does
         fig.canvas.draw()  # lay out ticks and legends as they would be saved
         return fig
 

@@ -12,12 +12,12 @@ import numpy as np
 import pytest
 from PIL import Image
 
-import mavplan.figure_process as figure_process
+import mavplan.figures.process as figure_process
 from mavplan.errors import MavplanError
-from mavplan.figure_process import Figures
+from mavplan.figures.process import Figures
 from mavplan.world.worlds import Worlds
 from mavplan.planning.queries import plan_queries
-from mavplan.plotting import planner_figure
+from mavplan.figures.process import planner_figure
 from mavplan.scenario.files import load_scenario
 from mavplan.world.free_space import World
 
@@ -40,7 +40,7 @@ def _pixels(path: Path) -> np.ndarray:
 
 def _same_as_drawn_at_once(drawn: Path, scenario, world, shown) -> bool:
     """Whether a figure drawn in steps is the one drawn from ``shown`` (a FigureRun) in one go."""
-    from mavplan.plotting import PlannerFigure
+    from mavplan.figures.planner import PlannerFigure
 
     at_once = drawn.with_name(f"{drawn.stem}-at-once.png")
     PlannerFigure(scenario, world, "prm").finish(shown, at_once)
@@ -111,8 +111,8 @@ def test_the_child_starts_before_the_world_is_known_and_is_not_waited_for_when_n
 
 
 def test_paths_drawn_before_their_roadmap_are_refused(city, tmp_path):
-    from mavplan.figure_process import figure_run
-    from mavplan.plotting import PlannerFigure
+    from mavplan.figures.process import figure_run
+    from mavplan.figures.planner import PlannerFigure
 
     scenario, world, run = city
     shown = figure_run(run, world)
@@ -143,16 +143,16 @@ def test_plan_gives_each_result_in_query_order_as_soon_as_it_is_done(city):
 def test_a_key_drawn_on_a_wrong_guess_is_taken_back(city, tmp_path, monkeypatch, why):
     """The child draws the key before the roadmap comes, guessing that it has nodes to show;
     when the run proves it wrong, the image is the one drawn with the right key at once."""
-    import mavplan.plotting as plotting
-    from mavplan.figure_process import FigureRun, figure_run
-    from mavplan.plotting import PlannerFigure
+    import mavplan.figures.planner as planner_module
+    from mavplan.figures.planner import PlannerFigure
+    from mavplan.figures.process import FigureRun, figure_run
 
     scenario, world, run = city
     shown = figure_run(run, world)
     if why == "no roadmap":
         shown = FigureRun(shown.results, None)
     else:
-        monkeypatch.setattr(plotting, "MAX_NODES_SHOWN", len(shown.roadmap.nodes) - 1)
+        monkeypatch.setattr(planner_module, "MAX_NODES_SHOWN", len(shown.roadmap.nodes) - 1)
     guessed = PlannerFigure(scenario, world, "prm")
     guessed.add_key(guess=True)
     labels = [t.get_text() for t in guessed.ax.get_legend().get_texts()]
@@ -163,8 +163,8 @@ def test_a_key_drawn_on_a_wrong_guess_is_taken_back(city, tmp_path, monkeypatch,
 
 
 def test_a_key_guessed_right_stays(city, tmp_path):
-    from mavplan.figure_process import figure_run
-    from mavplan.plotting import PlannerFigure
+    from mavplan.figures.process import figure_run
+    from mavplan.figures.planner import PlannerFigure
 
     scenario, world, run = city
     shown = figure_run(run, world)
@@ -178,8 +178,8 @@ def test_a_key_guessed_right_stays(city, tmp_path):
 
 
 def test_a_roadmap_drawn_ahead_leaves_the_pixels_of_one_drawn_with_the_paths(city, tmp_path):
-    from mavplan.figure_process import figure_run
-    from mavplan.plotting import PlannerFigure
+    from mavplan.figures.process import figure_run
+    from mavplan.figures.planner import PlannerFigure
 
     scenario, world, run = city
     shown = figure_run(run, world)
@@ -190,8 +190,8 @@ def test_a_roadmap_drawn_ahead_leaves_the_pixels_of_one_drawn_with_the_paths(cit
 
 
 def test_a_roadmap_drawn_ahead_that_is_not_the_runs_is_refused(city, tmp_path):
-    from mavplan.figure_process import FigureRoadmap, figure_run
-    from mavplan.plotting import PlannerFigure
+    from mavplan.figures.process import FigureRoadmap, figure_run
+    from mavplan.figures.planner import PlannerFigure
 
     scenario, world, run = city
     shown = figure_run(run, world)
@@ -229,7 +229,7 @@ def test_with_queries_at_other_heights_the_roadmap_sent_is_the_one_the_figure_sh
 def test_a_query_at_its_own_height_is_labelled_so_in_the_child_too(tmp_path, monkeypatch):
     import dataclasses
 
-    import mavplan.plotting as plotting
+    import mavplan.figures.planner as planner_module
 
     town = load_scenario(MISSIONS / "town.yaml")
     queries = list(town.queries)
@@ -243,8 +243,9 @@ def test_a_query_at_its_own_height_is_labelled_so_in_the_child_too(tmp_path, mon
         figures.draw(run, tmp_path / "child.png")
         figures.finish()
     drawn = []
-    real = plotting._png_of_canvas
-    monkeypatch.setattr(plotting, "_png_of_canvas", lambda canvas, target: drawn.append(canvas) or real(canvas, target))
+    real = planner_module.png_of_canvas
+    monkeypatch.setattr(planner_module, "png_of_canvas",
+                        lambda canvas, target: drawn.append(canvas) or real(canvas, target))
     planner_figure(town, world, run, tmp_path / "here.png")
     labels = [t.get_text() for lg in figure_legends(drawn[0].figure.axes[0]) for t in lg.get_texts()]
     assert [label for label in labels if " at 60 m:" in label] and labels[0] == "area"
@@ -258,7 +259,7 @@ def test_a_failure_in_the_child_is_raised_here(city, tmp_path, monkeypatch):
     def refuse(self, run, target, seqs=None):
         raise MavplanError(f"{target}: no room")
 
-    monkeypatch.setattr("mavplan.plotting.PlannerFigure.finish", refuse)  # the child inherits it
+    monkeypatch.setattr("mavplan.figures.planner.PlannerFigure.finish", refuse)  # the child inherits it
     with Figures(scenario, world, ["prm"]) as figures:
         figures.draw(run, tmp_path / "x.png")
         with pytest.raises(MavplanError, match="x.png: no room"):
@@ -269,7 +270,7 @@ def test_a_failure_in_the_child_is_raised_here(city, tmp_path, monkeypatch):
 @forking
 def test_a_child_that_dies_is_an_error_not_a_missing_figure(city, tmp_path, monkeypatch):
     scenario, world, run = city
-    monkeypatch.setattr("mavplan.plotting.PlannerFigure.finish", lambda *a, **k: os._exit(3))
+    monkeypatch.setattr("mavplan.figures.planner.PlannerFigure.finish", lambda *a, **k: os._exit(3))
     with Figures(scenario, world, ["prm"]) as figures:
         figures.draw(run, tmp_path / "x.png")
         with pytest.raises(MavplanError, match="was not drawn"):

@@ -13,8 +13,9 @@ from matplotlib.colors import to_rgb
 from mavplan.scenario.generate import generate_scenario
 from mavplan.world.worlds import Worlds
 from mavplan.planning.queries import plan_queries
-from mavplan.plotting import (GROWN_COLOUR, OVERFLOWN_COLOUR, QUERY_COLOURS, RAW_COLOUR, RALLY_STYLE, map_axes,
-                              planner_figure, scenario_figure)
+from mavplan.figures.map import (GROWN_COLOUR, OVERFLOWN_COLOUR, QUERY_COLOURS, RAW_COLOUR, RALLY_STYLE, map_axes,
+                                 scenario_figure)
+from mavplan.figures.process import planner_figure
 from mavplan.scenario.files import load_scenario
 from mavplan.world.free_space import World
 
@@ -59,7 +60,7 @@ def test_figures_stay_small_and_the_legend_stays_off_the_map(name, tmp_path):
 
 
 def test_the_legend_names_every_layer_and_covers_nothing(tmp_path, monkeypatch):
-    import mavplan.plotting as plotting
+    import mavplan.figures.planner as planner_module
 
     city = load_scenario(MISSIONS / "city.yaml")
     world = World.from_scenario(city)
@@ -69,7 +70,7 @@ def test_the_legend_names_every_layer_and_covers_nothing(tmp_path, monkeypatch):
     def keep(canvas, target):
         seen["fig"] = canvas.figure
 
-    monkeypatch.setattr(plotting, "_png_of_canvas", keep)
+    monkeypatch.setattr(planner_module, "png_of_canvas", keep)
     planner_figure(city, world, run, tmp_path / "x.png", {r.query: list(range(len(r.smoothed))) for r in run.results})
     fig = seen["fig"]
     ax = fig.axes[0]
@@ -113,8 +114,8 @@ def test_the_map_rendered_first_and_the_run_drawn_on_it_is_the_whole_figure_rend
     adds: the image must be the one a rendering of the finished figure gives."""
     from PIL import Image
 
-    from mavplan.figure_process import figure_run
-    from mavplan.plotting import PlannerFigure
+    from mavplan.figures.process import figure_run
+    from mavplan.figures.planner import PlannerFigure
 
     city = load_scenario(MISSIONS / "city.yaml")
     world = World.from_scenario(city)
@@ -137,13 +138,13 @@ def test_the_map_rendered_first_and_the_run_drawn_on_it_is_the_whole_figure_rend
 def test_waypoint_numbers_where_paths_meet_keep_clear_of_each_other_and_of_the_end_labels(tmp_path, monkeypatch):
     """On the paper map three queries' waypoints meet at F1: their numbers go round the point,
     not on top of each other (nor on the S/F labels); only middle waypoints' may be left out."""
-    import mavplan.plotting as plotting
+    import mavplan.figures.planner as planner_module
 
     paper = load_scenario(None)
     world = World.from_scenario(paper)
     run = plan_queries(paper, Worlds(paper, world), "prm", range(5))
     seen = {}
-    monkeypatch.setattr(plotting, "_png_of_canvas", lambda canvas, target: seen.update(fig=canvas.figure))
+    monkeypatch.setattr(planner_module, "png_of_canvas", lambda canvas, target: seen.update(fig=canvas.figure))
     seqs = {r.query: list(range(3, 3 + len(r.smoothed))) for r in run.results}
     planner_figure(paper, world, run, tmp_path / "x.png", seqs)
     fig = seen["fig"]

@@ -50,7 +50,7 @@ def test_the_page_needs_no_network(paper_plan):
 
 
 def test_pointer_latitude_longitude_fit_matches_pyproj():
-    from mavplan.html import latlon_fit
+    from mavplan.figures.html import latlon_fit
     from mavplan.scenario.files import load_scenario
 
     for name in ("paper.yaml", "city.yaml", "plane.yaml"):

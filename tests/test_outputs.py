@@ -14,7 +14,8 @@ import pytest
 import yaml
 
 import mavplan.atomic as atomic
-import mavplan.plotting as plotting
+import mavplan.figures.map as plotting
+import mavplan.figures.planner as planner_module
 from mavplan.cli import main
 from mavplan.formats.base import FORMATS
 from mavplan.outputset import STAGING_PREFIX
@@ -58,6 +59,7 @@ def disk_full_at(k: int, monkeypatch):
 
     monkeypatch.setattr(atomic, "atomic_path", failing)
     monkeypatch.setattr(plotting, "atomic_path", failing)
+    monkeypatch.setattr(planner_module, "atomic_path", failing)
     yield counter
 
 

@@ -1,4 +1,4 @@
-"""The bench's figures, drawn with mavplan.plotting: time and length per simulation (like the
+"""The bench's figures, drawn with mavplan.figures.map: time and length per simulation (like the
 paper's Figs. 22 and 23) and one map per query with every planner's paths.
 
 Each figure function builds and returns its matplotlib Figure, and writes it when given a target
@@ -13,7 +13,7 @@ from typing import Any, Sequence
 
 import numpy as np
 
-import mavplan.plotting  # noqa: F401  (selects matplotlib's Agg backend before pyplot loads)
+import mavplan.figures.map  # noqa: F401  (selects matplotlib's Agg backend before pyplot loads)
 from mavplan.bench.formatting import _xy
 from mavplan.bench.paper import PAPER, Bench
 from mavplan.bench.runs import RunRecord
@@ -57,7 +57,7 @@ def write_figures(b: Bench, out_dir: Path) -> list[str]:
 
 def _finish(fig, target: Path | None):
     if target is not None:
-        from mavplan.plotting import save
+        from mavplan.figures.map import save
 
         save(fig, target)
     return fig
@@ -286,7 +286,7 @@ def query_figure(b: Bench, q: int, target: Path | None = None):
     names every planner with how many of its runs found a path."""
     from matplotlib.lines import Line2D
 
-    from mavplan.plotting import draw_path, draw_queries, draw_world, new_axes
+    from mavplan.figures.map import draw_path, draw_queries, draw_world, new_axes
 
     colours = _planner_colours(b.planners)
     query = b.scenario.queries[q]

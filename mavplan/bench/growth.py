@@ -135,12 +135,12 @@ def growth_figure(g: Growth, rows: Sequence[dict[str, Any]], target: Path | None
     """Build time and peak memory against roadmap size (one line per planner and obstacle count)
     and against obstacle count (one line per planner and roadmap size). Returns the Figure, and
     writes it (closing it) when given a target."""
-    import mavplan.plotting  # noqa: F401  (selects matplotlib's Agg backend before pyplot loads)
+    import mavplan.figures.map  # noqa: F401  (selects matplotlib's Agg backend before pyplot loads)
     import matplotlib.pyplot as plt
     from matplotlib.ticker import FixedLocator, FuncFormatter, NullFormatter
 
     from mavplan.bench.figures import _plural
-    from mavplan.plotting import save
+    from mavplan.figures.map import save
 
     colours = _planner_colours(g.planners)
     fig, axes = plt.subplots(2, 2, figsize=(13, 8), dpi=110)

@@ -72,7 +72,7 @@ def choose_queries(text: str, count: int) -> list[int]:
 
 
 def run(args: argparse.Namespace) -> int:
-    from mavplan.figure_process import Figures
+    from mavplan.figures.process import Figures
 
     # Started first of all: the figure process imports matplotlib while this one reads the
     # scenario, and renders the maps while it plans.
@@ -150,7 +150,7 @@ def _plan(args: argparse.Namespace, figures) -> int:
                     figures.draw(run_, stage.dir / f"{name}.png", {q: s for (p, q), s in seqs.items() if p == name})
             _write_mission_files(args, scenario, missions.built, stage.dir, options)
             if "html" in (getattr(args, "formats", None) or ()):
-                from mavplan.html import plan_page
+                from mavplan.figures.html import plan_page
 
                 atomic.write_text(stage.dir / "plan.html", plan_page(scenario, world, runs, seqs, fences))
             atomic.write_text(stage.dir / "result.json", json.dumps(doc, indent=1) + "\n")

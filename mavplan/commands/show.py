@@ -26,7 +26,7 @@ def register(sub) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from mavplan.plotting import figure_format, scenario_figure  # matplotlib: only when drawing
+    from mavplan.figures.map import figure_format, scenario_figure  # matplotlib: only when drawing
 
     if args.output == STDOUT:
         scenario, world = load_world(args.scenario)
@@ -38,7 +38,7 @@ def run(args: argparse.Namespace) -> int:
         return 0
     if args.output is not None and Path(args.output).suffix.lower() in (".html", ".htm"):
         from mavplan.atomic import write_text
-        from mavplan.html import scenario_page
+        from mavplan.figures.html import scenario_page
 
         real_target(args.output)
         scenario, world = load_world(args.scenario)

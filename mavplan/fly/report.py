@@ -231,7 +231,7 @@ def flight_figure(doc: dict[str, Any], scenario, world, target: Path) -> None:
     planner figures are: latitude and longitude on the far axes, the legend beside the map."""
     from matplotlib.lines import Line2D
 
-    from mavplan.plotting import draw_rally, draw_world, legend, map_axes, save
+    from mavplan.figures.map import draw_rally, draw_world, legend, map_axes, save
 
     title = f"{scenario.name}: flown track ({doc['track_source'].split(' ')[0]}), " \
             f"{'pass' if doc['ok'] else 'FAIL'}"

@@ -4,7 +4,7 @@ Importing matplotlib and rendering a map takes about as long as planning a 150-o
 On a machine with a second core, a child forked when `plan` starts, before the scenario is
 even read, imports matplotlib meanwhile; it lays out and renders each planner's map as soon as
 the world is sent to it, draws each roadmap as soon as it is built, and each query's paths as
-soon as they are smoothed (``mavplan.plotting.PlannerFigure``'s steps). What is left when the
+soon as they are smoothed (``mavplan.figures.planner.PlannerFigure``'s steps). What is left when the
 run arrives is what goes on top of every path (waypoints, their numbers, start and goal
 markers), the paths' legend and the PNG. Without ``fork`` or a second core the same steps run
 in this process, one after the other, when the run is done.
@@ -26,11 +26,15 @@ import threading
 from dataclasses import dataclass
 from multiprocessing.reduction import ForkingPickler
 from pathlib import Path
-from typing import Any, Sequence
+from typing import TYPE_CHECKING, Any, Sequence
 
 import numpy as np
 
 from mavplan.errors import MavplanError
+
+if TYPE_CHECKING:  # pragma: no cover
+    from mavplan.scenario.model import Scenario
+    from mavplan.world.free_space import World
 
 
 @dataclass(frozen=True)
@@ -250,7 +254,7 @@ class Figures:
             self._frozen = False
 
     def _draw_here(self, name: str, run: FigureRun, target: str, seqs) -> None:
-        from mavplan.plotting import PlannerFigure
+        from mavplan.figures.planner import PlannerFigure
 
         PlannerFigure(self.scenario, self.world, name).finish(run, target, seqs)
 
@@ -280,7 +284,7 @@ def _serve(conn) -> None:
     (a key legend, on a guess of what the roadmap will show)."""
     broken = ""
     try:
-        from mavplan.plotting import PlannerFigure
+        from mavplan.figures.planner import PlannerFigure
     except Exception as exc:  # noqa: BLE001 - said for each figure asked for
         broken = f"{type(exc).__name__}: {exc}"
     scenario = world = None
@@ -336,6 +340,17 @@ def _serve(conn) -> None:
     finally:
         conn.close()
         os._exit(0)  # nothing of the parent's to flush or clean up here
+
+
+def planner_figure(scenario: Scenario, world: World, run, target: str | Path,
+                   waypoint_seqs: dict[int, Sequence[int]] | None = None) -> None:
+    """The paper's Figs. 7-9 / 11-13 in one: map, roadmap, raw (dashed) and smoothed paths, and
+    the smoothed paths' waypoints numbered with their mission sequence numbers
+    (``waypoint_seqs``: query -> one seq per smoothed point, -1 where none)."""
+    from mavplan.figures.planner import PlannerFigure
+
+    name = run.results[0].planner if run.results else "planner"
+    PlannerFigure(scenario, world, name).finish(figure_run(run, world), target, waypoint_seqs)
 
 
 __all__ = ["Figures", "FigureRun", "FigureResult", "figure_result", "figure_run"]

@@ -22,7 +22,7 @@ from typing import Any, Iterable, Sequence
 import numpy as np
 import shapely
 
-from mavplan.plotting import GROWN_COLOUR, OVERFLOWN_COLOUR, RAW_COLOUR, query_colour
+from mavplan.figures.map import GROWN_COLOUR, OVERFLOWN_COLOUR, RAW_COLOUR, query_colour
 
 FIT_GRID = 12  # points per side of the grid the lat/lon fit is made on
 
