@@ -8,11 +8,11 @@ code 141, the status of a process ended by SIGPIPE, as other command-line tools 
 
 Start-up: `mavplan --help` and `mavplan --version` import every module in COMMANDS and call its
 ``register(subparsers)`` (a run of one command registers only that one), so a command module, at import and in ``register``, imports only light
-modules (the standard library, mavplan.errors, mavplan.flags, mavplan.atomic,
+modules (the standard library, mavplan.errors, mavplan.commands.flags, mavplan.atomic,
 mavplan.commands.common). numpy, shapely, scipy, matplotlib, pyproj, yaml, pymavlink and
 anything that imports them (scenario, world, planners, mission, formats, plotting, bench) are
 imported inside the command's ``run`` (or the helpers it calls). Choices that heavy modules
-define are repeated in mavplan.flags, with a test that they agree. tests/test_startup.py
+define are repeated in mavplan.commands.flags, with a test that they agree. tests/test_startup.py
 fails when a heavy module is loaded by the parser.
 
 Progress: a step that can take over a second runs inside ``mavplan.progress.step`` (or counts

@@ -12,7 +12,7 @@ from pymavlink import mavutil, mavwp
 from pyproj import CRS, Transformer
 
 from mavplan.cli import main
-from mavplan.export import DEFAULT_FORMATS, add_mission_arguments, mission_options_from_args, parse_formats
+from mavplan.commands.flags import DEFAULT_FORMATS, add_mission_arguments, mission_options_from_args, parse_formats
 from mavplan.formats.qgc_plan import read_plan
 from mavplan.mission.options import MissionOptions
 from mavplan.scenario.files import load_scenario

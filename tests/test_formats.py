@@ -21,7 +21,7 @@ from pyproj import CRS, Transformer
 import independent as indep
 from free_paths import free_polyline
 from mavplan.errors import MavplanError
-from mavplan.export import write_mission_files
+from mavplan.formats.files import write_mission_files
 from mavplan.formats.base import FormatError
 from mavplan.formats.render import render
 from mavplan.formats.qgc_plan import loads_plan, read_plan

@@ -2,7 +2,7 @@
 
 Timings are measured in benchmarks/bench_cli.py; here only what makes them possible: which
 modules `mavplan --help`, `--version` and each `COMMAND --help` import, and that the light
-copies of choices in mavplan.flags agree with the modules that define them.
+copies of choices in mavplan.commands.flags agree with the modules that define them.
 """
 
 from __future__ import annotations
@@ -58,9 +58,9 @@ def test_check_needs_no_scipy_matplotlib_or_pymavlink():
 
 def test_light_copies_of_choices_agree():
     import mavplan.bench
-    import mavplan.export
+    import mavplan.formats.files
     import mavplan.mission.fence_fit
-    import mavplan.flags as flags
+    import mavplan.commands.flags as flags
     import mavplan.formats.base
     import mavplan.mission.model
     import mavplan.mission.options
@@ -74,7 +74,7 @@ def test_light_copies_of_choices_agree():
     assert flags.FENCE_MODES == mavplan.mission.model.FENCE_MODES
     assert flags.DEFAULT_FENCE_MARGIN_M == mavplan.mission.fence_fit.DEFAULT_MARGIN_M
     assert flags.AUTO_FENCE_MARGIN == mavplan.mission.fence_fit.AUTO_MARGIN == mavplan.mission.options.MissionOptions().fence_margin
-    assert mavplan.export.DEFAULT_FORMATS == flags.DEFAULT_FORMATS
+    assert mavplan.formats.base.DEFAULT_FORMATS == flags.DEFAULT_FORMATS
     assert set(flags.DEFAULT_FORMATS) <= set(flags.FORMATS)
     assert bench.EXECUTORS == mavplan.bench.EXECUTORS
     assert plan.DEFAULT_MIN_LEG == SmoothOptions.min_leg

@@ -8,8 +8,9 @@ from pathlib import Path
 
 from typing import TYPE_CHECKING
 
-from mavplan.commands.common import add_scenario_argument, info, safe_name
-from mavplan.commands.plan import parse_overrides
+from mavplan.commands.common import info, safe_name
+from mavplan.commands.flags import add_scenario_argument
+from mavplan.commands.common import parse_overrides
 
 if TYPE_CHECKING:  # pragma: no cover
     from mavplan.bench import ScenarioSource

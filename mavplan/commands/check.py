@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import argparse
 
-from mavplan.commands.common import add_scenario_argument, load_world
+from mavplan.commands.common import load_world
+from mavplan.commands.flags import add_scenario_argument
 
 
 def register(sub) -> None:

@@ -7,7 +7,7 @@ import argparse
 
 from mavplan.commands.arg_types import hold_seconds, metres, positive_seconds
 from mavplan.commands.mavlink_common import add_connection_arguments
-from mavplan.flags import add_mission_arguments
+from mavplan.commands.flags import add_mission_arguments
 
 
 def register(sub) -> None:
@@ -46,11 +46,11 @@ def run(args: argparse.Namespace) -> int:
     import sys
 
     from mavplan.commands.common import load_world
-    from mavplan.commands.export import _result_document, _scenario_location
+    from mavplan.planning.results import read_result_document, result_scenario_location
     from mavplan.commands.mavlink_common import info, open_vehicle, timing_from_args
-    from mavplan.commands.plan import choose_queries
+    from mavplan.commands.common import choose_queries
     from mavplan.errors import MavplanError
-    from mavplan.export import mission_options_from_args
+    from mavplan.commands.flags import mission_options_from_args
     from mavplan.fly.report import build_report, write_report
     from mavplan.fly.runner import EXIT_CLEARANCE, FlyOptions, fly
     from mavplan.planners import available
@@ -62,13 +62,13 @@ def run(args: argparse.Namespace) -> int:
         raise MavplanError(f"{args.source}: mavplan fly needs the scenario (to plan transits and to prove "
                            "clearance); give the scenario file or the result.json of mavplan plan")
     planner = args.planner
-    doc = _result_document(source) if source is not None else None
+    doc = read_result_document(source) if source is not None else None
     location = args.source
     if doc is not None:
         ref = doc.get("scenario_file")
         if not isinstance(ref, str):
             raise MavplanError(f"{args.source}: scenario_file: missing")
-        location = _scenario_location(source, ref)
+        location = result_scenario_location(source, ref)
         if planner is None:
             planner = next((r.get("planner") for r in doc.get("results", []) if isinstance(r, dict)), None)
     planner = planner or "prm"

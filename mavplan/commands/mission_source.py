@@ -1,55 +1,11 @@
-"""FILE|SCENARIO for the commands that send a mission: a .plan, a .waypoints file, a mavplan
-result.json, or a scenario planned on the spot. Input errors surface here, before any
-connection is opened."""
+"""FILE|SCENARIO for the commands that send a mission: the arguments, and the source they name
+(mavplan.formats.source)."""
 
 from __future__ import annotations
 
 import argparse
-import dataclasses
-from dataclasses import dataclass
-from pathlib import Path
-from typing import Any
 
-from mavplan.errors import MavplanError
-from mavplan.flags import add_mission_arguments, whole_number
-
-ALL = (0, 1, 2)
-MISSION_ONLY = (0,)
-
-
-@dataclass
-class MissionSource:
-    label: str
-    kind: str  # "plan" | "waypoints" | "result" | "scenario"
-    mission: Any  # mavplan.mission.model.Mission, built for the input's own autopilot
-    fixed_autopilot: bool  # a .plan names its firmware; other inputs can be built for any
-    types: tuple[int, ...]  # the lists the input can carry
-    scenario: Any = None
-    world: Any = None
-    path: Any = None  # the smoothed path, local metres (result and scenario inputs)
-    options: Any = None
-    where: str = ""
-    query: int | None = None
-
-    def for_vehicle(self, flavour: str):
-        """The mission in the vehicle's flavour ("ardupilot", "px4" or "generic")."""
-        from mavplan.mission.model import Mission
-
-        m = self.mission
-        if flavour not in ("ardupilot", "px4") or flavour == m.autopilot:
-            return m
-        if self.fixed_autopilot:
-            names = {"ardupilot": "ArduPilot", "px4": "PX4"}
-            raise MavplanError(f"{self.label}: firmwareType: the plan is for {names[m.autopilot]}, but the vehicle is "
-                               f"{names[flavour]}; export the plan for {flavour} (vehicle.autopilot: {flavour})")
-        if self.scenario is not None:
-            from mavplan.commands.common import build_checked_mission
-
-            scenario = dataclasses.replace(self.scenario,
-                                           vehicle=dataclasses.replace(self.scenario.vehicle, autopilot=flavour))
-            return build_checked_mission(scenario, self.world, self.path, self.options, self.where, query=self.query)
-        return Mission.assemble(flavour, m.home, m.planned_items(), m.fence, m.rally, cruise_speed=m.cruise_speed,
-                                hover_speed=m.hover_speed, vehicle_type=m.vehicle_type, places=m.places)
+from mavplan.commands.flags import add_mission_arguments, whole_number
 
 
 def add_source_arguments(p: argparse.ArgumentParser) -> None:
@@ -65,45 +21,11 @@ def add_source_arguments(p: argparse.ArgumentParser) -> None:
     add_mission_arguments(p, with_formats=False)
 
 
-def load_source(args: argparse.Namespace) -> MissionSource:
-    path = Path(args.source) if args.source else Path()
-    suffix = path.suffix.lower() if args.source else ""
-    if suffix == ".plan":
-        from mavplan.formats.qgc_plan import read_plan
+def source_from_args(args: argparse.Namespace):
+    """mavplan.formats.source.load_source with the command line's choices; warnings on stderr."""
+    from mavplan.commands.common import warn
+    from mavplan.commands.flags import mission_options_from_args
+    from mavplan.formats.source import load_source
 
-        return MissionSource(str(path), "plan", read_plan(path), True, ALL)
-    if suffix == ".waypoints" or suffix == ".txt":
-        from mavplan.formats.waypoints import read_waypoints
-
-        return MissionSource(str(path), "waypoints", read_waypoints(path, "ardupilot"), False, MISSION_ONLY)
-    from mavplan.commands.common import build_checked_mission
-    from mavplan.commands.export import _result_document, load_path
-    from mavplan.export import mission_options_from_args
-
-    options = mission_options_from_args(args)
-    if getattr(args, "type", None) in ("mission", "rally"):  # no fence is sent: none need fit the path
-        options = dataclasses.replace(options, fence="none")
-    doc = _result_document(path) if args.source else None
-    shim = argparse.Namespace(source=args.source, planner=args.planner, query=args.query, seed=args.seed)
-    if doc is not None and (shim.query is None or shim.planner is None):
-        first = _first_found(doc, args.planner, args.query)
-        if first is not None:
-            shim.planner, shim.query = first
-    if shim.query is None:
-        shim.query = 0
-    scenario, world, smoothed = load_path(shim)
-    where = f"{scenario.file}: mission"
-    mission = build_checked_mission(scenario, world, smoothed, options, where, query=shim.query)
-    return MissionSource(str(path) if args.source else scenario.file, "result" if doc is not None else "scenario",
-                         mission, False, ALL, scenario, world, smoothed, options, where, shim.query)
-
-
-def _first_found(doc: dict, planner: str | None, query: int | None) -> tuple[str, int] | None:
-    """(planner, query) of the first result with a path, of ``planner`` and ``query`` when given."""
-    for r in doc.get("results", []):
-        if not isinstance(r, dict) or not isinstance(r.get("query"), int) or not isinstance(r.get("planner"), str):
-            continue
-        if r.get("found", r.get("smoothed") is not None) and (planner is None or r["planner"] == planner) \
-                and (query is None or r["query"] == query):
-            return r["planner"], r["query"]
-    return None
+    return load_source(args.source, args.planner, args.query, args.seed, mission_options_from_args(args),
+                       with_fence=getattr(args, "type", None) not in ("mission", "rally"), warn=warn)

@@ -12,10 +12,12 @@ from pathlib import Path
 from typing import Any
 
 from mavplan import atomic
-from mavplan.commands.common import (add_scenario_argument, build_checked_mission, check_fence_fits,
-                                     check_planner_memory, info, load_world, safe_name, warn)
+from mavplan.commands.common import choose_queries, info, load_world, parse_overrides, safe_name, warn
+from mavplan.mission.limits import build_checked_mission, check_fence_fits
+from mavplan.planning.inputs import check_planner_memory
+from mavplan.commands.flags import add_scenario_argument
 from mavplan.errors import MavplanError
-from mavplan.flags import DEFAULT_FORMATS, SUFFIXES, add_mission_arguments, whole_number
+from mavplan.commands.flags import DEFAULT_FORMATS, SUFFIXES, add_mission_arguments, whole_number
 from mavplan.progress import step
 
 DEFAULT_MIN_LEG = 1.0  # m, SmoothOptions.min_leg (the tests check they agree)
@@ -48,29 +50,6 @@ def register(sub) -> None:
     p.set_defaults(func=run)
 
 
-def parse_overrides(items: list[str]) -> dict[str, dict[str, Any]]:
-    out: dict[str, dict[str, Any]] = {}
-    for item in items:
-        key, sep, value = item.partition("=")
-        planner, dot, name = key.partition(".")
-        if not sep or not dot or not planner or not name:
-            raise MavplanError(f"--param {item!r}: expected PLANNER.KEY=VALUE, e.g. prm.nodes=3000")
-        out.setdefault(planner, {})[name] = value
-    return out
-
-
-def choose_queries(text: str, count: int) -> list[int]:
-    if text == "all":
-        return list(range(count))
-    try:
-        index = int(text)
-    except ValueError:
-        raise MavplanError(f"--query: expected a query index or 'all', got {text!r}") from None
-    if not 0 <= index < count:
-        raise MavplanError(f"--query: index {index} out of range (the scenario has {count} queries: 0..{count - 1})")
-    return [index]
-
-
 def run(args: argparse.Namespace) -> int:
     from mavplan.figures.process import Figures
 
@@ -81,7 +60,7 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _plan(args: argparse.Namespace, figures) -> int:
-    from mavplan.export import mission_options_from_args
+    from mavplan.commands.flags import mission_options_from_args
     from mavplan.outputset import StagedOutputs
     from mavplan.planning.pipeline import PlannerRun, result_document
     from mavplan.planners import available, get_planner
@@ -269,7 +248,7 @@ class _Missions:
 
 def _write_mission_files(args, scenario, missions, out_dir: Path, options) -> None:
     """A .plan/.waypoints/.geojson (per --formats) for every mission that fits."""
-    from mavplan.export import write_mission_files
+    from mavplan.formats.files import write_mission_files
 
     formats = tuple(f for f in getattr(args, "formats", None) or DEFAULT_FORMATS if f != "html")
     for r, qworld in missions:

@@ -8,7 +8,8 @@ import tempfile
 from pathlib import Path
 
 from mavplan.atomic import real_target
-from mavplan.commands.common import add_scenario_argument, info, load_world, safe_name
+from mavplan.commands.common import info, load_world, safe_name
+from mavplan.commands.flags import add_scenario_argument
 STDOUT = "-"
 
 

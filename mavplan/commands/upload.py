@@ -33,14 +33,14 @@ def register(sub) -> None:
 def run(args: argparse.Namespace) -> int:
     from mavplan.commands.mavlink_common import (TransferProgress, info, open_vehicle, report, selected_types,
                                                  timing_from_args)
-    from mavplan.commands.mission_source import load_source
+    from mavplan.commands.mission_source import source_from_args
     from mavplan.errors import MavplanError
     from mavplan.mavlink.operations import upload
     from mavplan.mavlink.refusals import check_for_vehicle
     from mavplan.mavlink.results import TYPE_NAMES
     from mavplan.dialect import MAV
 
-    source = load_source(args)  # input errors (exit 2) before any connection
+    source = source_from_args(args)  # input errors (exit 2) before any connection
     types = selected_types(args.type, source.types)
     if any(t not in source.types for t in types):
         missing = ", ".join(TYPE_NAMES[t] for t in types if t not in source.types)

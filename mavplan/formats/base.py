@@ -14,6 +14,8 @@ FORMATS = ("plan", "waypoints", "geojson", "kml", "fence", "rally")
 # fence and rally: QGC WPL 110 files of the fence and rally lists, which .waypoints cannot hold
 SUFFIXES = {"plan": ".plan", "waypoints": ".waypoints", "geojson": ".geojson", "kml": ".kml",
             "fence": ".fence.txt", "rally": ".rally.txt"}
+# fence and rally files are written only when the mission has a fence or rally points
+DEFAULT_FORMATS = ("plan", "waypoints", "geojson", "fence", "rally")
 CIRCLE_SEGMENTS = 72
 
 
@@ -44,4 +46,4 @@ def geodesic_circle(lat: float, lon: float, radius: float, segments: int = CIRCL
     return ring + ring[:1]
 
 
-__all__ = ["FORMATS", "SUFFIXES", "FormatError", "check_format", "format_for_path", "geodesic_circle"]
+__all__ = ["FORMATS", "SUFFIXES", "DEFAULT_FORMATS", "FormatError", "check_format", "format_for_path", "geodesic_circle"]

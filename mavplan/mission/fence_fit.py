@@ -40,7 +40,7 @@ from shapely.geometry import Point, Polygon
 
 from mavplan.errors import MavplanError
 from mavplan.mission.fence_fitter import NEAR_M, Fitter
-from mavplan.mission.fence_geometry import FenceShape2D, ccw, route_geometry, turn_cross
+from mavplan.mission.fence_geometry import FenceShape2D, ccw, turn_cross
 from mavplan.scenario.model import CircleObstacle, Scenario
 
 DEFAULT_MARGIN_M = 2.0  # ArduPilot's FENCE_MARGIN default: AC_FENCE_MARGIN_DEFAULT 2.0f (libraries/AC_Fence/AC_Fence.h)

@@ -1,4 +1,4 @@
-"""From a smoothed path to mission files: the glue `mavplan plan` and `mavplan export` share.
+"""From a smoothed path to mission files, as `mavplan plan` and `mavplan export` write them.
 
 Every requested file is built and rendered in memory first and only then written, each
 atomically: a limit that is exceeded or a path that cannot be converted leaves no file
@@ -7,36 +7,18 @@ behind, not even the ones that came before it.
 
 from __future__ import annotations
 
-import argparse
 from pathlib import Path
 from typing import Sequence
 
 import numpy as np
 
 from mavplan.atomic import write_text
-from mavplan.mission.fence_fit import AUTO_MARGIN
-# The flags live in mavplan.flags (light, for the command line); importable from here as before.
-from mavplan.flags import DEFAULT_FORMATS, add_mission_arguments, parse_formats, whole_number  # noqa: F401
-from mavplan.formats.base import SUFFIXES
+from mavplan.formats.base import DEFAULT_FORMATS, SUFFIXES
 from mavplan.formats.render import render
 from mavplan.mission.builder import build_mission
 from mavplan.mission.options import MissionOptions
 from mavplan.scenario.model import Scenario
 from mavplan.world.free_space import World
-
-
-def mission_options_from_args(args: argparse.Namespace) -> MissionOptions:
-    return MissionOptions(
-        end=getattr(args, "end", None),
-        alt_frame=getattr(args, "alt_frame", "relative"),
-        fence=getattr(args, "fence", "raw"),
-        speed_item=getattr(args, "speed_item", True),
-        max_items=getattr(args, "max_items", None),
-        max_fence_items=getattr(args, "max_fence_items", None),
-        max_polygon_vertices=getattr(args, "max_fence_vertices", None),
-        max_rally_items=getattr(args, "max_rally_items", None),
-        fence_margin=getattr(args, "fence_margin", AUTO_MARGIN),
-    )
 
 
 def render_mission_files(scenario: Scenario, world: World | None, smoothed_xy: np.ndarray,
@@ -70,5 +52,4 @@ def write_mission_files(scenario: Scenario, world: World | None, smoothed_xy: np
     return written
 
 
-__all__ = ["add_mission_arguments", "mission_options_from_args", "parse_formats", "render_mission_files",
-           "write_mission_files", "DEFAULT_FORMATS"]
+__all__ = ["render_mission_files", "write_mission_files"]

@@ -111,3 +111,20 @@ def add_mission_arguments(parser: argparse.ArgumentParser, *, with_formats: bool
 def add_scenario_argument(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("scenario", nargs="?", default=None,
                         help="scenario file (YAML or JSON); default: the built-in paper scenario")
+
+
+def mission_options_from_args(args: argparse.Namespace):
+    """The mission options (mavplan.mission.options.MissionOptions) the mission flags chose."""
+    from mavplan.mission.options import MissionOptions
+
+    return MissionOptions(
+        end=getattr(args, "end", None),
+        alt_frame=getattr(args, "alt_frame", "relative"),
+        fence=getattr(args, "fence", "raw"),
+        speed_item=getattr(args, "speed_item", True),
+        max_items=getattr(args, "max_items", None),
+        max_fence_items=getattr(args, "max_fence_items", None),
+        max_polygon_vertices=getattr(args, "max_fence_vertices", None),
+        max_rally_items=getattr(args, "max_rally_items", None),
+        fence_margin=getattr(args, "fence_margin", AUTO_FENCE_MARGIN),
+    )

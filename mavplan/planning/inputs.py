@@ -1,0 +1,65 @@
+"""What planning starts from: a scenario loaded and checked whole (its schema, its planner
+settings, the geometry of its ends) with its world built, and planner parameters checked
+against the machine's memory before anything is built."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import TYPE_CHECKING, Callable
+
+from mavplan.errors import ScenarioError
+
+if TYPE_CHECKING:  # pragma: no cover
+    from mavplan.scenario.model import Scenario
+    from mavplan.world.free_space import World
+
+
+def load_world(path: str | Path | None, warn: Callable[[str], None] | None = None) -> tuple[Scenario, World]:
+    """Load and fully validate a scenario (schema, planner settings, geometry) and build its world;
+    its legal but doubtful settings go to ``warn``, one line each."""
+    from mavplan.scenario.files import load_scenario
+    from mavplan.scenario.model import scenario_warnings
+    from mavplan.world.checks import check_queries
+    from mavplan.world.free_space import World
+
+    from mavplan.progress import step
+
+    scenario = load_scenario(path)
+    check_planner_settings(scenario)
+    with step("building free space"):
+        world = World.from_scenario(scenario)
+    check_queries(world, scenario)
+    for line in scenario_warnings(scenario):
+        if warn is not None:
+            warn(line)
+    return scenario, world
+
+
+def check_planner_settings(scenario: Scenario) -> None:
+    """The scenario's ``planners:`` section: known planners, and parameters checked as
+    `mavplan plan` checks them (same function, same messages)."""
+    from mavplan.planners import available, get_planner
+    from mavplan.planners.base import parse_params
+
+    for name, params in scenario.planners.items():
+        if name.startswith("ompl:"):
+            continue  # checked by the OMPL bridge, which is optional
+        if name not in available():
+            raise ScenarioError(scenario.file, f"planners.{name}",
+                                f"unknown planner (available: {', '.join(available())})")
+        parse_params(get_planner(name), params, f"{scenario.file}: planners.{name}")
+
+
+def check_planner_memory(scenario: Scenario, world: World, name: str, overrides: dict | None) -> None:
+    """Before planning: the merged parameters of a planner fit this machine's memory. The
+    message names --param when the command line set any of them, else the scenario file."""
+    from mavplan.planners import get_planner
+    from mavplan.planners.base import check_memory, parse_params
+
+    cls = get_planner(name)
+    merged = parse_params(cls, {**scenario.planners.get(name, {}), **(overrides or {})}, f"planners.{name}")
+    where = f"--param {name}" if overrides else f"{scenario.file}: planners.{name}"
+    check_memory(cls, merged, world, where)
+
+
+__all__ = ["load_world", "check_planner_settings", "check_planner_memory"]
