@@ -19,7 +19,9 @@ from mavplan.planning.pipeline import build_rng, plan_scenario, query_rng, run_p
 from mavplan.planners import available, get_planner
 from mavplan.planners.base import PlannerError
 from mavplan.scenario.files import load_scenario, parse_scenario
-from mavplan.planning.smoothing import SmoothOptions, round_corners, smooth, split_legs
+from mavplan.planning.smoothing.arcs import round_corners
+from mavplan.planning.smoothing.legs import split_legs
+from mavplan.planning.smoothing.smooth import SmoothOptions, smooth
 from mavplan.world.free_space import SAFETY_EPS, World
 
 # Exact optimum per query of the paper scenario (planner anchors, obstacles grown by 2 m).

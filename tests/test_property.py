@@ -32,7 +32,7 @@ from mavplan.scenario.generate import generate_scenario
 from mavplan.planners.graph import path_length
 from mavplan.planning.pipeline import plan_scenario
 from mavplan.scenario.files import parse_scenario
-from mavplan.planning.smoothing import SmoothOptions, smooth
+from mavplan.planning.smoothing.smooth import SmoothOptions, smooth
 from mavplan.world.checks import check_queries
 from mavplan.world.free_space import World
 

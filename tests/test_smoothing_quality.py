@@ -24,7 +24,8 @@ from mavplan.planners.graph import path_length
 from mavplan.planners.homotopy import same_class
 from mavplan.planning.pipeline import plan_scenario
 from mavplan.scenario.files import load_scenario, parse_scenario
-from mavplan.planning.smoothing import SmoothOptions, merge_short_legs, smooth
+from mavplan.planning.smoothing.merge import merge_short_legs
+from mavplan.planning.smoothing.smooth import SmoothOptions, smooth
 from mavplan.world.free_space import World
 
 ORIGIN = {"lat": 45.0, "lon": -100.0, "alt": 0.0}

@@ -65,7 +65,7 @@ def test_light_copies_of_choices_agree():
     import mavplan.mission.model
     import mavplan.mission.options
     from mavplan.commands import bench, plan
-    from mavplan.planning.smoothing import SmoothOptions
+    from mavplan.planning.smoothing.smooth import SmoothOptions
 
     assert flags.FORMATS == mavplan.formats.base.FORMATS
     assert flags.SUFFIXES == mavplan.formats.base.SUFFIXES

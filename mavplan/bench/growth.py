@@ -18,7 +18,7 @@ from mavplan.bench.paper import resolve_planners
 from mavplan.bench.report import metadata
 from mavplan.bench.runs import BenchError, RunRecord, RunSpec, ScenarioSource
 from mavplan.bench.stats import _median, spread
-from mavplan.planning.smoothing import SmoothOptions
+from mavplan.planning.smoothing.smooth import SmoothOptions
 
 # The parameter that sets a planner's roadmap size, for the growth grid.
 SIZE_PARAMS = {"prm": "nodes", "voronoi": "points", "ompl:PRM": "milestones", "ompl:PRMstar": "milestones"}

@@ -25,7 +25,7 @@ from mavplan.scenario.generate import generate_scenario
 from mavplan.planning.pipeline import QueryResult, run_planner
 from mavplan.scenario.files import load_scenario
 from mavplan.scenario.model import Scenario
-from mavplan.planning.smoothing import SmoothOptions
+from mavplan.planning.smoothing.smooth import SmoothOptions
 from mavplan.world.checks import check_queries
 from mavplan.world.free_space import World
 

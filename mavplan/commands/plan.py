@@ -65,7 +65,8 @@ def _plan(args: argparse.Namespace, figures) -> int:
     from mavplan.planning.pipeline import PlannerRun, result_document
     from mavplan.planners import available, get_planner
     from mavplan.planners.base import parse_params
-    from mavplan.planning.smoothing import MIN_ARC_RADIUS, SmoothOptions
+    from mavplan.planning.smoothing.paths import MIN_ARC_RADIUS
+    from mavplan.planning.smoothing.smooth import SmoothOptions
 
     scenario, world = load_world(args.scenario)
     names = available() if args.planner == "all" else [args.planner]

@@ -190,7 +190,7 @@ def plan_flight(scenario: Scenario, planner: str, queries: list[int], here_xy: n
     the straight climb-out, a loiter or landing at the end), whatever the scenario's type."""
     from mavplan.scenario.legs import leg_settings
     from mavplan.planning.pipeline import run_planner
-    from mavplan.planning.smoothing import SmoothOptions
+    from mavplan.planning.smoothing.smooth import SmoothOptions
 
     kind = "plane" if plane else ("multicopter" if scenario.vehicle.type == "plane" else scenario.vehicle.type)
     frame_kind = "plane" if kind == "plane" else "copter"
@@ -319,7 +319,7 @@ class _MarginCost:
     def route(self, q: int) -> np.ndarray | None:
         """The plan's route for query ``q`` (None: it has none either)."""
         from mavplan.planning.pipeline import run_planner
-        from mavplan.planning.smoothing import SmoothOptions
+        from mavplan.planning.smoothing.smooth import SmoothOptions
 
         if q not in self.routes:
             query = self.scenario.queries[q]

@@ -24,7 +24,9 @@ from mavplan.planners import get_planner
 from mavplan.planners.base import Planner, Roadmap, parse_params
 from mavplan.progress import step
 from mavplan.scenario.model import Scenario
-from mavplan.planning.smoothing import SmoothOptions, SmoothReport, dedupe, shortcut, smooth
+from mavplan.planning.smoothing.paths import dedupe
+from mavplan.planning.smoothing.shortcut import shortcut
+from mavplan.planning.smoothing.smooth import SmoothOptions, SmoothReport, smooth
 from mavplan.world.free_space import World
 
 

@@ -24,7 +24,8 @@ from mavplan.scenario.legs import leg_settings
 from mavplan.planning.pipeline import PlannerRun, QueryResult, run_planner
 from mavplan.planning.profile import conflicts, vertical_profile
 from mavplan.scenario.model import Scenario
-from mavplan.planning.smoothing import MIN_ARC_RADIUS, SmoothOptions
+from mavplan.planning.smoothing.paths import MIN_ARC_RADIUS
+from mavplan.planning.smoothing.smooth import SmoothOptions
 
 MAX_REPLANS = 8
 
@@ -88,7 +89,7 @@ def _depart_straight(scenario: Scenario, world, planner: str, result: QueryResul
 
     from mavplan.planners.graph import path_length
     from mavplan.scenario.model import Query
-    from mavplan.planning.smoothing import round_corners
+    from mavplan.planning.smoothing.arcs import round_corners
     from mavplan.scenario.vehicles import PLANE_MIN_TAKEOFF_ALT_M, climb_out_distance
 
     v = scenario.vehicle
