@@ -29,6 +29,7 @@ from pathlib import Path
 from typing import Any
 
 from mavplan.atomic import write_text
+from mavplan.autopilots import BY_MAV_AUTOPILOT, autopilot as autopilot_rules
 from mavplan.errors import read_text_file
 from mavplan.formats.base import FormatError
 from mavplan.frame import GeoPoint
@@ -46,7 +47,6 @@ FENCE_CIRCLE_VERSION = 1
 RALLY_VERSION = 2
 GROUND_STATION = "QGroundControl"
 FENCE_MARGIN_KEY = "margin_m"  # in geoFence: mavplan's fence margin, m
-AUTOPILOT_BY_FIRMWARE = {MAV.MAV_AUTOPILOT_ARDUPILOTMEGA: "ardupilot", MAV.MAV_AUTOPILOT_PX4: "px4"}
 
 # QGroundControlQmlGlobal AltitudeFrame (formerly AltMode) values, and the MAV_FRAME each
 # stands for (MissionControllerTest::_testGlobalAltFrame).
@@ -269,8 +269,8 @@ def loads_plan(text: str, label: str = "<plan>", autopilot: str | None = None) -
     if enum_name("MAV_AUTOPILOT", firmware) is None:
         r.fail("mission.firmwareType", f"{firmware} is not a MAV_AUTOPILOT (3 ArduPilot, 12 PX4)")
     if autopilot is None:
-        autopilot = AUTOPILOT_BY_FIRMWARE.get(firmware, "px4")
-    offset = 1 if autopilot == "ardupilot" else 0
+        autopilot = BY_MAV_AUTOPILOT[firmware].name if firmware in BY_MAV_AUTOPILOT else "px4"
+    offset = 1 if autopilot_rules(autopilot).home_at_seq0 else 0
     h = r.coord(r.key(m, "plannedHomePosition", "mission"), "mission.plannedHomePosition", 3)
     home = GeoPoint(h[0], h[1], h[2])
     places = ItemPlaces(label, Place("mission.plannedHomePosition", POINT_NAMES),

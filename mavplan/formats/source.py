@@ -9,6 +9,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable
 
+from mavplan.autopilots import MISSION_AUTOPILOTS
 from mavplan.errors import MavplanError
 from mavplan.mission.limits import build_checked_mission
 from mavplan.mission.options import MissionOptions
@@ -36,12 +37,12 @@ class MissionSource:
         from mavplan.mission.model import Mission
 
         m = self.mission
-        if flavour not in ("ardupilot", "px4") or flavour == m.autopilot:
+        if flavour not in MISSION_AUTOPILOTS or flavour == m.autopilot:
             return m
         if self.fixed_autopilot:
-            names = {"ardupilot": "ArduPilot", "px4": "PX4"}
-            raise MavplanError(f"{self.label}: firmwareType: the plan is for {names[m.autopilot]}, but the vehicle is "
-                               f"{names[flavour]}; export the plan for {flavour} (vehicle.autopilot: {flavour})")
+            raise MavplanError(f"{self.label}: firmwareType: the plan is for {MISSION_AUTOPILOTS[m.autopilot].title}, "
+                               f"but the vehicle is {MISSION_AUTOPILOTS[flavour].title}; export the plan for {flavour} "
+                               f"(vehicle.autopilot: {flavour})")
         if self.scenario is not None:
 
             scenario = dataclasses.replace(self.scenario,

@@ -21,6 +21,7 @@ import math
 from pathlib import Path
 
 from mavplan.atomic import write_text
+from mavplan.autopilots import MISSION_AUTOPILOTS
 from mavplan.errors import read_text_file
 from mavplan.formats.base import FormatError
 from mavplan.frame import GeoPoint
@@ -135,8 +136,8 @@ def loads_waypoints(text: str, label: str = "<waypoints>", autopilot: str = "ard
     items, places = _parse_lines(lines, label, home_line=True)
     if not items:
         raise FormatError(label, "line 2", "no home line (a QGC WPL 110 file starts with home on its first line)")
-    if autopilot not in ("ardupilot", "px4"):
-        raise FormatError(label, "", f"unknown autopilot {autopilot!r} (expected ardupilot or px4)")
+    if autopilot not in MISSION_AUTOPILOTS:
+        raise FormatError(label, "", f"unknown autopilot {autopilot!r} (expected {' or '.join(MISSION_AUTOPILOTS)})")
     # Line 0 becomes the planned home (QGC's _loadTextMissionFile does the same); for
     # ArduPilot, Mission.assemble puts the seq 0 placeholder back in front of the items.
     # Mission Planner sometimes writes it with command 0, which pymavlink also accepts.

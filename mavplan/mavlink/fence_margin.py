@@ -10,9 +10,9 @@ obstacle (mavplan.mission.fence_fit.auto_margin); the mission records it (Missio
 
 from __future__ import annotations
 
+from mavplan.autopilots import autopilot
 from mavplan.mavlink.params import read_param, write_param
 
-PARAM = "FENCE_MARGIN"
 TOLERANCE_M = 1e-3  # FENCE_MARGIN is a float32
 
 
@@ -20,19 +20,20 @@ def hold_fence_margin(link, margin: float | None, set_it: bool) -> str | None:
     """On an ArduPilot vehicle: read FENCE_MARGIN and, when it exceeds ``margin`` (the plan's),
     set it to ``margin`` (``set_it``, confirmed by PARAM_VALUE) or say that it should be. The
     line to report, or None when there is nothing to say (another autopilot, no margin known)."""
-    if margin is None or link.vehicle.flavour != "ardupilot":
+    param = autopilot(link.vehicle.flavour).fence_margin_param
+    if margin is None or param is None:
         return None
-    current = read_param(link, PARAM)
+    current = read_param(link, param)
     if current is None:
-        return f"could not read {PARAM} from the vehicle: make sure it is at most {margin:g} m, the fence's margin"
+        return f"could not read {param} from the vehicle: make sure it is at most {margin:g} m, the fence's margin"
     if current <= margin + TOLERANCE_M:
-        return f"{PARAM} is {current:g} m, within the fence's margin of {margin:g} m"
+        return f"{param} is {current:g} m, within the fence's margin of {margin:g} m"
     if not set_it:
-        return (f"warning: {PARAM} is {current:g} m, more than the {margin:g} m the fence keeps from the route: the "
-                f"vehicle may meet its fence on the planned path; set {PARAM} to {margin:g} or less "
+        return (f"warning: {param} is {current:g} m, more than the {margin:g} m the fence keeps from the route: the "
+                f"vehicle may meet its fence on the planned path; set {param} to {margin:g} or less "
                 "(--set-params does)")
-    stored = write_param(link, PARAM, margin)
-    return f"set {PARAM} = {stored:g} (was {current:g}): the fence keeps only {margin:g} m from the route"
+    stored = write_param(link, param, margin)
+    return f"set {param} = {stored:g} (was {current:g}): the fence keeps only {margin:g} m from the route"
 
 
 __all__ = ["hold_fence_margin"]

@@ -23,6 +23,7 @@ import time
 from dataclasses import dataclass
 from typing import Callable, Iterable
 
+from mavplan.autopilots import from_heartbeat
 from mavplan.errors import MavplanError
 from mavplan.dialect import GCS_COMPONENT, GCS_SYSTEM, MAV, use_mavlink2
 from mavplan.mavlink.results import Failure, MavlinkError, TransferResult
@@ -40,7 +41,6 @@ SPIN_S = 0.002 if (os.cpu_count() or 1) > 1 else 0.0
 # timeout is 3.5 s of missed 1 Hz heartbeats; MAVSDK's heartbeat timeout is 3 s).
 HEARTBEAT_LOST_S = 3.5
 LOST_FLOOR_S = 1.5  # wall seconds
-AUTOPILOT_NAMES = {MAV.MAV_AUTOPILOT_ARDUPILOTMEGA: "ardupilot", MAV.MAV_AUTOPILOT_PX4: "px4"}
 # HEARTBEATs of these MAV_TYPEs are not a vehicle's autopilot.
 NOT_AUTOPILOT_TYPES = frozenset({
     MAV.MAV_TYPE_GCS, MAV.MAV_TYPE_ONBOARD_CONTROLLER, MAV.MAV_TYPE_GIMBAL, MAV.MAV_TYPE_ADSB, MAV.MAV_TYPE_CAMERA,
@@ -85,7 +85,7 @@ class Vehicle:
     @property
     def flavour(self) -> str:
         """"ardupilot", "px4", or "generic" for any other autopilot (MAVSDK's server, say)."""
-        return AUTOPILOT_NAMES.get(self.autopilot, "generic")
+        return from_heartbeat(self.autopilot).name
 
     @property
     def is_plane(self) -> bool:
@@ -96,7 +96,8 @@ class Vehicle:
         return self.system, self.component
 
     def describe(self) -> str:
-        name = {"ardupilot": "ArduPilot", "px4": "PX4"}.get(self.flavour, f"autopilot {self.autopilot}")
+        rules = from_heartbeat(self.autopilot)
+        name = rules.title if rules.mav_autopilot is not None else f"autopilot {self.autopilot}"
         kind = MAV.enums["MAV_TYPE"][self.mav_type].name if self.mav_type in MAV.enums["MAV_TYPE"] else self.mav_type
         return f"{name} {kind} (system {self.system}, component {self.component})"
 

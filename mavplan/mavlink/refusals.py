@@ -42,6 +42,7 @@ import math
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Callable, Sequence
 
+from mavplan.autopilots import MISSION_AUTOPILOTS
 from mavplan.errors import InputFileError, MavplanError
 from mavplan.humanize import number
 from mavplan.mission.item_checks import GLOBAL_FRAMES, MAX_ITEM_ALTITUDE_M, enum_name, name_of
@@ -105,7 +106,6 @@ PX4_UNLOCATED = frozenset({
 # AC_PolyFence_loader::max_items() is MIN(255, storage / 8); PX4 dataman's DM_KEY_FENCE_POINTS_MAX
 # is 64 (boards with less storage keep fewer). Missions and rally points depend on the board.
 MAX_ITEMS = {"ardupilot": {FENCE: 255}, "px4": {FENCE: 64}}
-NAMES = {"ardupilot": "ArduPilot", "px4": "PX4"}
 
 
 @dataclass(frozen=True)
@@ -215,9 +215,9 @@ def check_for_vehicle(mission: "Mission", flavour: str, types: Sequence[int]) ->
     """Refuse, before MISSION_COUNT, what the vehicle's autopilot would refuse: an item it answers
     with anything but ACCEPTED, or more items than any such vehicle stores. The error names the
     file's field when the mission was read from a file (``mission.places``)."""
-    if flavour not in NAMES:
+    if flavour not in MISSION_AUTOPILOTS:
         return  # another autopilot (MAVSDK's server): its rules are not known
-    name = NAMES[flavour]
+    name = MISSION_AUTOPILOTS[flavour].title
     places = getattr(mission, "places", None)
     for mtype in types:
         items = mission.items(mtype)

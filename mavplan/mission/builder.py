@@ -8,6 +8,7 @@ from typing import TYPE_CHECKING, Any, Sequence
 
 import numpy as np
 
+from mavplan.autopilots import autopilot as autopilot_rules
 from mavplan.frame import GeoPoint
 from mavplan.mission.checks import check_mission
 from mavplan.mission.fence_items import fence_items
@@ -45,9 +46,9 @@ def build_mission(scenario: Scenario, path_xy: np.ndarray, options: MissionOptio
     frame = ALT_FRAMES[options.alt_frame]
     vehicle = scenario.vehicle
     autopilot = vehicle.autopilot
-    if autopilot == "px4" and options.alt_frame == "terrain":
-        # See check_mission: PX4 answers terrain frames with MAV_MISSION_UNSUPPORTED_FRAME.
-        raise MissionError(where, "PX4 does not accept terrain-relative mission items "
+    rules = autopilot_rules(autopilot)
+    if not rules.terrain_frames and options.alt_frame == "terrain":
+        raise MissionError(where, f"{rules.title} does not accept terrain-relative mission items "
                                   "(MAV_MISSION_UNSUPPORTED_FRAME); use --alt-frame relative or amsl")
     legs = list(legs) if legs else [(0, leg_settings(scenario, query, options))]
     starts = np.array([first for first, _ in legs], int)

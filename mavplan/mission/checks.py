@@ -4,6 +4,7 @@ and the frames PX4 refuses."""
 
 from __future__ import annotations
 
+from mavplan.autopilots import autopilot
 from mavplan.dialect import MAV
 from mavplan.mission.fence_items import fence_shapes
 from mavplan.mission.item_checks import item_problem, name_of
@@ -27,13 +28,11 @@ def check_mission(mission: Mission, limits: Limits | None = None, where: str = "
     for shape in fence_shapes(mission.fence, where):
         if shape.kind == "polygon":
             check_polygon_size(len(shape.points), limits, where, f"fence polygon at item {shape.first_seq}")
-    if mission.autopilot == "px4":
+    rules = autopilot(mission.autopilot)
+    if not rules.terrain_frames:
         for it in mission.mission:
             if FRAME_SYNONYMS.get(it.frame, it.frame) == MAV.MAV_FRAME_GLOBAL_TERRAIN_ALT:
-                # PX4 MavlinkMissionManager::parse_mavlink_mission_item accepts only GLOBAL,
-                # GLOBAL_RELATIVE_ALT (and their _INT forms) and MISSION; anything else is
-                # MAV_MISSION_UNSUPPORTED_FRAME (src/modules/mavlink/mavlink_mission.cpp).
-                raise MissionError(where, f"{it.describe()}: PX4 rejects terrain-relative frames "
+                raise MissionError(where, f"{it.describe()}: {rules.title} rejects terrain-relative frames "
                                           "(MAV_MISSION_UNSUPPORTED_FRAME); use --alt-frame relative or amsl")
 
 

@@ -20,6 +20,7 @@ import math
 from dataclasses import dataclass, field
 from typing import Any, Iterable, Sequence
 
+from mavplan.autopilots import MISSION_AUTOPILOTS, autopilot as autopilot_rules
 from mavplan.errors import MavplanError
 from mavplan.frame import GeoPoint
 from mavplan.mission.item_checks import GLOBAL_FRAMES, INT32_MAX, INT32_MIN, xy_scale
@@ -41,7 +42,6 @@ ALT_FRAMES = {
 # fence could never keep a margin from it.
 FENCE_MODES = ("raw", "none")
 
-FIRMWARE_TYPES = {"ardupilot": MAV.MAV_AUTOPILOT_ARDUPILOTMEGA, "px4": MAV.MAV_AUTOPILOT_PX4}
 
 FRAME_SYNONYMS = {
     MAV.MAV_FRAME_GLOBAL_INT: MAV.MAV_FRAME_GLOBAL,
@@ -268,12 +268,12 @@ class Mission:
 
     @property
     def firmware_type(self) -> int:
-        return FIRMWARE_TYPES[self.autopilot]
+        return MISSION_AUTOPILOTS[self.autopilot].mav_autopilot
 
     @property
     def has_home_item(self) -> bool:
         """ArduPilot missions carry home at seq 0; PX4 missions start with the first real item."""
-        return self.autopilot == "ardupilot"
+        return autopilot_rules(self.autopilot).home_at_seq0
 
     def items(self, mission_type: int) -> list[MissionItem]:
         return {MISSION: self.mission, FENCE: self.fence, RALLY: self.rally}[mission_type]
@@ -291,18 +291,15 @@ class Mission:
     def assemble(cls, autopilot: str, home: GeoPoint, planned: Sequence[MissionItem],
                  fence: Sequence[MissionItem] = (), rally: Sequence[MissionItem] = (), **kw: Any) -> "Mission":
         """Number the lists for the autopilot, adding ArduPilot's home item at mission seq 0."""
-        if autopilot not in FIRMWARE_TYPES:
-            raise MissionError("", f"unknown autopilot {autopilot!r} (expected ardupilot or px4)")
-        if autopilot == "ardupilot":
+        if autopilot not in MISSION_AUTOPILOTS:
+            raise MissionError("", f"unknown autopilot {autopilot!r} (expected {' or '.join(MISSION_AUTOPILOTS)})")
+        if autopilot_rules(autopilot).home_at_seq0:
             items = renumber([home_item(home), *planned], MISSION, current_at=1)
         else:
-            # PX4 keeps every item as a real one from seq 0: MavlinkMissionManager stores and
-            # serves item ``seq`` at dataman index ``seq`` with no home entry
-            # (src/modules/mavlink/mavlink_mission.cpp, send_mission_item / handle_mission_item).
             items = renumber(planned, MISSION)
         return cls(autopilot, home, items, renumber(fence, FENCE), renumber(rally, RALLY), **kw)
 
 
 __all__ = ["MissionItem", "Mission", "MissionError", "home_item", "renumber", "command_name", "frame_name", "is_global",
-           "MISSION", "FENCE", "RALLY", "MISSION_TYPE_NAMES", "ALT_FRAMES", "ENDS", "FENCE_MODES", "FIRMWARE_TYPES",
+           "MISSION", "FENCE", "RALLY", "MISSION_TYPE_NAMES", "ALT_FRAMES", "ENDS", "FENCE_MODES",
            "LOCATION_COMMANDS", "FRAME_SYNONYMS", "POLYGON_COMMANDS", "CIRCLE_COMMANDS", "DEFAULT_VEHICLE_TYPE"]

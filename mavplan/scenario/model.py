@@ -14,12 +14,13 @@ from typing import Any
 import numpy as np
 from shapely.geometry import Polygon
 
+from mavplan.autopilots import MISSION_AUTOPILOTS
 from mavplan.frame import GeoPoint, LocalFrame
 from mavplan.humanize import number
 from mavplan.scenario.vehicles import (DEFAULT_MAX_BANK_DEG, DEFAULT_VERTICAL_CLEARANCE_M, DEFAULT_VEHICLE_TYPE,
                                        flies_as_plane, turn_radius)
 
-AUTOPILOTS = ("ardupilot", "px4")
+AUTOPILOTS = tuple(MISSION_AUTOPILOTS)  # what vehicle.autopilot may name
 TOP_KEYS = {"name", "origin", "area", "vehicle", "obstacles", "queries", "planners", "rally", "mission"}
 REQUIRED_TOP = ("origin", "area", "vehicle", "queries")
 VEHICLE_DEFAULTS = {"altitude": 20.0, "speed": 5.0, "autopilot": "ardupilot", "type": DEFAULT_VEHICLE_TYPE,

@@ -43,18 +43,13 @@ MAV_TYPES = {"multicopter": MAV_TYPE_QUADROTOR, "plane": MAV_TYPE_FIXED_WING, "v
 # arcs by up to 1.2 m.
 TRACKING_MARGINS_M = {("ardupilot", "copter"): 0.25, ("px4", "copter"): 1.5, ("generic", "copter"): 1.5,
                       ("ardupilot", "plane"): 5.0, ("px4", "plane"): 5.0, ("generic", "plane"): 5.0}
-AUTOPILOT_NAMES = {"ardupilot": "ArduPilot", "px4": "PX4", "generic": "a generic autopilot"}
 
 
 def tracking_margin(autopilot: str, vehicle_type: str) -> float:
     """The tracking margin for an autopilot ("ardupilot", "px4", "generic") and a vehicle type
     (a VTOL cruises as a plane)."""
     frame = "copter" if vehicle_type == "multicopter" or vehicle_type == "copter" else "plane"
-    return TRACKING_MARGINS_M[(autopilot if autopilot in AUTOPILOT_NAMES else "generic", frame)]
-
-
-def autopilot_name(autopilot: str) -> str:
-    return AUTOPILOT_NAMES.get(autopilot, autopilot)
+    return TRACKING_MARGINS_M.get((autopilot, frame), TRACKING_MARGINS_M[("generic", frame)])
 
 
 # --- plane take-off

@@ -62,7 +62,8 @@ def tight_ends(scenario: Scenario, obstacles, margin: float, queries=None) -> li
 def tight_end_warnings(scenario: Scenario, worlds) -> list[str]:
     """One line per tight end for the scenario's own autopilot and vehicle type, each judged
     against the obstacles that block at its query's altitude (``worlds``: mavplan.world.worlds.Worlds)."""
-    from mavplan.scenario.vehicles import autopilot_name, tracking_margin
+    from mavplan.autopilots import autopilot
+    from mavplan.scenario.vehicles import tracking_margin
 
     v = scenario.vehicle
     margin = tracking_margin(v.autopilot, v.type)
@@ -72,7 +73,7 @@ def tight_end_warnings(scenario: Scenario, worlds) -> list[str]:
         by_world.setdefault(id(world), (world, []))[1].append(i)
     found = [t for world, queries in by_world.values() for t in tight_ends(scenario, world.obstacles, margin, queries)]
     found.sort(key=lambda t: (t.query, t.end != "start"))
-    return [f"{scenario.file}: {t.describe(v.wingspan, margin, autopilot_name(v.autopilot))}" for t in found]
+    return [f"{scenario.file}: {t.describe(v.wingspan, margin, autopilot(v.autopilot).title)}" for t in found]
 
 
 __all__ = ["TightEnd", "tight_ends", "tight_end_warnings"]
