@@ -68,3 +68,9 @@ def result_name(result: int) -> str:
     """``MAV_MISSION_NO_SPACE`` for 4 (or the number if unknown)."""
     entry = MAV.enums["MAV_MISSION_RESULT"].get(result)
     return entry.name if entry is not None and not entry.name.endswith("ENUM_END") else f"result {result}"
+
+
+def command_name(command: int) -> str:
+    """``MAV_CMD_NAV_WAYPOINT`` for 16, or ``command 99999`` if pymavlink does not know it."""
+    entry = MAV.enums["MAV_CMD"].get(command)
+    return entry.name if entry is not None and not entry.name.endswith("_ENUM_END") else f"command {command}"

@@ -20,7 +20,8 @@ import numpy as np
 import shapely
 
 from mavplan.mavlink.control import Sample
-from mavplan.mission.model import MAV, command_name
+from mavplan.dialect import command_name
+from mavplan.mission.model import MAV
 from mavplan.scenario.model import CircleObstacle
 
 AIRBORNE_M = 0.5  # samples this high above home or more count as flown

@@ -19,7 +19,8 @@ from shapely.geometry.polygon import orient
 
 from mavplan.formats.base import geodesic_circle
 from mavplan.mission.fence_items import fence_shapes
-from mavplan.mission.model import LOCATION_COMMANDS, MAV, Mission, command_name, is_global
+from mavplan.dialect import command_name
+from mavplan.mission.model import LOCATION_COMMANDS, MAV, Mission, is_global
 from mavplan.scenario.model import CircleObstacle, Scenario
 
 KINDS = {MAV.MAV_CMD_NAV_TAKEOFF: "takeoff", MAV.MAV_CMD_NAV_WAYPOINT: "waypoint", MAV.MAV_CMD_NAV_LAND: "land"}

@@ -15,7 +15,8 @@ import numpy as np
 from mavplan.formats.base import geodesic_circle
 from mavplan.formats.geojson import obstacle_rings, path_latlon
 from mavplan.mission.fence_items import fence_shapes
-from mavplan.mission.model import LOCATION_COMMANDS, MAV, Mission, command_name, is_global
+from mavplan.dialect import command_name
+from mavplan.mission.model import LOCATION_COMMANDS, MAV, Mission, is_global
 from mavplan.scenario.model import Scenario
 
 KML_NS = "http://www.opengis.net/kml/2.2"

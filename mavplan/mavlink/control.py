@@ -16,7 +16,7 @@ import math
 import time
 from dataclasses import dataclass, field
 
-from mavplan.dialect import MAV, message
+from mavplan.dialect import MAV, command_name, message
 from mavplan.mavlink.results import Failure, MavlinkError
 
 PREARM = MAV.MAV_SYS_STATUS_PREARM_CHECK  # 0x10000000
@@ -30,15 +30,10 @@ RESULT_WORDS = {
 }
 
 
-def result_words(result: int) -> str:
+def command_result_words(result: int) -> str:
     entry = MAV.enums["MAV_RESULT"].get(result)
     name = entry.name if entry is not None else f"result {result}"
     return f"{name} ({RESULT_WORDS.get(result, 'unknown')})"
-
-
-def command_name(command: int) -> str:
-    entry = MAV.enums["MAV_CMD"].get(command)
-    return entry.name if entry is not None else f"command {command}"
 
 
 @dataclass
@@ -238,7 +233,7 @@ class Commander:
                         return result
                     said = self.telemetry.last_text(self.telemetry.vehicle_time() - 2.0)
                     extra = f' (the vehicle says: "{said}")' if said else ""
-                    err = MavlinkError(f"the vehicle refused {command_name(cmd)}: {result_words(result)}{extra}",
+                    err = MavlinkError(f"the vehicle refused {command_name(cmd)}: {command_result_words(result)}{extra}",
                                        Failure.REFUSED)
                     err.result = result
                     raise err
@@ -328,4 +323,4 @@ class Commander:
             raise MavlinkError("the vehicle accepted arming but its heartbeat does not say armed", Failure.REFUSED)
 
 
-__all__ = ["Telemetry", "Commander", "Sample", "result_words", "command_name"]
+__all__ = ["Telemetry", "Commander", "Sample", "command_result_words"]

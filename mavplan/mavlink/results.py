@@ -46,7 +46,7 @@ RESULT_WORDS = {
 }
 
 
-def result_words(result: int) -> str:
+def mission_result_words(result: int) -> str:
     """``MAV_MISSION_NO_SPACE (no space: ...)`` for 4."""
     return f"{result_name(result)} ({RESULT_WORDS.get(result, 'unknown result')})"
 

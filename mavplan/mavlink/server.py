@@ -167,7 +167,7 @@ class MissionServer:
         self.capacity = dict(flavour.capacity)
         if capacity is not None:
             self.capacity[MISSION] = capacity
-        self.validate = validate or (lambda it: check_item(flavour, it))
+        self.validate = validate or (lambda it: vehicle_answer(flavour, it))
         self.booted_at = booted_at
         self.upload: _Upload | None = None
         self.download: _Download | None = None
@@ -447,11 +447,11 @@ class MissionServer:
         return [self._ack(partner, mtype, MAV.MAV_MISSION_ACCEPTED)]
 
 
-def check_item(flavour: Flavour, it: MissionItem) -> int:
+def vehicle_answer(flavour: Flavour, it: MissionItem) -> int:
     """The MAV_MISSION_RESULT the autopilot answers an item with (mavplan.mavlink.refusals), or
     VANISH where the real one stops."""
     found = refusal(flavour.name, it)
     return MAV.MAV_MISSION_ACCEPTED if found is None else found.result
 
 
-__all__ = ["MissionServer", "MissionStore", "Flavour", "FLAVOURS", "PX4", "ARDUPILOT", "TransferFaults", "check_item"]
+__all__ = ["MissionServer", "MissionStore", "Flavour", "FLAVOURS", "PX4", "ARDUPILOT", "TransferFaults", "vehicle_answer"]

@@ -55,7 +55,7 @@ from dataclasses import dataclass
 from typing import Sequence
 
 from mavplan.dialect import MAV, message
-from mavplan.mavlink.results import Failure, TransferResult, TYPE_NAMES, result_words
+from mavplan.mavlink.results import Failure, TransferResult, TYPE_NAMES, mission_result_words
 from mavplan.mission.model import MissionItem
 
 ACCEPTED = MAV.MAV_MISSION_ACCEPTED
@@ -360,13 +360,13 @@ class Upload(Transfer):
             # loss benchmark's 5 % duplicates and 20 % loss).
             self._finish(now, False, self.count, Failure.REFUSED,
                          f"the vehicle answered the last {self.type_name} item ({self.count - 1} of {self.count}) "
-                         f"with {result_words(code)}{said}, which ArduPilot also sends for a repeated last item "
+                         f"with {mission_result_words(code)}{said}, which ArduPilot also sends for a repeated last item "
                          "after it accepted the list", result_code=code, at_item=self.count - 1, unacknowledged=True)
             return []
         at = max(self._sent_max, 0)
         where = f"at item {at} of {self.count}" if self._sent_max >= 0 else "at MISSION_COUNT"
         self._finish(now, False, self.count, Failure.REFUSED,
-                     f"the vehicle refused the {self.type_name} upload {where}: {result_words(code)}{said}",
+                     f"the vehicle refused the {self.type_name} upload {where}: {mission_result_words(code)}{said}",
                      result_code=code, at_item=at if self._sent_max >= 0 else None)
         return []
 
@@ -388,7 +388,7 @@ class Upload(Transfer):
             # ArduPilot sends this after its NO_SPACE: the vehicle is ready and the list is too long.
             self._finish(now, False, self.count, Failure.REFUSED,
                          f"the vehicle refused the {self.type_name} upload at MISSION_COUNT: "
-                         f"{result_words(NO_SPACE)}; it stores at most {m.group(1)} {self.type_name} items, "
+                         f"{mission_result_words(NO_SPACE)}; it stores at most {m.group(1)} {self.type_name} items, "
                          f"this one has {self.count}", result_code=NO_SPACE)
         return []
 
@@ -494,7 +494,7 @@ class Download(Transfer):
             where = "before sending the count" if self.count is None else \
                 f"at item {len(self.received)} of {self.count}"
             self._finish(now, False, self.count or 0, Failure.REFUSED,
-                         f"the vehicle refused the {self.type_name} download {where}: {result_words(int(msg.type))}",
+                         f"the vehicle refused the {self.type_name} download {where}: {mission_result_words(int(msg.type))}",
                          result_code=int(msg.type))
         return []
 
@@ -525,7 +525,7 @@ class Clear(Transfer):
             self._finish(now, True, 0)
         else:
             self._finish(now, False, 0, Failure.REFUSED,
-                         f"the vehicle refused to clear its {self.type_name}: {result_words(code)}", result_code=code)
+                         f"the vehicle refused to clear its {self.type_name}: {mission_result_words(code)}", result_code=code)
         return []
 
     def _give_up(self, now: float) -> None:

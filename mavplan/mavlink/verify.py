@@ -15,7 +15,8 @@ from dataclasses import dataclass
 from typing import Sequence
 
 from mavplan.mavlink.storage import stored_form
-from mavplan.mission.model import FRAME_SYNONYMS, MISSION, MissionItem, command_name, frame_name, is_global
+from mavplan.dialect import command_name
+from mavplan.mission.model import FRAME_SYNONYMS, MISSION, MissionItem, frame_name, is_global
 
 DEG_TOL = 1.01e-7  # one degE7 unit
 REL_TOL = 2e-7  # float32 has 24 bits of mantissa: 6e-8 relative; allow for one rounding each way

@@ -24,7 +24,7 @@ from mavplan.autopilots import MISSION_AUTOPILOTS, autopilot as autopilot_rules
 from mavplan.errors import MavplanError
 from mavplan.frame import GeoPoint
 from mavplan.mission.item_checks import GLOBAL_FRAMES, INT32_MAX, INT32_MIN, xy_scale
-from mavplan.dialect import MAV
+from mavplan.dialect import MAV, command_name
 
 MISSION = MAV.MAV_MISSION_TYPE_MISSION
 FENCE = MAV.MAV_MISSION_TYPE_FENCE
@@ -73,12 +73,6 @@ class MissionError(MavplanError):
 
 
 # --------------------------------------------------------------------------- items
-
-
-def command_name(command: int) -> str:
-    """``MAV_CMD_NAV_WAYPOINT`` for 16, or the number if pymavlink does not know it."""
-    entry = MAV.enums["MAV_CMD"].get(command)
-    return entry.name if entry is not None and not entry.name.endswith("_ENUM_END") else str(command)
 
 
 def frame_name(frame: int) -> str:
@@ -300,6 +294,6 @@ class Mission:
         return cls(autopilot, home, items, renumber(fence, FENCE), renumber(rally, RALLY), **kw)
 
 
-__all__ = ["MissionItem", "Mission", "MissionError", "home_item", "renumber", "command_name", "frame_name", "is_global",
+__all__ = ["MissionItem", "Mission", "MissionError", "home_item", "renumber", "frame_name", "is_global",
            "MISSION", "FENCE", "RALLY", "MISSION_TYPE_NAMES", "ALT_FRAMES", "ENDS", "FENCE_MODES",
            "LOCATION_COMMANDS", "FRAME_SYNONYMS", "POLYGON_COMMANDS", "CIRCLE_COMMANDS", "DEFAULT_VEHICLE_TYPE"]
