@@ -421,13 +421,6 @@ def _mission(scenario: Scenario, world: World, path: np.ndarray, options: Missio
     return mission
 
 
-def plane_turn_radius(speed: float, bank_deg: float = 45.0) -> float:
-    """The tightest turn a plane flies at ``speed`` (m/s) and ``bank_deg`` (mavplan.scenario.vehicles)."""
-    from mavplan.scenario.vehicles import turn_radius
-
-    return turn_radius(speed, bank_deg)
-
-
 def corner_turns(path: np.ndarray) -> np.ndarray:
     """Heading change at each point of the path (radians; 0 at both ends)."""
     out = np.zeros(len(path))

@@ -127,14 +127,6 @@ def _properties(mission: Mission, scenario: Scenario | None) -> dict[str, Any]:
     return {"autopilot": mission.autopilot, "name": scenario.name if scenario else None}
 
 
-def geojson_document(mission: Mission, scenario: Scenario | None = None,
-                     path_xy: np.ndarray | None = None) -> dict[str, Any]:
-    before, after = _features(mission, scenario, path_xy)
-    obstacles = _obstacle_features(scenario) if scenario is not None else []
-    return {"type": "FeatureCollection", "features": before + obstacles + after,
-            "properties": _properties(mission, scenario)}
-
-
 def _clean(value: Any) -> Any:
     """NaN/inf are not JSON: write them as null."""
     if isinstance(value, float) and not math.isfinite(value):
@@ -165,4 +157,4 @@ def dumps_geojson(mission: Mission, scenario: Scenario | None = None, path_xy: n
     return f'{head}, "features": [\n{body}\n]}}\n'
 
 
-__all__ = ["geojson_document", "dumps_geojson", "path_latlon", "obstacle_rings"]
+__all__ = ["dumps_geojson", "path_latlon", "obstacle_rings"]

@@ -20,7 +20,6 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-from mavplan.atomic import write_text
 from mavplan.autopilots import MISSION_AUTOPILOTS
 from mavplan.errors import read_text_file
 from mavplan.formats.base import FormatError
@@ -116,10 +115,6 @@ def read_items(path: str | Path, mission_type: int) -> list[MissionItem]:
                        mission_type)
 
 
-def write_waypoints(mission: Mission, path: str | Path) -> None:
-    write_text(path, dumps_waypoints(mission))
-
-
 def loads_waypoints(text: str, label: str = "<waypoints>", autopilot: str = "ardupilot") -> Mission:
     """A Mission from .waypoints text. Line 0 is home: kept as ArduPilot's seq 0, dropped for PX4.
 
@@ -208,5 +203,5 @@ def read_waypoints(path: str | Path, autopilot: str = "ardupilot") -> Mission:
     return loads_waypoints(text, label, autopilot)
 
 
-__all__ = ["dumps_waypoints", "write_waypoints", "loads_waypoints", "read_waypoints", "waypoint_lines", "HEADER",
+__all__ = ["dumps_waypoints", "loads_waypoints", "read_waypoints", "waypoint_lines", "HEADER",
            "dumps_items", "dumps_fence", "dumps_rally", "loads_items", "read_items"]

@@ -263,12 +263,6 @@ class Commander:
 
         return write_param(self.link, name, value, param_type, timeout, retries)
 
-    def get_param(self, name: str, timeout: float = 1.0, retries: int = 3) -> float | None:
-        """The vehicle's value of ``name`` (PARAM_REQUEST_READ), None when it has no such parameter."""
-        from mavplan.mavlink.params import read_param
-
-        return read_param(self.link, name, timeout, retries)
-
     # ------------------------------------------------------------------ modes
     def mode_number(self, name: str) -> tuple[int, int, int]:
         """(base_mode, custom mode / main mode, sub mode) for a mode name, from pymavlink's tables."""

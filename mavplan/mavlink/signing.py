@@ -10,7 +10,6 @@ unsigned anyway (a vehicle, like PX4, lets HEARTBEAT through unsigned).
 
 from __future__ import annotations
 
-import hashlib
 import os
 import re
 import stat
@@ -43,11 +42,6 @@ class Signing:
 
         conn.setup_signing(self.key, sign_outgoing=True, allow_unsigned_callback=accept_unsigned,
                            link_id=self.link_id)
-
-    @property
-    def fingerprint(self) -> str:
-        """A short, safe name for the key in messages (never the key itself)."""
-        return hashlib.sha256(self.key).hexdigest()[:8]
 
 
 def parse_key(text: str, what: str = "--signing-key") -> bytes:

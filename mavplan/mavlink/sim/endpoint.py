@@ -114,10 +114,6 @@ class SimVehicle:
         self._thread: threading.Thread | None = None
         self.received = 0
 
-    # ------------------------------------------------------------------ time
-    def sim_time(self, wall: float | None = None) -> float:
-        return ((time.monotonic() if wall is None else wall) - self._t0) * self.config.speedup
-
     # ------------------------------------------------------------------ output
     def write(self, buf: bytes) -> None:  # pymavlink's MAVLink.send writes here
         if self._faulty:
