@@ -24,13 +24,14 @@ DEFAULT_FENCE_MARGIN_M = 2.0  # ArduPilot's FENCE_MARGIN default
 AUTO_FENCE_MARGIN = "auto"
 
 
-def parse_formats(text: str) -> tuple[str, ...]:
-    """``plan,waypoints`` -> ("plan", "waypoints"); argparse turns the ValueError into a usage error."""
+def parse_formats(text: str, choices: tuple[str, ...] = FORMATS) -> tuple[str, ...]:
+    """``plan,waypoints`` -> ("plan", "waypoints"), each one of ``choices``; argparse turns the
+    error into a usage error."""
     names = tuple(dict.fromkeys(n.strip().lower() for n in text.split(",") if n.strip()))
-    bad = [n for n in names if n not in FORMATS]
+    bad = [n for n in names if n not in choices]
     if bad or not names:
         raise argparse.ArgumentTypeError(f"unknown format {', '.join(bad) or repr(text)} "
-                                         f"(choose from {', '.join(FORMATS)}, comma separated)")
+                                         f"(choose from {', '.join(choices)}, comma separated)")
     return names
 
 
@@ -40,12 +41,7 @@ PLAN_FORMATS = FORMATS + ("html",)
 
 def parse_plan_formats(text: str) -> tuple[str, ...]:
     """As parse_formats, and html besides."""
-    names = tuple(dict.fromkeys(n.strip().lower() for n in text.split(",") if n.strip()))
-    bad = [n for n in names if n not in PLAN_FORMATS]
-    if bad or not names:
-        raise argparse.ArgumentTypeError(f"unknown format {', '.join(bad) or repr(text)} "
-                                         f"(choose from {', '.join(PLAN_FORMATS)}, comma separated)")
-    return names
+    return parse_formats(text, PLAN_FORMATS)
 
 
 def fence_margin(text: str) -> float | str:

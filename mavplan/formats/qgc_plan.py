@@ -369,15 +369,25 @@ def _resolve_jumps(r: _Reader, planned: list[MissionItem], jump_ids: list[int | 
     return out
 
 
-def _read_fence(r: _Reader, value: Any, places: ItemPlaces) -> list[MissionItem]:
+def _section(r: _Reader, value: Any, where: str, current: int, version_required: bool) -> dict | None:
+    """A fence or rally section to read, or None: absent, or of an old version 1 (or of none,
+    where the version may be left out), which QGC's loaders skip too; any other version than
+    the current one is an error."""
     if value is None:
-        return []
-    g = r.obj(value, "geoFence")
-    version = r.version(g, "geoFence", required=False)
+        return None
+    obj = r.obj(value, where)
+    version = r.version(obj, where, required=version_required)
     if version is None or version == 1:
-        return []  # GeoFenceController::load ignores old version 1 data
-    if version != GEOFENCE_VERSION:
-        r.fail("geoFence.version", f"only version {GEOFENCE_VERSION} is supported, got {version}")
+        return None
+    if version != current:
+        r.fail(f"{where}.version", f"only version {current} is supported, got {version}")
+    return obj
+
+
+def _read_fence(r: _Reader, value: Any, places: ItemPlaces) -> list[MissionItem]:
+    g = _section(r, value, "geoFence", GEOFENCE_VERSION, version_required=False)  # GeoFenceController::load
+    if g is None:
+        return []
     items: list[MissionItem] = []
     fence_places: list[Place] = []
 
@@ -413,14 +423,9 @@ def _read_fence(r: _Reader, value: Any, places: ItemPlaces) -> list[MissionItem]
 
 
 def _read_rally(r: _Reader, value: Any, places: ItemPlaces) -> list[MissionItem]:
-    if value is None:
+    obj = _section(r, value, "rallyPoints", RALLY_VERSION, version_required=True)  # RallyPointController::load
+    if obj is None:
         return []
-    obj = r.obj(value, "rallyPoints")
-    version = r.version(obj, "rallyPoints", required=True)
-    if version == 1:
-        return []  # RallyPointController::load ignores old version 1 data
-    if version != RALLY_VERSION:
-        r.fail("rallyPoints.version", f"only version {RALLY_VERSION} is supported, got {version}")
     points = r.arr(r.key(obj, "points", "rallyPoints"), "rallyPoints.points")
     r.count(len(points), "rallyPoints.points")
     out = []

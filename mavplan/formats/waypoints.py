@@ -96,16 +96,21 @@ def dumps_rally(mission: Mission) -> str:
     return dumps_items(mission.rally)
 
 
-def loads_items(text: str, label: str, mission_type: int) -> list[MissionItem]:
-    """Fence or rally items from a ``QGC WPL 110`` file written by dumps_items (or MAVProxy,
-    or Mission Planner): every line is an item, numbered again from 0."""
+def _lines_after_header(text: str, label: str) -> list[str]:
+    """The file's lines, its ``QGC WPL 110`` header checked (a byte-order mark before it is dropped)."""
     if text.startswith("\ufeff"):
         text = text[1:]
     lines = text.splitlines()
     if not lines or lines[0].strip() != HEADER:
         first = lines[0].strip() if lines else ""
         raise FormatError(label, "line 1", f"expected the header {HEADER!r}, got {first[:40]!r}")
-    items, _ = _parse_lines(lines, label)
+    return lines
+
+
+def loads_items(text: str, label: str, mission_type: int) -> list[MissionItem]:
+    """Fence or rally items from a ``QGC WPL 110`` file written by dumps_items (or MAVProxy,
+    or Mission Planner): every line is an item, numbered again from 0."""
+    items, _ = _parse_lines(_lines_after_header(text, label), label)
     return renumber(items, mission_type)  # as Mission.assemble numbers a fence or rally list
 
 
@@ -122,13 +127,7 @@ def loads_waypoints(text: str, label: str = "<waypoints>", autopilot: str = "ard
     instead of tabs, and Mission Planner's home written with command 0 (pymavlink turns it
     into NAV_WAYPOINT, as here). The index column must run 0, 1, 2, ... as the lines do.
     """
-    if text.startswith("\ufeff"):
-        text = text[1:]
-    lines = text.splitlines()
-    if not lines or lines[0].strip() != HEADER:
-        first = lines[0].strip() if lines else ""
-        raise FormatError(label, "line 1", f"expected the header {HEADER!r}, got {first[:40]!r}")
-    items, places = _parse_lines(lines, label, home_line=True)
+    items, places = _parse_lines(_lines_after_header(text, label), label, home_line=True)
     if not items:
         raise FormatError(label, "line 2", "no home line (a QGC WPL 110 file starts with home on its first line)")
     if autopilot not in MISSION_AUTOPILOTS:

@@ -91,23 +91,25 @@ class GeoJsonReader:
             value = self.num(props["height_m"], join(fld, "height_m"))
             key = "height_m"
         elif "height" in props:
-            value = _osm_metres(props["height"])
-            if value is None:
-                self.fail(join(fld, "height"), f"expected a height in metres (a number, or text like \"12\" or "
-                                                f"\"12.5 m\"), got {short(props['height'])}")
             key = "height"
+            value = self.osm_number(props, fld, key, "a height in metres (a number, or text like \"12\" or "
+                                                     "\"12.5 m\")")
         elif "building:levels" in props:
-            levels = _osm_metres(props["building:levels"])
-            if levels is None:
-                self.fail(join(fld, "building:levels"), f"expected a number of levels, got "
-                                                         f"{short(props['building:levels'])}")
-            value, key = levels * self.level_height, "building:levels"
+            key = "building:levels"
+            value = self.osm_number(props, fld, key, "a number of levels") * self.level_height
         else:
             return None
         if not 0 < value < MAX_ALTITUDE_M:  # type: ignore[operator]
             self.fail(join(fld, key), f"a height must be positive and below {number(MAX_ALTITUDE_M)} m, "
                                        f"got {number(value)}")
         return float(value)  # type: ignore[arg-type]
+
+    def osm_number(self, props: dict, fld: str, key: str, what: str) -> float:
+        """An OpenStreetMap number property (``height``, ``building:levels``), or the error."""
+        value = _osm_metres(props[key])
+        if value is None:
+            self.fail(join(fld, key), f"expected {what}, got {short(props[key])}")
+        return value  # type: ignore[return-value]
 
     def num(self, v: Any, fld: str) -> float:
         if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(float(v)):
