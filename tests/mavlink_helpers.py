@@ -52,6 +52,31 @@ def vehicle_link(url: str, wait: float = 5.0, **kw) -> Iterator[Link]:
         link.close()
 
 
+@contextlib.contextmanager
+def autopilot_link(url: str, flavour: str, wait: float) -> Iterator[Link]:
+    """A link to a real autopilot's vehicle, which must say it is ``flavour``'s."""
+    with vehicle_link(url, wait=wait) as link:
+        assert link.vehicle.flavour == flavour
+        yield link
+
+
+@contextlib.contextmanager
+def sim_processes(*common) -> Iterator:
+    """Start `mavplan sim` processes (each with ``common`` arguments first) and stop them all after."""
+    started: list = []
+
+    def start(*args):
+        s = SimProcess(*common, *args)
+        started.append(s)
+        return s
+
+    try:
+        yield start
+    finally:
+        for s in started:
+            s.stop()
+
+
 def paper_mission(autopilot: str = "ardupilot", query: int = 0) -> Mission:
     """The paper scenario's straight-line-free mission for one query, planned with the visibility graph."""
     import dataclasses

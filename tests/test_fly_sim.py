@@ -17,7 +17,7 @@ import shapely
 from mavplan.scenario.files import load_scenario
 from mavplan.scenario.model import CircleObstacle
 
-from mavlink_helpers import SimProcess, query_start_home
+from mavlink_helpers import SimProcess, query_start_home, sim_processes
 
 MISSIONS = Path(__file__).resolve().parent.parent / "missions"
 SPEEDUP = 40
@@ -30,16 +30,8 @@ def fly(*args, timeout: float = 180) -> subprocess.CompletedProcess:
 
 @pytest.fixture
 def sim():
-    started = []
-
-    def start(*args) -> SimProcess:
-        s = SimProcess("--fly", "--speedup", SPEEDUP, "--ready-after", "2", *args)
-        started.append(s)
-        return s
-
-    yield start
-    for s in started:
-        s.stop()
+    with sim_processes("--fly", "--speedup", SPEEDUP, "--ready-after", "2") as start:
+        yield start
 
 
 def independent_clearance(doc: dict) -> float:

@@ -14,7 +14,7 @@ import pytest
 from mavplan.formats.qgc_plan import read_plan
 from mavplan.formats.waypoints import read_waypoints
 
-from mavlink_helpers import SimProcess as Sim, free_udp_port
+from mavlink_helpers import free_udp_port, sim_processes
 
 MISSIONS = Path(__file__).resolve().parent.parent / "missions"
 KEY = "00112233445566778899aabbccddeeff00112233445566778899aabbccddeeff"
@@ -27,17 +27,9 @@ def mavplan(*args, timeout: float = 60) -> subprocess.CompletedProcess:
 
 
 @pytest.fixture
-def sim(request):
-    sims = []
-
-    def start(*args) -> Sim:
-        s = Sim(*args)
-        sims.append(s)
-        return s
-
-    yield start
-    for s in sims:
-        s.stop()
+def sim():
+    with sim_processes() as start:
+        yield start
 
 
 def one_error_line(err: str) -> str:

@@ -15,15 +15,15 @@ from mavplan.mavlink.sim import SimConfig
 from mavplan.mavlink.verify import compare
 from mavplan.mission.model import FENCE, MISSION, Mission, MissionItem
 
-from mavlink_helpers import check_clear_every_list, check_plan_round_trip, paper_mission, running_sim, vehicle_link
+from mavlink_helpers import (autopilot_link, check_clear_every_list, check_plan_round_trip, paper_mission, running_sim,
+                             vehicle_link)
 from sitl_support import start_px4
 from test_mavlink_sitl import PROTOCOL, wps
 
 
 @pytest.fixture
 def px4_link(px4):
-    with vehicle_link(px4.url, wait=30) as link:
-        assert link.vehicle.flavour == "px4"
+    with autopilot_link(px4.url, "px4", wait=30) as link:
         yield link
 
 

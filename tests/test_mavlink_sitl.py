@@ -17,7 +17,8 @@ from mavplan.mavlink.results import Failure
 from mavplan.mavlink.sim import SimConfig
 from mavplan.mission.model import FENCE, MISSION, Mission, MissionItem
 
-from mavlink_helpers import check_clear_every_list, check_plan_round_trip, paper_mission, running_sim, vehicle_link
+from mavlink_helpers import (autopilot_link, check_clear_every_list, check_plan_round_trip, paper_mission, running_sim,
+                             vehicle_link)
 
 MISSIONS = Path(__file__).resolve().parent.parent / "missions"
 PROTOCOL = {"MISSION_REQUEST", "MISSION_REQUEST_INT", "MISSION_ACK", "MISSION_COUNT", "MISSION_ITEM",
@@ -31,8 +32,7 @@ def wps(n: int, lat0: float = -35.3630) -> list[MissionItem]:
 
 @pytest.fixture
 def sitl_link(arducopter):
-    with vehicle_link(arducopter.url, wait=20) as link:
-        assert link.vehicle.flavour == "ardupilot"
+    with autopilot_link(arducopter.url, "ardupilot", wait=20) as link:
         yield link
 
 
