@@ -155,6 +155,16 @@ def test_commands_import_no_other_commands_names():
     assert not wrong, wrong
 
 
+def test_every_package_is_in_the_wheel():
+    """pyproject.toml lists the packages a wheel holds: every one of mavplan's must be there."""
+    import re
+
+    text = (PACKAGE.parent / "pyproject.toml").read_text()
+    listed = set(re.findall(r'"(mavplan(?:\.[a-z_]+)*)"', text[text.index("packages = ["):text.index("]", text.index("packages = ["))]))
+    packages = {module_name(p.parent / "__init__.py") for p in PACKAGE.rglob("__init__.py")}
+    assert packages <= listed, sorted(packages - listed)
+
+
 @pytest.mark.parametrize("module, name", [("mavplan.autopilots", "MAV_AUTOPILOT_ARDUPILOTMEGA"),
                                           ("mavplan.autopilots", "MAV_AUTOPILOT_PX4")])
 def test_numbers_spelled_out_to_stay_light_are_pymavlinks(module, name):
