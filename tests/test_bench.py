@@ -7,9 +7,11 @@ Speed bars (workers ratio, OMPL speed-up) are measured by benchmarks/, never ass
 from __future__ import annotations
 
 import csv
+import importlib.util
 import io
 import json
 import os
+import subprocess
 import sys
 from pathlib import Path
 
@@ -205,11 +207,23 @@ def test_progress_bar_only_on_a_terminal():
 # ------------------------------------------------------------------------------ OMPL
 
 
+# OMPL runs in a process of its own, as a user runs it: its nanobind bindings report their
+# objects as leaked when the interpreter that imported them exits, which would trail the test
+# run's summary (so the test process never imports ompl; find_spec does not).
+needs_ompl = pytest.mark.skipif(importlib.util.find_spec("ompl") is None, reason="the ompl extra is not installed")
+
+
+def bench_process(*args: str) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "mavplan", "bench", *args], capture_output=True, text=True,
+                          timeout=600)
+
+
+@needs_ompl
 def test_ompl_planners_are_checked_by_our_world(tmp_path):
-    pytest.importorskip("ompl.geometric")
     out = tmp_path / "ompl"
-    assert run_cli("--runs", "1", "--planners", "prm,ompl:PRM,ompl:RRTConnect", "--param", "ompl:PRM.milestones=300",
-                   "--no-memory", "--no-figures", "--out", str(out)) == 0
+    r = bench_process("--runs", "1", "--planners", "prm,ompl:PRM,ompl:RRTConnect", "--param", "ompl:PRM.milestones=300",
+                      "--no-memory", "--no-figures", "--out", str(out))
+    assert r.returncode == 0, r.stderr
     doc = json.loads((out / "bench.json").read_text())
     ompl = [r for r in doc["runs"] if r["planner"].startswith("ompl:")]
     assert len(ompl) == 2 * 5
@@ -246,9 +260,11 @@ def test_ompl_without_the_package(tmp_path, capsys, monkeypatch):
     assert not (tmp_path / "o").exists()
 
 
-def test_unknown_ompl_planner(tmp_path, capsys):
-    pytest.importorskip("ompl.geometric")
-    one_line_error(capsys, run_cli("--planners", "ompl:Nope", "--out", str(tmp_path / "o")), "ompl:Nope", "ompl:PRM")
+@needs_ompl
+def test_unknown_ompl_planner(tmp_path):
+    r = bench_process("--planners", "ompl:Nope", "--out", str(tmp_path / "o"))
+    assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1, r.stderr
+    assert r.stderr.startswith("mavplan: error: ") and "ompl:Nope" in r.stderr and "ompl:PRM" in r.stderr
 
 
 def test_dask_without_the_package(tmp_path, capsys, monkeypatch):

@@ -12,7 +12,8 @@ from pathlib import Path
 import pytest
 import yaml
 
-from mavplan import errors, scenario as scenario_module
+from mavplan import errors
+from mavplan.scenario import fields as scenario_fields, parser as scenario_parser
 from mavplan.cli import main
 from mavplan.errors import READ_LIMITS, InputFileError, ScenarioError, read_bytes_limited
 from mavplan.formats.base import FormatError
@@ -115,7 +116,7 @@ def test_export_reads_a_result_file_with_its_limit(tmp_path, capsys, monkeypatch
 def test_aliases_cannot_multiply_a_scenario(tmp_path, monkeypatch):
     """A YAML alias costs a few bytes however much it stands for: the scenario's points are
     counted as they are read, and the count is bounded."""
-    monkeypatch.setattr(scenario_module, "MAX_POINTS", 500)
+    monkeypatch.setattr(scenario_fields, "MAX_POINTS", 500)
     square = "[[40, 40], [41, 40], [41, 41], [40, 41]]"
     text = (yaml.safe_dump(scenario_doc())
             + f"obstacles:\n  - &o {{polygon: {square}}}\n" + "  - *o\n" * 200)
@@ -150,12 +151,12 @@ def test_deep_nesting_is_one_line(tmp_path, capsys, suffix, text):
 
 
 def test_counts_are_bounded(tmp_path, monkeypatch):
-    monkeypatch.setattr(scenario_module, "MAX_QUERIES", 3)
+    monkeypatch.setattr(scenario_parser, "MAX_QUERIES", 3)
     path = tmp_path / "s.yaml"
     path.write_text(yaml.safe_dump(scenario_doc(queries=[{"start": [10, 50], "goal": [90, 50]}] * 4)))
     with pytest.raises(ScenarioError, match="4 queries, more than the 3 a scenario may have"):
         load_scenario(path)
-    monkeypatch.setattr(scenario_module, "MAX_OBSTACLES", 1)
+    monkeypatch.setattr(scenario_parser, "MAX_OBSTACLES", 1)
     path.write_text(yaml.safe_dump(scenario_doc(obstacles=[{"circle": {"center": [50, 20], "radius": 1}}] * 2)))
     with pytest.raises(ScenarioError, match="2 obstacles, more than the 1 a scenario may have"):
         load_scenario(path)
