@@ -1,0 +1,595 @@
+"""What ArduPlane's guidance really flies, measured on ArduPlane 4.6.2 SITL from its dataflash log:
+
+    python benchmarks/calibrate_plane.py                  # 15, 18 and 20 m/s, about 12 min
+    python benchmarks/calibrate_plane.py --speeds 18 --json calib.json
+
+Per airspeed, on one SITL (instance --instance, speedup --speedup), flights that each take off,
+fly a pattern and land:
+
+- sharp corners (waypoints flown through): the radius L1 flies in 90 and 180 degree turns
+  against v^2 / (g tan ROLL_LIMIT_DEG), how early it turns and how far it overshoots the next
+  leg, with WP_RADIUS 50 (this SITL's default), 20 and 5; the speed by DO_CHANGE_SPEED, and
+  once by AIRSPEED_CRUISE alone;
+- arcs planned as mavplan plans them (waypoints circumscribing the arc, every STEP degrees) at
+  three radii: the largest distance of the flown track from the planned polyline, outside and
+  inside the arc;
+- NAV_LOITER_UNLIM with a radius in param3, and with 0 (WP_LOITER_RAD): the radius flown,
+  and the farthest the capture swings out;
+- every flight's take-off (the distance to the take-off altitude and the lateral deviation
+  on the way) and landing (touchdown and stop relative to NAV_LAND, and the roll-out).
+
+The vehicle's guidance parameters are read first by PARAM_REQUEST_READ. The numbers come from
+the dataflash log (POS, ATT, ARSP), cut at each flight's arming and disarming.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import re
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+import shapely
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from plane_sitl import (Plane, circle_fit, flights, land, loiter_unlim, newest_bin, read_log, speed,  # noqa: E402
+                        start_sitl, takeoff, wp)
+
+GRAVITY = 9.80665
+CRUISE_ALT = 40.0
+TAKEOFF_ALT = 30.0
+GLIDE_DEG = 4.5
+APPROACH_STEP = 25.0
+
+
+def rotate(body: np.ndarray, heading_deg: float) -> np.ndarray:
+    """Body metres (x right, y forward) -> east/north for a plane heading ``heading_deg``."""
+    h = math.radians(heading_deg)
+    fwd, right = np.array([math.sin(h), math.cos(h)]), np.array([math.cos(h), -math.sin(h)])
+    body = np.atleast_2d(np.asarray(body, float))
+    return body[:, :1] * right + body[:, 1:] * fwd
+
+
+def landing_items(at: np.ndarray, direction: np.ndarray, alt: float) -> tuple[list, np.ndarray]:
+    """Approach waypoints down a GLIDE_DEG glide from ``at`` along ``direction``, every
+    APPROACH_STEP m (as mavplan plans a landing), and NAV_LAND; and the NAV_LAND point."""
+    glide = alt / math.tan(math.radians(GLIDE_DEG))
+    n = int(math.ceil(glide / APPROACH_STEP))
+    items = []
+    for k in range(n):
+        s = k * glide / n
+        p = at + direction * s
+        items.append(wp(p[0], p[1], alt - s * math.tan(math.radians(GLIDE_DEG))))
+    touch = at + direction * glide
+    items.append(land(touch[0], touch[1]))
+    return items, touch
+
+
+def arc_points(start: np.ndarray, heading: np.ndarray, radius: float, turn_deg: float, step_deg: float,
+               right: bool) -> np.ndarray:
+    """mavplan's arc (mavplan.smoothing): tangent ends, vertices at mid-angles on radius
+    r / cos(step / 2) so that every chord is tangent to the arc."""
+    normal = np.array([heading[1], -heading[0]]) if right else np.array([-heading[1], heading[0]])
+    centre = start + normal * radius
+    a0 = math.atan2(start[1] - centre[1], start[0] - centre[0])
+    sign = -1.0 if right else 1.0
+    steps = max(1, int(math.ceil(turn_deg / step_deg)))
+    step = math.radians(turn_deg) / steps
+    mids = a0 + sign * step * (np.arange(steps) + 0.5)
+    mid = centre + radius / math.cos(step / 2) * np.c_[np.cos(mids), np.sin(mids)]
+    end_a = a0 + sign * math.radians(turn_deg)
+    end = centre + radius * np.array([math.cos(end_a), math.sin(end_a)])
+    return np.vstack([start, mid, end]), centre
+
+
+# ---------------------------------------------------------------- one flight
+class Flight:
+    """A pattern in body metres, flown from where the plane stands: take-off, the pattern's
+    waypoints (``points``, at CRUISE_ALT, each with its acceptance radius), and a landing
+    straight on from the last one."""
+
+    def __init__(self, plane: Plane, v: float, by_param: bool = False):
+        self.plane, self.v, self.by_param = plane, v, by_param
+        self.frame = plane.frame()
+        self.heading = plane.heading()
+        self.items = [takeoff(TAKEOFF_ALT)] + ([] if by_param else [speed(v)])
+        self.marks: dict[str, int] = {}
+        self.body_points: list = []  # every waypoint of the pattern, body metres
+
+    def world(self, body) -> np.ndarray:
+        return rotate(body, self.heading)
+
+    def add(self, body_xy, accept: float = 0.0, mark: str | None = None) -> None:
+        self.body_points += [np.asarray(b, float) for b in np.atleast_2d(body_xy)]
+        for p in self.world(body_xy):
+            if mark:
+                self.marks.setdefault(mark, len(self.items) + 1)  # +1: ArduPilot's home at seq 0
+            self.items.append(wp(p[0], p[1], CRUISE_ALT, accept))
+
+    def loiter(self, body_centre, radius: float, mark: str) -> None:
+        c = self.world(body_centre)[0]
+        self.marks[mark] = len(self.items) + 1
+        self.items.append(loiter_unlim(c[0], c[1], CRUISE_ALT, radius))
+
+    def finish(self, body_from, body_to) -> np.ndarray:
+        a, b = self.world(body_from)[0], self.world(body_to)[0]
+        d = (b - a) / np.linalg.norm(b - a)
+        self.marks["land"] = len(self.items) + 1
+        items, touch = landing_items(a, d, CRUISE_ALT)
+        self.items += items
+        self.touch, self.land_dir = touch, d
+        return touch
+
+    def fly(self, on_item=None, timeout_s: float = 1500.0) -> tuple[float, float]:
+        """Upload, fly to the disarm after landing; ``on_item(seq, telemetry)`` may jump."""
+        if self.by_param:
+            self.plane.set("AIRSPEED_CRUISE", self.v)
+        self.plane.upload(self.frame, self.items)
+        t = self.plane.t
+
+        def done(tel) -> bool:
+            if on_item is not None:
+                on_item(tel)
+            return not tel.armed and len(tel.track) > 50
+
+        armed = self.plane.fly(done, timeout_s)
+        return armed, t.vehicle_time()
+
+
+def item_starts(texts: list[tuple[float, str]], t0: float, t1: float) -> dict[int, float]:
+    """When each mission item started ("Mission: N ..." in the log's MSG), within one flight."""
+    out = {}
+    for ts, text in texts:
+        m = re.match(r"Mission: (\d+)", text)
+        if m and t0 <= ts <= t1:
+            out.setdefault(int(m.group(1)), ts)
+    return out
+
+
+# ---------------------------------------------------------------- what was flown
+class Flown:
+    """One flight's dataflash track (POS) in the mission's local metres."""
+
+    def __init__(self, log, frame, t0: float, t1: float):
+        k = (log.t >= t0) & (log.t <= t1)
+        self.t, self.alt = log.t[k], log.alt[k]
+        self.xy = np.asarray(frame.to_local(log.lat[k], log.lon[k]), float).reshape(-1, 2)
+        self.starts = item_starts(log.texts, t0, t1)
+        rk = (log.roll[0] >= t0) & (log.roll[0] <= t1)
+        self.roll_t, self.roll = log.roll[0][rk], log.roll[1][rk]
+        ak = (log.aspd[0] >= t0) & (log.aspd[0] <= t1)
+        self.aspd_t, self.aspd = log.aspd[0][ak], log.aspd[1][ak]
+
+    def window(self, t0: float, t1: float) -> np.ndarray:
+        return (self.t >= t0) & (self.t <= t1)
+
+    def max_roll(self, t0: float, t1: float) -> float:
+        k = (self.roll_t >= t0) & (self.roll_t <= t1)
+        return float(np.max(np.abs(self.roll[k]))) if k.any() else math.nan
+
+    def speeds(self, t0: float, t1: float) -> tuple[float, float]:
+        """Median airspeed and ground speed between t0 and t1."""
+        k = (self.aspd_t >= t0) & (self.aspd_t <= t1)
+        w = self.window(t0, t1)
+        gs = np.hypot(*np.diff(self.xy[w], axis=0).T) / np.maximum(np.diff(self.t[w]), 1e-3)
+        return float(np.median(self.aspd[k])) if k.any() else math.nan, float(np.median(gs)) if len(gs) else math.nan
+
+
+def _unit(v: np.ndarray) -> np.ndarray:
+    return v / np.linalg.norm(v)
+
+
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    return a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
+
+
+def turn_radius_flown(xy: np.ndarray) -> tuple[float, float]:
+    """The radius of a turn: a circle fitted to the samples where the heading changes at least
+    60 % as fast as its fastest (per metre flown), and the tightest radius over 1 s (25
+    samples of POS)."""
+    d = np.diff(xy, axis=0)
+    keep = np.hypot(*d.T) > 0.05
+    d, p = d[keep], xy[1:][keep]
+    h = np.unwrap(np.arctan2(d[:, 1], d[:, 0]))
+    s = np.cumsum(np.hypot(*d.T))
+    k = 12
+    if len(h) < 2 * k + 3:
+        return math.nan, math.nan
+    rate = np.abs((h[2 * k:] - h[:-2 * k]) / np.maximum(s[2 * k:] - s[:-2 * k], 1e-6))
+    fast = np.flatnonzero(rate >= 0.6 * rate.max()) + k
+    fit = circle_fit(p[fast])[1] if len(fast) >= 5 else math.nan
+    return fit, float(1.0 / rate.max())
+
+
+def corner(f: Flown, a, c, b, seq_c: int, seq_b: int) -> dict:
+    """Waypoint ``c`` (item ``seq_c``) flown through on the way from ``a`` to ``b`` (item
+    ``seq_b``): radius, how early the turn starts, overshoot of the next leg. The track from
+    when the plane heads for c to when it has reached b."""
+    a, c, b = (np.asarray(p, float) for p in (a, c, b))
+    t0, t1 = f.starts.get(seq_c), f.starts.get(seq_b + 1)
+    if t0 is None or t1 is None:
+        return {}
+    w = f.window(t0, t1) & (np.hypot(*(f.xy - c).T) < 250)
+    xy = f.xy[w]
+    u, v = _unit(c - a), _unit(b - c)
+    turn = math.degrees(math.acos(float(np.clip(u @ v, -1, 1))))
+    rel = xy - c
+    fit, tightest = turn_radius_flown(xy)
+    out = {"turn_deg": round(turn), "radius_m": fit, "tightest_m": tightest,
+           "max_roll_deg": f.max_roll(f.t[w][0], f.t[w][-1])}
+    # where the heading leaves the incoming leg's by 5 degrees, going back from the sample
+    # nearest the corner: that far before the corner the turn starts
+    d = np.diff(xy, axis=0)
+    ang = np.degrees(np.abs(np.arctan2(_cross(u, d), d @ u)))
+    near = int(np.argmin(np.hypot(*rel.T)))
+    on_leg = np.flatnonzero(ang[:near] <= 5)
+    out["turns_before_m"] = float((c - xy[on_leg[-1]]) @ u) if len(on_leg) else math.nan
+    if turn < 150:
+        side = -np.sign(_cross(v, a - c))
+        out["overshoot_m"] = float(max(0.0, np.max(_cross(v, rel) * side)))
+        out["corner_to_track_m"] = float(np.min(np.hypot(*rel.T)))
+    else:  # a U-turn: how far past the corner, and how wide the loop
+        lateral = _cross(u, rel)
+        out["past_corner_m"] = float(np.max(rel @ u))
+        out["loop_width_m"] = float(lateral.max() - lateral.min())
+        out["crosses_back_m"] = float(min(abs(lateral.max()), abs(lateral.min())))
+    return out
+
+
+def arc_error(f: Flown, planned: np.ndarray, arc: np.ndarray, centre: np.ndarray, radius: float, back: float,
+              ahead: float, t_min: float) -> dict:
+    """The track round one planned arc (``arc``, centre, radius), from ``back`` metres before it
+    to ``ahead`` metres after it (from ``t_min`` on), against the whole planned path ``planned``: the largest
+    distance from it while rolling into the turn (before the arc and on its first 45
+    degrees), on the rest of the arc (outside it and inside it), and after it."""
+    d_in, d_out = _unit(arc[1] - arc[0]), _unit(arc[-1] - arc[-2])
+    along_in = (f.xy - arc[0]) @ d_in
+    along_out = (f.xy - arc[-1]) @ d_out
+    near = np.hypot(*(f.xy - centre).T) < radius + back + ahead + 50
+    started = np.flatnonzero(near & (along_in > -back) & (np.abs(_cross(d_in, f.xy - arc[0])) < back + 50)
+                             & (f.t >= t_min))
+    if not len(started):
+        return {}
+    k0 = started[0]
+    ends = np.flatnonzero((np.arange(len(f.xy)) > k0) & (along_out > ahead))
+    k1 = ends[0] if len(ends) else len(f.xy) - 1
+    xy = f.xy[k0:k1 + 1]
+    d = shapely.distance(shapely.LineString(planned), shapely.points(xy))
+    rel = xy - centre
+    r = np.hypot(*rel.T)
+    after = along_out[k0:k1 + 1] > 0
+    before = along_in[k0:k1 + 1] < 0
+    a0 = math.atan2(*(arc[0] - centre)[::-1])
+    swept = np.abs((np.arctan2(rel[:, 1], rel[:, 0]) - a0 + math.pi) % (2 * math.pi) - math.pi)
+    on_arc = ~after & ~before
+    entry = (on_arc & (swept <= math.radians(45))) | before
+    rest = on_arc & ~entry
+
+    def worst(k) -> float:
+        return float(d[k].max()) if k.any() else 0.0
+
+    return {"outside_m": worst(r > radius), "inside_m": worst(on_arc & (r <= radius)),
+            "entry_out_m": worst(entry), "arc_out_m": worst(rest & (r > radius)), "exit_out_m": worst(after),
+            "radius_flown_m": float(np.median(r[rest])) if rest.any() else math.nan,
+            "max_roll_deg": f.max_roll(float(f.t[k0]), float(f.t[k1]))}
+
+
+def loiter_flown(f: Flown, centre: np.ndarray, radius: float, t0: float, t1: float) -> dict:
+    """Distance from the centre: over the whole loiter (capture included) and after the first turn."""
+    w = f.window(t0, t1)
+    xy, t = f.xy[w], f.t[w]
+    r = np.hypot(*(xy - centre).T)
+    ang = np.unwrap(np.arctan2(*(xy - centre).T[::-1]))
+    inside = np.flatnonzero(r <= 1.2 * max(radius, 1.0))
+    first = inside[0] if len(inside) else 0
+    settled = np.flatnonzero(np.abs(ang - ang[first]) >= 2 * math.pi)
+    s = settled[0] if len(settled) else first
+    return {"planned_m": radius, "capture_max_m": float(r[first:].max()), "min_m": float(r[s:].min()),
+            "mean_m": float(r[s:].mean()), "max_m": float(r[s:].max()), "turns": float(abs(ang[-1] - ang[first]) / 2 / math.pi),
+            "max_roll_deg": f.max_roll(float(t[s]), float(t[-1]))}
+
+
+def takeoff_flown(f: Flown, heading_deg: float) -> dict:
+    fwd = rotate([[0.0, 1.0]], heading_deg)[0]
+    rel = f.xy - f.xy[0]
+    up = np.flatnonzero(f.alt >= TAKEOFF_ALT - 0.5)
+    k = up[0] if len(up) else len(rel) - 1
+    air = np.flatnonzero(f.alt >= 1.0)
+    return {"ground_roll_m": float(rel[air[0]] @ fwd) if len(air) else math.nan,
+            "to_takeoff_alt_m": float(rel[k] @ fwd), "lateral_m": float(np.max(np.abs(_cross(fwd, rel[:k + 1]))))}
+
+
+def landing_flown(f: Flown, touch: np.ndarray, d: np.ndarray, t_land: float | None) -> dict:
+    """Touchdown (first sample below 0.3 m after the landing began) and where it stopped,
+    along and across the approach, from the NAV_LAND point."""
+    if t_land is None:
+        return {}
+    after = np.flatnonzero((f.t >= t_land) & (f.alt < 0.3))
+    if not len(after):
+        return {}
+    k = after[0]
+    step = np.hypot(*np.diff(f.xy[k:], axis=0).T)
+    moving = np.flatnonzero(step > 0.02)
+    stop = k + (moving[-1] + 1 if len(moving) else 0)
+    rel_t, rel_s = f.xy[k] - touch, f.xy[stop] - touch
+    return {"touchdown_along_m": float(rel_t @ d), "touchdown_across_m": float(_cross(d, rel_t)),
+            "stop_along_m": float(rel_s @ d), "rollout_m": float(np.sum(step)),
+            "disarm_along_m": float((f.xy[-1] - touch) @ d)}
+
+
+# ---------------------------------------------------------------- the experiments
+LEG = 350.0
+
+
+def landing_of(fl: Flight, f: Flown) -> dict:
+    return landing_flown(f, fl.touch, fl.land_dir, f.starts.get(fl.marks["land"]))
+
+
+def corners_flight(plane: Plane, v: float, wp_radius: float, by_param: bool, params: dict) -> dict:
+    """Climb out, then 90 degrees right, 90 right, a U-turn, 90 left, and land straight on."""
+    plane.set("WP_RADIUS", wp_radius)
+    fl = Flight(plane, v, by_param)
+    body = np.array([[0, LEG], [0, 2 * LEG], [LEG, 2 * LEG], [LEG, LEG], [LEG, 2.6 * LEG], [0, 2.6 * LEG]])
+    fl.add(body[:1])
+    for k in range(1, len(body)):
+        fl.add(body[k:k + 1], mark=f"c{k}")
+    fl.finish(body[-1], body[-1] + [-100.0, 0.0])
+    armed, ended = fl.fly()
+    plane.set("WP_RADIUS", params["WP_RADIUS"])
+    if by_param:
+        plane.set("AIRSPEED_CRUISE", params["AIRSPEED_CRUISE"])
+    f = Flown(read_log(newest_bin(plane_logs)), fl.frame, armed - 1.0, ended + 1.0)
+    w = fl.world(body)
+    out = {"wp_radius": wp_radius, "speed_by": "AIRSPEED_CRUISE" if by_param else "DO_CHANGE_SPEED",
+           "takeoff": takeoff_flown(f, fl.heading),
+           "landing": landing_of(fl, f)}
+    seqs = [fl.marks[f"c{k}"] for k in range(1, len(body))]
+    out["corners"] = [corner(f, w[k - 1], w[k], w[k + 1], seqs[k - 1], seqs[k])
+                      for k in range(1, len(body) - 1)]
+    t_leg0, t_leg1 = f.starts.get(seqs[0]), f.starts.get(seqs[1])
+    out["airspeed_m_s"], out["groundspeed_m_s"] = f.speeds(t_leg0 + 8, t_leg1 - 2) if t_leg0 and t_leg1 else (math.nan,) * 2
+    return out
+
+
+def arcs_flight(plane: Plane, v: float, turns: list[dict]) -> list[dict]:
+    """Arcs one after another: each ``{"turn": degrees (+ right, - left), "r": radius, "step":
+    degrees between waypoints, "accept": their acceptance radius, "straight": metres before}``,
+    as mavplan plans them; every arc is measured from where it starts to the next arc."""
+    fl = Flight(plane, v)
+    at, heading = np.array([0.0, 300.0]), np.array([0.0, 1.0])
+    fl.add(at[None])
+    arcs = []
+    for spec in turns:
+        if spec["straight"] > 0:
+            at = at + heading * spec["straight"]
+            fl.add(at[None])
+        pts, centre = arc_points(at, heading, spec["r"], abs(spec["turn"]), spec["step"], spec["turn"] > 0)
+        first = len(fl.items) + 1
+        if spec.get("taper"):  # accepted no earlier than the turn's end: not into the next turn
+            left = np.r_[np.cumsum(np.hypot(*np.diff(pts[::-1], axis=0).T))[::-1], 0.0][1:]
+            for q, rest in zip(pts[1:], left):
+                fl.add(q[None], float(min(spec["accept"], math.floor(rest))))
+        else:
+            fl.add(pts[1:], spec["accept"])
+        out_dir = _unit(pts[-1] - pts[-2])
+        arcs.append((spec, pts, centre, first))
+        at, heading = pts[-1], out_dir
+    end = at + heading * 250.0
+    fl.add(end[None])
+    fl.finish(end, end + heading * 100.0)
+    armed, ended = fl.fly()
+    f = Flown(read_log(newest_bin(plane_logs)), fl.frame, armed - 1.0, ended + 1.0)
+    planned = fl.world(np.vstack([[0.0, 0.0], fl.body_points]))
+    out = []
+    for k, (spec, pts, centre, first) in enumerate(arcs):
+        nxt = arcs[k + 1][0]["straight"] if k + 1 < len(arcs) else 250.0
+        e = arc_error(f, planned, fl.world(pts), fl.world(centre)[0], spec["r"], max(spec["straight"] / 2, 1.0),
+                      max(nxt / 2, 1.0), f.starts.get(first - 1, 0.0) - 2.0)
+        out.append({**spec, "spacing_m": 2 * spec["r"] * math.tan(math.radians(spec["step"]) / 2), **e})
+    return out
+
+
+def loiters_flight(plane: Plane, v: float, radii: list[float], turns: float = 2.5) -> list[dict]:
+    """Loiters round one centre, one after another (each left after ``turns`` turns by a jump)."""
+    fl = Flight(plane, v)
+    fl.add(np.array([[0.0, 300.0], [0.0, 600.0]]))
+    centre = np.array([0.0, 900.0])
+    for k, r in enumerate(radii):
+        fl.loiter(centre[None], r, f"l{k}")
+    exit_to = np.array([[0.0, 1300.0]])
+    fl.add(exit_to, mark="out")
+    fl.finish(exit_to[0], exit_to[0] + [0.0, 100.0])
+    c = fl.world(centre)[0]
+    state = {"seq": None, "angle": 0.0, "last": None}
+    seqs = [fl.marks[f"l{k}"] for k in range(len(radii))] + [fl.marks["out"]]
+
+    def on_item(tel) -> None:
+        cur, pos = tel.mission_current, tel.position
+        if cur not in seqs[:-1] or pos is None:
+            return
+        xy = np.asarray(fl.frame.to_local(pos.lat, pos.lon), float) - c
+        a = math.atan2(xy[1], xy[0])
+        if state["seq"] != cur:
+            state.update(seq=cur, angle=0.0, last=a)
+        state["angle"] += (a - state["last"] + math.pi) % (2 * math.pi) - math.pi
+        state["last"] = a
+        if abs(state["angle"]) >= 2 * math.pi * (turns + 0.6):  # the capture takes about half a turn
+            plane.jump(seqs[seqs.index(cur) + 1])
+            state["seq"] = None
+
+    armed, ended = fl.fly(on_item)
+    f = Flown(read_log(newest_bin(plane_logs)), fl.frame, armed - 1.0, ended + 1.0)
+    out = []
+    for k, r in enumerate(radii):
+        t0, t1 = f.starts.get(seqs[k]), f.starts.get(seqs[k + 1])
+        if t0 is not None and t1 is not None:
+            out.append({"param3_m": r, **loiter_flown(f, c, r if r > 0 else params_seen["WP_LOITER_RAD"], t0, t1)})
+    return out
+
+
+plane_logs: Path = Path()
+params_seen: dict = {}
+
+
+L1_FACTOR = 0.3183099  # ArduPlane's L1 distance: 1/pi * NAVL1_DAMPING * NAVL1_PERIOD * ground speed
+
+
+def arc_set(l1: float, quick: bool) -> list[dict]:
+    """Arcs at 1, 1.3 and 1.6 L1 distances, waypoints every 10 degrees accepted at one L1
+    distance; at 1.3: every 20 degrees, accepted at 0.7 L1 and at the default (0), 90 degree
+    turns; S-bends (a turn straight into one the other way) of 90 degrees at 1 and 1.3 L1, of
+    45 degrees, and of 90 degrees with half an L1 distance straight between."""
+    acc = float(round(l1))
+
+    def arc(k, turn=180.0, step=10.0, accept=acc, straight=250.0):
+        """k L1 distances of radius; negative: a left turn."""
+        return {"turn": math.copysign(turn, k), "r": float(round(abs(k) * l1)), "step": step, "accept": accept,
+                "straight": straight, "k": abs(k)}
+
+    if quick:
+        return [arc(1.3), arc(-1.3, turn=90.0), arc(1.3, turn=90.0, straight=0.0)]
+    return [arc(1.0), arc(-1.3), arc(1.6), arc(-1.3, step=20.0), arc(1.3, accept=float(round(0.7 * l1))),
+            arc(-1.3, accept=0.0), arc(1.3, turn=90.0), arc(-1.3, turn=90.0, straight=0.0),
+            arc(1.0, turn=90.0), arc(-1.0, turn=90.0, straight=0.0),
+            arc(1.3, turn=90.0), arc(-1.3, turn=90.0, straight=float(round(0.5 * l1))),
+            arc(1.3, turn=45.0), arc(-1.3, turn=45.0, straight=0.0)]
+
+
+def calibrate(v: float, instance: int, speedup: float, workdir: Path, quick: bool, periods: list[float]) -> list[dict]:
+    """Every experiment at airspeed ``v``, once per NAVL1_PERIOD in ``periods`` (0: the vehicle's own)."""
+    from mavplan.fly.params import ARDUPLANE_GUIDANCE
+
+    global plane_logs, params_seen
+    sitl = start_sitl(workdir / f"plane-{v:g}", instance, speedup, home="-35.363262,149.165237,584,0")
+    plane_logs = sitl.logs
+    results = []
+    try:
+        plane = Plane(sitl.url)
+        params_seen = plane.params(ARDUPLANE_GUIDANCE)
+        own = dict(params_seen)
+        for period in periods:
+            period = period or own["NAVL1_PERIOD"]
+            plane.set("NAVL1_PERIOD", period)
+            params_seen = {**own, "NAVL1_PERIOD": period}
+            out: dict = {"speed": v, "period": period, "params": params_seen}
+            bank = own["ROLL_LIMIT_DEG"]
+            out["model_radius_m"] = v ** 2 / (GRAVITY * math.tan(math.radians(bank)))
+            runs = [(own["WP_RADIUS"], False)]
+            if not quick and period == own["NAVL1_PERIOD"]:
+                runs += [(own["WP_RADIUS"], True), (20.0, False), (5.0, False)]
+            out["corners"] = []
+            for wp_radius, by_param in runs:
+                out["corners"].append(corners_flight(plane, v, wp_radius, by_param, own))
+                say(f"{v:g} m/s, period {period:g}: corners, WP_RADIUS {wp_radius:g}: "
+                    + ", ".join(f"{c.get('turn_deg')}: r {c.get('radius_m', math.nan):.1f}"
+                                for c in out["corners"][-1]["corners"]))
+            vg = out["corners"][0]["groundspeed_m_s"]
+            l1 = L1_FACTOR * own["NAVL1_DAMPING"] * period * vg
+            out["l1_m"] = l1
+            out["arcs"] = arcs_flight(plane, v, arc_set(l1, quick))
+            say(f"{v:g} m/s, period {period:g}: L1 {l1:.0f} m; arcs " + ", ".join(
+                f"r {a['r']:g}/{a['step']:g}/{a['accept']:g}: +{a.get('outside_m', math.nan):.1f} "
+                f"-{a.get('inside_m', math.nan):.1f}" for a in out["arcs"]))
+            out["loiters"] = loiters_flight(plane, v, [float(round(1.3 * l1)), 0.0])
+            say(f"{v:g} m/s, period {period:g}: loiters " + ", ".join(
+                f"{lo['param3_m']:g}: {lo['min_m']:.0f}-{lo['max_m']:.0f} (capture {lo['capture_max_m']:.0f})"
+                for lo in out["loiters"]))
+            results.append(out)
+        plane.set("NAVL1_PERIOD", own["NAVL1_PERIOD"])
+        plane.close()
+        return results
+    finally:
+        sitl.stop()
+
+
+def say(text: str) -> None:
+    print(text, file=sys.stderr, flush=True)
+
+
+def _f(x, nd=1) -> str:
+    return "-" if x is None or (isinstance(x, float) and math.isnan(x)) else f"{x:.{nd}f}"
+
+
+def table(results: list[dict]) -> str:
+    """The calibration as markdown tables (docs/flying.md)."""
+    f = _f
+    lines = ["| airspeed | NAVL1_PERIOD | flown (air / ground) | v²/(g tan ROLL_LIMIT_DEG) | WP_RADIUS | speed by | "
+             "90° turn: radius (tightest) | starts before | overshoots next leg | 180° loop width (radius) | max roll |",
+             "|---:|---:|---:|---:|---:|---|---:|---:|---:|---:|---:|"]
+    for r in results:
+        for c in r["corners"]:
+            nineties = [k for k in c["corners"] if 0 < k.get("turn_deg", 0) < 150]
+            uturn = next((k for k in c["corners"] if k.get("turn_deg", 0) >= 150), {})
+            if not nineties:
+                continue
+            lines.append(
+                f"| {r['speed']:g} | {r['period']:g} | {f(c['airspeed_m_s'])} / {f(c['groundspeed_m_s'])} | "
+                f"{f(r['model_radius_m'])} | {c['wp_radius']:g} | {c['speed_by']} | "
+                f"{f(np.mean([k['radius_m'] for k in nineties]), 0)} ({f(min(k['tightest_m'] for k in nineties), 0)}) | "
+                f"{f(max(k['turns_before_m'] for k in nineties), 0)} | {f(max(k['overshoot_m'] for k in nineties))} | "
+                f"{f(uturn.get('loop_width_m'), 0)} ({f(uturn.get('radius_m'), 0)}) | "
+                f"{f(max(k['max_roll_deg'] for k in c['corners']), 0)}° |")
+    lines += ["", "| airspeed | NAVL1_PERIOD | L1 distance | turn | arc radius | step (spacing) | acceptance radius | "
+                  "outside: rolling in / on the arc / after | inside | radius flown | max roll |",
+              "|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
+    for r in results:
+        for a in r["arcs"]:
+            lines.append(f"| {r['speed']:g} | {r['period']:g} | {f(r['l1_m'], 0)} | {a['turn']:g}° | {a['r']:g} | "
+                         f"{a['step']:g}° ({f(a['spacing_m'])}) | {a['accept']:g} | {f(a.get('entry_out_m'))} / "
+                         f"{f(a.get('arc_out_m'))} / {f(a.get('exit_out_m'))} | {f(a.get('inside_m'))} | "
+                         f"{f(a.get('radius_flown_m'))} | {f(a.get('max_roll_deg'), 0)}° |")
+    lines += ["", "| airspeed | NAVL1_PERIOD | NAV_LOITER_UNLIM param3 | radius asked | flown (min - mean - max) | "
+                  "capture swings to | max roll |", "|---:|---:|---:|---:|---:|---:|---:|"]
+    for r in results:
+        for lo in r["loiters"]:
+            lines.append(f"| {r['speed']:g} | {r['period']:g} | {lo['param3_m']:g} | {lo['planned_m']:g} | "
+                         f"{f(lo['min_m'])} - {f(lo['mean_m'])} - {f(lo['max_m'])} | {f(lo['capture_max_m'])} | "
+                         f"{f(lo['max_roll_deg'], 0)}° |")
+    lines += ["", "| airspeed | NAVL1_PERIOD | take-off: ground roll | to the take-off altitude | lateral | "
+                  "landing: touchdown from NAV_LAND (along / across) | stopped at (along) | roll-out |",
+              "|---:|---:|---:|---:|---:|---:|---:|---:|"]
+    for r in results:
+        for c in r["corners"]:
+            t, lnd = c["takeoff"], c["landing"]
+            lines.append(f"| {r['speed']:g} | {r['period']:g} | {f(t['ground_roll_m'], 0)} | "
+                         f"{f(t['to_takeoff_alt_m'], 0)} | {f(t['lateral_m'])} | "
+                         f"{f(lnd.get('touchdown_along_m'), 0)} / {f(lnd.get('touchdown_across_m'))} | "
+                         f"{f(lnd.get('stop_along_m'), 0)} | {f(lnd.get('rollout_m'), 0)} |")
+    return "\n".join(lines)
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--speeds", default="15,18,20", help="airspeeds, m/s (default: 15,18,20)")
+    ap.add_argument("--instance", type=int, default=53, help="SITL instance (ports 5760 + 10 I; default 53)")
+    ap.add_argument("--speedup", type=float, default=10.0)
+    ap.add_argument("--periods", default="0,10",
+                    help="NAVL1_PERIOD values to fly each speed with, 0 for the vehicle's own (default: 0,10)")
+    ap.add_argument("--quick", action="store_true", help="one corners flight and fewer arcs per speed")
+    ap.add_argument("--json", default=None, metavar="FILE", help="write the measurements as JSON")
+    ap.add_argument("--from-json", default=None, metavar="FILE", help="print the tables of an earlier run")
+    args = ap.parse_args()
+    if args.from_json:
+        print(table(json.loads(Path(args.from_json).read_text())))
+        return 0
+    workdir = Path(tempfile.mkdtemp(prefix="calibrate-plane-"))
+    results = []
+    started = time.monotonic()
+    periods = [float(p) for p in args.periods.split(",")]
+    for v in (float(s) for s in args.speeds.split(",")):
+        results += calibrate(v, args.instance, args.speedup, workdir, args.quick, periods)
+        if args.json:
+            Path(args.json).write_text(json.dumps(results, indent=1))
+    print(table(results))
+    say(f"{time.monotonic() - started:.0f} s")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
