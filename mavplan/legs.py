@@ -30,7 +30,11 @@ class LegSettings:
     hold: float = 0.0  # s, NAV_WAYPOINT param1
     yaw: str | float = "auto"  # "auto" | "path" | a heading in degrees
     end: str = "rtl"
-    loiter_radius: float = 0.0  # m (0: the autopilot's default)
+    loiter_radius: float = 0.0  # m (0: the autopilot's default); negative: counter-clockwise
+    # A loiter placed by the flight planner (mavplan.fly.plane_end): its centre, local metres,
+    # when it is not the goal, and the radii the autopilot flies it between (None: the radius)
+    loiter_center: tuple[float, float] | None = None
+    loiter_flown: tuple[float, float] | None = None
 
 
 def leg_settings(scenario: "Scenario", query: int | None = None, options=None) -> LegSettings:

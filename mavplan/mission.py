@@ -595,6 +595,9 @@ def build_mission(scenario: Scenario, path_xy: np.ndarray, options: MissionOptio
         check_flown(scenario, world, path, profile, last, where)
     built = flight_items(vehicle.type, autopilot, frame, lat, lon, path, point_legs, offset, ground,
                          profile, options.speed_item, rtl_back, where)
+    if last.end == "loiter" and last.loiter_center is not None and built.items:
+        c_lat, c_lon = scenario.frame.to_geodetic(np.asarray(last.loiter_center, float))
+        built.items[-1] = built.items[-1].replace(x=float(c_lat), y=float(c_lon))
 
     limits = options.limits(autopilot)
     route_path = profile.track if vehicle.type == "plane" else path
@@ -613,12 +616,19 @@ def build_mission(scenario: Scenario, path_xy: np.ndarray, options: MissionOptio
 
 
 def _loiter_ring(path: np.ndarray, leg, vehicle) -> np.ndarray | None:
-    """The circle a vehicle ending with a loiter flies round the goal (None: no loiter, or the
-    autopilot's own radius, which mavplan cannot know)."""
+    """The circle a vehicle ending with a loiter flies round the goal, or round the centre the
+    flight planner placed it at (None: no loiter, or the autopilot's own radius, which mavplan
+    cannot know). Where the radii it is flown between are known, both circles (one line from
+    the outer to the inner, which lies between them)."""
     if leg.end != "loiter" or not leg.loiter_radius:
         return None
     t = np.linspace(0.0, 2 * np.pi, 73)
-    return path[-1] + leg.loiter_radius * np.c_[np.cos(t), np.sin(t)]
+    circle = np.c_[np.cos(t), np.sin(t)]
+    centre = path[-1] if leg.loiter_center is None else np.asarray(leg.loiter_center, float)
+    if leg.loiter_flown is None:
+        return centre + abs(leg.loiter_radius) * circle
+    inner, outer = leg.loiter_flown
+    return np.vstack([centre + outer * circle, centre + inner * circle])
 
 
 def _check_turns(vehicle, profile, last, where: str) -> None:
@@ -669,7 +679,7 @@ def check_flown(scenario: Scenario, world: "World", path: np.ndarray, profile, l
         _check_turns(vehicle, profile, last, where)
     ring = _loiter_ring(path, last, vehicle)
     if ring is not None and vehicle.is_plane and not world.path_free(ring):
-        raise MissionError(where, f"the {metres(last.loiter_radius)} loiter circle round the goal {point(path[-1])} is "
+        raise MissionError(where, f"the {metres(abs(last.loiter_radius))} loiter circle round the goal {point(path[-1])} is "
                                   "not free: set a smaller loiter_radius, or end with land")
     found = conflicts(world, profile, vehicle.vertical_clearance)
     if found:

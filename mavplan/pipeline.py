@@ -187,6 +187,15 @@ def _answer(scenario: Scenario, world: World, planner: Planner, name: str, index
                        merge_added_m=report.merge_added, **common)
 
 
+def answer_query(scenario: Scenario, world: World, planner: Planner, name: str, index: int, seed: int,
+                 smoothing: SmoothOptions) -> QueryResult:
+    """One more query on a planner that run_planner built (a flight that plans leg after leg
+    from where the last one left the vehicle)."""
+    if planner.taut_paths:
+        smoothing = dataclasses.replace(smoothing, shortcut=False, tauten=False)
+    return _answer(scenario, world, planner, name, index, seed, smoothing, 0.0, None)
+
+
 def _better(path: np.ndarray, rep: SmoothReport, best: np.ndarray, best_rep: SmoothReport,
             turn_radius: float | None) -> bool:
     """Whether a smoothed candidate beats the best so far: with a turn radius asked for (a

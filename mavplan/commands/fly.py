@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import argparse
 
-from mavplan.commands.arg_types import hold_seconds, metres, positive_seconds
+from mavplan.commands.arg_types import hold_seconds, metres, positive_seconds, turns
 from mavplan.commands.mavlink_common import add_connection_arguments
 from mavplan.flags import add_mission_arguments
 
@@ -35,6 +35,11 @@ def register(sub) -> None:
                    help="stop S seconds at every corner (default: 1 s for a copter, 0 for a plane)")
     p.add_argument("--flight-timeout", type=positive_seconds, default=None, metavar="S", dest="flight_timeout",
                    help="give up after S seconds of the vehicle's time (default: twice the estimate plus a minute)")
+    p.add_argument("--loiter-turns", type=turns, default=1.0, metavar="N", dest="loiter_turns",
+                   help="a flight that ends circling is followed (and judged) for N turns of its loiter (default: 1)")
+    p.add_argument("--restore-params", action="store_true", dest="restore_params",
+                   help="after the flight, set every vehicle parameter the flight changed back to what it was "
+                        "(the report lists them either way)")
     add_mission_arguments(p, with_formats=False)
     add_connection_arguments(p, with_types=False)
     p.set_defaults(func=run)
@@ -82,7 +87,8 @@ def run(args: argparse.Namespace) -> int:
         raise MavplanError(f"--log {args.log}: no such file or directory")
     options = FlyOptions(planner=planner, queries=queries, mission=mission_options_from_args(args),
                          margin=args.margin, corner_hold_s=args.corner_hold, timeout_s=args.flight_timeout,
-                         timing=timing_from_args(args), seed=args.seed)
+                         timing=timing_from_args(args), seed=args.seed, loiter_turns=args.loiter_turns,
+                         restore_params=args.restore_params)
     tty = sys.stderr.isatty()
 
     def say(text: str) -> None:
@@ -123,9 +129,20 @@ def run(args: argparse.Namespace) -> int:
         info(f"the simulator's true position ({true['source']}): closest approach {true['closest_approach_m']:.2f} m, "
              f"largest cross-track error {true['max_cross_track_m']:.2f} m"
              + ("" if true["kept_wingspan"] else " - closer than the wingspan"))
+    for key, what in (("loiter", "loiter"), ("landing", "landing"), ("fence", "fence")):
+        if report.get(key):
+            info(f"{what}: " + ", ".join(f"{k} {v}" for k, v in report[key].items() if not isinstance(v, (list, dict))))
+    if report.get("area") and report["area"]["outside_area_m"] == 0:
+        info("the track stayed in the area")
     if not report["ok"]:
-        why = "not every waypoint was reached" if not report["all_waypoints_reached"] else \
-            f"the track came {closest:.2f} m from {report['closest_approach']['obstacle']}, closer than the wingspan"
-        info(f"mavplan: error: the flight does not pass: {why}")
+        whys = []
+        if not report["all_waypoints_reached"]:
+            whys.append("not every waypoint was reached")
+        if not report["kept_wingspan"]:
+            where = "inside" if closest < 0 else "from"
+            whys.append(f"the track came {abs(closest):.2f} m {where} {report['closest_approach']['obstacle']}, "
+                        "closer than the wingspan")
+        whys += report.get("faults") or []
+        info(f"mavplan: error: the flight does not pass: {'; '.join(whys)}")
         return EXIT_CLEARANCE
     return 0

@@ -81,6 +81,12 @@ class FlightPlan:
     first_waypoint_seq: int  # mission seq of the first path point flown to
     queries: list[int] = field(default_factory=list)
     skipped_points: int = 0  # leading path points a plane does not fly to (its climb-out)
+    # a plane's: the guidance it was planned for (mavplan.fly.plane), how it ends
+    # (mavplan.fly.plane_end) and the heading it climbs out on
+    guidance: object = None
+    end: object = None
+    heading_deg: float | None = None
+    expected_path: np.ndarray | None = None  # the path with what the end flies (a loiter's circle)
 
     def seq_of_point(self, i: int) -> int:
         """The mission seq of path point i, or of the first point after it that is flown to
@@ -137,11 +143,13 @@ def start_as_home(scenario: Scenario, query: Query) -> str:
 def plan_flight(scenario: Scenario, planner: str, queries: list[int], here_xy: np.ndarray, autopilot: str,
                 options: MissionOptions = MissionOptions(), margin: float | None = None,
                 corner_hold_s: float | None = None, plane: bool = False, seed: int = 0,
-                params: dict | None = None, smoothing=None) -> FlightPlan:
+                params: dict | None = None, smoothing=None, vehicle_params: dict | None = None,
+                heading_deg: float | None = None) -> FlightPlan:
     """Plan transits and queries from ``here_xy`` (the vehicle, local metres) and build the mission.
 
-    ``plane``: plan for a fixed-wing (mavplan.vehicles: turn arcs of the speed and bank limit,
-    the straight climb-out, a loiter or landing at the end), whatever the scenario's type."""
+    ``plane``: plan for a fixed-wing, whatever the scenario's type: for what ArduPlane's
+    guidance flies with ``vehicle_params`` (as read from the vehicle), climbing out on
+    ``heading_deg`` (mavplan.fly.plane_flight)."""
     from mavplan.legs import leg_settings
     from mavplan.pipeline import run_planner
     from mavplan.smoothing import SmoothOptions
@@ -150,16 +158,10 @@ def plan_flight(scenario: Scenario, planner: str, queries: list[int], here_xy: n
     frame_kind = "plane" if kind == "plane" else "copter"
     base_vehicle = dataclasses.replace(scenario.vehicle, type=kind)
     if kind == "plane":
-        # A plane cannot stop at a corner: plan arcs it can fly at its speed and bank limit, and
-        # leave the airspeed to the autopilot (AIRSPEED_CRUISE) unless a query sets its own;
-        # end circling the last goal (a plane cannot hover, and RTL would fly straight home
-        # across whatever is in the way), unless told to land.
-        radius = base_vehicle.turn_radius() or 0.0
-        if smoothing is None:
-            smoothing = SmoothOptions(turn_radius=radius)
-        wanted_end = leg_settings(scenario, queries[-1], options).end
-        end = "loiter" if wanted_end in ("rtl", "none") else wanted_end
-        options = dataclasses.replace(options, speed_item=False, end=end)
+        from mavplan.fly.plane_flight import plan_plane
+
+        return plan_plane(scenario, planner, queries, here_xy, autopilot, options, margin, seed, params,
+                          vehicle_params, heading_deg)
     margin = DEFAULT_MARGINS[(autopilot, frame_kind)] if margin is None else margin
     hold = (0.0 if kind == "plane" else DEFAULT_CORNER_HOLD_S) if corner_hold_s is None else corner_hold_s
     speed = scenario.vehicle.speed

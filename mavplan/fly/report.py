@@ -21,7 +21,6 @@ import shapely
 
 from mavplan.mavlink.control import Sample
 from mavplan.mission import MAV, command_name
-from mavplan.scenario import CircleObstacle
 
 AIRBORNE_M = 0.5  # samples this high above home or more count as flown
 
@@ -44,20 +43,16 @@ def _track_xy(scenario, track: Sequence[Sample]) -> np.ndarray:
 
 def closest_approaches(scenario, xy: np.ndarray, times: np.ndarray, obstacles=None) -> list[Approach]:
     """The nearest the track came to each raw obstacle (``obstacles``, default the scenario's:
-    a flight is held to those that block at its altitude), and where."""
+    a flight is held to those that block at its altitude), and where; below zero inside one, by
+    the depth the track reached (mavplan.fly.verdict)."""
+    from mavplan.fly.verdict import signed_distance
+
     out = []
     if len(xy) == 0:
         return out
     line = shapely.LineString(xy) if len(xy) > 1 else shapely.Point(xy[0])
     for ob in (scenario.obstacles if obstacles is None else obstacles):
-        if isinstance(ob, CircleObstacle):
-            centre = shapely.Point(ob.center)
-            d = float(line.distance(centre)) - ob.radius
-            nearest = shapely.shortest_line(line, centre).coords[0]
-        else:
-            poly = ob.polygon()
-            d = float(line.distance(poly))
-            nearest = shapely.shortest_line(line, poly).coords[0]
+        d, nearest = signed_distance(line, ob)
         k = int(np.argmin(np.hypot(*(xy - np.asarray(nearest)).T)))
         out.append(Approach(ob.source, d, (float(nearest[0]), float(nearest[1])),
                             float(times[k]) if len(times) else None))
@@ -78,9 +73,10 @@ def build_report(result, scenario, track: Sequence[Sample] | None = None, track_
     of where the vehicle was, with its source's name (SITL logs have one); reported beside the
     track, which is the autopilot's estimate."""
     plan = result.plan
-    track = list(result.track if track is None else track)
+    track = this_flight(result, result.track if track is None else track)
     wingspan = scenario.vehicle.wingspan
-    planned = plan.path if plan is not None else np.zeros((0, 2))
+    planned = np.zeros((0, 2)) if plan is None else \
+        (plan.path if getattr(plan, "expected_path", None) is None else plan.expected_path)
     air, xy, times, approaches, xt = _flown(result, scenario, track, planned)
     closest = min(approaches, key=lambda a: a.distance, default=None)
     k = int(np.argmax(xt)) if len(xt) else None
@@ -100,8 +96,11 @@ def build_report(result, scenario, track: Sequence[Sample] | None = None, track_
     all_reached = bool(waypoints) and all(i["reached"] for i in waypoints)
     keeps = closest is None or closest.distance >= wingspan
     legs = _legs(result, scenario, air, xy, xt) if plan is not None else []
+    from mavplan.fly.verdict import whole_flight
+
+    whole, faults = whole_flight(result, scenario, xy, np.array([s.alt_rel for s in air]), times)
     doc = {
-        "ok": bool(result.ok and all_reached and keeps),
+        "ok": bool(result.ok and all_reached and keeps and not faults),
         "flight_ok": bool(result.ok),
         "error": result.error,
         "failure": result.failure,
@@ -130,16 +129,29 @@ def build_report(result, scenario, track: Sequence[Sample] | None = None, track_
         "planned_path_xy": planned.tolist() if len(planned) else [],
         "statustext": [[t, text] for t, text in result.texts[-50:]],
         "simulator_truth": _truth_summary(result, scenario, truth, planned, wingspan) if truth else None,
+        **whole,
+        "faults": faults,
     }
     return doc
 
 
+def this_flight(result, track: Sequence[Sample]) -> list[Sample]:
+    """The samples of this flight alone, from its arming to its end: a SITL's log holds every
+    flight since the SITL started (it starts no new .BIN when armed again)."""
+    track = list(track)
+    if result.armed_at is None:
+        return track
+    end = result.ended_at if result.ended_at is not None else float("inf")
+    return [s for s in track if result.armed_at - 1e-6 <= s.t <= end + 1e-6]
+
+
 def _flown(result, scenario, track: Sequence[Sample], planned: np.ndarray):
-    """The airborne samples since arming, as local metres, with their times, the closest
-    approach to each obstacle that blocks, and each sample's cross-track error."""
-    if result.armed_at is not None:
-        track = [s for s in track if s.t >= result.armed_at - 1e-6]
-    air = [s for s in track if s.alt_rel >= AIRBORNE_M]
+    """The airborne samples of this flight (for a plane every sample: its take-off run and its
+    roll-out are on the ground), as local metres, with their times, the closest approach to
+    each obstacle that blocks, and each sample's cross-track error."""
+    track = this_flight(result, track)
+    plane = result.plan is not None and getattr(result.plan, "guidance", None) is not None
+    air = track if plane else [s for s in track if s.alt_rel >= AIRBORNE_M]
     xy = _track_xy(scenario, air)
     times = np.array([s.t for s in air])
     blocking = result.plan.world.obstacles if result.plan is not None else None

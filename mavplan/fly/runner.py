@@ -72,6 +72,8 @@ class FlyOptions:
     seed: int = 0
     params: dict | None = None
     smoothing: object = None
+    loiter_turns: float = 1.0  # a flight that ends circling is followed for this many turns
+    restore_params: bool = False  # put back every parameter the flight changed, after it
 
 
 @dataclass
@@ -93,6 +95,12 @@ class FlightResult:
     vehicle: str = ""
     home: tuple[float, float, float] | None = None
     ended_mode: str = ""
+    param_changes: object = None  # mavplan.fly.params.ParamChanges
+    fence: dict | None = None  # the fence's state after it was enabled (ArduPlane)
+    fence_breaches_before: int = 0  # FENCE_STATUS.breach_count at arming
+    fence_breaches: int = 0
+    fence_breach_status: int = 0
+    end_started: float | None = None  # vehicle time the end (loiter, landing) began
 
 
 Progress = Callable[[str], None]
@@ -107,7 +115,9 @@ class FlightError(MavlinkError):
 
 def fly(link, scenario, options: FlyOptions, progress: Progress | None = None) -> FlightResult:
     """Plan from where the vehicle is, upload, arm, fly and follow the mission to its end."""
+    from mavplan.fly.params import ParamChanges
     from mavplan.fly.plan import plan_flight, vehicle_xy
+    from mavplan.fly.setup import apply_changes, enable_fence, read_guidance
 
     say = progress or (lambda text: None)
     vehicle = link.vehicle
@@ -115,7 +125,8 @@ def fly(link, scenario, options: FlyOptions, progress: Progress | None = None) -
     planned = planned_type(scenario, vehicle, say)
     cmd = Commander(link, vehicle.flavour, plane)
     t = cmd.telemetry
-    result = FlightResult(False, flavour=vehicle.flavour, vehicle=vehicle.describe())
+    result = FlightResult(False, flavour=vehicle.flavour, vehicle=vehicle.describe(), param_changes=ParamChanges())
+    arduplane = vehicle.flavour == "ardupilot" and planned == "plane"
     try:
         streams = dict(STREAMS)
         if vehicle.flavour == "ardupilot":
@@ -123,24 +134,35 @@ def fly(link, scenario, options: FlyOptions, progress: Progress | None = None) -
         if vehicle.flavour == "px4":
             streams.update({m: 0 for m in PX4_QUIET})
         cmd.request_streams(streams)
-        configure(cmd, say)
+        configure(cmd, say, result.param_changes)
         wait_ready(cmd, options.ready_timeout_s, say)
         here = vehicle_xy(scenario, t.position.lat, t.position.lon)
         queries = options.queries or [0]
+        guidance = read_guidance(cmd, say) if arduplane else None
+        heading = t.heading_deg if arduplane else None
         plan = plan_flight(scenario, options.planner, queries, here, _autopilot(vehicle.flavour), options.mission,
                            options.margin, options.corner_hold_s, planned == "plane", options.seed, options.params,
-                           options.smoothing)
+                           options.smoothing, vehicle_params=guidance, heading_deg=heading)
         result.plan = plan
         legs = ", ".join(f"{leg.kind} {leg.query}" for leg in plan.legs)
         say(f"planned {legs}: {_length(plan.path):.0f} m, {len(plan.mission.mission)} mission items")
+        if plan.guidance is not None:
+            say(plan.guidance.describe() + (f"; {plan.guidance.speed_note}" if plan.guidance.speed_note else ""))
+            say(f"climbing out on {plan.heading_deg:.0f} degrees; the end: {plan.end.note}")
+        if arduplane:
+            apply_changes(cmd, plan, guidance, result.param_changes, say)
         result.uploads = ops.upload(link, plan.mission, timing=options.timing)
         failed = next((r for r in result.uploads if not r.ok), None)
         if failed is not None:
             raise MavlinkError(f"{failed.type_name} upload failed: {failed.error}", failed.failure)
+        if arduplane:
+            result.fence = enable_fence(cmd, plan, guidance, result.param_changes, say)
+        result.fence_breaches_before = t.fence_breaches
         start(cmd)
         result.armed_at = t.vehicle_time()
         t.recording = True
-        follow(cmd, plan, options.timeout_s or default_timeout(plan, scenario), say)
+        follow(cmd, plan, options.timeout_s or default_timeout(plan, scenario, options.loiter_turns), say,
+               options.loiter_turns, result)
         result.ok = True
     except MavlinkError as exc:
         result.error = str(exc)
@@ -156,6 +178,14 @@ def fly(link, scenario, options: FlyOptions, progress: Progress | None = None) -
         result.ended_at = t.vehicle_time()
         result.home = t.home
         result.ended_mode = cmd.mode_name()
+        result.fence_breaches, result.fence_breach_status = t.fence_breaches, t.fence_breach
+        if options.restore_params and result.param_changes.changes:
+            try:
+                for r in result.param_changes.restore(cmd):
+                    say(f"restored {r['name']} = {r['value']:g}" if r["restored"] else
+                        f"did not restore {r['name']}: {r['why']}")
+            except MavlinkError as exc:
+                say(f"could not restore the parameters: {exc}")
         if t in link.observers:
             link.observers.remove(t)
     return result
@@ -201,16 +231,19 @@ PX4_PARAMS = {"RTL_TYPE": 2.0}
 ARDUPLANE_AUTOLAND = ("RTL_AUTOLAND", 2.0)
 
 
-def configure(cmd: Commander, say: Progress) -> None:
+def configure(cmd: Commander, say: Progress, changes=None) -> None:
     """Parameters that make the autopilot's own returns follow planned paths (PX4), and let
     ArduPlane arm a mission with a landing sequence: it will not while RTL_AUTOLAND is 0 ("Arm:
     DO_LAND_START set and RTL_AUTOLAND disabled", ArduPlane 4.6), a mission already on board
     included. Before the pre-arm checks are waited for."""
     if cmd.flavour == "ardupilot" and cmd.plane:
+        from mavplan.fly.params import ParamChanges
+
         name, value = ARDUPLANE_AUTOLAND
+        why = "an RTL goes to the mission's landing sequence, where it has one"
         try:
-            cmd.set_param(name, value)
-            say(f"set {name} = {value:g} (an RTL goes to the mission's landing sequence, where it has one)")
+            if (changes if changes is not None else ParamChanges()).set(cmd, name, value, why) is not None:
+                say(f"set {name} = {value:g} ({why})")
         except MavlinkError as exc:
             say(f"could not set {name}: {exc}")
     if cmd.flavour != "px4":
@@ -251,6 +284,13 @@ def wait_ready(cmd: Commander, timeout_s: float, say: Progress) -> None:
 def start(cmd: Commander) -> None:
     """Arm and start the mission the way the autopilot expects (see the module docstring)."""
     if cmd.flavour == "ardupilot" and cmd.plane:
+        # from the first item, whatever the last flight left current: after a landing ArduPlane
+        # stays "in landing sequence" and refuses to arm ("Arm: In landing sequence")
+        try:
+            cmd.command(MAV.MAV_CMD_DO_SET_MISSION_CURRENT, 1.0, 1.0)
+        except MavlinkError as exc:
+            if getattr(exc, "result", None) != MAV.MAV_RESULT_UNSUPPORTED:
+                raise
         cmd.set_mode("AUTO")
         cmd.arm()
     elif cmd.flavour == "ardupilot":
@@ -266,18 +306,24 @@ def start(cmd: Commander) -> None:
         cmd.wait_armed()
 
 
-def default_timeout(plan, scenario) -> float:
-    """Vehicle seconds the flight may take: twice the estimate, plus a minute."""
+def default_timeout(plan, scenario, loiter_turns: float = 1.0) -> float:
+    """Vehicle seconds the flight may take: twice the estimate (with the loiter turns it is
+    followed for), plus a minute."""
     speed = max(plan.planning_scenario.vehicle.speed, 0.5)
     stops = int(np.sum(np.asarray([it.param1 for it in plan.mission.mission
                                    if it.command == MAV.MAV_CMD_NAV_WAYPOINT]) > 0))
     climb = 2 * scenario.vehicle.altitude / 1.5
     estimate = 2 * _length(plan.path) / speed + stops * (plan.corner_hold_s + 4) + climb + 30
+    end = getattr(plan, "end", None)
+    if end is not None and end.kind == "loiter":
+        estimate += loiter_turns * 2 * np.pi * end.flown[1] / speed
     return 2 * estimate + 60
 
 
-def follow(cmd: Commander, plan, timeout_s: float, say: Progress) -> None:
-    """Until the mission's end; raises FlightError on a breach, an early disarm or the time-out."""
+def follow(cmd: Commander, plan, timeout_s: float, say: Progress, loiter_turns: float = 1.0,
+           result: FlightResult | None = None) -> None:
+    """Until the mission's end (for a plane that ends circling: ``loiter_turns`` turns round
+    the loiter's centre); raises FlightError on a breach, an early disarm or the time-out."""
     t = cmd.telemetry
     items = plan.mission.mission
     last_wp = max(i for i, it in enumerate(items) if it.command == MAV.MAV_CMD_NAV_WAYPOINT)
@@ -285,9 +331,13 @@ def follow(cmd: Commander, plan, timeout_s: float, say: Progress) -> None:
     started = t.vehicle_time()
     took_off = False
     shown = None
+    circling = _Turns(plan.scenario.frame.to_local(items[-1].x, items[-1].y)) \
+        if end == MAV.MAV_CMD_NAV_LOITER_UNLIM else None
     while True:
         cmd.pump(0.05)
         now = t.vehicle_time()
+        if t.mission_current == len(items) - 1 and result is not None and result.end_started is None:
+            result.end_started = now
         if t.position is not None and t.position.alt_rel > 1.0:
             took_off = True
         done_wps = last_wp in t.reached or last_wp in t.passed
@@ -302,12 +352,10 @@ def follow(cmd: Commander, plan, timeout_s: float, say: Progress) -> None:
             said = t.last_text(now - 5)
             raise FlightError(f"the vehicle disarmed before the end of the mission (at item "
                               f"{t.mission_current} of {len(items)})" + (f': "{said}"' if said else ""), "aborted")
-        if end == MAV.MAV_CMD_NAV_LOITER_UNLIM and done_wps and t.position is not None:
-            it = items[-1]
-            there = plan.scenario.frame.to_local(it.x, it.y)
-            here = plan.scenario.frame.to_local(t.position.lat, t.position.lon)
-            if float(np.hypot(*(np.asarray(there) - np.asarray(here)))) <= 2.0 * max(it.param3, 50.0):
-                return  # circling the last goal: the flight is over
+        if end == MAV.MAV_CMD_NAV_LOITER_UNLIM:
+            if done_wps and t.position is not None and t.mission_current == len(items) - 1 and circling is not None \
+                    and circling.add(plan.scenario.frame.to_local(t.position.lat, t.position.lon)) >= loiter_turns:
+                return  # circled the loiter's centre as often as asked: the flight is over
         elif done_wps and end not in (MAV.MAV_CMD_NAV_RETURN_TO_LAUNCH, MAV.MAV_CMD_NAV_LAND):
             return  # --end none: the vehicle holds at the last waypoint
         if done_wps and cmd.plane and cmd.mode_name() == "RTL":
@@ -319,6 +367,23 @@ def follow(cmd: Commander, plan, timeout_s: float, say: Progress) -> None:
         if text != shown:
             say(text)
             shown = text
+
+
+class _Turns:
+    """Turns flown round a centre, counted from the first position given."""
+
+    def __init__(self, centre):
+        self.centre = np.asarray(centre, float).reshape(2)
+        self.angle = 0.0
+        self.last: float | None = None
+
+    def add(self, xy) -> float:
+        d = np.asarray(xy, float).reshape(2) - self.centre
+        a = float(np.arctan2(d[1], d[0]))
+        if self.last is not None:
+            self.angle += (a - self.last + np.pi) % (2 * np.pi) - np.pi
+        self.last = a
+        return abs(self.angle) / (2 * np.pi)
 
 
 def _progress_text(t, plan, items) -> str:

@@ -81,6 +81,10 @@ class Telemetry:
     boot_s: float = 0.0  # the vehicle's clock: latest time_boot_ms seen
     boot_wall: float = 0.0  # wall clock when boot_s was seen
     fence_breach: int = 0  # FENCE_STATUS.breach_status
+    fence_breaches: int = 0  # FENCE_STATUS.breach_count
+    fence_breach_type: int = 0  # FENCE_STATUS.breach_type (FENCE_BREACH)
+    fence_seen: bool = False  # a FENCE_STATUS came
+    heading_deg: float | None = None  # GLOBAL_POSITION_INT.hdg (ArduPilot: its yaw, on the ground too)
     ekf_flags: int | None = None  # EKF_STATUS_REPORT.flags (ArduPilot)
     acks: list = field(default_factory=list)  # COMMAND_ACKs not yet taken
 
@@ -102,6 +106,8 @@ class Telemetry:
             s = Sample(msg.time_boot_ms / 1000.0, msg.lat / 1e7, msg.lon / 1e7, msg.alt / 1000.0,
                        msg.relative_alt / 1000.0, msg.vx / 100.0, msg.vy / 100.0)
             self.position = s
+            if msg.hdg != 65535:  # UINT16_MAX: not known
+                self.heading_deg = msg.hdg / 100.0
             if self.recording:
                 self.track.append(s)
         elif kind == "SYS_STATUS":
@@ -127,6 +133,9 @@ class Telemetry:
             self.texts.append((self.vehicle_time(now), text.rstrip("\x00")))
         elif kind == "FENCE_STATUS":
             self.fence_breach = int(msg.breach_status)
+            self.fence_breaches = max(self.fence_breaches, int(msg.breach_count))
+            self.fence_breach_type = int(msg.breach_type)
+            self.fence_seen = True
         elif kind == "EKF_STATUS_REPORT":
             self.ekf_flags = int(msg.flags)
         elif kind == "COMMAND_ACK":

@@ -228,6 +228,8 @@ class SimVehicle:
             out = self._command(msg, sim_now)
         elif kind == "PARAM_SET" and self.autopilot is not None and int(msg.target_system) == self.config.sysid:
             out = self.autopilot.handle_param_set(msg, (msg.get_srcSystem(), msg.get_srcComponent()), sim_now)
+        elif kind == "PARAM_REQUEST_READ" and self.autopilot is not None and int(msg.target_system) == self.config.sysid:
+            out = self.autopilot.handle_param_request_read(msg, (msg.get_srcSystem(), msg.get_srcComponent()), sim_now)
         else:
             out = self.server.handle(msg, sim_now)
         self.send(out)

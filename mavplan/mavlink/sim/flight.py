@@ -132,6 +132,11 @@ class SimAutopilot:
                         param_type=int(msg.param_type), param_count=len(self.params),
                         param_index=list(self.params).index(name))]
 
+    def handle_param_request_read(self, msg, partner, now: float) -> list:
+        from mavplan.mavlink.sim.params import param_values
+
+        return param_values(self.params, self.cfg.plane, msg)
+
     # ------------------------------------------------------------------ commands
     def handle_command(self, msg, partner, now: float) -> list:
         cmd = int(msg.command)
@@ -181,6 +186,11 @@ class SimAutopilot:
                 return MAV.MAV_RESULT_ACCEPTED
             self._enter("AUTO" if self.flavour == "ardupilot" else "MISSION", now)
             return MAV.MAV_RESULT_ACCEPTED
+        if cmd == MAV.MAV_CMD_DO_FENCE_ENABLE:
+            self.fence_enabled = p[0] > 0.5
+            return MAV.MAV_RESULT_ACCEPTED
+        if cmd == MAV.MAV_CMD_DO_SET_MISSION_CURRENT and self.flavour == "ardupilot" and not self.mission_running:
+            return MAV.MAV_RESULT_ACCEPTED  # the mission starts from its first item when armed here anyway
         if cmd == MAV.MAV_CMD_NAV_RETURN_TO_LAUNCH:
             self._enter("RTL", now)
             return MAV.MAV_RESULT_ACCEPTED

@@ -1,0 +1,205 @@
+"""The flight plan of a plane (the plane branch of mavplan.fly.plan.plan_flight).
+
+Planned for what ArduPlane will fly (mavplan.fly.plane): arcs of 1.3 L1 at the airspeed the
+mission commands, obstacles grown by the wingspan and a tracking margin of a fifth of L1, arc
+waypoints accepted one L1 distance early. Where the vehicle's own NAVL1_PERIOD gives no plan
+(its turns too wide for the map), the plan is made again for NAVL1_PERIOD 10, which `fly`
+then sets.
+
+The flight: a straight climb-out along the heading the vehicle has (ArduPlane climbs on its
+launch heading), refused with the heading to use where that line is not free; then every leg
+from where the last left the plane (mavplan.fly.plane_route), and the end (mavplan.fly.plane_end).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from mavplan.fly.plane import ARC_STEP_DEG, TAKEOFF_REACH_M, TIGHT_PERIOD, PlaneGuidance
+from mavplan.fly.plane_end import EndError, choose_end
+from mavplan.fly.plane_route import Router, bearing_of, heading_vector, turn_onto, unit
+from mavplan.mission import MAV, MissionOptions
+from mavplan.scenario import Scenario
+from mavplan.world import World
+
+JUNCTION_ACCEPT_M = 1.0
+
+
+def plan_plane(scenario: Scenario, planner: str, queries: list[int], here_xy, autopilot: str,
+               options: MissionOptions, margin: float | None, seed: int, params, vehicle_params: dict | None,
+               heading_deg: float | None):
+    """The FlightPlan of a plane flying ``queries`` from ``here_xy`` (local metres), where it
+    stands heading ``heading_deg`` (None: along its first leg); ``vehicle_params`` as read
+    from the vehicle (mavplan.fly.params)."""
+    from mavplan.fly.plan import FlightPlanError
+    from mavplan.legs import leg_settings
+
+    speed = max(leg_settings(scenario, q, options).speed for q in queries)
+    amsl = scenario.origin.alt + min(scenario.cruise_altitude(q) for q in queries)
+    guidance = PlaneGuidance.from_params(vehicle_params or {}, speed, amsl)
+    attempts = [guidance]
+    if guidance.period > TIGHT_PERIOD and margin is None:
+        attempts.append(guidance.with_period(
+            TIGHT_PERIOD, f"with NAVL1_PERIOD {guidance.period:g} no plan fits the map (L1 {guidance.l1:.0f} m, arcs of "
+                          f"{guidance.turn_radius:.0f} m)"))
+    error = None
+    for g in attempts:
+        try:
+            return _plan_with(scenario, planner, queries, np.asarray(here_xy, float).reshape(2), autopilot, options,
+                              margin, seed, params, g, heading_deg)
+        except (FlightPlanError, EndError) as exc:
+            error = exc
+    if isinstance(error, EndError):
+        raise FlightPlanError(f"{scenario.file}: {error}")
+    raise error  # type: ignore[misc]
+
+
+def _plan_with(scenario, planner, queries, here, autopilot, options, margin, seed, params, g: PlaneGuidance,
+               heading_deg):
+    from mavplan.fly.plan import AT_START_M, FlightPlan, FlightPlanError, Leg, start_as_home
+    from mavplan.legs import leg_settings
+    from mavplan.mission import build_mission
+    from mavplan.smoothing import SmoothOptions
+
+    margin = g.margin if margin is None else margin
+    radius = g.turn_radius
+    vehicle = dataclasses.replace(scenario.vehicle, type="plane", autopilot=autopilot, speed=g.airspeed,
+                                  max_bank_deg=g.equivalent_bank_deg, wingspan=scenario.vehicle.wingspan + margin)
+    planning = dataclasses.replace(scenario, vehicle=vehicle)
+    altitude = min(planning.cruise_altitude(q) for q in queries)
+    world = World.from_scenario(planning, altitude=altitude)
+    smoothing = SmoothOptions(turn_radius=radius, arc_step_deg=ARC_STEP_DEG)
+    router = Router(planning, world, planner, seed, params, smoothing)
+    first = scenario.queries[queries[0]]
+    start0 = np.asarray(first.start, float)
+    climb = TAKEOFF_REACH_M + radius
+
+    def suggestion() -> str:
+        """query 0's start as SITL's --home, facing along its first leg."""
+        path = router.path(start0, np.asarray(first.goal, float))
+        yaw = bearing_of(path[1] - path[0]) if path is not None and len(path) > 1 else 0.0
+        return f"{start_as_home(scenario, first)},{yaw:.0f}"
+
+    if not bool(world.points_free(here[None])[0]):
+        home = suggestion()
+        raise FlightPlanError(
+            f"{scenario.file}: the vehicle stands at ({here[0]:.1f}, {here[1]:.1f}) m, outside the free space "
+            f"(obstacles grown by the wingspan {scenario.vehicle.wingspan:g} m and the margin {margin:.1f} m, and the "
+            f"area): move it to query {queries[0]}'s start, facing along its first leg (for SITL: --home {home})")
+    if heading_deg is None:  # no heading known: climb out along the first leg
+        target = start0 if np.hypot(*(start0 - here)) > AT_START_M else np.asarray(first.goal, float)
+        path = router.path(here, target)
+        heading_deg = bearing_of(path[1] - path[0]) if path is not None and len(path) > 1 else 0.0
+    d = heading_vector(heading_deg)
+    climb_end = here + d * climb
+    if not bool(world.segments_free(here[None], climb_end[None])[0]):
+        raise FlightPlanError(f"{scenario.file}: {_heading_advice(router, here, start0, first, heading_deg, climb, scenario)}")
+
+    # the legs, each from where the last left the plane
+    wanted: list[tuple[np.ndarray, str, int]] = []
+    at = here
+    for q in queries:
+        start, goal = np.asarray(scenario.queries[q].start, float), np.asarray(scenario.queries[q].goal, float)
+        if not (q == queries[0] and np.hypot(*(start - at)) <= AT_START_M):
+            wanted.append((start, "transit", q))
+        wanted.append((goal, "query", q))
+        at = goal
+    legs: list[Leg] = []
+    pose_p, pose_d = climb_end, d
+    for k, (target, kind, q) in enumerate(wanted):
+        way = turn_onto(router, pose_p, pose_d, target, radius)
+        if way is None:
+            what = f"transit to query {q}'s start" if kind == "transit" else f"path for query {q}"
+            why = f": {router.last_reason}" if router.last_reason else ""
+            raise FlightPlanError(f"{scenario.file}: planner {planner} found no {what} that a plane turning at "
+                                  f"{radius:.0f} m can fly from where the last leg leaves it{why}")
+        legs.append(Leg(kind, q, np.vstack([here[None], way]) if k == 0 else way))
+        pose_p, pose_d = target, unit(way[-1] - way[-2])
+    # the end
+    last_q = queries[-1]
+    own = scenario.queries[last_q].mission
+    explicit = options.end or own.end or scenario.mission.end
+    wanted_end = "land" if explicit == "land" else "loiter"
+    explicit_radius = own.loiter_radius or options.loiter_radius or scenario.mission.loiter_radius or None
+    end = choose_end(router, pose_p, pose_d, g, wanted_end, explicit_radius, explicit in ("loiter", "land"))
+    if len(end.way):
+        legs.append(Leg("end", last_q, np.vstack([pose_p, end.way])))
+    points = [legs[0].path[0]]
+    for leg in legs:
+        leg.first = len(points) - 1
+        points.extend(leg.path[1:])
+        leg.last = len(points) - 1
+    path = np.asarray(points, float)
+    opts = dataclasses.replace(options, speed_item=True, end=end.kind)
+    settings = []
+    for leg in legs:
+        s = leg_settings(planning, leg.query, opts)
+        settings.append((0 if not settings else leg.first, dataclasses.replace(s, speed=g.airspeed)))
+    if end.kind == "loiter":
+        i, s = settings[-1]
+        settings[-1] = (i, dataclasses.replace(s, end="loiter", loiter_radius=end.radius,
+                                               loiter_center=tuple(map(float, end.centre)), loiter_flown=end.flown))
+    mission = build_mission(planning, path, opts, world=world, legs=settings)
+    junctions = {0, 1} | {leg.last for leg in legs}
+    _accept_early(mission, path, junctions, g)
+    seqs = [int(s) for s in mission.point_seq if s >= 0]
+    plan = FlightPlan(scenario, planning, world, legs, path, mission, margin, 0.0, seqs[0] if seqs else 0,
+                      list(queries))
+    plan.skipped_points = int(mission.profile.skipped) if mission.profile is not None else 0
+    plan.guidance, plan.end, plan.heading_deg = g, end, heading_deg
+    plan.expected_path = np.vstack([path, _end_line(path[-1], end)])
+    return plan
+
+
+def _end_line(p: np.ndarray, end) -> np.ndarray:
+    """What the end flies after the path: the loiter's circle (at the middle of the radii it is
+    flown at, from where the path joins it), or the landing's roll-out."""
+    if end.kind == "land":
+        return np.asarray([end.rollout_end], float)
+    c = np.asarray(end.centre, float)
+    r = 0.5 * (end.flown[0] + end.flown[1])
+    a0 = float(np.arctan2(*(p - c)[::-1]))
+    a = a0 + np.sign(-end.radius) * np.linspace(0, 2 * np.pi, 73)  # param3 > 0: clockwise
+    return c + r * np.c_[np.cos(a), np.sin(a)]
+
+
+def _accept_early(mission, path: np.ndarray, junctions: set[int], g: PlaneGuidance) -> None:
+    """Arc waypoints get NAV_WAYPOINT param2 = one L1 distance: ArduPlane then steers along the
+    arc ahead instead of lagging outside it (mavplan.fly.plane). Not a turn's first point after
+    a straight longer than L1 (there the plane would cut inside the turn), nor the points the
+    plane must pass (the end of the climb-out, starts, goals): those get 1 m, so that ArduPlane
+    counts them reached where it crosses the line through them square to its leg."""
+    items = mission.mission
+    legs_before = np.r_[np.inf, np.hypot(*np.diff(path, axis=0).T)]
+    for i, seq in enumerate(mission.point_seq):
+        seq = int(seq)
+        if seq < 0 or items[seq].command != MAV.MAV_CMD_NAV_WAYPOINT or items[seq].param2 != 0:
+            continue
+        if i in junctions:
+            # passed, not cut: ArduPlane's own acceptance grows with the turn to the next item
+            # (min(WP_RADIUS, L1) at 90 degrees: 47 m early, before a loiter beside the goal)
+            items[seq] = items[seq].replace(param2=JUNCTION_ACCEPT_M)
+        elif legs_before[i] <= g.l1:
+            items[seq] = items[seq].replace(param2=g.accept_m)
+
+
+def _heading_advice(router: Router, here, start0, first, heading_deg: float, climb: float, scenario) -> str:
+    """Why the climb-out along the vehicle's heading is refused, and the heading to use."""
+    world = router.world
+    target = start0 if np.hypot(*(start0 - here)) > 3.0 else np.asarray(first.goal, float)
+    path = router.path(here, target)
+    msg = (f"the vehicle heads {heading_deg:.0f} degrees, and a plane climbs out straight ahead for {climb:.0f} m: "
+           "that line leaves the free space")
+    if path is not None and len(path) > 1:
+        yaw = bearing_of(path[1] - path[0])
+        end = here + heading_vector(yaw) * climb
+        lat, lon = scenario.frame.to_geodetic(here)
+        if bool(world.segments_free(here[None], end[None])[0]):
+            return msg + (f"; turn it to {yaw:.0f} degrees, along its first leg (for SITL: --home "
+                          f"{float(lat):.7f},{float(lon):.7f},{scenario.origin.alt:g},{yaw:.0f})")
+    return msg + "; no heading along its first leg has a free climb-out either: move the vehicle"
+
+
+__all__ = ["plan_plane"]
