@@ -108,13 +108,13 @@ def tangent_turn(p: np.ndarray, d: np.ndarray, radius: float, right: bool, targe
 
 
 def turn_onto(router: Router, p: np.ndarray, d: np.ndarray, target: np.ndarray, radius: float,
-              extensions=(0.0, 1.0, 2.0, 3.0)) -> np.ndarray | None:
+              extensions=(0.0, 0.5, 1.0, 1.5, 2.0, 3.0)) -> np.ndarray | None:
     """The shortest way from p, flying in direction d, to ``target``: straight on for a while
     (``extensions``, in turn radii, tried in turn while none works), a turn to one side, and a
     planned path from where the turn ends. None where nothing is free."""
     world = router.world
     p, d, target = np.asarray(p, float), unit(d), np.asarray(target, float)
-    for ext in extensions:
+    for ext in extensions:  # (in turn radii)
         best: tuple[float, np.ndarray] | None = None
         q0 = p + d * ext * radius
         if ext > 0 and not bool(world.segments_free(p[None], q0[None])[0]):
