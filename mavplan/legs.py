@@ -35,6 +35,7 @@ class LegSettings:
     # when it is not the goal, and the radii the autopilot flies it between (None: the radius)
     loiter_center: tuple[float, float] | None = None
     loiter_flown: tuple[float, float] | None = None
+    end_default: bool = False  # the end is the vehicle type's default, not one asked for
 
 
 def leg_settings(scenario: "Scenario", query: int | None = None, options=None) -> LegSettings:
@@ -54,8 +55,8 @@ def leg_settings(scenario: "Scenario", query: int | None = None, options=None) -
         return default
 
     speed = float(pick("speed", v.speed))
-    chosen_end = (own.end if own is not None and own.end is not None else None) or end or common.end \
-        or DEFAULT_ENDS[v.type]
+    asked = (own.end if own is not None and own.end is not None else None) or end or common.end
+    chosen_end = asked or DEFAULT_ENDS[v.type]
     radius = v.turn_radius(speed)
     loiter_default = round(LOITER_RADIUS_FACTOR * radius, 1) if flies_as_plane(v.type) and radius else 0.0
     own_loiter = own.loiter_radius if own is not None and own.loiter_radius is not None else None
@@ -63,7 +64,7 @@ def leg_settings(scenario: "Scenario", query: int | None = None, options=None) -
     return LegSettings(altitude=scenario.cruise_altitude(query), speed=speed,
                        acceptance_radius=float(pick("acceptance_radius", 0.0)), hold=float(pick("hold", 0.0)),
                        yaw=pick("yaw", "auto"), end=chosen_end,
-                       loiter_radius=float(loiter) or loiter_default)
+                       loiter_radius=float(loiter) or loiter_default, end_default=asked is None)
 
 
 __all__ = ["LegSettings", "leg_settings", "DEFAULT_ENDS"]

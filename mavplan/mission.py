@@ -279,6 +279,7 @@ class Mission:
     # and the vertical profile (mavplan.profile) it was built with; None for missions from files
     point_seq: Any = field(default=None, compare=False, repr=False)
     profile: Any = field(default=None, compare=False, repr=False)
+    end_note: str | None = field(default=None, compare=False, repr=False)  # a plane's default end, moved
 
     @property
     def firmware_type(self) -> int:
@@ -575,6 +576,12 @@ def build_mission(scenario: Scenario, path_xy: np.ndarray, options: MissionOptio
                                   "its mission ends): end with loiter, land or rtl")
     if world is None:
         world = _world(scenario, None, min(leg.altitude for _, leg in legs))
+    from mavplan.plane_ends import settle_default_end
+
+    settled, end_note = settle_default_end(world, path, last, vehicle) if check_flight else (last, None)
+    if settled is not last:
+        point_legs = [settled if leg is last else leg for leg in point_legs]
+        last = settled
     lat, lon = scenario.frame.to_geodetic(path)
     lat, lon = np.atleast_1d(lat), np.atleast_1d(lon)
     # Home is where the vehicle arms: the take-off point, on ground at the origin's altitude
@@ -608,6 +615,7 @@ def build_mission(scenario: Scenario, path_xy: np.ndarray, options: MissionOptio
     mission = Mission.assemble(autopilot, home, built.items, fence, rally, cruise_speed=float(point_legs[0].speed),
                                hover_speed=float(point_legs[0].speed), vehicle_type=MAV_TYPES[vehicle.type])
     mission.fence_report = fitted
+    mission.end_note = end_note
     offset_seq = 1 if mission.has_home_item else 0
     mission.point_seq = np.where(built.point_item >= 0, built.point_item + offset_seq, -1)
     mission.profile = profile

@@ -80,9 +80,10 @@ def plan_queries(scenario: Scenario, worlds: Worlds, planner: str, queries: Sequ
 def _depart_straight(scenario: Scenario, world, planner: str, result: QueryResult, seed: int, params,
                      smoothing: SmoothOptions, options) -> QueryResult:
     """A plane climbs straight ahead after take-off (mavplan.profile): where the path turns
-    before it could have climbed out, plan again from a point straight ahead of the start - in
-    the direction of the first leg, of the goal, or up to 90 degrees either side of it - far
-    enough for the climb-out and the turn onto the new path, and round the corner there."""
+    before it could have climbed out (and turned), plan again from a point straight ahead of
+    the start - in the direction of the first leg, of the goal, or of any heading every 15
+    degrees round from it - far enough for the climb-out and the turn onto the new path, and
+    round the corner there."""
     import numpy as np
 
     from mavplan.graph import path_length
@@ -91,7 +92,7 @@ def _depart_straight(scenario: Scenario, world, planner: str, result: QueryResul
     from mavplan.vehicles import PLANE_MIN_TAKEOFF_ALT_M, climb_out_distance
 
     v = scenario.vehicle
-    if v.type != "plane" or not result.found or len(result.smoothed) < 3:
+    if v.type != "plane" or not result.found or len(result.smoothed) < 2:
         return result
     legs = leg_settings(scenario, result.query, options)
     radius = query_smoothing(scenario, result.query, smoothing, options).turn_radius or 0.0
@@ -99,24 +100,46 @@ def _depart_straight(scenario: Scenario, world, planner: str, result: QueryResul
     start, goal = path[0], path[-1]
     need = climb_out_distance(min(legs.altitude, PLANE_MIN_TAKEOFF_ALT_M))
     first = float(np.hypot(*(path[1] - start)))
-    if first >= need or float(np.hypot(*(goal - start))) < 2 * (need + radius):
+    if first >= need + radius:
         return result
     ahead = need + radius  # room for the climb-out and a fillet of up to 90 degrees
     to_goal = np.arctan2(*(goal - start)[::-1])
-    headings = [np.arctan2(*(path[1] - start)[::-1]), to_goal] + [to_goal + np.radians(a) for a in
-                                                                   (30, -30, 60, -60, 90, -90)]
-    for h in headings:
-        depart = start + ahead * np.array([np.cos(h), np.sin(h)])
+    # the first leg's heading, the goal's, then every 15 degrees either side of the goal's, nearest
+    # first (on a small field the only free climb-out may point away from the goal)
+    headings = [np.arctan2(*(path[1] - start)[::-1]), to_goal] + [to_goal + np.radians(s * a) for a in
+                                                                   range(15, 181, 15) for s in (1, -1)]
+    def climb_out(unit: np.ndarray, reach: float):
+        """The sub-path from ``reach`` m ahead and the joined, rounded path, or None."""
+        depart = start + reach * unit
         if not (world.points_free(depart[None])[0] and world.segments_free(start[None], depart[None])[0]):
-            continue
+            return None
         sub_scenario = dataclasses.replace(scenario, queries=(Query(tuple(depart), tuple(goal)),))
         sub = run_planner(sub_scenario, world, planner, [0], seed, params,
                           dataclasses.replace(query_smoothing(scenario, result.query, smoothing, options),
                                               turn_radius=None)).results[0]
-        if not sub.found:
-            continue
+        if not sub.found or len(sub.smoothed) < 2:
+            return None
         joined, tightest = round_corners(world, np.vstack([start, sub.smoothed]), radius)
-        if not world.path_free(joined) or float(np.hypot(*(joined[1] - start))) < need:
+        return depart, sub, joined, tightest
+
+    for h in headings:
+        unit = np.array([np.cos(h), np.sin(h)])
+        tried = climb_out(unit, ahead)
+        if tried is None:
+            continue
+        depart, sub, joined, tightest = tried
+        if float(np.hypot(*(joined[1] - start))) < need:
+            # farther out, by what the turn's fillet takes of the climb-out (not for a turn back on itself)
+            out = sub.smoothed[1] - depart
+            turn = float(np.arccos(np.clip(unit @ out / max(float(np.hypot(*out)), 1e-9), -1.0, 1.0)))
+            if turn > np.radians(150):
+                continue
+            tried = climb_out(unit, need + radius * (1.0 + np.tan(turn / 2)))
+            if tried is None:
+                continue
+            depart, sub, joined, tightest = tried
+        if not world.path_free(joined) or float(np.hypot(*(joined[1] - start))) < need \
+                or tightest < radius * (1 - 1e-3):
             continue
         raw = np.vstack([start, sub.path])
         return dataclasses.replace(result, path=raw, smoothed=joined, length_m=path_length(raw),
@@ -165,8 +188,9 @@ def _clear_of_low_obstacles(scenario: Scenario, worlds: Worlds, world, planner: 
     altitude = legs.altitude if has_heights(scenario) or any(x.alt is not None for x in scenario.queries) else None
     extra: set[int] = set()
     for _ in range(MAX_REPLANS):
-        result = _depart_straight(scenario, world, planner, result, seed, params, smoothing, options)
+        # room to turn first: it plans the query again from its start, which would undo a departure
         result = _room_to_turn(scenario, world, planner, result, seed, params, smoothing, options)
+        result = _depart_straight(scenario, world, planner, result, seed, params, smoothing, options)
         result.world = world
         result.altitude_m = altitude
         if not result.found:

@@ -168,6 +168,8 @@ def _plan(args: argparse.Namespace, figures) -> int:
     for label, fitted, fworld in fences:  # what the fence had to simplify or leave out to fit the autopilot
         if fitted is not None and (fitted.simplified or fitted.left_out):
             info(f"{label}: {fitted.summary(fenced_scenario(scenario, fworld))}")
+    for note in missions.end_notes:  # a plane's default end, moved to where it fits
+        info(note)
     if removed:
         names = ", ".join(p.name for p in removed[:6]) + (f" and {len(removed) - 6} more" if len(removed) > 6 else "")
         info(f"removed {len(removed)} files of an earlier run that this one did not write: {names}")
@@ -218,6 +220,7 @@ class _Missions:
         self.fences: list[tuple[str, Any, Any]] = []
         self.seqs: dict[tuple[str, int], Any] = {}
         self.built: list[tuple[Any, Any]] = []  # (result, its world)
+        self.end_notes: list[str] = []  # where a plane's default end was moved
 
     def add(self, r) -> None:
         if not r.found:
@@ -230,6 +233,8 @@ class _Missions:
             self.failures.append((r, str(exc)))
             return
         self.fences.append((f"{r.planner:>10} query {r.query}", mission.fence_report, qworld))
+        if mission.end_note:
+            self.end_notes.append(f"{r.planner:>10} query {r.query}: {mission.end_note}")
         self.seqs[(r.planner, r.query)] = mission.point_seq
         self.built.append((r, qworld))
 

@@ -77,10 +77,9 @@ class ParamChanges:
 
     def set(self, cmd, name: str, value: float, why: str, known: dict[str, float] | None = None) -> Change | None:
         """Set ``name`` to ``value`` unless it already holds it (returns None then); confirmed
-        by PARAM_VALUE (a vehicle that keeps another value raises)."""
-        old = (known or {}).get(name)
-        if old is None:
-            old = read_params(cmd, [name]).get(name)
+        by PARAM_VALUE (a vehicle that keeps another value raises). ``known``: the values read
+        already (a name missing there was asked for, and is not asked again)."""
+        old = known.get(name) if known is not None else read_params(cmd, [name]).get(name)
         if old is not None and math.isclose(old, value, rel_tol=1e-6, abs_tol=1e-6):
             return None
         change = Change(name, old, float(value), why)

@@ -134,11 +134,12 @@ def fly(link, scenario, options: FlyOptions, progress: Progress | None = None) -
         if vehicle.flavour == "px4":
             streams.update({m: 0 for m in PX4_QUIET})
         cmd.request_streams(streams)
-        configure(cmd, say, result.param_changes)
+        # a plane's guidance is read first: RTL_AUTOLAND among it is set before the pre-arm checks
+        guidance = read_guidance(cmd, say) if arduplane else None
+        configure(cmd, say, result.param_changes, guidance)
         wait_ready(cmd, options.ready_timeout_s, say)
         here = vehicle_xy(scenario, t.position.lat, t.position.lon)
         queries = options.queries or [0]
-        guidance = read_guidance(cmd, say) if arduplane else None
         heading = t.heading_deg if arduplane else None
         plan = plan_flight(scenario, options.planner, queries, here, _autopilot(vehicle.flavour), options.mission,
                            options.margin, options.corner_hold_s, planned == "plane", options.seed, options.params,
@@ -231,7 +232,7 @@ PX4_PARAMS = {"RTL_TYPE": 2.0}
 ARDUPLANE_AUTOLAND = ("RTL_AUTOLAND", 2.0)
 
 
-def configure(cmd: Commander, say: Progress, changes=None) -> None:
+def configure(cmd: Commander, say: Progress, changes=None, known: dict | None = None) -> None:
     """Parameters that make the autopilot's own returns follow planned paths (PX4), and let
     ArduPlane arm a mission with a landing sequence: it will not while RTL_AUTOLAND is 0 ("Arm:
     DO_LAND_START set and RTL_AUTOLAND disabled", ArduPlane 4.6), a mission already on board
@@ -242,8 +243,10 @@ def configure(cmd: Commander, say: Progress, changes=None) -> None:
         name, value = ARDUPLANE_AUTOLAND
         why = "an RTL goes to the mission's landing sequence, where it has one"
         try:
-            if (changes if changes is not None else ParamChanges()).set(cmd, name, value, why) is not None:
+            if (changes if changes is not None else ParamChanges()).set(cmd, name, value, why, known) is not None:
                 say(f"set {name} = {value:g} ({why})")
+                if known is not None:
+                    known[name] = value
         except MavlinkError as exc:
             say(f"could not set {name}: {exc}")
     if cmd.flavour != "px4":
@@ -353,9 +356,13 @@ def follow(cmd: Commander, plan, timeout_s: float, say: Progress, loiter_turns: 
             raise FlightError(f"the vehicle disarmed before the end of the mission (at item "
                               f"{t.mission_current} of {len(items)})" + (f': "{said}"' if said else ""), "aborted")
         if end == MAV.MAV_CMD_NAV_LOITER_UNLIM:
-            if done_wps and t.position is not None and t.mission_current == len(items) - 1 and circling is not None \
-                    and circling.add(plan.scenario.frame.to_local(t.position.lat, t.position.lon)) >= loiter_turns:
-                return  # circled the loiter's centre as often as asked: the flight is over
+            if done_wps and t.position is not None and t.mission_current == len(items) - 1 and circling is not None:
+                if circling.add(plan.scenario.frame.to_local(t.position.lat, t.position.lon)) >= loiter_turns:
+                    return  # circled the loiter's centre as often as asked: the flight is over
+                if circling.started is None:
+                    circling.started = now
+                elif now - circling.started > _loiter_patience(plan, loiter_turns):
+                    return  # a vehicle that holds there instead of circling (a multicopter)
         elif done_wps and end not in (MAV.MAV_CMD_NAV_RETURN_TO_LAUNCH, MAV.MAV_CMD_NAV_LAND):
             return  # --end none: the vehicle holds at the last waypoint
         if done_wps and cmd.plane and cmd.mode_name() == "RTL":
@@ -369,6 +376,13 @@ def follow(cmd: Commander, plan, timeout_s: float, say: Progress, loiter_turns: 
             shown = text
 
 
+def _loiter_patience(plan, turns: float) -> float:
+    """Vehicle seconds to wait for ``turns`` turns of the loiter: three times what they take."""
+    end = getattr(plan, "end", None)
+    radius = end.flown[1] if end is not None and end.kind == "loiter" else float(abs(plan.mission.mission[-1].param3) or 80.0)
+    return 3.0 * turns * 2 * np.pi * radius / max(plan.planning_scenario.vehicle.speed, 1.0) + 10.0
+
+
 class _Turns:
     """Turns flown round a centre, counted from the first position given."""
 
@@ -376,6 +390,7 @@ class _Turns:
         self.centre = np.asarray(centre, float).reshape(2)
         self.angle = 0.0
         self.last: float | None = None
+        self.started: float | None = None  # vehicle time the loiter began
 
     def add(self, xy) -> float:
         d = np.asarray(xy, float).reshape(2) - self.centre
