@@ -192,27 +192,29 @@ def bearing(v) -> float:
 
 
 def mavplan_fly(scenario: Path, url: str, planner: str, report: Path | None, logs: Path | None,
-                timeout: float = 900.0) -> subprocess.CompletedProcess:
+                timeout: float = 900.0, extra: tuple = ()) -> subprocess.CompletedProcess:
     args = [sys.executable, "-m", "mavplan", "fly", str(scenario), "--connect", url, "--planner", planner, "--query",
-            "all", "--json", "--wait", "60"]
+            "all", "--json", "--wait", "60", *extra]
     if report is not None:
         args += ["--report", str(report), "--log", str(logs)]
     return subprocess.run(args, capture_output=True, text=True, timeout=timeout)
 
 
-def check_map(path: Path, planner: str, instance: int, far: bool, work: Path, speedup: float) -> dict:
-    name = path.stem + ("-far" if far else "")
+def check_map(path: Path, planner: str, instance: int, far: bool, work: Path, speedup: float,
+              end: str | None = None) -> dict:
+    name = path.stem + ("-far" if far else "") + (f"-{end}" if end else "")
+    extra = ("--end", end) if end else ()
     if far:  # the same field, on another continent than SITL's default home
         doc = yaml.safe_load(path.read_text())
         doc["origin"] = dict(FAR_ORIGIN)
         path = work / f"{name}.yaml"
         path.write_text(yaml.safe_dump(doc, sort_keys=False))
     m = Map(path)
-    out: dict = {"map": name, "planner": planner}
+    out: dict = {"map": name, "planner": planner, "end_asked": end}
     started = time.monotonic()
     sitl = start_sitl(work / f"{name}-refusal", instance, speedup)
     try:
-        r = mavplan_fly(path, sitl.url, planner, None, None, timeout=300)
+        r = mavplan_fly(path, sitl.url, planner, None, None, timeout=300, extra=extra)
     finally:
         sitl.stop()
     home = re.search(r"--home (\S+?)\)", r.stderr)
@@ -225,7 +227,7 @@ def check_map(path: Path, planner: str, instance: int, far: bool, work: Path, sp
     sitl = start_sitl(work / f"{name}-flight", instance, speedup, home=home.group(1))
     report = work / f"{name}-report"
     try:
-        r = mavplan_fly(path, sitl.url, planner, report, sitl.logs)
+        r = mavplan_fly(path, sitl.url, planner, report, sitl.logs, extra=extra)
     finally:
         sitl.stop()
     out["fly"] = {"exit": r.returncode, "last_lines": r.stderr.strip().splitlines()[-4:],
@@ -277,20 +279,56 @@ def check_map(path: Path, planner: str, instance: int, far: bool, work: Path, sp
     return out
 
 
+def table(results: list[dict]) -> str:
+    """The figures as a markdown table, one row per query flown."""
+    rows = ["| map | planner | refusal: exit, --home yaw | query | closest approach (log) | outside the area | "
+            "goal missed by | end (log) | mavplan's closest / the log's, same window | fly exit |",
+            "|---|---|---|---:|---:|---:|---:|---|---:|---:|"]
+    for r in results:
+        lg, v = r.get("log"), r.get("verdict", {})
+        ref = r["refusal"]
+        yaw = ref["home"].split(",")[-1] if ref.get("home") else "-"
+        if lg is None:
+            rows.append(f"| {r['map']} | {r['planner']} | {ref['exit']}, {yaw} | - | - | - | - | - | - | "
+                        f"{r.get('fly', {}).get('exit', '-')} |")
+            continue
+        end = lg["end"]
+        if end.get("kind") == "loiter":
+            end_text = f"loiter {end['radius_min_m']:.1f}-{end['radius_max_m']:.1f} m, circle in area: {end['circle_in_area']}"
+        elif end.get("kind") == "land":
+            end_text = (f"landed {end.get('touchdown_from_land_m', '-')} m from NAV_LAND, stopped at {end.get('stop')}, "
+                        f"in area: {end.get('rollout_in_area')}")
+        else:
+            end_text = "-"
+        rows.append(f"| {r['map']} | {r['planner']} | {ref['exit']}, {yaw} | all, from arming | {lg['closest_m']:.2f} m | "
+                    f"{lg['outside_m']:.1f} m | | | | {r['fly']['exit']} |")
+        for k, q in enumerate(lg["queries"]):
+            rows.append(f"| {r['map']} | {r['planner']} | {ref['exit']}, {yaw} | {q['query']} | {q['clearance_m']:.2f} m | "
+                        f"{q['outside_m']:.1f} m | {q['goal_miss_m']:.2f} m | {end_text if k == len(lg['queries']) - 1 else ''} | "
+                        f"{v.get('mavplan_closest_m', 0):.3f} / {v.get('log_closest_m_same_window', 0):.3f} m "
+                        f"(largest difference {v.get('largest_difference_m', 0):.4f} m) | {r['fly']['exit']} |")
+    return "\n".join(rows)
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("maps", nargs="+", type=Path)
+    ap.add_argument("maps", nargs="*", type=Path)
     ap.add_argument("--planner", default="visibility")
     ap.add_argument("--instance", type=int, default=57, help="SITL instance (default 57)")
     ap.add_argument("--speedup", type=float, default=10.0)
     ap.add_argument("--far", action="store_true", help="also fly each map moved to another continent")
+    ap.add_argument("--end", default=None, choices=("loiter", "land"), help="fly's --end (default: the plane's own)")
     ap.add_argument("--json", default=None, metavar="FILE")
+    ap.add_argument("--table", default=None, metavar="FILE", help="print the table of an earlier run's --json and stop")
     args = ap.parse_args()
+    if args.table:
+        print(table(json.loads(Path(args.table).read_text())))
+        return 0
     work = Path(tempfile.mkdtemp(prefix="check-plane-"))
     results = []
     for path in args.maps:
         for far in ((False, True) if args.far else (False,)):
-            res = check_map(path, args.planner, args.instance, far, work, args.speedup)
+            res = check_map(path, args.planner, args.instance, far, work, args.speedup, args.end)
             results.append(res)
             print(json.dumps(res, indent=1), flush=True)
             if args.json:
@@ -298,6 +336,7 @@ def main() -> int:
     failed = [(r["map"], k) for r in results for k, v in r.get("bars", {}).items() if not v]
     for name, bar in failed:
         print(f"FAIL {name}: {bar}")
+    print(table(results))
     print(f"{len(results)} flights, {len(failed)} bars failed; logs and reports in {work}")
     return 1 if failed else 0
 
