@@ -38,8 +38,8 @@ import shapely
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from plane_sitl import (Plane, circle_fit, flights, land, loiter_unlim, newest_bin, read_log, speed,  # noqa: E402
-                        start_sitl, takeoff, wp)
+from plane_sitl import (Plane, circle_fit, flights, land, loiter_unlim, newest_bin, read_log, output_arguments,  # noqa: E402
+                        print_table, sitl_arguments, speed, start_sitl, takeoff, wp)
 
 GRAVITY = 9.80665
 CRUISE_ALT = 40.0
@@ -516,67 +516,72 @@ def _f(x, nd=1) -> str:
     return "-" if x is None or (isinstance(x, float) and math.isnan(x)) else f"{x:.{nd}f}"
 
 
+def _section(header: str, results: list[dict], key: str, cells) -> list[str]:
+    """A markdown table: one row per entry under ``key`` of each result (its speed and period
+    first, then ``cells(result, entry)``)."""
+    rows = [header, "|" + "---:|" * (header.count("|") - 1)]
+    for r in results:
+        for entry in r[key]:
+            row = cells(r, entry)
+            if row is not None:
+                rows.append(f"| {r['speed']:g} | {r['period']:g} | " + " | ".join(row) + " |")
+    return rows + [""]
+
+
 def table(results: list[dict]) -> str:
     """The calibration as markdown tables (docs/flying.md)."""
     f = _f
-    lines = ["| airspeed | NAVL1_PERIOD | flown (air / ground) | v²/(g tan ROLL_LIMIT_DEG) | WP_RADIUS | speed by | "
-             "90° turn: radius (tightest) | starts before | overshoots next leg | 180° loop width (radius) | max roll |",
-             "|---:|---:|---:|---:|---:|---|---:|---:|---:|---:|---:|"]
-    for r in results:
-        for c in r["corners"]:
-            nineties = [k for k in c["corners"] if 0 < k.get("turn_deg", 0) < 150]
-            uturn = next((k for k in c["corners"] if k.get("turn_deg", 0) >= 150), {})
-            if not nineties:
-                continue
-            lines.append(
-                f"| {r['speed']:g} | {r['period']:g} | {f(c['airspeed_m_s'])} / {f(c['groundspeed_m_s'])} | "
-                f"{f(r['model_radius_m'])} | {c['wp_radius']:g} | {c['speed_by']} | "
-                f"{f(np.mean([k['radius_m'] for k in nineties]), 0)} ({f(min(k['tightest_m'] for k in nineties), 0)}) | "
-                f"{f(max(k['turns_before_m'] for k in nineties), 0)} | {f(max(k['overshoot_m'] for k in nineties))} | "
-                f"{f(uturn.get('loop_width_m'), 0)} ({f(uturn.get('radius_m'), 0)}) | "
-                f"{f(max(k['max_roll_deg'] for k in c['corners']), 0)}° |")
-    lines += ["", "| airspeed | NAVL1_PERIOD | L1 distance | turn | arc radius | step (spacing) | acceptance radius | "
-                  "outside: rolling in / on the arc / after | inside | radius flown | max roll |",
-              "|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
-    for r in results:
-        for a in r["arcs"]:
-            lines.append(f"| {r['speed']:g} | {r['period']:g} | {f(r['l1_m'], 0)} | {a['turn']:g}° | {a['r']:g} | "
-                         f"{a['step']:g}° ({f(a['spacing_m'])}) | {a['accept']:g} | {f(a.get('entry_out_m'))} / "
-                         f"{f(a.get('arc_out_m'))} / {f(a.get('exit_out_m'))} | {f(a.get('inside_m'))} | "
-                         f"{f(a.get('radius_flown_m'))} | {f(a.get('max_roll_deg'), 0)}° |")
-    lines += ["", "| airspeed | NAVL1_PERIOD | NAV_LOITER_UNLIM param3 | radius asked | flown (min - mean - max) | "
-                  "capture swings to | max roll |", "|---:|---:|---:|---:|---:|---:|---:|"]
-    for r in results:
-        for lo in r["loiters"]:
-            lines.append(f"| {r['speed']:g} | {r['period']:g} | {lo['param3_m']:g} | {lo['planned_m']:g} | "
-                         f"{f(lo['min_m'])} - {f(lo['mean_m'])} - {f(lo['max_m'])} | {f(lo['capture_max_m'])} | "
-                         f"{f(lo['max_roll_deg'], 0)}° |")
-    lines += ["", "| airspeed | NAVL1_PERIOD | take-off: ground roll | to the take-off altitude | lateral | "
-                  "landing: touchdown from NAV_LAND (along / across) | stopped at (along) | roll-out |",
-              "|---:|---:|---:|---:|---:|---:|---:|---:|"]
-    for r in results:
-        for c in r["corners"]:
-            t, lnd = c["takeoff"], c["landing"]
-            lines.append(f"| {r['speed']:g} | {r['period']:g} | {f(t['ground_roll_m'], 0)} | "
-                         f"{f(t['to_takeoff_alt_m'], 0)} | {f(t['lateral_m'])} | "
-                         f"{f(lnd.get('touchdown_along_m'), 0)} / {f(lnd.get('touchdown_across_m'))} | "
-                         f"{f(lnd.get('stop_along_m'), 0)} | {f(lnd.get('rollout_m'), 0)} |")
-    return "\n".join(lines)
+
+    def corners(r, c):
+        nineties = [k for k in c["corners"] if 0 < k.get("turn_deg", 0) < 150]
+        uturn = next((k for k in c["corners"] if k.get("turn_deg", 0) >= 150), {})
+        if not nineties:
+            return None
+        return [f"{f(c['airspeed_m_s'])} / {f(c['groundspeed_m_s'])}", f(r["model_radius_m"]), f"{c['wp_radius']:g}",
+                c["speed_by"], f"{f(np.mean([k['radius_m'] for k in nineties]), 0)} "
+                f"({f(min(k['tightest_m'] for k in nineties), 0)})", f(max(k["turns_before_m"] for k in nineties), 0),
+                f(max(k["overshoot_m"] for k in nineties)),
+                f"{f(uturn.get('loop_width_m'), 0)} ({f(uturn.get('radius_m'), 0)})",
+                f"{f(max(k['max_roll_deg'] for k in c['corners']), 0)}°"]
+
+    def arcs(r, a):
+        return [f(r["l1_m"], 0), f"{a['turn']:g}°", f"{a['r']:g}", f"{a['step']:g}° ({f(a['spacing_m'])})",
+                f"{a['accept']:g}", f"{f(a.get('entry_out_m'))} / {f(a.get('arc_out_m'))} / {f(a.get('exit_out_m'))}",
+                f(a.get("inside_m")), f(a.get("radius_flown_m")), f"{f(a.get('max_roll_deg'), 0)}°"]
+
+    def loiters(r, lo):
+        return [f"{lo['param3_m']:g}", f"{lo['planned_m']:g}", f"{f(lo['min_m'])} - {f(lo['mean_m'])} - {f(lo['max_m'])}",
+                f(lo["capture_max_m"]), f"{f(lo['max_roll_deg'], 0)}°"]
+
+    def ends(r, c):
+        t, lnd = c["takeoff"], c["landing"]
+        return [f(t["ground_roll_m"], 0), f(t["to_takeoff_alt_m"], 0), f(t["lateral_m"]),
+                f"{f(lnd.get('touchdown_along_m'), 0)} / {f(lnd.get('touchdown_across_m'))}",
+                f(lnd.get("stop_along_m"), 0), f(lnd.get("rollout_m"), 0)]
+
+    lead = "| airspeed | NAVL1_PERIOD | "
+    lines = _section(lead + "flown (air / ground) | v²/(g tan ROLL_LIMIT_DEG) | WP_RADIUS | speed by | 90° turn: radius "
+                     "(tightest) | starts before | overshoots next leg | 180° loop width (radius) | max roll |",
+                     results, "corners", corners)
+    lines += _section(lead + "L1 distance | turn | arc radius | step (spacing) | acceptance radius | outside: rolling "
+                      "in / on the arc / after | inside | radius flown | max roll |", results, "arcs", arcs)
+    lines += _section(lead + "NAV_LOITER_UNLIM param3 | radius asked | flown (min - mean - max) | capture swings to | "
+                      "max roll |", results, "loiters", loiters)
+    lines += _section(lead + "take-off: ground roll | to the take-off altitude | lateral | landing: touchdown from "
+                      "NAV_LAND (along / across) | stopped at (along) | roll-out |", results, "corners", ends)
+    return "\n".join(lines).rstrip()
 
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--speeds", default="15,18,20", help="airspeeds, m/s (default: 15,18,20)")
-    ap.add_argument("--instance", type=int, default=53, help="SITL instance (ports 5760 + 10 I; default 53)")
-    ap.add_argument("--speedup", type=float, default=10.0)
+    sitl_arguments(ap, 53)
     ap.add_argument("--periods", default="0,10",
                     help="NAVL1_PERIOD values to fly each speed with, 0 for the vehicle's own (default: 0,10)")
     ap.add_argument("--quick", action="store_true", help="one corners flight and fewer arcs per speed")
-    ap.add_argument("--json", default=None, metavar="FILE", help="write the measurements as JSON")
-    ap.add_argument("--from-json", default=None, metavar="FILE", help="print the tables of an earlier run")
+    output_arguments(ap)
     args = ap.parse_args()
-    if args.from_json:
-        print(table(json.loads(Path(args.from_json).read_text())))
+    if print_table(args, table):
         return 0
     workdir = Path(tempfile.mkdtemp(prefix="calibrate-plane-"))
     results = []

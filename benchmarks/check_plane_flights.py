@@ -39,7 +39,7 @@ from pyproj import CRS, Transformer
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from plane_sitl import start_sitl  # noqa: E402
+from plane_sitl import output_arguments, print_table, sitl_arguments, start_sitl  # noqa: E402
 
 GOAL_BAR_M = 15.0
 AGREE_M = 0.1
@@ -314,15 +314,12 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("maps", nargs="*", type=Path)
     ap.add_argument("--planner", default="visibility")
-    ap.add_argument("--instance", type=int, default=57, help="SITL instance (default 57)")
-    ap.add_argument("--speedup", type=float, default=10.0)
+    sitl_arguments(ap, 57)
     ap.add_argument("--far", action="store_true", help="also fly each map moved to another continent")
     ap.add_argument("--end", default=None, choices=("loiter", "land"), help="fly's --end (default: the plane's own)")
-    ap.add_argument("--json", default=None, metavar="FILE")
-    ap.add_argument("--table", default=None, metavar="FILE", help="print the table of an earlier run's --json and stop")
+    output_arguments(ap)
     args = ap.parse_args()
-    if args.table:
-        print(table(json.loads(Path(args.table).read_text())))
+    if print_table(args, table):
         return 0
     work = Path(tempfile.mkdtemp(prefix="check-plane-"))
     results = []

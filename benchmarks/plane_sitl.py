@@ -47,6 +47,28 @@ class Sitl:
                 self.process.wait(timeout=5)
 
 
+def sitl_arguments(ap, instance: int) -> None:
+    """--instance and --speedup, as every plane script takes them."""
+    ap.add_argument("--instance", type=int, default=instance, help=f"SITL instance (ports 5760 + 10 I; default {instance})")
+    ap.add_argument("--speedup", type=float, default=10.0, help="SITL speedup (default 10)")
+
+
+def output_arguments(ap) -> None:
+    """--json FILE (write the figures) and --table FILE (print the tables of an earlier --json)."""
+    ap.add_argument("--json", default=None, metavar="FILE", help="write the figures as JSON")
+    ap.add_argument("--table", default=None, metavar="FILE", help="print the tables of an earlier run's --json and stop")
+
+
+def print_table(args, table) -> bool:
+    """With --table, print the tables of that file; whether it did."""
+    import json
+
+    if not args.table:
+        return False
+    print(table(json.loads(Path(args.table).read_text())))
+    return True
+
+
 def start_sitl(workdir: str | Path, instance: int, speedup: float = 10, home: str | None = None) -> Sitl:
     launcher = os.environ.get("MAVPLAN_SITL", DEFAULT_LAUNCHER)
     workdir = Path(workdir)

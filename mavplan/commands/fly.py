@@ -29,8 +29,9 @@ def register(sub) -> None:
                         "in DIR) instead of the telemetry")
     p.add_argument("--margin", type=metres, default=None, metavar="M",
                    help="plan this far beyond the wingspan, for the vehicle's tracking error (default: 0.25 m "
-                        "for an ArduCopter, 1.5 m for a PX4 multicopter, 5 m for a plane; a start or goal "
-                        "within it is reached by a short straight hop)")
+                        "for an ArduCopter, 1.5 m for a PX4 multicopter, 0.22 L1 distances for a plane, from "
+                        "what ArduPlane was measured to fly; a start or goal within it is reached by a short "
+                        "straight hop)")
     p.add_argument("--corner-hold", type=hold_seconds, default=None, metavar="S", dest="corner_hold",
                    help="stop S seconds at every corner (default: 1 s for a copter, 0 for a plane)")
     p.add_argument("--flight-timeout", type=positive_seconds, default=None, metavar="S", dest="flight_timeout",

@@ -34,8 +34,8 @@ CORNER_DEG = 2.0  # turns sharper than this get a stop: a run of gentle turns ro
 # Tracking margins beyond the wingspan, from the flights measured on SITL (docs/flying.md):
 # ArduCopter strays at most 0.43 m from legs it flies between stops (0.04 m beside obstacles);
 # PX4 SIH lags its own setpoints sideways by up to 1 m at corner stops, whatever its speed (2 or
-# 3 m/s) or speedup, and its estimate errs by up to 0.6 m more from SIH's true position;
-# ArduPlane cuts its planned arcs by up to 1.2 m.
+# 3 m/s) or speedup, and its estimate errs by up to 0.6 m more from SIH's true position. A plane's
+# margin is not one of these: it is a fifth of its L1 distance and more (mavplan.fly.plane).
 DEFAULT_MARGINS = {("ardupilot", "copter"): 0.25, ("px4", "copter"): 1.5, ("generic", "copter"): 1.5,
                    ("ardupilot", "plane"): 5.0, ("px4", "plane"): 5.0, ("generic", "plane"): 5.0}
 # PX4 multicopters fly missions at most this fast (DO_CHANGE_SPEED): slower, they overshoot a
