@@ -12,7 +12,7 @@ import socket
 import sys
 
 from mavplan.fly import FlyOptions, build_report, fly, write_report
-from mavplan.fly.plan import start_as_home
+from mavplan.fly.flight_plan import start_as_home
 from mavplan.frame import GeoPoint
 from mavplan.mavlink.link import connect
 from mavplan.mavlink.sim import SimConfig, SimVehicle

@@ -22,7 +22,7 @@ from pathlib import Path
 
 from mavplan.fly import FlyOptions, build_report, fly, write_report
 from mavplan.fly.logs import read_track
-from mavplan.fly.plan import start_as_home
+from mavplan.fly.flight_plan import start_as_home
 from mavplan.mavlink.link import connect
 from mavplan.scenario import load_scenario
 

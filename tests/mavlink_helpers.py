@@ -117,7 +117,7 @@ class SimProcess:
 
 def query_start_home(query: int = 0, scenario=None) -> str:
     """A query's start (default: the paper scenario's) as LAT,LON,ALT, for --home."""
-    from mavplan.fly.plan import start_as_home
+    from mavplan.fly.flight_plan import start_as_home
     from mavplan.scenario.files import load_scenario
 
     scenario = scenario or load_scenario(None)

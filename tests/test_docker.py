@@ -37,7 +37,7 @@ def test_the_autopilots_use_their_usual_mavlink_ports():
 
 
 def test_both_autopilots_start_at_the_first_query_of_the_scenario_they_fly():
-    from mavplan.fly.plan import start_as_home
+    from mavplan.fly.flight_plan import start_as_home
     from mavplan.scenario.files import load_scenario
 
     scenario = load_scenario(None)

@@ -6,7 +6,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from mavplan.fly.plan import ARRIVAL_HOPS_M, OVERSHOOT_M, FlightPlanError, Hops, plan_flight
+from mavplan.fly.flight_plan import FlightPlanError
+from mavplan.fly.plan import ARRIVAL_HOPS_M, OVERSHOOT_M, Hops, plan_flight
 from mavplan.scenario.files import load_scenario
 from mavplan.world.free_space import World
 

@@ -183,7 +183,7 @@ from typing import TYPE_CHECKING
 from mavplan.world import free_space
 from .options import MissionOptions
 if TYPE_CHECKING:
-    from mavplan.fly.plan import FlightPlan
+    from mavplan.fly.flight_plan import FlightPlan
 def f():
     from mavplan.planning.pipeline import run_planner
 """

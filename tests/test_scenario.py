@@ -559,7 +559,7 @@ def test_exponent_numbers_without_a_dot_are_numbers(tmp_path):
 def test_libyaml_and_the_python_parser_read_the_same_document(name):
     """Scenarios are parsed by libyaml for speed, with the same rules as the Python parser."""
     from mavplan.scenario import documents as module
-    from mavplan.scenario import builtin_scenario_path
+    from mavplan.scenario.files import builtin_scenario_path
 
     text = builtin_scenario_path(name).read_text()
     fast = yaml.load(text, Loader=module._FastScenarioLoader)  # noqa: S506

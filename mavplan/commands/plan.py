@@ -155,6 +155,8 @@ def _plan(args: argparse.Namespace, figures) -> int:
             info(f"{label}: {fitted.summary(fenced_scenario(scenario, fworld))}")
     if margin_note:
         warn(margin_note)
+    for note in missions.end_notes:  # a plane's default end, moved to where it fits
+        info(note)
     if removed:
         names = ", ".join(p.name for p in removed[:6]) + (f" and {len(removed) - 6} more" if len(removed) > 6 else "")
         info(f"removed {len(removed)} files of an earlier run that this one did not write: {names}")
@@ -229,6 +231,7 @@ class _Missions:
         self.seqs: dict[tuple[str, int], Any] = {}
         self.built: list[tuple[Any, Any]] = []  # (result, its world)
         self.fitted: dict[tuple[str, int], Any] = {}  # (planner, query) -> its fitted fence
+        self.end_notes: list[str] = []  # where a plane's default end was moved
 
     def add(self, r) -> None:
         if not r.found:
@@ -243,6 +246,8 @@ class _Missions:
         self.fences.append((f"{r.planner:>10} query {r.query}", mission.fence_report, qworld))
         if mission.fence_report is not None:
             self.fitted[(r.planner, r.query)] = mission.fence_report
+        if mission.end_note:
+            self.end_notes.append(f"{r.planner:>10} query {r.query}: {mission.end_note}")
         self.seqs[(r.planner, r.query)] = mission.point_seq
         self.built.append((r, qworld))
 

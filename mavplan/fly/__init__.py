@@ -21,7 +21,8 @@ The steps a SITL test script needs, as a Python API::
 - :mod:`mavplan.fly.logs` - tracks from ArduPilot dataflash and PX4 ULog files.
 """
 
-from mavplan.fly.plan import FlightPlan, FlightPlanError, plan_flight
+from mavplan.fly.flight_plan import FlightPlan, FlightPlanError
+from mavplan.fly.plan import plan_flight
 from mavplan.fly.report import build_report, write_report
 from mavplan.fly.runner import FlightResult, FlyOptions, fly
 

@@ -20,18 +20,16 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from dataclasses import dataclass, field
 
 import numpy as np
 
-from mavplan.errors import MavplanError
+from mavplan.fly.flight_plan import AT_START_M, FlightPlan, FlightPlanError, Leg, start_as_home
 from mavplan.mission.model import MAV, Mission
 from mavplan.mission.options import MissionOptions
 from mavplan.scenario.model import Query, Scenario
 from mavplan.scenario.vehicles import TRACKING_MARGINS_M
 from mavplan.world.free_space import World
 
-AT_START_M = 3.0  # a vehicle this close to the start flies the query from where it stands
 CORNER_DEG = 2.0  # turns sharper than this get a stop: a run of gentle turns round a grown corner adds up
 # Tracking margins beyond the wingspan, per (autopilot, airframe): mavplan.scenario.vehicles
 DEFAULT_MARGINS = TRACKING_MARGINS_M
@@ -56,47 +54,6 @@ ARRIVAL_HOPS_M = (3.0, 5.0, 8.0, 12.0)
 ARRIVAL_DIRECTIONS = 72
 OVERSHOOT_M = 1.5
 RUN_AWAY_M = 0.05  # an overshoot that ends at least this much farther from the obstacles "runs away"
-
-
-class FlightPlanError(MavplanError):
-    """The flight cannot be planned from where the vehicle is (exit code 2; 3 when no path)."""
-
-    def __init__(self, message: str, exit_code: int = 2):
-        super().__init__(message)
-        self.exit_code = exit_code
-
-
-@dataclass
-class Leg:
-    kind: str  # "transit" | "query" | "return"
-    query: int  # the query it leads to or is
-    path: np.ndarray  # local metres
-    first: int = 0  # index of its first point in the flight path
-    last: int = 0  # index of its last point
-    slow_from: int | None = None  # index of the point from which it flies slowly into a hop (HOP_SPEED)
-
-
-@dataclass
-class FlightPlan:
-    scenario: Scenario  # as given: its wingspan is what the report holds the flight to
-    planning_scenario: Scenario  # wingspan grown by the margin: what the paths were planned with
-    world: World
-    legs: list[Leg]
-    path: np.ndarray  # the whole flight, local metres, from the take-off point
-    mission: Mission
-    margin: float
-    corner_hold_s: float
-    first_waypoint_seq: int  # mission seq of the first path point flown to
-    queries: list[int] = field(default_factory=list)
-    skipped_points: int = 0  # leading path points a plane does not fly to (its climb-out)
-    notes: list[str] = field(default_factory=list)  # what to say before take-off (mavplan.fly.margin_check)
-
-    def seq_of_point(self, i: int) -> int:
-        """The mission seq of path point i, or of the first point after it that is flown to
-        (a plane leaves out the points of its climb-out)."""
-        seqs = self.mission.point_seq
-        later = [int(s) for s in seqs[i:] if s >= 0]
-        return later[0] if later else self.first_waypoint_seq + i
 
 
 class Hops:
@@ -171,23 +128,16 @@ class Hops:
         return starts[pool[np.argmax(room[pool])]]
 
 
-def vehicle_xy(scenario: Scenario, lat: float, lon: float) -> np.ndarray:
-    return np.asarray(scenario.frame.to_local(lat, lon), float).reshape(2)
-
-
-def start_as_home(scenario: Scenario, query: Query) -> str:
-    lat, lon = scenario.frame.to_geodetic(np.asarray(query.start, float))
-    return f"{float(lat):.7f},{float(lon):.7f},{scenario.origin.alt:g}"
-
-
 def plan_flight(scenario: Scenario, planner: str, queries: list[int], here_xy: np.ndarray, autopilot: str,
                 options: MissionOptions = MissionOptions(), margin: float | None = None,
                 corner_hold_s: float | None = None, plane: bool = False, seed: int = 0,
-                params: dict | None = None, smoothing=None) -> FlightPlan:
+                params: dict | None = None, smoothing=None, vehicle_params: dict | None = None,
+                heading_deg: float | None = None) -> FlightPlan:
     """Plan transits and queries from ``here_xy`` (the vehicle, local metres) and build the mission.
 
-    ``plane``: plan for a fixed-wing (mavplan.scenario.vehicles: turn arcs of the speed and bank limit,
-    the straight climb-out, a loiter or landing at the end), whatever the scenario's type."""
+    ``plane``: plan for a fixed-wing, whatever the scenario's type: for what ArduPlane's
+    guidance flies with ``vehicle_params`` (as read from the vehicle), climbing out on
+    ``heading_deg`` (mavplan.fly.plane_flight)."""
     from mavplan.scenario.legs import leg_settings
     from mavplan.planning.pipeline import run_planner
     from mavplan.planning.smoothing.smooth import SmoothOptions
@@ -196,16 +146,10 @@ def plan_flight(scenario: Scenario, planner: str, queries: list[int], here_xy: n
     frame_kind = "plane" if kind == "plane" else "copter"
     base_vehicle = dataclasses.replace(scenario.vehicle, type=kind)
     if kind == "plane":
-        # A plane cannot stop at a corner: plan arcs it can fly at its speed and bank limit, and
-        # leave the airspeed to the autopilot (AIRSPEED_CRUISE) unless a query sets its own;
-        # end circling the last goal (a plane cannot hover, and RTL would fly straight home
-        # across whatever is in the way), unless told to land.
-        radius = base_vehicle.turn_radius() or 0.0
-        if smoothing is None:
-            smoothing = SmoothOptions(turn_radius=radius)
-        wanted_end = leg_settings(scenario, queries[-1], options).end
-        end = "loiter" if wanted_end in ("rtl", "none") else wanted_end
-        options = dataclasses.replace(options, speed_item=False, end=end)
+        from mavplan.fly.plane_flight import plan_plane
+
+        return plan_plane(scenario, planner, queries, here_xy, autopilot, options, margin, seed, params,
+                          vehicle_params, heading_deg)
     margin = DEFAULT_MARGINS[(autopilot, frame_kind)] if margin is None else margin
     hold = (0.0 if kind == "plane" else DEFAULT_CORNER_HOLD_S) if corner_hold_s is None else corner_hold_s
     speed = scenario.vehicle.speed
@@ -434,5 +378,4 @@ def corner_turns(path: np.ndarray) -> np.ndarray:
     return out
 
 
-__all__ = ["plan_flight", "FlightPlan", "Leg", "FlightPlanError", "vehicle_xy", "start_as_home", "corner_turns",
-           "DEFAULT_MARGINS", "AT_START_M"]
+__all__ = ["plan_flight", "Hops", "corner_turns", "DEFAULT_MARGINS"]

@@ -10,16 +10,20 @@ obstacle (mavplan.mission.fence_fit.auto_margin); the mission records it (Missio
 
 from __future__ import annotations
 
+from typing import Callable
+
 from mavplan.autopilots import autopilot
 from mavplan.mavlink.params import read_param, write_param
 
 TOLERANCE_M = 1e-3  # FENCE_MARGIN is a float32
 
 
-def hold_fence_margin(link, margin: float | None, set_it: bool) -> str | None:
+def hold_fence_margin(link, margin: float | None, set_it: bool,
+                      setter: Callable[[str, float, float, str], float] | None = None) -> str | None:
     """On an ArduPilot vehicle: read FENCE_MARGIN and, when it exceeds ``margin`` (the plan's),
-    set it to ``margin`` (``set_it``, confirmed by PARAM_VALUE) or say that it should be. The
-    line to report, or None when there is nothing to say (another autopilot, no margin known)."""
+    set it to ``margin`` (``set_it``, confirmed by PARAM_VALUE; ``setter(name, value, old, why)``
+    instead of a plain PARAM_SET, to record the change) or say that it should be. The line to
+    report, or None when there is nothing to say (another autopilot, no margin known)."""
     param = autopilot(link.vehicle.flavour).fence_margin_param
     if margin is None or param is None:
         return None
@@ -32,7 +36,8 @@ def hold_fence_margin(link, margin: float | None, set_it: bool) -> str | None:
         return (f"warning: {param} is {current:g} m, more than the {margin:g} m the fence keeps from the route: the "
                 f"vehicle may meet its fence on the planned path; set {param} to {margin:g} or less "
                 "(--set-params does)")
-    stored = write_param(link, param, margin)
+    why = f"the fence keeps only {margin:g} m from the route"
+    stored = setter(param, margin, current, why) if setter is not None else write_param(link, param, margin)
     return f"set {param} = {stored:g} (was {current:g}): the fence keeps only {margin:g} m from the route"
 
 

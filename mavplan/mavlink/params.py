@@ -9,7 +9,7 @@ are sent again after ``timeout`` (the protocol has no acknowledgement of its own
 from __future__ import annotations
 
 import time
-from typing import Callable
+from typing import Callable, Iterable
 
 from mavplan.dialect import MAV, message
 from mavplan.mavlink.results import Failure, MavlinkError
@@ -22,15 +22,18 @@ def _param_id(name: str) -> bytes:
     return name.encode()[:16]
 
 
+def _name(msg) -> str:
+    raw = msg.param_id
+    return (raw if isinstance(raw, str) else raw.decode("ascii", "replace")).rstrip("\x00")
+
+
 def _await_value(link, name: str, send: Callable[[], None], timeout: float, retries: int) -> float | None:
     """Send, and wait for the PARAM_VALUE of ``name``; None when none came after every try."""
     got: list[float] = []
 
     def watch(msg, now):
-        if msg.get_type() == "PARAM_VALUE":
-            pid = msg.param_id.decode(errors="replace") if isinstance(msg.param_id, bytes) else msg.param_id
-            if pid.rstrip("\x00") == name:
-                got.append(float(msg.param_value))
+        if msg.get_type() == "PARAM_VALUE" and _name(msg) == name:
+            got.append(float(msg.param_value))
 
     link.observers.append(watch)
     try:
@@ -46,13 +49,38 @@ def _await_value(link, name: str, send: Callable[[], None], timeout: float, retr
     return None
 
 
-def read_param(link, name: str, timeout: float = 1.0, retries: int = 3) -> float | None:
-    """The vehicle's value of ``name``, or None when it does not answer for it (no such
-    parameter on this firmware, or no parameter protocol at all)."""
+def read_params(link, names: Iterable[str], timeout: float = 1.0, retries: int = 3) -> dict[str, float]:
+    """The vehicle's value of each of ``names`` that it answers for (PARAM_REQUEST_READ by name,
+    all of them at once; a name still missing after ``retries`` rounds of ``timeout`` wall
+    seconds is left out: no such parameter on this firmware, or no parameter protocol at all)."""
+    wanted = list(dict.fromkeys(names))
+    got: dict[str, float] = {}
     system, component = link.vehicle.target
-    return _await_value(link, name, lambda: link.send(message(
-        "PARAM_REQUEST_READ", target_system=system, target_component=component, param_id=_param_id(name),
-        param_index=-1)), timeout, retries)
+
+    def watch(msg, now):
+        if msg.get_type() == "PARAM_VALUE" and _name(msg) in wanted:
+            got[_name(msg)] = float(msg.param_value)
+
+    link.observers.append(watch)
+    try:
+        for _ in range(retries + 1):
+            missing = [n for n in wanted if n not in got]
+            if not missing:
+                break
+            for n in missing:
+                link.send(message("PARAM_REQUEST_READ", target_system=system, target_component=component,
+                                  param_id=_param_id(n), param_index=-1))
+            end = time.monotonic() + timeout
+            while time.monotonic() < end and any(n not in got for n in missing):
+                link.receive(0.05)
+    finally:
+        link.observers.remove(watch)
+    return got
+
+
+def read_param(link, name: str, timeout: float = 1.0, retries: int = 3) -> float | None:
+    """The vehicle's value of ``name``, or None when it does not answer for it."""
+    return read_params(link, [name], timeout, retries).get(name)
 
 
 def write_param(link, name: str, value: float, param_type: int = MAV.MAV_PARAM_TYPE_REAL32,
@@ -70,4 +98,4 @@ def write_param(link, name: str, value: float, param_type: int = MAV.MAV_PARAM_T
     return stored
 
 
-__all__ = ["read_param", "write_param"]
+__all__ = ["read_params", "read_param", "write_param"]

@@ -256,6 +256,7 @@ class Mission:
     # and the vertical profile (mavplan.planning.profile) it was built with; None for missions from files
     point_seq: Any = field(default=None, compare=False, repr=False)
     profile: Any = field(default=None, compare=False, repr=False)
+    end_note: str | None = field(default=None, compare=False, repr=False)  # a plane's default end, moved
     # where each item stands in the file it was read from (mavplan.mission.item_checks.ItemPlaces), so
     # that checks made for the vehicle name the file's field; None for built missions
     places: Any = field(default=None, compare=False, repr=False)

@@ -98,7 +98,7 @@ class SimVehicle:
         self.store = MissionStore(flavour, config.home, plane=config.plane)
         self.server = MissionServer(flavour, self.store, sysid=config.sysid, faults=config.transfer,
                                     capacity=config.capacity)
-        self.params = SimParams(config.autopilot)
+        self.params = SimParams(config.autopilot, plane=config.plane)
         self.autopilot: SimAutopilot | None = None
         if config.fly:
             flight = config.flight if config.flight.plane == config.plane else replace(config.flight, plane=config.plane)

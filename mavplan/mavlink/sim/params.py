@@ -1,9 +1,11 @@
 """The simulated vehicle's parameters: read and set by name, as the parameter protocol does.
 
-Only the parameters a ground station here reads or sets are known, each with the firmware's
-default; a name the vehicle does not have gets no answer, as on ArduPilot and PX4 (a
-PARAM_REQUEST_READ or PARAM_SET for an unknown name is dropped). No parameter changes how the
-simulated vehicle flies.
+Only the parameters a ground station here reads or sets are known: for ArduPilot and PX4 the
+ones mavplan sets, with each firmware's default, and as an ArduPlane the guidance values of
+ArduPlane 4.6.2 SITL's own parameter file (read from it by mavplan.fly.params), so that a flight
+on `mavplan sim --frame plane` is planned as one on that SITL is. A name the vehicle does not
+have gets no answer, as on ArduPilot and PX4 (a PARAM_REQUEST_READ or PARAM_SET for an unknown
+name is dropped). No parameter changes how the simulated vehicle flies.
 """
 
 from __future__ import annotations
@@ -25,14 +27,24 @@ DEFAULTS: dict[str, dict[str, tuple[float, int]]] = {
         "GF_ACTION": (2.0, INT32),  # geofence_params.c: GF_ACTION default 2 (Hold)
     },
 }
+# ArduPlane 4.6.2 SITL (Tools/autotest/models/plane.parm and the firmware's defaults)
+ARDUPLANE_SITL = {"AIRSPEED_CRUISE": 22.0, "AIRSPEED_MIN": 10.0, "AIRSPEED_MAX": 30.0, "ROLL_LIMIT_DEG": 65.0,
+                  "NAVL1_PERIOD": 15.0, "NAVL1_DAMPING": 0.75, "WP_RADIUS": 50.0, "WP_LOITER_RAD": 80.0,
+                  "TECS_CLMB_MAX": 5.0, "TECS_SINK_MAX": 5.0, "TECS_SINK_MIN": 2.0, "PTCH_LIM_MAX_DEG": 25.0,
+                  "PTCH_LIM_MIN_DEG": -20.0, "LAND_FLARE_SEC": 3.0, "LAND_FLARE_ALT": 3.0, "FENCE_ENABLE": 0.0,
+                  "FENCE_TYPE": 4.0, "FENCE_ACTION": 1.0, "RTL_AUTOLAND": 0.0}
 
 
 class SimParams:
-    """The parameters of one simulated vehicle of ``flavour`` ("ardupilot" | "px4")."""
+    """The parameters of one simulated vehicle of ``flavour`` ("ardupilot" | "px4"), a plane or not."""
 
-    def __init__(self, flavour: str):
+    def __init__(self, flavour: str, plane: bool = False):
         self.values = {name: value for name, (value, _) in DEFAULTS[flavour].items()}
         self.types = {name: kind for name, (_, kind) in DEFAULTS[flavour].items()}
+        if plane and flavour == "ardupilot":
+            for name, value in ARDUPLANE_SITL.items():
+                self.values[name] = value
+                self.types.setdefault(name, REAL32)
 
     def _value_message(self, name: str):
         names = list(self.values)
@@ -58,4 +70,4 @@ class SimParams:
         return [self._value_message(name)]
 
 
-__all__ = ["SimParams", "DEFAULTS"]
+__all__ = ["SimParams", "DEFAULTS", "ARDUPLANE_SITL"]
