@@ -4,18 +4,33 @@ The local frame is an azimuthal equidistant projection (pyproj ``aeqd``) centred
 origin: x east, y north, in metres. Distances from the origin are exact and distances
 between nearby points are within a few parts per million of the WGS-84 geodesic out to
 tens of kilometres, which is all a mission area needs. Altitudes pass through unchanged.
+
+numpy and pyproj load when a frame is first used (``GEOD`` and ``WGS84`` when first read):
+commands that only carry a mission file's points, never project them, start without them.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import cached_property
+from functools import cache, cached_property
+from typing import TYPE_CHECKING
 
-import numpy as np
-from pyproj import CRS, Geod, Transformer
+if TYPE_CHECKING:  # pragma: no cover - typing only
+    import numpy as np
+    from pyproj import CRS, Transformer
 
-WGS84 = CRS.from_epsg(4326)
-GEOD = Geod(ellps="WGS84")
+
+@cache
+def _pyproj_constants() -> dict:
+    from pyproj import CRS, Geod
+
+    return {"WGS84": CRS.from_epsg(4326), "GEOD": Geod(ellps="WGS84")}
+
+
+def __getattr__(name: str):
+    if name in ("WGS84", "GEOD"):
+        return _pyproj_constants()[name]
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 @dataclass(frozen=True)
@@ -37,6 +52,8 @@ class LocalFrame:
 
     @cached_property
     def _local_crs(self) -> CRS:
+        from pyproj import CRS
+
         return CRS.from_proj4(
             f"+proj=aeqd +lat_0={self.origin.lat!r} +lon_0={self.origin.lon!r} "
             "+x_0=0 +y_0=0 +datum=WGS84 +units=m +no_defs"
@@ -44,19 +61,27 @@ class LocalFrame:
 
     @cached_property
     def _to_local(self) -> Transformer:
-        return Transformer.from_crs(WGS84, self._local_crs, always_xy=True)
+        from pyproj import Transformer
+
+        return Transformer.from_crs(_pyproj_constants()["WGS84"], self._local_crs, always_xy=True)
 
     @cached_property
     def _to_geo(self) -> Transformer:
-        return Transformer.from_crs(self._local_crs, WGS84, always_xy=True)
+        from pyproj import Transformer
+
+        return Transformer.from_crs(self._local_crs, _pyproj_constants()["WGS84"], always_xy=True)
 
     def to_local(self, lat: np.ndarray | float, lon: np.ndarray | float) -> np.ndarray:
         """Geodetic degrees -> local metres, shape (N, 2) (or (2,) for scalars)."""
+        import numpy as np
+
         x, y = self._to_local.transform(np.asarray(lon, float), np.asarray(lat, float))
         return np.stack([np.asarray(x, float), np.asarray(y, float)], axis=-1)
 
     def to_geodetic(self, xy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Local metres (N, 2) -> (lat, lon) arrays in degrees."""
+        import numpy as np
+
         xy = np.asarray(xy, float)
         lon, lat = self._to_geo.transform(xy[..., 0], xy[..., 1])
         return np.asarray(lat, float), np.asarray(lon, float)
@@ -64,6 +89,8 @@ class LocalFrame:
 
 def geodesic_distance(lat1, lon1, lat2, lon2) -> np.ndarray:
     """WGS-84 geodesic distance in metres (pyproj.Geod), vectorised."""
-    _, _, dist = GEOD.inv(np.asarray(lon1, float), np.asarray(lat1, float),
+    import numpy as np
+
+    _, _, dist = _pyproj_constants()["GEOD"].inv(np.asarray(lon1, float), np.asarray(lat1, float),
                           np.asarray(lon2, float), np.asarray(lat2, float))
     return np.asarray(dist, float)

@@ -20,14 +20,14 @@ import math
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any, Iterable, Sequence
 
-import numpy as np
-
 from mavplan.errors import MavplanError
 from mavplan.frame import GeoPoint
 from mavplan.mavlink.dialect import MAV
-from mavplan.scenario import Scenario
 
 if TYPE_CHECKING:  # pragma: no cover - typing only
+    import numpy as np
+
+    from mavplan.scenario import Scenario
     from mavplan.world import World
 
 
@@ -552,6 +552,8 @@ def build_mission(scenario: Scenario, path_xy: np.ndarray, options: MissionOptio
     over an obstacle (mavplan.profile); off only for the size checks that commands make before
     planning.
     """
+    import numpy as np
+
     from mavplan.flight_items import flight_items
     from mavplan.legs import leg_settings
     from mavplan.profile import vertical_profile
@@ -615,6 +617,8 @@ def build_mission(scenario: Scenario, path_xy: np.ndarray, options: MissionOptio
 def _loiter_ring(path: np.ndarray, leg, vehicle) -> np.ndarray | None:
     """The circle a vehicle ending with a loiter flies round the goal (None: no loiter, or the
     autopilot's own radius, which mavplan cannot know)."""
+    import numpy as np
+
     if leg.end != "loiter" or not leg.loiter_radius:
         return None
     t = np.linspace(0.0, 2 * np.pi, 73)
@@ -643,6 +647,8 @@ def check_flown(scenario: Scenario, world: "World", path: np.ndarray, profile, l
     climb-out and the line from its end to the first waypoint kept, and the loiter circle; and
     no part of the flight may pass lower over an obstacle it flies over than its top plus the
     vertical clearance."""
+    import numpy as np
+
     from mavplan.humanize import metres, point
     from mavplan.profile import conflicts
 
@@ -685,6 +691,8 @@ def mission_route(scenario: Scenario, world: "World | None", path: np.ndarray, e
     """What the vehicle flies: the path, the straight line of RTL from its end (to home and to
     every rally point nearer than home, when that line is free; otherwise the mission flies the
     path back, which is the path), the loiter circle, and the rally points themselves."""
+    import numpy as np
+
     from mavplan.fence import route_geometry
 
     lines = [path]
@@ -722,6 +730,8 @@ def fence_items(scenario: Scenario, fitted) -> list[MissionItem]:
     """Fence items for a fitted fence: the area as inclusion polygon, then the exclusion
     polygons, then the exclusion circles (the order a .plan file stores and MAVSDK's importer
     returns them, so both give the same sequence numbers)."""
+    import numpy as np
+
     if fitted is None:
         return []
     frame = scenario.frame
@@ -744,6 +754,8 @@ def fence_items(scenario: Scenario, fitted) -> list[MissionItem]:
 def _return_targets(scenario: Scenario, path: np.ndarray) -> np.ndarray:
     """Where RTL from the path's end may go: ArduPilot and PX4 return to the nearest of home
     and the rally points, so home and every rally point nearer than home."""
+    import numpy as np
+
     end, home = path[-1], path[0]
     targets = [home]
     if scenario.rally:
@@ -754,6 +766,8 @@ def _return_targets(scenario: Scenario, path: np.ndarray) -> np.ndarray:
 
 def _straight_return_free(scenario: Scenario, world: "World", path: np.ndarray) -> bool:
     """Whether RTL from the path's end flies a free straight line to every target it may choose."""
+    import numpy as np
+
     end = path[-1]
     to = _return_targets(scenario, path)
     return bool(world.segments_free(np.repeat(end[None], len(to), 0), to).all())
@@ -768,6 +782,8 @@ def _world(scenario: Scenario, world: "World | None", altitude: float | None = N
 
 
 def _check_path(path_xy: Any, where: str) -> np.ndarray:
+    import numpy as np
+
     try:
         path = np.asarray(path_xy, dtype=float)
     except (TypeError, ValueError):
@@ -797,6 +813,8 @@ def rally_item(lat: float, lon: float, alt: float) -> MissionItem:
 
 def build_rally(scenario: Scenario) -> list[MissionItem]:
     """Rally points at the vehicle altitude above home (frame GLOBAL_RELATIVE_ALT, as QGC/MAVSDK)."""
+    import numpy as np
+
     if not scenario.rally:
         return []
     lat, lon = scenario.frame.to_geodetic(np.asarray(scenario.rally, float).reshape(-1, 2))

@@ -100,3 +100,51 @@ def test_a_command_parsed_alone_reads_its_arguments_as_the_whole_parser_does():
     argv = ["-q", "plan", "missions/paper.yaml", "--planner", "voronoi", "--seed", "3", "--turn-radius", "12"]
     alone, whole = build_parser(only="plan").parse_args(argv), build_parser().parse_args(argv)
     assert {k: v for k, v in vars(alone).items() if k != "func"} == {k: v for k, v in vars(whole).items() if k != "func"}
+
+
+PLANNING = ("numpy", "scipy", "shapely", "pyproj")
+
+
+@pytest.fixture(scope="module")
+def mission_files(tmp_path_factory):
+    """The paper mission as a .plan and a .waypoints file (written by this process, which may
+    load anything)."""
+    from mavplan.formats import render
+
+    from mavlink_helpers import paper_mission
+
+    folder = tmp_path_factory.mktemp("startup")
+    mission = paper_mission("ardupilot")
+    files = {}
+    for fmt in ("plan", "waypoints"):
+        files[fmt] = folder / f"paper.{fmt}"
+        files[fmt].write_text(render(fmt, mission))
+    return files
+
+
+def test_the_simulated_vehicle_starts_without_the_planning_libraries():
+    from mavlink_helpers import free_udp_port
+
+    heavy, code = modules_loaded(["sim", "--listen", f"udpin:127.0.0.1:{free_udp_port()}", "--duration", "0.2",
+                                  "--drop", "0.1"])
+    assert code == 0
+    assert not set(PLANNING) & set(heavy), heavy
+
+
+@pytest.mark.parametrize("argv", [
+    ["upload", "{plan}"], ["upload", "{waypoints}", "--no-verify"], ["download", "-o", "{out}/held.plan"],
+    ["download", "-o", "{out}/held.waypoints"], ["clear"],
+], ids=lambda a: " ".join(a))
+def test_transfers_from_mission_files_load_no_planning_library(argv, mission_files, tmp_path):
+    """upload/download/clear with a .plan or .waypoints: a whole transfer (with a simulated vehicle)
+    and not one of numpy, scipy, shapely or pyproj imported on the way."""
+    from mavlink_helpers import SimProcess
+
+    sim = SimProcess()
+    try:
+        args = [a.format(plan=mission_files["plan"], waypoints=mission_files["waypoints"], out=tmp_path) for a in argv]
+        heavy, code = modules_loaded([*args, "--connect", sim.url])
+    finally:
+        sim.stop()
+    assert code == 0
+    assert not set(PLANNING) & set(heavy), f"`mavplan {' '.join(argv)}` imported {heavy}"

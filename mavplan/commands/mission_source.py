@@ -65,10 +65,6 @@ def add_source_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def load_source(args: argparse.Namespace) -> MissionSource:
-    from mavplan.commands.common import build_checked_mission
-    from mavplan.commands.export import _result_document, load_path
-    from mavplan.export import mission_options_from_args
-
     path = Path(args.source)
     suffix = path.suffix.lower()
     if suffix == ".plan":
@@ -79,6 +75,11 @@ def load_source(args: argparse.Namespace) -> MissionSource:
         from mavplan.formats.waypoints import read_waypoints
 
         return MissionSource(str(path), "waypoints", read_waypoints(path, "ardupilot"), False, MISSION_ONLY)
+    # Only a result or a scenario needs the planner's modules (numpy, shapely, pyproj).
+    from mavplan.commands.common import build_checked_mission
+    from mavplan.commands.export import _result_document, load_path
+    from mavplan.export import mission_options_from_args
+
     options = mission_options_from_args(args)
     if getattr(args, "type", None) in ("mission", "rally"):  # no fence is sent: none need fit the path
         options = dataclasses.replace(options, fence="none")

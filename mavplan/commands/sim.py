@@ -110,7 +110,7 @@ def run(args: argparse.Namespace) -> int:
     from mavplan.mavlink.server import TransferFaults
     from mavplan.mavlink.signing import parse_key
     from mavplan.mavlink.sim import DEFAULT_HOME, LinkFaults, SimConfig, SimVehicle
-    from mavplan.mavlink.sim.flight import FlightConfig, FlightFaults
+    from mavplan.mavlink.sim.flight_config import FlightConfig, FlightFaults
 
     try:
         faults = LinkFaults(args.drop, args.duplicate, args.reorder, args.delay_ms)

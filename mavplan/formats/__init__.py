@@ -12,12 +12,11 @@ import math
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-import numpy as np
-
 from mavplan.errors import InputFileError
-from mavplan.frame import GEOD
 
 if TYPE_CHECKING:  # pragma: no cover
+    import numpy as np
+
     from mavplan.mission import Mission
     from mavplan.scenario import Scenario
 
@@ -74,6 +73,10 @@ def render(fmt: str, mission: "Mission", scenario: "Scenario | None" = None,
 
 def geodesic_circle(lat: float, lon: float, radius: float, segments: int = CIRCLE_SEGMENTS) -> list[tuple[float, float]]:
     """A closed (lat, lon) ring approximating a circle on the WGS-84 ellipsoid (for map layers)."""
+    import numpy as np
+
+    from mavplan.frame import GEOD
+
     az = np.linspace(0.0, 360.0, segments, endpoint=False)
     lons, lats, _ = GEOD.fwd(np.full(segments, lon), np.full(segments, lat), az, np.full(segments, radius))
     ring = [(float(a), float(b)) for a, b in zip(lats, lons)]

@@ -1,12 +1,12 @@
 """A MAVLink connection to one vehicle: pymavlink's transports and framing, mavplan's loop.
 
 :func:`connect` opens any pymavlink connection string (``udpin:``, ``udpout:``, ``udp:``,
-``tcp:``, ``tcpin:``, a serial device with ``,BAUD``) with pymavlink's ``mavutil``, speaking
-MAVLink 2. From then on a ground-station HEARTBEAT goes out once a second, as QGroundControl
-sends it: some vehicles (MAVSDK's mission server on a ``udpin`` port, PX4's links before
-their first peer) say nothing until the ground station speaks. :meth:`Link.wait_vehicle`
-finds the vehicle by its HEARTBEAT - the autopilot component, not a camera or a gimbal - and
-:meth:`Link.run` drives a sans-I/O protocol machine (:mod:`mavplan.mavlink.transfer`) with
+``tcp:``, ``tcpin:``, a serial device with ``,BAUD``), speaking MAVLink 2: sockets without
+``mavutil`` (:mod:`mavplan.mavlink.sockets`; it imports numpy), anything else with it. From
+then on a ground-station HEARTBEAT goes out once a second, as QGroundControl sends it: some
+vehicles (MAVSDK's mission server on a ``udpin`` port, PX4's links before their first peer)
+say nothing until the ground station speaks. :meth:`Link.wait_vehicle` finds the vehicle by
+its HEARTBEAT - the autopilot component, not a camera or a gimbal - and :meth:`Link.run` drives a sans-I/O protocol machine (:mod:`mavplan.mavlink.transfer`) with
 received messages and the clock until it is done.
 
 Bytes go in and out through :mod:`mavplan.mavlink.transport`; framing, parsing and signing
@@ -27,6 +27,7 @@ from mavplan.errors import MavplanError
 from mavplan.mavlink.dialect import GCS_COMPONENT, GCS_SYSTEM, MAV, use_mavlink2
 from mavplan.mavlink.results import Failure, MavlinkError, TransferResult
 from mavplan.mavlink.signing import Signing
+from mavplan.mavlink.sockets import open_socket
 from mavplan.mavlink.transfer import RoundTrip
 from mavplan.mavlink.transport import transport_for
 
@@ -351,18 +352,27 @@ def _lost(machine, why: str) -> TransferResult:
     return machine.result
 
 
+def open_connection(url: str, source_system: int, source_component: int, listen_udp: bool = True):
+    """A socket connection (:mod:`mavplan.mavlink.sockets`), or pymavlink's ``mavutil`` for any
+    other connection string (serial devices)."""
+    conn = open_socket(url, source_system, source_component, listen_udp)
+    if conn is not None:
+        return conn
+    use_mavlink2()
+    from pymavlink import mavutil
+
+    return mavutil.mavlink_connection(url, source_system=source_system, source_component=source_component,
+                                      retries=0, autoreconnect=False, input=listen_udp)
+
+
 def connect(url: str, source_system: int = GCS_SYSTEM, source_component: int = GCS_COMPONENT,
             signing: Signing | None = None, timeout: float = 10.0, heartbeat: bool = True) -> Link:
     """Open ``url`` (a pymavlink connection string). A TCP peer that is not listening yet is
     tried again until ``timeout`` (SITL takes a moment to open its port)."""
-    use_mavlink2()
-    from pymavlink import mavutil
-
     end = time.monotonic() + timeout
     while True:
         try:
-            conn = mavutil.mavlink_connection(url, source_system=source_system, source_component=source_component,
-                                              retries=0, autoreconnect=False)
+            conn = open_connection(url, source_system, source_component)
             break
         except ConnectionRefusedError:
             if time.monotonic() >= end:

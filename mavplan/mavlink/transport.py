@@ -1,7 +1,7 @@
 """Bytes in and out of a pymavlink connection, one class per kind of socket.
 
-pymavlink's ``mavutil`` opens the connection (so every connection string it knows works);
-reading and writing go through these small classes because the ``mavutil`` ones print to
+:mod:`mavplan.mavlink.sockets` opens socket connection strings, pymavlink's ``mavutil`` the
+rest (so every connection string it knows works); reading and writing go through these small classes because the ``mavutil`` ones print to
 stdout, reconnect silently when a TCP peer leaves, and cost more per datagram than a
 transfer of a thousand items can afford. All raise ConnectionError when a peer that cannot
 come back (the vehicle's end of a TCP connection) is gone.
@@ -200,6 +200,10 @@ class MavfileTransport(Transport):
 
 
 def transport_for(conn) -> Transport:
+    from mavplan.mavlink.sockets import SocketConnection
+
+    if isinstance(conn, SocketConnection):
+        return {"udp": UdpTransport, "tcp": TcpTransport, "tcpin": TcpListenTransport}[conn.kind](conn)
     from pymavlink import mavutil
 
     if isinstance(conn, mavutil.mavudp):

@@ -15,21 +15,20 @@ from __future__ import annotations
 
 import gc
 import math
+import random
 import select
 import threading
 import time
 from dataclasses import dataclass, field, replace
 
-import numpy as np
-
 from mavplan.frame import GeoPoint
-from mavplan.mavlink.dialect import MAV, use_mavlink2
-from mavplan.mavlink.link import decode_datagram
+from mavplan.mavlink.dialect import MAV
+from mavplan.mavlink.link import decode_datagram, open_connection
 from mavplan.mavlink.transport import transport_for
 from mavplan.mavlink.server import FLAVOURS, MissionServer, MissionStore, TransferFaults
 from mavplan.mavlink.signing import Signing
 from mavplan.mavlink.sim.faults import FaultyChannel, LinkFaults
-from mavplan.mavlink.sim.flight import FlightConfig, SimAutopilot
+from mavplan.mavlink.sim.flight_config import FlightConfig
 
 # ArduPilot SITL's default home (CMAC, Tools/autotest/locations.txt; ../run-sitl's default).
 DEFAULT_HOME = GeoPoint(-35.363262, 149.165237, 584.0)
@@ -73,32 +72,30 @@ class SimVehicle:
     """A MAVLink vehicle on ``url`` that serves the mission protocol like PX4 or ArduPilot."""
 
     def __init__(self, url: str, config: SimConfig = SimConfig()):
-        use_mavlink2()
-        from pymavlink import mavutil
-
         self.url = url
         self.config = config
         flavour = FLAVOURS[config.autopilot]
         if config.boot_not_ready_s is not None:
             flavour = replace(flavour, boot_not_ready_s=config.boot_not_ready_s)
         self.flavour = flavour
-        self.conn = mavutil.mavlink_connection(url, source_system=config.sysid, source_component=1,
-                                               input=True, retries=0)
+        self.conn = open_connection(url, config.sysid, 1)
         self.transport = transport_for(self.conn)
         self.mav = self.conn.mav
         self.mav.file = self
         self.mav.robust_parsing = True
         if config.signing_key is not None:
             Signing(config.signing_key, allow=UNSIGNED_ALLOWED[config.autopilot], link_id=1).apply(self.conn)
-        rng = np.random.default_rng(config.seed)
-        seeds = rng.integers(0, 2**63 - 1, size=2)
-        self.inbound = FaultyChannel(config.link, np.random.default_rng(int(seeds[0])))
-        self.outbound = FaultyChannel(config.link, np.random.default_rng(int(seeds[1])))
+        # One random stream per direction, both from the seed (Python's own generator: the sim
+        # starts without numpy).
+        self.inbound = FaultyChannel(config.link, random.Random(f"{config.seed}/in"))
+        self.outbound = FaultyChannel(config.link, random.Random(f"{config.seed}/out"))
         self.store = MissionStore(flavour, config.home, plane=config.plane)
         self.server = MissionServer(flavour, self.store, sysid=config.sysid, faults=config.transfer,
                                     capacity=config.capacity)
-        self.autopilot: SimAutopilot | None = None
+        self.autopilot = None  # a SimAutopilot when flying
         if config.fly:
+            from mavplan.mavlink.sim.flight import SimAutopilot  # numpy and pyproj: only when flying
+
             flight = config.flight if config.flight.plane == config.plane else replace(config.flight, plane=config.plane)
             self.autopilot = SimAutopilot(config.autopilot, self.store, config.home, config.sysid, flight)
             self.server.mission_busy = lambda: self.autopilot.mission_running

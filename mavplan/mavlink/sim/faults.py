@@ -11,10 +11,9 @@ from __future__ import annotations
 import heapq
 import itertools
 import math
+import random
 from dataclasses import dataclass
 from typing import Any
-
-import numpy as np
 
 
 @dataclass(frozen=True)
@@ -44,7 +43,7 @@ REORDER_HOLD_S = 0.02
 class FaultyChannel:
     """Messages in, (possibly fewer, more, later, reordered) messages out."""
 
-    def __init__(self, faults: LinkFaults, rng: np.random.Generator):
+    def __init__(self, faults: LinkFaults, rng: random.Random):
         self.faults = faults
         self.rng = rng
         self._queue: list[tuple[float, int, Any]] = []  # (due, order, item)
@@ -57,7 +56,7 @@ class FaultyChannel:
         if not f.any:
             self._emit(item, now)
             return
-        r = self.rng.random(3)
+        r = [self.rng.random() for _ in range(3)]
         if r[0] < f.drop:
             self.dropped += 1
             return

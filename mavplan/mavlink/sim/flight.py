@@ -18,15 +18,14 @@ flies are the planned polylines, so clearance on real tracks is proved on SITL, 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
 
 import numpy as np
 
 from mavplan.frame import GeoPoint, LocalFrame
 from mavplan.mavlink.dialect import MAV, message
+from mavplan.mavlink.sim.flight_config import G, FlightConfig, FlightFaults  # noqa: F401 - FlightFaults re-exported
 from mavplan.mission import FENCE, MISSION, fence_shapes
 
-G = 9.81
 STREAM_DEFAULTS = {  # Hz of simulation time before a ground station asks for anything
     "ardupilot": {},  # ArduPilot sends almost nothing but HEARTBEAT until streams are requested
     "px4": {MAV.MAVLINK_MSG_ID_GLOBAL_POSITION_INT: 5, MAV.MAVLINK_MSG_ID_SYS_STATUS: 1,
@@ -38,32 +37,6 @@ PX4_MODES = {"LOITER": (4, 3), "MISSION": (4, 4), "RTL": (4, 5), "LAND": (4, 6),
              "POSCTL": (3, 0), "MANUAL": (1, 0)}
 COPTER_MODES = {"STABILIZE": 0, "AUTO": 3, "GUIDED": 4, "LOITER": 5, "RTL": 6, "LAND": 9}
 PLANE_MODES = {"MANUAL": 0, "AUTO": 10, "RTL": 11, "LOITER": 12, "GUIDED": 15}
-
-
-@dataclass
-class FlightFaults:
-    refuse_arm: str | None = None  # arming is refused with this reason
-    vanish_after_s: float | None = None  # the link goes silent this long (sim s) after arming
-    drift: tuple[int, float] | None = None  # at mission item SEQ, blown METRES to the left of the course
-
-
-@dataclass
-class FlightConfig:
-    plane: bool = False
-    speed: float = 5.0  # m/s until DO_CHANGE_SPEED
-    accel: float = 2.0  # m/s^2 (copter)
-    climb: float = 2.5  # m/s
-    descend: float = 1.0  # m/s
-    cruise: float = 18.0  # m/s (plane)
-    bank_deg: float = 45.0  # plane bank limit: turn radius v^2 / (g tan(bank))
-    accept_m: float = 0.5  # copter waypoint acceptance radius
-    ready_s: float = 4.0  # GPS fix and pre-arm checks pass this long after boot
-    rtl_alt: float | None = None  # RTL altitude above home (None: keep the current one)
-    faults: FlightFaults = field(default_factory=FlightFaults)
-
-    @property
-    def turn_radius(self) -> float:
-        return self.cruise ** 2 / (G * math.tan(math.radians(self.bank_deg)))
 
 
 class SimAutopilot:
