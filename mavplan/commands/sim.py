@@ -4,7 +4,10 @@ from __future__ import annotations
 
 import argparse
 
-from mavplan.commands.arg_types import item_seq, mavlink_id, positive_seconds, probability
+from mavplan.commands.arg_types import item_seq, mavlink_id, number, positive_seconds, probability
+
+latency_ms = number(float, 0, 60_000, "a latency in milliseconds", " ms")
+baud_rate = number(int, 0, 10_000_000, "a baud rate")
 
 
 def reject_spec(text: str) -> tuple[int, int]:
@@ -87,6 +90,14 @@ def register(sub) -> None:
     g.add_argument("--reorder", type=probability, default=0.0, metavar="P",
                    help="hold a message back behind the next one")
     g.add_argument("--delay-ms", type=float, default=0.0, metavar="M", help="deliver every message M ms late")
+    r = p.add_argument_group("radio link (after the faults; a SiK radio: --latency 65 --baud 57600)")
+    r.add_argument("--latency", type=latency_ms, default=0.0, metavar="MS",
+                   help="one-way latency of a telemetry radio, after its serialiser (default: 0)")
+    r.add_argument("--baud", type=baud_rate, default=0, metavar="N",
+                   help="serial rate of the radio, 10 bits a byte, one serialiser per direction, so bytes queue "
+                        "(default: 0, no radio)")
+    r.add_argument("--link-loss", type=probability, default=0.0, metavar="P", dest="link_loss",
+                   help="lose each whole frame on the radio with probability P, each direction (default: 0)")
     g.add_argument("--reject", type=reject_spec, action="append", default=[], metavar="RESULT@SEQ",
                    help="answer upload item SEQ with MISSION_ACK RESULT, e.g. NO_SPACE@3 (repeatable)")
     g.add_argument("--stall-at", type=item_seq, default=None, metavar="SEQ",
@@ -107,6 +118,7 @@ def register(sub) -> None:
 def run(args: argparse.Namespace) -> int:
     from mavplan.commands.mavlink_common import info
     from mavplan.errors import MavplanError
+    from mavplan.mavlink.radio import RadioLink
     from mavplan.mavlink.server import TransferFaults
     from mavplan.mavlink.signing import parse_key
     from mavplan.mavlink.sim import DEFAULT_HOME, LinkFaults, SimConfig, SimVehicle
@@ -114,10 +126,11 @@ def run(args: argparse.Namespace) -> int:
 
     try:
         faults = LinkFaults(args.drop, args.duplicate, args.reorder, args.delay_ms)
+        radio = RadioLink(args.latency, args.baud, args.link_loss)
     except ValueError as exc:
         raise MavplanError(str(exc)) from None
     key = parse_key(args.signing_key) if args.signing_key is not None else None
-    config = SimConfig(autopilot=args.autopilot, sysid=args.sysid, capacity=args.capacity, link=faults,
+    config = SimConfig(autopilot=args.autopilot, sysid=args.sysid, capacity=args.capacity, link=faults, radio=radio,
                        transfer=TransferFaults(reject=dict(args.reject), stall_at=args.stall_at,
                                                vanish_at=args.vanish_at, corrupt_at=args.corrupt_at),
                        signing_key=key, seed=args.seed, speedup=args.speedup, home=args.home or DEFAULT_HOME,
@@ -134,7 +147,8 @@ def run(args: argparse.Namespace) -> int:
             from None
     info(f"mavplan sim: {args.autopilot} {args.frame}, system {args.sysid}, on {args.listen}"
          + (f", faults: drop {args.drop:g}, duplicate {args.duplicate:g}, reorder {args.reorder:g}, "
-            f"delay {args.delay_ms:g} ms, seed {args.seed}" if faults.any else ""))
+            f"delay {args.delay_ms:g} ms, seed {args.seed}" if faults.any else "")
+         + (f", radio: {args.latency:g} ms, {args.baud or 'any'} baud, loss {args.link_loss:g}" if radio.active else ""))
     try:
         sim.serve(args.duration)
     except KeyboardInterrupt:

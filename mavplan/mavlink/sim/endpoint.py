@@ -3,9 +3,10 @@
 :class:`SimVehicle` listens on a pymavlink connection string, sends HEARTBEAT once a second
 of simulation time with the flavour's MAV_AUTOPILOT, and hands what it receives to the
 mission protocol (:class:`~mavplan.mavlink.server.MissionServer`). Faults (drop, duplicate,
-reorder, delay) apply to both directions and come from ``seed``. Simulation time runs at
-``speedup`` times the wall clock, and every vehicle timer (heartbeat, re-requests, protocol
-time-outs) counts simulation time, as SITL's do.
+reorder, delay) apply to both directions and come from ``seed``; a telemetry radio
+(:mod:`mavplan.mavlink.radio`: latency, a serialiser per direction, frame loss) comes after
+them. Simulation time runs at ``speedup`` times the wall clock, and every vehicle timer
+(heartbeat, re-requests, protocol time-outs) counts simulation time, as SITL's do.
 
 The endpoint is only the wire: what the vehicle stores lives in a
 :class:`~mavplan.mavlink.server.MissionStore`, and its protocol rules in the server.
@@ -24,6 +25,7 @@ from dataclasses import dataclass, field, replace
 from mavplan.frame import GeoPoint
 from mavplan.mavlink.dialect import MAV
 from mavplan.mavlink.link import decode_datagram, open_connection
+from mavplan.mavlink.radio import Chain, RadioChannel, RadioLink
 from mavplan.mavlink.transport import transport_for
 from mavplan.mavlink.server import FLAVOURS, MissionServer, MissionStore, TransferFaults
 from mavplan.mavlink.signing import Signing
@@ -49,6 +51,7 @@ class SimConfig:
     sysid: int = 1
     capacity: int | None = None  # mission items it stores (default: the flavour's)
     link: LinkFaults = field(default_factory=LinkFaults)
+    radio: RadioLink = RadioLink()  # a telemetry radio after the faults (latency, baud, frame loss)
     transfer: TransferFaults = field(default_factory=TransferFaults)
     signing_key: bytes | None = None
     seed: int = 0
@@ -89,6 +92,11 @@ class SimVehicle:
         # starts without numpy).
         self.inbound = FaultyChannel(config.link, random.Random(f"{config.seed}/in"))
         self.outbound = FaultyChannel(config.link, random.Random(f"{config.seed}/out"))
+        if config.radio.active:
+            self.inbound = Chain(self.inbound, RadioChannel(config.radio, random.Random(f"{config.seed}/radio-in"),
+                                                            size=lambda m: len(m.get_msgbuf())))
+            self.outbound = Chain(self.outbound, RadioChannel(config.radio, random.Random(f"{config.seed}/radio-out"),
+                                                              size=lambda item: len(item[0])))
         self.store = MissionStore(flavour, config.home, plane=config.plane)
         self.server = MissionServer(flavour, self.store, sysid=config.sysid, faults=config.transfer,
                                     capacity=config.capacity)
@@ -99,7 +107,7 @@ class SimVehicle:
             flight = config.flight if config.flight.plane == config.plane else replace(config.flight, plane=config.plane)
             self.autopilot = SimAutopilot(config.autopilot, self.store, config.home, config.sysid, flight)
             self.server.mission_busy = lambda: self.autopilot.mission_running
-        self._faulty = config.link.any
+        self._faulty = config.link.any or config.radio.active
         self._peer_of: dict[int, object] = {}  # system id -> where its last message came from
         self._to: object = None  # where the message being sent goes (None: every peer)
         self._fds = [self.transport]
