@@ -11,7 +11,7 @@ import pytest
 from mavplan.mavlink import ftp, mission_files
 from mavplan.mavlink.dialect import MAV
 from mavplan.mavlink.ftp import MAX_DATA, Packet
-from mavplan.mavlink.ftp_client import BURST_SPAN, WINDOW, FtpCommand, FtpRead, FtpWrite
+from mavplan.mavlink.ftp_client import BURST_SPAN, SEQ_STEP, WINDOW, FtpCommand, FtpRead, FtpWrite
 from mavplan.mavlink.radio import RadioLink
 from mavplan.mavlink.results import Failure
 from mavplan.mavlink.transfer import Timing
@@ -248,7 +248,7 @@ def test_the_request_after_a_burst_skips_the_burst_s_sequence_numbers():
     assert r.ok
     burst = next(p for p in wire.sent["up"] if p.opcode == ftp.BURST_READ_FILE)
     after = wire.sent["up"][wire.sent["up"].index(burst) + 1]
-    assert (after.seq - burst.seq) & 0xFFFF == 1 + BURST_SPAN
+    assert (after.seq - burst.seq) & 0xFFFF == SEQ_STEP + BURST_SPAN
     assert server.file is None  # closed
 
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from mavplan.commands.mavlink_common import add_connection_arguments
+from mavplan.commands.mavlink_common import add_connection_arguments, add_method_argument
 
 
 def register(sub) -> None:
@@ -13,6 +13,7 @@ def register(sub) -> None:
                                    "(mission, geoFence and rallyPoints) or a .waypoints file (mission only), by "
                                    "its suffix. Exit codes as for mavplan upload.")
     add_connection_arguments(p)
+    add_method_argument(p)
     p.add_argument("-o", "--output", required=True, metavar="FILE", help="the .plan or .waypoints file to write")
     p.set_defaults(func=run)
 
@@ -43,7 +44,7 @@ def run(args: argparse.Namespace) -> int:
     link, vehicle = open_vehicle(args)
     progress = TransferProgress()
     try:
-        mission, results = download(link, types, timing, progress)
+        mission, results = download(link, types, timing, progress, method=args.method)
         if vehicle.flavour != "ardupilot" and all(r.ok for r in results):
             home = vehicle_home(link, vehicle)
             if home is not None:

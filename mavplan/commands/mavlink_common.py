@@ -46,6 +46,17 @@ def add_connection_arguments(p: argparse.ArgumentParser, with_types: bool = True
     g.add_argument("--json", action="store_true", help="one JSON object per transfer on stdout")
 
 
+METHODS = ("auto", "ftp", "mission")  # as in mavplan.mavlink.ftp_missions
+
+
+def add_method_argument(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--method", choices=METHODS, default="auto",
+                   help="how lists go: ftp (ArduPilot's @MISSION files over MAVLink FTP: the mission written, every "
+                        "list read; fence and rally go up by the mission protocol), mission (the mission protocol), "
+                        "or auto: FTP where the vehicle serves it, else or where it fails the mission protocol "
+                        "(default: auto)")
+
+
 def selected_types(choice: str | None, available: tuple[int, ...]) -> tuple[int, ...]:
     from mavplan.mavlink.results import TYPES_BY_NAME
 

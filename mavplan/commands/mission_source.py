@@ -52,6 +52,19 @@ class MissionSource:
                                 hover_speed=m.hover_speed, vehicle_type=m.vehicle_type)
 
 
+def chosen_types(args: argparse.Namespace, source: MissionSource) -> tuple[int, ...]:
+    """The lists --type picks from what the input holds (a .waypoints file holds only the mission)."""
+    from mavplan.commands.mavlink_common import selected_types
+    from mavplan.mavlink.results import TYPE_NAMES
+
+    types = selected_types(args.type, source.types)
+    if any(t not in source.types for t in types):
+        missing = ", ".join(TYPE_NAMES[t] for t in types if t not in source.types)
+        raise MavplanError(f"{source.label}: a {source.kind} file holds only the mission, not the {missing} "
+                           "(--type mission, or use a .plan)")
+    return types
+
+
 def add_source_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("source", metavar="FILE|SCENARIO",
                    help="a .plan, a .waypoints file, a mavplan result.json, or a scenario to plan now")

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from mavplan.commands.mavlink_common import add_connection_arguments
+from mavplan.commands.mavlink_common import add_connection_arguments, add_method_argument
 
 
 def register(sub) -> None:
@@ -19,8 +19,10 @@ def register(sub) -> None:
     add_source_arguments(p)
     add_connection_arguments(p)
     g = p.add_argument_group("upload")
+    add_method_argument(g)
     g.add_argument("--verify", action=argparse.BooleanOptionalAction, default=True,
-                   help="download what was uploaded and compare it item by item (default: yes)")
+                   help="download what was uploaded and compare it item by item (default: yes; a mission written by "
+                        "FTP is always read back: ArduPilot acknowledges a file it drops)")
     g.add_argument("--on-fail", choices=("keep", "clear"), default="keep", dest="on_fail",
                    help="after a failed upload: keep what the vehicle holds, or clear that list (an ArduPilot "
                         "vehicle holds a mix of old and new items after a failed mission upload) (default: keep)")
@@ -28,19 +30,13 @@ def register(sub) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from mavplan.commands.mavlink_common import (TransferProgress, info, open_vehicle, report, selected_types,
-                                                 timing_from_args)
-    from mavplan.commands.mission_source import load_source
-    from mavplan.errors import MavplanError
+    from mavplan.commands.mavlink_common import TransferProgress, info, open_vehicle, report, timing_from_args
+    from mavplan.commands.mission_source import chosen_types, load_source
     from mavplan.mavlink.operations import upload
     from mavplan.mavlink.results import TYPE_NAMES
 
     source = load_source(args)  # input errors (exit 2) before any connection
-    types = selected_types(args.type, source.types)
-    if any(t not in source.types for t in types):
-        missing = ", ".join(TYPE_NAMES[t] for t in types if t not in source.types)
-        raise MavplanError(f"{source.label}: a {source.kind} file holds only the mission, not the {missing} "
-                           "(--type mission, or use a .plan)")
+    types = chosen_types(args, source)
     timing = timing_from_args(args)
     link, vehicle = open_vehicle(args)
     progress = TransferProgress()
@@ -49,7 +45,7 @@ def run(args: argparse.Namespace) -> int:
         counts = ", ".join(f"{len(mission.items(t))} {TYPE_NAMES[t]}" for t in types)
         info(f"uploading {counts} items from {source.label}")
         results = upload(link, mission, types, verify=args.verify, timing=timing, on_fail=args.on_fail,
-                         progress=progress)
+                         progress=progress, method=args.method)
     finally:
         progress.end()
         link.close()

@@ -21,9 +21,11 @@ Rules, from ArduPilot's GCS_FTP.cpp (4.6) and the FTP spec:
   request is re-sent with its own ``seq``, and the vehicle answers a repeat of the last
   request from a cache (GCS_MAVLINK::ftp_worker "if it's a rerequest"), so a lost ACK costs
   one re-send and no second write. Duplicates and replies to earlier requests are ignored;
-- burst replies count ``seq`` up from the request's, so the request after a burst skips
-  ``BURST_SPAN`` numbers: with the next ``seq``, a request right after a burst whose end was
-  lost would hit that cache and get the burst's last reply back instead of an answer;
+- each request's ``seq`` is two on from the one before (PX4 1.15.4 SITL does not answer a
+  request whose ``seq`` is the last reply's), and burst replies count ``seq`` up from the
+  request's, so the request after a burst skips ``BURST_SPAN`` more: with the next ``seq``, a
+  request right after a burst whose end was lost would hit ArduPilot's cache and get the
+  burst's last reply back instead of an answer;
 - when to re-send: after the round trip's smoothed estimate plus four deviations (RFC 6298),
   at least 1.5 round trips - the round trip of a 250-byte write on a 57600-baud radio includes
   the writes queued before it, so a shorter timer would re-send what is merely queued - and a
@@ -45,6 +47,7 @@ from mavplan.mavlink.transfer import RetryTimer, Timing
 
 WINDOW = 5  # requests in flight: ArduPilot queues 5 FTP requests (GCS_FTP.cpp ftp.requests), pymavlink's write_qsize
 BURST_SPAN = 2048  # more replies than one burst sends (ArduPilot: 100 in 4.6, 2000 later)
+SEQ_STEP = 2  # a request's seq after the one before: never the last reply's (PX4 1.15.4 ignores such a request)
 MIN_RTO_S = 0.02  # the vehicle's FTP thread sleeps 2 ms between requests; never re-send faster than this
 
 
@@ -120,7 +123,7 @@ class FtpMachine:
             # ended on this seq). Ask again under a new seq, or the cache answers for ever.
             del self._pending[request.packet.seq]
             self.resends += 1
-            self._seq = (self._seq + 1) & 0xFFFF
+            self._seq = (self._seq + SEQ_STEP) & 0xFFFF
             p = request.packet
             return [self._send(now, p.opcode, p.data, p.offset, size=p.size)]
         return self._other_reply(pkt, now)
@@ -169,7 +172,7 @@ class FtpMachine:
         return min(max(rt.srtt + 4 * rt.rttvar, 1.5 * rt.srtt, MIN_RTO_S), t.timeout_s)
 
     def _send(self, now: float, opcode: int, data: bytes = b"", offset: int = 0, size: int | None = None,
-              seq_after: int = 1) -> object:
+              seq_after: int = SEQ_STEP) -> object:
         """A new request: its message, with the request kept until its reply comes."""
         seq = self._seq
         self._seq = (self._seq + seq_after) & 0xFFFF
@@ -362,7 +365,7 @@ class FtpRead(_Session):
         self.bursts += 1
         self.stage = "burst read"
         seq = self._seq
-        msg = self._send(now, ftp.BURST_READ_FILE, b"", offset, size=MAX_DATA, seq_after=1 + BURST_SPAN)
+        msg = self._send(now, ftp.BURST_READ_FILE, b"", offset, size=MAX_DATA, seq_after=SEQ_STEP + BURST_SPAN)
         del self._pending[seq]  # a burst is timed by its packets, not as one request
         self._burst_seqs = [*self._burst_seqs[-3:], seq]
         self._burst_heard = now
@@ -495,4 +498,4 @@ class FtpRead(_Session):
         self._finish(now, True, items=len(self.data) // self.item_size)
 
 
-__all__ = ["FtpMachine", "FtpCommand", "FtpRead", "FtpWrite", "WINDOW", "BURST_SPAN"]
+__all__ = ["FtpMachine", "FtpCommand", "FtpRead", "FtpWrite", "WINDOW", "BURST_SPAN", "SEQ_STEP"]

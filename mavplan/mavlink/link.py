@@ -67,6 +67,7 @@ class Vehicle:
     heartbeat_interval: float = 1.0  # seconds between its heartbeats, as heard (SITL sends faster when sped up)
 
     heartbeats: int = 1
+    capabilities: int | None = None  # AUTOPILOT_VERSION's MAV_PROTOCOL_CAPABILITY bits, once asked (identify.py)
 
     def heard(self, now: float) -> None:
         gap = now - self.last_heartbeat
@@ -118,6 +119,7 @@ class Link:
             signing.apply(conn)
         self.vehicle: Vehicle | None = None
         self.rtt = RoundTrip()
+        self.round_trips: dict[str, RoundTrip] = {}
         self.heard: dict[tuple[int, int], object] = {}  # (sys, comp) -> latest HEARTBEAT
         self.observers: list[Callable[[object, float], None]] = []
         self.closed = False
@@ -261,7 +263,9 @@ class Link:
         if self.vehicle is None:
             raise RuntimeError("wait_vehicle() first")
         machine.own_system = self.own_system
-        machine.timer.rtt = self.rtt  # round trips measured by earlier transfers on this link
+        # round trips measured by earlier transfers on this link (FTP's 250-byte messages apart)
+        key = getattr(machine, "round_trip_key", None)
+        machine.timer.rtt = self.rtt if key is None else self.round_trips.setdefault(key, RoundTrip())
         self.spin_s = SPIN_S
         try:
             self.send_all(machine.start(time.monotonic()))

@@ -14,8 +14,9 @@ uint32 count; the ``struct header`` in the .h and ArduCopter 4.6.2 SITL say the 
 Reading any of the three gives what a mission-protocol download gives, item by item
 (``AP_Mission::get_item``: home at mission seq 0, fields normalised), with the item count
 read when the file was opened. In the items ArduPilot writes, ``mission_type`` and ``seq`` are
-not to be trusted (4.6.2 leaves mission_type 127): the header's type and the item's place in
-the file say what they are. Only ``mission.dat`` can be written, and only whole: the file is
+not to be trusted (4.6.2 leaves mission_type 127), nor x, y and z of a command without a
+location (:func:`as_downloaded`): the header's type and the item's place in the file say what
+they are. Only ``mission.dat`` can be written, and only whole: the file is
 checked when it is closed - magic, a count that matches the bytes, no all-zero item - then
 the mission is cleared and every item added (a bad item part-way leaves the mission cut
 there); a file that fails is dropped, and ArduCopter 4.6.2 still answers the close with ACK.
@@ -32,6 +33,7 @@ from dataclasses import dataclass
 from typing import Sequence
 
 from mavplan.mavlink.dialect import MAV
+from mavplan.mavlink.storage import AP_LOCATED
 from mavplan.mission import FENCE, MISSION, RALLY, MissionItem
 
 MAGIC = 0x763D
@@ -62,9 +64,9 @@ _codec = MAV.MAVLink(None, 0, 0)  # pymavlink's packer and parser, for one item 
 _carrier = ITEM_CLASS(*([0] * len(ITEM_CLASS.fieldnames)))
 
 
-def pack_item(item: MissionItem) -> bytes:
-    """One item's 38-byte MISSION_ITEM_INT payload."""
-    msg = item.to_mavlink(0, 0, MAV)
+def pack_item(item: MissionItem, target: tuple[int, int] = (0, 0)) -> bytes:
+    """One item's 38-byte MISSION_ITEM_INT payload (``target``: its target system and component)."""
+    msg = item.to_mavlink(target[0], target[1], MAV)
     msg.pack(_codec)
     payload = bytes(msg._payload)
     return payload + bytes(ITEM_SIZE - len(payload))
@@ -77,6 +79,26 @@ def unpack_item(payload: bytes, seq: int, mission_type: int) -> MissionItem:
     frame = MAV.MAVLink_message._pack(_carrier, _codec, ITEM_CLASS.crc_extra, bytes(payload))
     msg = _codec.decode(bytearray(frame))
     return MissionItem.from_mavlink(msg).replace(seq=seq, mission_type=mission_type)
+
+
+# Commands whose x, y and z mission_cmd_to_mavlink_int sets itself: the located ones (but
+# NAV_RETURN_TO_LAUNCH, which ArduCopter 4.6.2 reads out with another item's location) and
+# those that keep other values there.
+_SETS_XYZ = (AP_LOCATED - {MAV.MAV_CMD_NAV_RETURN_TO_LAUNCH}) | {
+    MAV.MAV_CMD_DO_DIGICAM_CONFIGURE, MAV.MAV_CMD_DO_DIGICAM_CONTROL, MAV.MAV_CMD_NAV_SCRIPT_TIME,
+    MAV.MAV_CMD_NAV_ATTITUDE_TIME, MAV.MAV_CMD_DO_GIMBAL_MANAGER_PITCHYAW,
+}
+
+
+def as_downloaded(item: MissionItem) -> MissionItem:
+    """A mission item read from ArduPilot's mission.dat as a download gives it. Its read() fills one
+    MISSION_ITEM_INT for all the items of a read, and AP_Mission::mission_cmd_to_mavlink_int
+    leaves x, y and z alone for commands without a location ("callers ... fill parts of packet
+    in before calling this method"): there they are the item before's. A download's packet is
+    new for each item, so they are 0."""
+    if item.mission_type != MISSION or item.command in _SETS_XYZ:
+        return item
+    return item.replace(x=0.0, y=0.0, z=0.0)
 
 
 def encode(items: Sequence[MissionItem], mission_type: int = MISSION, options: int = 0, start: int = 0) -> bytes:
@@ -104,8 +126,8 @@ def decode(data: bytes, mission_type: int | None = None) -> list[MissionItem]:
     if body != head.count * ITEM_SIZE:
         raise MissionFileError(f"the header counts {head.count} items ({head.count * ITEM_SIZE} bytes), "
                                f"the file has {body} bytes after it")
-    return [unpack_item(data[HEADER.size + i * ITEM_SIZE: HEADER.size + (i + 1) * ITEM_SIZE], head.start + i,
-                        head.mission_type) for i in range(head.count)]
+    return [as_downloaded(unpack_item(data[HEADER.size + i * ITEM_SIZE: HEADER.size + (i + 1) * ITEM_SIZE],
+                                      head.start + i, head.mission_type)) for i in range(head.count)]
 
 
 def file_size(count: int) -> int:
@@ -113,4 +135,4 @@ def file_size(count: int) -> int:
 
 
 __all__ = ["MAGIC", "Header", "FILE_NAMES", "WRITABLE", "ITEM_SIZE", "MissionFileError", "encode", "decode",
-           "decode_header", "pack_item", "unpack_item", "file_size", "OPTION_NO_CLEAR"]
+           "decode_header", "pack_item", "unpack_item", "as_downloaded", "file_size", "OPTION_NO_CLEAR"]

@@ -21,6 +21,7 @@ import dataclasses
 from typing import Callable, Iterable, Sequence
 
 from mavplan.frame import GeoPoint
+from mavplan.mavlink import ftp_missions
 from mavplan.mavlink.link import Link
 from mavplan.mavlink.results import Failure, MavlinkError, TYPE_NAMES, TransferResult
 from mavplan.mavlink.transfer import Clear, Download, Timing, Upload
@@ -32,27 +33,32 @@ Progress = Callable[[object], None]
 
 
 def upload(link: Link, mission: Mission, types: Sequence[int] = ALL_TYPES, verify: bool = True,
-           timing: Timing = Timing(), on_fail: str = "keep", progress: Progress | None = None) -> list[TransferResult]:
+           timing: Timing = Timing(), on_fail: str = "keep", progress: Progress | None = None,
+           method: str = "auto") -> list[TransferResult]:
     """Upload the chosen lists in turn (mission, fence, rally), stopping at the first failure.
 
     ``on_fail="clear"`` clears a list whose upload failed, so that an ArduPilot vehicle is not
-    left with part of a new mission mixed with its old one.
+    left with part of a new mission mixed with its old one. ``method``: "mission" (the mission
+    protocol), "ftp" (ArduPilot's mission file; fence and rally, which ArduPilot takes only by
+    the mission protocol, go that way) or "auto" (FTP where the vehicle serves it, the mission
+    protocol where it does not or where FTP fails); see :mod:`mavplan.mavlink.ftp_missions`.
     """
     vehicle = _vehicle(link)
+    use_ftp = _use_ftp(link, method, timing)
     results = []
     for mtype in types:
         items = mission.items(mtype)
-        if items:
-            # Only ArduPilot answers NO_SPACE while it boots; from others NO_SPACE is final at once.
-            seen = vehicle.first_seen if vehicle.flavour == "ardupilot" else None
-            result = link.run(Upload(items, mtype, vehicle.target, timing, vehicle_seen_at=seen,
-                                     reacks_last_item=vehicle.flavour != "ardupilot"), progress)
+        if items and mtype == MISSION and use_ftp:
+            fallback = None if method == "ftp" else \
+                (lambda why, items=items, mtype=mtype: _fell_back(
+                    _mission_upload(link, items, mtype, verify, timing, progress, use_ftp, method), why))
+            result = ftp_missions.upload_mission(link, items, timing, progress, fallback)
+        elif items:
+            result = _mission_upload(link, items, mtype, verify, timing, progress, use_ftp, method)
         else:
             result = _as_upload(clear_one(link, mtype, timing))
-        if result.ok and verify:
-            _verify(link, result, items, mtype, timing, progress)
-        elif result.unacknowledged and verify:
-            _check_unacknowledged(link, result, items, mtype, timing, progress)
+            if result.ok and verify:
+                _verify(link, result, items, mtype, timing, progress, use_ftp, method)
         if not result.ok:
             _after_failure(link, result, mtype, on_fail, timing)
             results.append(result)
@@ -61,21 +67,72 @@ def upload(link: Link, mission: Mission, types: Sequence[int] = ALL_TYPES, verif
     return results
 
 
+def _use_ftp(link: Link, method: str, timing: Timing) -> bool:
+    """Whether lists go by FTP: never with "mission"; with "ftp", or else it is an error."""
+    if method not in ftp_missions.METHODS:
+        raise ValueError(f"method must be one of {', '.join(ftp_missions.METHODS)}, got {method!r}")
+    if method == "mission":
+        return False
+    why = ftp_missions.ftp_unusable(link, timing)
+    if why is not None and method == "ftp":
+        raise MavlinkError(f"--method ftp: {why}", Failure.REFUSED)
+    return why is None
+
+
+def _mission_upload(link: Link, items: Sequence[MissionItem], mtype: int, verify: bool, timing: Timing,
+                    progress: Progress | None, use_ftp: bool, method: str) -> TransferResult:
+    """One list by the mission protocol, verified by a download (or a read of its file)."""
+    vehicle = _vehicle(link)
+    # Only ArduPilot answers NO_SPACE while it boots; from others NO_SPACE is final at once.
+    seen = vehicle.first_seen if vehicle.flavour == "ardupilot" else None
+    result = link.run(Upload(items, mtype, vehicle.target, timing, vehicle_seen_at=seen,
+                             reacks_last_item=vehicle.flavour != "ardupilot"), progress)
+    result.method = "mission"
+    if result.ok and verify:
+        _verify(link, result, items, mtype, timing, progress, use_ftp, method)
+    elif result.unacknowledged and verify:
+        _check_unacknowledged(link, result, items, mtype, timing, progress, use_ftp, method)
+    return result
+
+
+def _fell_back(result: TransferResult, why: str) -> TransferResult:
+    result.notes.insert(0, f"sent with the mission protocol: {why}")
+    return result
+
+
 def _as_upload(cleared: TransferResult) -> TransferResult:
     out = dataclasses.replace(cleared, operation="upload", items=0)
     out.notes = [*cleared.notes, "nothing to send: the vehicle's list was cleared"]
     return out
 
 
+def _read_back(link: Link, mtype: int, timing: Timing, progress: Progress | None, use_ftp: bool, method: str,
+               operation: str = "download") -> TransferResult:
+    """One list as the vehicle holds it: its file (with FTP; by the mission protocol when that
+    fails and the method is "auto"), or a mission-protocol download."""
+    if use_ftp:
+        read = ftp_missions.read_list(link, mtype, timing, progress, operation)
+        if read.ok or method == "ftp":
+            return read
+        why = read.error
+    down = link.run(Download(mtype, _vehicle(link).target, timing), progress)
+    down.method = "mission"
+    if use_ftp:
+        down.notes.append(f"read with the mission protocol: the FTP read failed: {why}")
+    return down
+
+
 def _verify(link: Link, result: TransferResult, items: Sequence[MissionItem], mtype: int, timing: Timing,
-            progress: Progress | None) -> None:
+            progress: Progress | None, use_ftp: bool = False, method: str = "mission") -> None:
     vehicle = _vehicle(link)
-    down = link.run(Download(mtype, vehicle.target, timing), progress)
-    result.verify_s = down.elapsed_s
+    down = _read_back(link, mtype, timing, progress, use_ftp, method, "verify")
+    result.verify_s, result.verify_method = down.elapsed_s, down.method
+    result.notes += down.notes
     result.retries += down.retries
     if not down.ok:
         result.ok, result.failure = False, down.failure
-        result.error = f"the upload was accepted, but the verifying download failed: {down.error}"
+        first = "the upload was accepted, but " if result.operation == "upload" else ""
+        result.error = f"{first}the verifying download failed: {down.error}"
         return
     held = down.received
     expected = list(items)
@@ -88,12 +145,14 @@ def _verify(link: Link, result: TransferResult, items: Sequence[MissionItem], mt
 
 
 def _check_unacknowledged(link: Link, result: TransferResult, items: Sequence[MissionItem], mtype: int,
-                          timing: Timing, progress: Progress | None) -> None:
+                          timing: Timing, progress: Progress | None, use_ftp: bool = False,
+                          method: str = "mission") -> None:
     """Every item went out but the final ACK did not come (ArduPilot never repeats it): a
     download decides. Only a download that matches item for item turns this into success."""
     unverified = dataclasses.replace(result, ok=True, failure=None, error=None, notes=list(result.notes))
-    _verify(link, unverified, items, mtype, timing, progress)
+    _verify(link, unverified, items, mtype, timing, progress, use_ftp, method)
     result.verify_s, result.retries = unverified.verify_s, unverified.retries
+    result.verify_method = unverified.verify_method
     if unverified.ok:
         result.ok, result.failure, result.error = True, None, None
         result.notes.append("the vehicle's final MISSION_ACK did not come (lost, or a generic ERROR in its place); "
@@ -128,18 +187,39 @@ def _after_failure(link: Link, result: TransferResult, mtype: int, on_fail: str,
 
 
 def download(link: Link, types: Sequence[int] = ALL_TYPES, timing: Timing = Timing(),
-             progress: Progress | None = None) -> tuple[Mission, list[TransferResult]]:
-    """The vehicle's lists as a Mission (in its flavour), and one result per list."""
+             progress: Progress | None = None, method: str = "auto") -> tuple[Mission, list[TransferResult]]:
+    """The vehicle's lists as a Mission (in its flavour), and one result per list. ``method`` as
+    for :func:`upload`: with FTP each list is a burst read of its file."""
     vehicle = _vehicle(link)
+    use_ftp = _use_ftp(link, method, timing)
     results = []
     lists: dict[int, list[MissionItem]] = {MISSION: [], FENCE: [], RALLY: []}
     for mtype in types:
-        result = link.run(Download(mtype, vehicle.target, timing), progress)
+        result = _read_back(link, mtype, timing, progress, use_ftp, method)
         results.append(result)
         if not result.ok:
             break
         lists[mtype] = list(result.received)
     return mission_from_download(vehicle.flavour, lists), results
+
+
+def verify(link: Link, mission: Mission, types: Sequence[int] = ALL_TYPES, timing: Timing = Timing(),
+           progress: Progress | None = None, method: str = "auto") -> list[TransferResult]:
+    """Whether the vehicle holds ``mission``'s lists: each read back and compared item by item,
+    stopping at the first that differs."""
+    _vehicle(link)
+    use_ftp = _use_ftp(link, method, timing)
+    results = []
+    for mtype in types:
+        items = mission.items(mtype)
+        result = TransferResult("verify", mtype, True, items=len(items))
+        _verify(link, result, items, mtype, timing, progress, use_ftp, method)
+        result.elapsed_s, result.verify_s, result.method = result.verify_s, None, result.verify_method
+        result.verify_method = None
+        results.append(result)
+        if not result.ok:
+            break
+    return results
 
 
 def mission_from_download(flavour: str, lists: dict[int, list[MissionItem]]) -> Mission:
@@ -176,4 +256,4 @@ def _vehicle(link: Link):
     return link.vehicle
 
 
-__all__ = ["upload", "download", "clear", "clear_one", "mission_from_download", "ALL_TYPES"]
+__all__ = ["upload", "download", "verify", "clear", "clear_one", "mission_from_download", "ALL_TYPES"]

@@ -74,7 +74,7 @@ TYPES_BY_NAME = {v: k for k, v in TYPE_NAMES.items()}
 class TransferResult:
     """The outcome of one upload, download or clear of one mission type."""
 
-    operation: str  # "upload" | "download" | "clear"
+    operation: str  # "upload" | "download" | "clear" | "verify"
     mission_type: int
     ok: bool
     items: int = 0
@@ -88,6 +88,8 @@ class TransferResult:
     unacknowledged: bool = False  # every item was sent, but no final ACK came
     received: list = field(default_factory=list)  # MissionItems of a download
     notes: list[str] = field(default_factory=list)  # what is worth telling but is not an error
+    method: str | None = None  # "ftp" or "mission": how the list went (mavplan.mavlink.ftp_missions)
+    verify_method: str | None = None  # how an upload was read back
 
     @property
     def type_name(self) -> str:
@@ -101,10 +103,14 @@ class TransferResult:
         """The one-line JSON object `mavplan upload --json` prints per transfer type."""
         out: dict[str, Any] = {"ok": self.ok, "type": self.type_name, "operation": self.operation,
                                "items": self.items}
-        key = {"upload": "upload_s", "download": "download_s", "clear": "clear_s"}[self.operation]
+        key = {"upload": "upload_s", "download": "download_s", "clear": "clear_s", "verify": "verify_s"}[self.operation]
         out[key] = None if self.elapsed_s is None else round(self.elapsed_s, 6)
         if self.operation == "upload":
             out["verify_s"] = None if self.verify_s is None else round(self.verify_s, 6)
+        if self.method is not None:
+            out["method"] = self.method
+        if self.verify_method is not None:
+            out["verify_method"] = self.verify_method
         out["retries"] = self.retries
         out["error"] = self.error
         if self.failure is not None:

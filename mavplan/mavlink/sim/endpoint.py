@@ -31,6 +31,8 @@ from mavplan.mavlink.server import FLAVOURS, MissionServer, MissionStore, Transf
 from mavplan.mavlink.signing import Signing
 from mavplan.mavlink.sim.faults import FaultyChannel, LinkFaults
 from mavplan.mavlink.sim.flight_config import FlightConfig
+from mavplan.mavlink.sim.ftp_server import FILE_TYPES, FtpServer
+from mavplan.mavlink.sim.identity import answers_request, version_reply
 
 # ArduPilot SITL's default home (CMAC, Tools/autotest/locations.txt; ../run-sitl's default).
 DEFAULT_HOME = GeoPoint(-35.363262, 149.165237, 584.0)
@@ -100,6 +102,9 @@ class SimVehicle:
         self.store = MissionStore(flavour, config.home, plane=config.plane)
         self.server = MissionServer(flavour, self.store, sysid=config.sysid, faults=config.transfer,
                                     capacity=config.capacity)
+        # ArduPilot's @MISSION files over MAVLink FTP; PX4 has none of them (it answers FileNotFound)
+        self.ftp = FtpServer(self.store, config.sysid, validate=self.server.validate,
+                             files=FILE_TYPES if flavour.name == "ardupilot" else {})
         self.autopilot = None  # a SimAutopilot when flying
         if config.fly:
             from mavplan.mavlink.sim.flight import SimAutopilot  # numpy and pyproj: only when flying
@@ -231,6 +236,8 @@ class SimVehicle:
         kind = msg.get_type()
         if kind == "COMMAND_LONG":
             out = self._command(msg, sim_now)
+        elif kind == "FILE_TRANSFER_PROTOCOL":
+            out = self.ftp.handle(msg, sim_now)
         elif kind == "PARAM_SET" and self.autopilot is not None and int(msg.target_system) == self.config.sysid:
             out = self.autopilot.handle_param_set(msg, (msg.get_srcSystem(), msg.get_srcComponent()), sim_now)
         else:
@@ -241,6 +248,8 @@ class SimVehicle:
         if int(msg.target_system) not in (0, self.config.sysid):
             return []
         partner = (msg.get_srcSystem(), msg.get_srcComponent())
+        if answers_request(msg):
+            return version_reply(self.config.autopilot, partner)
         if self.autopilot is None:
             return [MAV.MAVLink_command_ack_message(int(msg.command), MAV.MAV_RESULT_UNSUPPORTED, 0, 0,
                                                     partner[0], partner[1])]

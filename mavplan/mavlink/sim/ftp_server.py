@@ -18,12 +18,15 @@ one session for the whole vehicle and these rules, each also seen on ArduCopter 
 
 The ``@MISSION`` files (libraries/AP_Filesystem/AP_Filesystem_Mission.cpp; the format is
 :mod:`mavplan.mavlink.mission_files`): reading gives the stored list as a download would,
-with the count taken at open (items written by ArduCopter 4.6.2 carry mission_type 127).
+with the count taken at open (items written by ArduCopter 4.6.2 carry mission_type 127, and a
+command without a location the x, y and z of the item before it in the same read: see
+:func:`mavplan.mavlink.mission_files.as_downloaded`).
 Any of the three opens for writing, and closing any of them loads the written file as the
 *mission* (finish_upload uses AP::mission() whatever the file): magic, a count that matches
 the length, no all-zero item, else it is dropped; then the mission is cleared and each item
 checked and added in turn, so a bad item part-way leaves the mission cut there. The PX4
-flavour has no ``@MISSION`` files and serves no FTP here.
+flavour has no ``@MISSION`` files (``files={}``): PX4 1.15.4 SITL answers an open of any of
+them with NAK FileNotFound, and so does this server.
 """
 
 from __future__ import annotations
@@ -50,11 +53,13 @@ class _OpenFile:
     items: list[MissionItem] = field(default_factory=list)  # what a read serves, fixed at open
     count: int = 0
     buffer: bytearray = field(default_factory=bytearray)  # what a write has written
+    target: tuple[int, int] = (1, 1)  # what ArduCopter 4.6.2 puts in the items' target fields: its own ids
 
     def read(self, offset: int, n: int) -> bytes:
         head = mission_files.Header(self.mission_type, self.count).pack()
         size = mission_files.file_size(self.count)
         out = bytearray()
+        packet = (0.0, 0.0, 0.0)  # the one MISSION_ITEM_INT a read() fills for all its items
         while len(out) < n and offset < size:
             if offset < len(head):
                 piece = head[offset:offset + n - len(out)]
@@ -63,7 +68,10 @@ class _OpenFile:
                 if index >= len(self.items):
                     break  # the list shrank since the file was opened: the read stops short
                 it = self.items[index]
-                item = mission_files.pack_item(it)[:-1] + bytes([ITEM_MISSION_TYPE])
+                if self.mission_type == MISSION and mission_files.as_downloaded(it) is not it:
+                    it = it.replace(x=packet[0], y=packet[1], z=packet[2])  # left as the item before had them
+                packet = (it.x, it.y, it.z)
+                item = mission_files.pack_item(it, self.target)[:-1] + bytes([ITEM_MISSION_TYPE])
                 piece = item[within:within + n - len(out)]
             out += piece
             offset += len(piece)
@@ -85,8 +93,9 @@ class FtpServer:
     """ArduPilot's FTP endpoint for the ``@MISSION`` files of one vehicle; sans-I/O."""
 
     def __init__(self, store, sysid: int = 1, compid: int = 1,
-                 validate: Callable[[MissionItem], int] | None = None):
+                 validate: Callable[[MissionItem], int] | None = None, files: dict[str, int] | None = None):
         self.store = store
+        self.files = FILE_TYPES if files is None else files  # name -> mission type
         self.sysid, self.compid = sysid, compid
         self.validate = validate or (lambda it: MAV.MAV_MISSION_ACCEPTED)
         self.session = -1  # ftp.current_session
@@ -158,7 +167,7 @@ class FtpServer:
         if op == ftp.BURST_READ_FILE:
             return self._burst(request)
         text = message("STATUSTEXT", severity=MAV.MAV_SEVERITY_DEBUG, text=f"Unsupported FTP: {op}".encode())
-        return [text, self._nak(request, ftp.FAIL)]
+        return [self._nak(request, ftp.FAIL), text]  # the text comes after the NAK (ArduCopter 4.6.2 SITL)
 
     def _open(self, request: Packet, now: float) -> Packet:
         if self.file is not None and request.opcode == ftp.OPEN_FILE_RO and now - self.last_send > SESSION_TIMEOUT_S:
@@ -168,11 +177,11 @@ class FtpServer:
         name = self._names.split(b"\0")[0]
         if len(name) != request.size or request.size == 0:
             return self._nak(request, ftp.INVALID_DATA_SIZE)
-        mtype = FILE_TYPES.get(name.decode("utf-8", "replace"))
+        mtype = self.files.get(name.decode("utf-8", "replace"))
         if mtype is None:
             return self._nak(request, ftp.FILE_NOT_FOUND)
         write = request.opcode != ftp.OPEN_FILE_RO
-        self.file = _OpenFile(mtype, write)
+        self.file = _OpenFile(mtype, write, target=(self.sysid, self.compid))
         if not write:
             self.file.items = self.store.items(mtype)
             self.file.count = len(self.file.items)
