@@ -13,7 +13,7 @@ from mavplan.frame import GeoPoint
 from mavplan.mavlink.dialect import MAV
 from mavplan.mavlink.ftp import Packet
 from mavplan.mavlink.radio import RadioChannel, RadioLink
-from mavplan.mavlink.server import ARDUPILOT, MissionStore, check_item
+from mavplan.mavlink.server import ARDUPILOT, MissionServer, MissionStore
 from mavplan.mavlink.sim.ftp_server import FtpServer
 from mavplan.mission import MISSION, MissionItem
 
@@ -33,11 +33,12 @@ def waypoints(n: int, mission_type: int = MISSION) -> list[MissionItem]:
     return out
 
 
-def vehicle(items: list[MissionItem] | None = None) -> tuple[MissionStore, FtpServer]:
+def vehicle(items: list[MissionItem] | None = None, **kw) -> tuple[MissionStore, FtpServer]:
+    """An ArduPilot vehicle's FTP server (``kw``: its MissionServer's, such as faults)."""
     store = MissionStore(ARDUPILOT, HOME)
     if items:
         store.replace_all(MISSION, items)
-    return store, FtpServer(store, validate=lambda it: check_item(ARDUPILOT, it))
+    return store, FtpServer(store, protocol=MissionServer(ARDUPILOT, store, **kw))
 
 
 class Wire:

@@ -11,7 +11,8 @@ import pytest
 from mavplan.mavlink import ftp, mission_files
 from mavplan.mavlink.dialect import MAV
 from mavplan.mavlink.ftp import MAX_DATA, Packet
-from mavplan.mavlink.ftp_client import BURST_SPAN, SEQ_STEP, WINDOW, FtpCommand, FtpRead, FtpWrite
+from mavplan.mavlink.ftp_client import BURST_SPAN, SEQ_STEP, WINDOW, FtpCommand, FtpWrite
+from mavplan.mavlink.ftp_read import FtpRead
 from mavplan.mavlink.radio import RadioLink
 from mavplan.mavlink.results import Failure
 from mavplan.mavlink.transfer import Timing

@@ -96,7 +96,7 @@ def test_ardupilot_refusal_leaves_a_partial_mission_that_on_fail_clear_removes()
     with running_sim(cfg) as (sim, url), vehicle_link(url) as link:
         assert ops.upload(link, first, [MISSION])[0].ok
         cfg.transfer.reject = {4: MAV.MAV_MISSION_INVALID_PARAM7}
-        r = ops.upload(link, second, [MISSION])[0]
+        r = ops.upload(link, second, [MISSION], method="mission")[0]  # how the mission protocol leaves it
         assert not r.ok and "partial mission" in r.error and "--on-fail clear" in r.error
         held = sim.store.lists[MISSION]
         assert len(held) == len(second.mission)  # cut to the new length ...
@@ -109,9 +109,14 @@ def test_ardupilot_refusal_leaves_a_partial_mission_that_on_fail_clear_removes()
 def test_no_space_names_the_vehicles_capacity():
     with running_sim(SimConfig(autopilot="ardupilot", capacity=20, boot_not_ready_s=0)) as (sim, url), \
             vehicle_link(url) as link:
-        r = ops.upload(link, big_mission("ardupilot", 30), [MISSION])[0]
-    assert r.failure is Failure.REFUSED and r.result_code == MAV.MAV_MISSION_NO_SPACE
-    assert "at most 20" in r.error and "keeps its previous mission" in r.error
+        r = ops.upload(link, big_mission("ardupilot", 30), [MISSION], method="mission")[0]
+        assert r.failure is Failure.REFUSED and r.result_code == MAV.MAV_MISSION_NO_SPACE
+        assert "at most 20" in r.error and "keeps its previous mission" in r.error
+        # By FTP ArduPilot loads the file up to its capacity; the mission protocol then says why
+        r = ops.upload(link, big_mission("ardupilot", 30), [MISSION], method="auto")[0]
+    assert r.failure is Failure.REFUSED and r.result_code == MAV.MAV_MISSION_NO_SPACE and "at most 20" in r.error
+    assert "holds a partial mission: the 20 items it loaded of the mission file" in r.error
+    assert "sent with the mission protocol: the vehicle did not load" in r.notes[0]
 
 
 def test_a_vehicle_that_stalls_gives_a_timeout_at_that_item():
@@ -239,7 +244,7 @@ def test_an_error_for_a_duplicated_last_item_is_settled_by_the_verifying_downloa
             return out
 
         link.send_all, link.receive = send_all, receive
-        results = ops.upload(link, mission)
+        results = ops.upload(link, mission, method="mission")  # the mission protocol's own last ACK
     assert dropped, "the ACCEPTED was never seen"
     r = results[0]
     assert r.ok and any("generic ERROR in its place" in n for n in r.notes), (r.error, r.notes)

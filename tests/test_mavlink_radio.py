@@ -104,7 +104,7 @@ def test_uploads_verify_over_the_simulated_radio_with_loss(autopilot):
     with running_sim(SimConfig(autopilot=autopilot, boot_not_ready_s=FAST_BOOT, radio=radio, seed=5)) as (sim, url):
         with vehicle_link(url) as link:
             mission = Mission.assemble(autopilot, sim.config.home, items)
-            r = ops.upload(link, mission, [MISSION])[0]
+            r = ops.upload(link, mission, [MISSION], method="mission")[0]
             assert r.ok, r.error
             assert r.retries > 0  # the radio lost some: they were sent again
     assert sim.inbound.second.lost + sim.outbound.second.lost > 0
@@ -117,7 +117,7 @@ def test_the_relay_carries_a_verified_upload_through_a_lossy_radio():
         with RadioRelay(f"udpin:127.0.0.1:{port}", url, radio, seed=1) as relay:
             with vehicle_link(f"udpout:127.0.0.1:{port}") as link:
                 mission = Mission.assemble("ardupilot", sim.config.home, wps(40))
-                r = ops.upload(link, mission, [MISSION])[0]
+                r = ops.upload(link, mission, [MISSION], method="mission")[0]  # a message per item each way
                 assert r.ok, r.error
         stats = relay.stats()
     assert stats["up"]["frames"] > 40 and stats["down"]["frames"] > 40

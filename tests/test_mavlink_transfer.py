@@ -461,3 +461,57 @@ def test_other_refusals_stay_refusals(reacks, code, at):
         u.handle(req(seq), 0.001 * (seq + 1))
     u.handle(ack(code), 0.01)
     assert u.done and u.result.failure is Failure.REFUSED and not u.result.unacknowledged
+
+
+def test_ardupilot_s_last_item_is_asked_again_for_as_long_as_the_retries_last():
+    """A 301-item upload through a 10 % lossy radio once stopped 1.5 s after the last item with
+    "no MISSION_ACK", the item lost twice on the way and ArduPilot left with 300 items: ArduPilot
+    asks for a lost item again only after 1 s and keeps its upload open for 8 s. Now the last
+    item goes again at each re-send, and a whole wait is a retry, not the end."""
+    timing = Timing(timeout_s=1.5, retries=5)
+    u = upload(301, timing=timing, reacks_last_item=False)
+    t = _all_items_sent(u)
+    sent_again = 0
+    while t < 6.0:  # the last item and the vehicle's requests for it keep getting lost
+        t = u.deadline
+        out = u.poll(t)
+        assert not u.done
+        sent_again += len(out)
+        assert all(m.get_type() == "MISSION_ITEM_INT" and m.seq == 300 for m in out)
+    assert sent_again >= 4 * 5  # every 250 ms
+    u.handle(ack(), t + 0.1)  # one copy got through
+    assert u.result.ok and u.result.items == 301
+
+
+def test_ardupilot_s_last_item_unanswered_for_every_retry_is_left_to_a_download():
+    timing = Timing(timeout_s=1.0, retries=3)
+    u = upload(3, timing=timing, reacks_last_item=False)
+    t = _all_items_sent(u)
+    while not u.done:
+        t = u.deadline
+        u.poll(t)
+    assert t == pytest.approx(4.0 + 0.003, abs=1e-6)
+    assert u.result.failure is Failure.TIMEOUT and u.result.unacknowledged
+    assert "asked for all 3 mission items but no MISSION_ACK came within 4 s" in u.result.error
+
+
+def test_px4_s_lost_final_ack_still_ends_the_wait_after_one_timeout():
+    u = upload(3, timing=Timing(timeout_s=1.0, retries=3))
+    t = _all_items_sent(u)
+    while not u.done:
+        t = u.deadline
+        u.poll(t)
+    assert t == pytest.approx(1.003) and u.result.unacknowledged
+
+
+def test_a_download_denied_while_an_upload_is_open_asks_again():
+    """ArduPilot refuses a download with DENIED while its upload is open (ours, whose end was lost)."""
+    d = Download(MISSION, V, Timing(timeout_s=1.0, retries=2))
+    d.own_system = GCS
+    d.start(0.0)
+    assert d.handle(ack(MAV.MAV_MISSION_DENIED), 0.01) == [] and not d.done
+    out = d.poll(d.deadline)
+    assert kinds(out) == ["MISSION_REQUEST_LIST"] and d.deadline == pytest.approx(1.01 + 0.25)
+    d.handle(ack(MAV.MAV_MISSION_DENIED), 1.1)
+    d.handle(ack(MAV.MAV_MISSION_DENIED), 2.2)
+    assert d.done and d.result.failure is Failure.REFUSED and "DENIED" in d.result.error

@@ -28,7 +28,8 @@ from __future__ import annotations
 
 from typing import Callable, Sequence
 
-from mavplan.mavlink.ftp_client import FtpRead, FtpWrite
+from mavplan.mavlink.ftp_client import FtpWrite
+from mavplan.mavlink.ftp_read import FtpRead
 from mavplan.mavlink.identify import FTP, capabilities
 from mavplan.mavlink.mission_files import FILE_NAMES, ITEM_SIZE, MissionFileError, decode, encode
 from mavplan.mavlink.results import Failure, TYPE_NAMES, TransferResult
@@ -71,9 +72,10 @@ def read_list(link, mission_type: int, timing: Timing = Timing(), progress: Prog
 
 
 def upload_mission(link, items: Sequence[MissionItem], timing: Timing = Timing(), progress: Progress | None = None,
-                   fallback: Callable[[str], TransferResult] | None = None) -> TransferResult:
-    """Write ``mission.dat`` and read it back. ``fallback(why)``, when given, sends the list by the
-    mission protocol instead after anything but a match."""
+                   fallback: Callable[[str, str | None], TransferResult] | None = None) -> TransferResult:
+    """Write ``mission.dat`` and read it back. ``fallback(why, left)``, when given, sends the list
+    by the mission protocol instead after anything but a match (``left``: what the vehicle holds
+    now, when the attempt changed it)."""
     vehicle = link.vehicle
     machine = FtpWrite(vehicle.target, FILE_NAMES[MISSION], encode(items), item_size=ITEM_SIZE, timing=timing,
                        mission_type=MISSION, type_name=FILE_NAMES[MISSION])
@@ -90,24 +92,27 @@ def upload_mission(link, items: Sequence[MissionItem], timing: Timing = Timing()
         where = "before anything was written" if machine.stage == "open" else f"at the {machine.stage}"
         result.error = f"the FTP upload of {FILE_NAMES[MISSION]} failed {where}: {result.error}"
         if machine.stage != "close":
-            result.notes.append("the vehicle keeps its previous mission (ArduPilot loads a mission file only "
-                                "when it is closed whole)")
-        return fallback(result.error) if fallback is not None else result
+            result.held = ("the vehicle keeps its previous mission (ArduPilot loads a mission file only when it is "
+                           "closed whole)")
+        return fallback(result.error, None) if fallback is not None else result
     back = read_list(link, MISSION, timing, progress, operation="verify")
     result.verify_s, result.verify_method = back.elapsed_s, "ftp"
     result.retries += back.retries
     if not back.ok:
         why = f"{FILE_NAMES[MISSION]} was written, but reading it back failed: {back.error}"
         if fallback is not None:
-            return fallback(why)
+            return fallback(why, "what the vehicle holds is not known (the mission file was written, and could not "
+                                 "be read back)")
         result.ok, result.failure, result.error = False, back.failure, why
+        result.held = "what the vehicle holds is not known (the mission file was written, and could not be read back)"
         return result
     mismatch = compare(items, back.received, "ardupilot", vehicle.is_plane, MISSION)
     if mismatch is not None:
         why = (f"the vehicle did not load {FILE_NAMES[MISSION]} whole (ArduPilot acknowledges closing a mission "
                f"file it drops, or cuts at an item it cannot load); read back: {mismatch.describe('mission')}")
         if fallback is not None:
-            return fallback(why)
+            return fallback(why, f"the vehicle holds a partial mission: the {len(back.received)} items it loaded of "
+                                 "the mission file (read back)")
         result.ok, result.failure, result.error = False, Failure.MISMATCH, why
     return result
 

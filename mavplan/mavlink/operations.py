@@ -50,8 +50,8 @@ def upload(link: Link, mission: Mission, types: Sequence[int] = ALL_TYPES, verif
         items = mission.items(mtype)
         if items and mtype == MISSION and use_ftp:
             fallback = None if method == "ftp" else \
-                (lambda why, items=items, mtype=mtype: _fell_back(
-                    _mission_upload(link, items, mtype, verify, timing, progress, use_ftp, method), why))
+                (lambda why, left, items=items, mtype=mtype: _fell_back(
+                    _mission_upload(link, items, mtype, verify, timing, progress, use_ftp, method), why, left))
             result = ftp_missions.upload_mission(link, items, timing, progress, fallback)
         elif items:
             result = _mission_upload(link, items, mtype, verify, timing, progress, use_ftp, method)
@@ -95,8 +95,12 @@ def _mission_upload(link: Link, items: Sequence[MissionItem], mtype: int, verify
     return result
 
 
-def _fell_back(result: TransferResult, why: str) -> TransferResult:
+def _fell_back(result: TransferResult, why: str, left: str | None) -> TransferResult:
+    """The mission protocol's result after FTP did not do; ``left``: what the FTP attempt left on
+    the vehicle, when the mission protocol then failed before changing anything itself."""
     result.notes.insert(0, f"sent with the mission protocol: {why}")
+    if not result.ok and left is not None and result.at_item is None and result.failure is Failure.REFUSED:
+        result.held = left
     return result
 
 
@@ -165,7 +169,9 @@ def _after_failure(link: Link, result: TransferResult, mtype: int, on_fail: str,
     """Say what the vehicle holds now, and clear it when asked to."""
     vehicle = _vehicle(link)
     name = TYPE_NAMES[mtype]
-    if result.failure is Failure.MISMATCH:
+    if result.held is not None:
+        held = result.held
+    elif result.failure is Failure.MISMATCH:
         held = f"the vehicle holds a {name} that differs from the one sent"
     elif result.failure is Failure.REFUSED and result.at_item is None and result.operation == "upload":
         held = f"the vehicle keeps its previous {name} (it refused before changing anything)"

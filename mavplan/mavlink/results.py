@@ -90,6 +90,7 @@ class TransferResult:
     notes: list[str] = field(default_factory=list)  # what is worth telling but is not an error
     method: str | None = None  # "ftp" or "mission": how the list went (mavplan.mavlink.ftp_missions)
     verify_method: str | None = None  # how an upload was read back
+    held: str | None = None  # what the vehicle holds after a failure, where the failure's kind does not tell
 
     @property
     def type_name(self) -> str:

@@ -51,73 +51,17 @@ from __future__ import annotations
 import math
 import re
 from abc import ABC, abstractmethod
-from dataclasses import dataclass
 from typing import Sequence
 
 from mavplan.mavlink.dialect import MAV, message
 from mavplan.mavlink.results import Failure, TransferResult, TYPE_NAMES, result_words
+from mavplan.mavlink.timing import RetryTimer, RoundTrip, Timing
 from mavplan.mission import MissionItem
 
 ACCEPTED = MAV.MAV_MISSION_ACCEPTED
 INVALID_SEQUENCE = MAV.MAV_MISSION_INVALID_SEQUENCE
 NO_SPACE = MAV.MAV_MISSION_NO_SPACE
 FLOAT_FALLBACK_AFTER = 3  # MISSION_REQUESTs for item 0 answered with _INT before trying MISSION_ITEM
-
-
-@dataclass(frozen=True)
-class Timing:
-    """How long mavplan waits, and how often it tries again (see the module docstring)."""
-
-    timeout_s: float = 1.5
-    retries: int = 5
-    first_retry_s: float = 0.25
-    min_retry_s: float = 0.005
-    boot_grace_s: float = 5.0
-
-    def __post_init__(self) -> None:
-        if not (self.timeout_s > 0 and math.isfinite(self.timeout_s)):
-            raise ValueError(f"timeout must be a positive number of seconds, got {self.timeout_s}")
-        if self.retries < 0:
-            raise ValueError(f"retries must be 0 or more, got {self.retries}")
-
-
-class RoundTrip:
-    """Smoothed round-trip time and its variance (RFC 6298). One per link: every transfer on
-    it starts from what the previous ones measured."""
-
-    def __init__(self) -> None:
-        self.srtt: float | None = None
-        self.rttvar = 0.0
-
-    def sample(self, rtt: float) -> None:
-        if self.srtt is None:
-            self.srtt, self.rttvar = rtt, rtt / 2
-        else:
-            self.rttvar = 0.75 * self.rttvar + 0.25 * abs(self.srtt - rtt)
-            self.srtt = 0.875 * self.srtt + 0.125 * rtt
-
-
-class RetryTimer:
-    """When to re-send early: four round trips (at least ``min_retry_s``), or ``first_retry_s``
-    before any round trip has been timed."""
-
-    def __init__(self, timing: Timing, rtt: RoundTrip | None = None):
-        self.timing = timing
-        self.rtt = rtt or RoundTrip()
-
-    @property
-    def srtt(self) -> float | None:
-        return self.rtt.srtt
-
-    def sample(self, rtt: float) -> None:
-        self.rtt.sample(rtt)
-
-    def first_interval(self) -> float:
-        t, srtt = self.timing, self.rtt.srtt
-        if srtt is None:
-            return min(t.first_retry_s, t.timeout_s)
-        rto = max(4 * srtt, srtt + 4 * self.rtt.rttvar)
-        return min(max(rto, t.min_retry_s), t.first_retry_s, t.timeout_s)
 
 
 class Transfer(ABC):
@@ -314,16 +258,11 @@ class Upload(Transfer):
             self._answered(now)
             self._sent_max = seq
             self.progress = (seq, self.count)
-            if seq == self.count - 1 and not self._reacks_last_item:
-                # ArduPilot answers a repeated last item with ERROR once the transfer is over,
-                # and that stale ERROR could land in the next transfer: send it once only and
-                # let the vehicle ask again if it was lost.
-                out = self._expect(now, [self._item_msg(seq)])
-                self._resend = []
-                return out
             # Re-sent while waiting for the next request or the ACK: PX4 re-acks a repeated last
             # item (mavlink_mission.cpp handle_mission_item_both); ArduPilot answers a stale
-            # earlier one with INVALID_SEQUENCE and goes on.
+            # earlier one with INVALID_SEQUENCE and goes on, and a repeated last one with ERROR
+            # once its transfer is over (the ACK was lost: a download decides, see _ack) or takes
+            # it (it was lost: ArduPilot itself asks again only after 1 s).
             return self._expect(now, [self._item_msg(seq)])
         # The vehicle asks again for an item we sent: it lost it. Answer, and keep waiting.
         self.resends += 1
@@ -393,18 +332,20 @@ class Upload(Transfer):
         return []
 
     def _on_retry(self, now: float) -> None:
-        if self._sent_max == self.count - 1:
-            # Every item went out and a whole wait passed without the final ACK. ArduPilot sends
-            # it once and never again (a repeated last item after the transfer is not answered),
-            # so a lost ACK cannot be asked for: stop here and let a download tell
-            # (operations.upload does, when verifying).
+        if self._sent_max == self.count - 1 and self._reacks_last_item:
+            # Every item went out and a whole wait passed without the final ACK (PX4 re-acks a
+            # repeated last item: the ACK is not coming): stop here and let a download tell
+            # (operations.upload does, when verifying). ArduPilot is asked again by the last item
+            # for as long as the retries last: its upload stays open 8 s after the last item it
+            # received (MissionItemProtocol upload_timeout_ms), and an upload that gave up after
+            # one wait left a vehicle whose last item was lost twice holding all but that one.
             self._give_up(now)
 
     def _give_up(self, now: float) -> None:
         if self._sent_max < 0:
             error = f"no answer to MISSION_COUNT ({self.type_name}, {self.count} items) after {self._silence()}"
         elif self._sent_max == self.count - 1:
-            waited = now - self._wait_start + self.timing.timeout_s * self._retries_used
+            waited = now - self._wait_sent  # since the last item first went
             error = (f"the vehicle asked for all {self.count} {self.type_name} items but no MISSION_ACK came "
                      f"within {waited:.3g} s")
         else:
@@ -479,6 +420,13 @@ class Download(Transfer):
                 # (ArduPilot acks a repeated item with ERROR once its transfer is over), not a
                 # refusal of this download: ArduPilot refuses with DENIED, PX4 stays silent.
                 self.stale_errors += 1
+                return []
+            if self.count is None and int(msg.type) == MAV.MAV_MISSION_DENIED and self._retries_used < self.timing.retries:
+                # ArduPilot refuses a download while an upload is open ("someone is uploading a
+                # mission", MissionItemProtocol::handle_mission_request_list), ours whose last
+                # item was lost included; it closes within 8 s: ask again after a wait.
+                self._retries_used += 1
+                self._expect_later(now, [self._msg("MISSION_REQUEST_LIST")], self.timing.timeout_s)
                 return []
             if self.count is not None and int(msg.type) == MAV.MAV_MISSION_ERROR \
                     and self.error_restarts < self.timing.retries:

@@ -103,7 +103,7 @@ class SimVehicle:
         self.server = MissionServer(flavour, self.store, sysid=config.sysid, faults=config.transfer,
                                     capacity=config.capacity)
         # ArduPilot's @MISSION files over MAVLink FTP; PX4 has none of them (it answers FileNotFound)
-        self.ftp = FtpServer(self.store, config.sysid, validate=self.server.validate,
+        self.ftp = FtpServer(self.store, config.sysid, protocol=self.server,
                              files=FILE_TYPES if flavour.name == "ardupilot" else {})
         self.autopilot = None  # a SimAutopilot when flying
         if config.fly:

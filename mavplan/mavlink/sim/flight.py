@@ -23,7 +23,7 @@ import numpy as np
 
 from mavplan.frame import GeoPoint, LocalFrame
 from mavplan.mavlink.dialect import MAV, message
-from mavplan.mavlink.sim.flight_config import G, FlightConfig, FlightFaults  # noqa: F401 - FlightFaults re-exported
+from mavplan.mavlink.sim.flight_config import FlightConfig, FlightFaults  # noqa: F401 - FlightFaults re-exported
 from mavplan.mission import FENCE, MISSION, fence_shapes
 
 STREAM_DEFAULTS = {  # Hz of simulation time before a ground station asks for anything

@@ -26,14 +26,14 @@ Any of the three opens for writing, and closing any of them loads the written fi
 the length, no all-zero item, else it is dropped; then the mission is cleared and each item
 checked and added in turn, so a bad item part-way leaves the mission cut there. The PX4
 flavour has no ``@MISSION`` files (``files={}``): PX4 1.15.4 SITL answers an open of any of
-them with NAK FileNotFound, and so does this server.
+them with NAK FileNotFound, and so does this server. The sim's protocol faults reach mission
+files too: ``--reject`` and the capacity cut a loaded file at that item, ``--corrupt-at`` stores
+it 1e-5 degrees off, ``--stall-at`` and ``--vanish-at`` strike at the write that reaches it.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Callable
-
 from mavplan.mavlink import ftp, mission_files
 from mavplan.mavlink.dialect import MAV, message
 from mavplan.mavlink.ftp import MAX_DATA, Packet
@@ -92,22 +92,25 @@ class _OpenFile:
 class FtpServer:
     """ArduPilot's FTP endpoint for the ``@MISSION`` files of one vehicle; sans-I/O."""
 
-    def __init__(self, store, sysid: int = 1, compid: int = 1,
-                 validate: Callable[[MissionItem], int] | None = None, files: dict[str, int] | None = None):
+    def __init__(self, store, sysid: int = 1, compid: int = 1, protocol=None, files: dict[str, int] | None = None):
+        """``protocol``: the vehicle's MissionServer, whose item checks, capacity and faults
+        (``--reject``, ``--corrupt-at``, ``--stall-at``, ``--vanish-at``) a mission file meets too."""
         self.store = store
         self.files = FILE_TYPES if files is None else files  # name -> mission type
         self.sysid, self.compid = sysid, compid
-        self.validate = validate or (lambda it: MAV.MAV_MISSION_ACCEPTED)
+        self.protocol = protocol
+        self.stalled = False
         self.session = -1  # ftp.current_session
         self.file: _OpenFile | None = None
         self.last_send = 0.0
         self.last_reply: tuple[tuple[int, int], Packet] | None = None
-        self.log: list[str] = []  # what happened at each close, for tests
+        self.log: list[str] = []  # what became of each file written, for tests
         self.uploads = 0  # mission files loaded whole
         self._names = b""
 
     def handle(self, msg, now: float) -> list:
-        if msg.get_type() != "FILE_TRANSFER_PROTOCOL" or int(msg.target_system) not in (0, self.sysid):
+        if msg.get_type() != "FILE_TRANSFER_PROTOCOL" or int(msg.target_system) not in (0, self.sysid) \
+                or self.stalled:
             return []
         partner = (msg.get_srcSystem(), msg.get_srcComponent())
         request = Packet.from_message(msg)
@@ -163,7 +166,8 @@ class FtpServer:
         if op == ftp.READ_FILE:
             return [self._read(request)]
         if op == ftp.WRITE_FILE:
-            return [self._write(request)]
+            reply = self._write(request)
+            return None if reply is None else [reply]
         if op == ftp.BURST_READ_FILE:
             return self._burst(request)
         text = message("STATUSTEXT", severity=MAV.MAV_SEVERITY_DEBUG, text=f"Unsupported FTP: {op}".encode())
@@ -206,10 +210,12 @@ class FtpServer:
             return self._nak(request, ftp.END_OF_FILE)
         return self._reply(request, data=data, offset=request.offset)
 
-    def _write(self, request: Packet) -> Packet:
+    def _write(self, request: Packet) -> Packet | None:
         refused = self._check(request, write=True)
         if refused is not None:
             return refused
+        if self._fault_reached(request.offset + request.size):
+            return None
         self.file.write_at(request.offset, request.data)
         return Packet((request.seq + 1) & 0xFFFF, request.session, ftp.ACK, 0, request.opcode, 0, request.offset)
 
@@ -234,6 +240,28 @@ class FtpServer:
                 offset += len(data)
         return out
 
+    def _fault_reached(self, end: int) -> bool:
+        """``--stall-at`` / ``--vanish-at SEQ``: a write that reaches item SEQ of a mission file."""
+        faults = self.protocol.faults if self.protocol is not None else None
+        if faults is None:
+            return False
+        reaches = lambda seq: seq is not None and end > mission_files.file_size(seq)  # noqa: E731
+        if reaches(faults.vanish_at):
+            faults.vanish_at = None
+            self.protocol.vanished = True
+            return True
+        if reaches(faults.stall_at):
+            faults.stall_at = None
+            self.stalled = True
+            return True
+        return False
+
+    def _check_item(self, it: MissionItem) -> int:
+        if self.protocol is None:
+            return MAV.MAV_MISSION_ACCEPTED
+        code = self.protocol.faults.reject.get(it.seq, MAV.MAV_MISSION_ACCEPTED)
+        return code if code != MAV.MAV_MISSION_ACCEPTED else self.protocol.validate(it)
+
     # ------------------------------------------------------------------ closing
     def _close(self, now: float) -> None:
         f, self.file = self.file, None
@@ -256,12 +284,16 @@ class FtpServer:
         if any(not any(c) for c in chunks):
             return "rejected: an item is all zeros"
         items = [] if options & mission_files.OPTION_NO_CLEAR == 0 else list(self.store.lists[MISSION])
+        capacity = self.protocol.capacity[MISSION] if self.protocol is not None else 0xFFFF
+        faults = self.protocol.faults if self.protocol is not None else None
         for i, chunk in enumerate(chunks):
             it = mission_files.unpack_item(chunk, start + i, MISSION)
             bad_jump = it.command == MAV.MAV_CMD_DO_JUMP and (int(it.param1) >= n or int(it.param1) == 0)
-            if self.validate(it) != MAV.MAV_MISSION_ACCEPTED or bad_jump:
+            if self._check_item(it) != MAV.MAV_MISSION_ACCEPTED or bad_jump or start + i >= capacity:
                 self.store.replace_all(MISSION, items)
                 return f"cut at item {i}: it does not load"
+            if faults is not None and faults.corrupt_at == it.seq:
+                it = it.replace(x=it.x + 1e-5)
             if start + i < len(items):
                 items[start + i] = it
             else:
