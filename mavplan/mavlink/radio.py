@@ -69,6 +69,28 @@ def mission_floor_s(items: int, link: RadioLink) -> float:
     return trips * link.latency_ms / 1000.0 + link.byte_time(frames)
 
 
+class Arrivals:
+    """Items by the time they arrive; at the same time, in the order they were pushed."""
+
+    def __init__(self) -> None:
+        self._heap: list[tuple[float, int, Any]] = []
+        self._order = itertools.count()
+
+    def push(self, at: float, item: Any) -> None:
+        heapq.heappush(self._heap, (at, next(self._order), item))
+
+    def due(self, now: float) -> list:
+        """What has arrived by ``now``."""
+        out = []
+        while self._heap and self._heap[0][0] <= now:
+            out.append(heapq.heappop(self._heap)[2])
+        return out
+
+    @property
+    def next_at(self) -> float:
+        return self._heap[0][0] if self._heap else math.inf
+
+
 class RadioChannel:
     """One direction of the link. ``size(item)`` is the item's length in bytes on the wire."""
 
@@ -77,8 +99,7 @@ class RadioChannel:
         self.rng = rng
         self.size = size
         self._busy_until = 0.0  # when the serialiser has sent everything queued so far
-        self._queue: list[tuple[float, int, Any]] = []  # (arrival, order, item)
-        self._order = itertools.count()
+        self._arrivals = Arrivals()
         self.frames = self.bytes = self.lost = self.overflowed = 0
         self.max_backlog = 0  # most bytes queued at once
 
@@ -103,18 +124,15 @@ class RadioChannel:
         if link.loss and self.rng.random() < link.loss:
             self.lost += 1  # it took its time on the wire, and never arrived
             return
-        heapq.heappush(self._queue, (self._busy_until + link.latency_ms / 1000.0, next(self._order), item))
+        self._arrivals.push(self._busy_until + link.latency_ms / 1000.0, item)
 
     def due(self, now: float) -> list:
         """What has arrived by ``now``, in the order it was sent."""
-        out = []
-        while self._queue and self._queue[0][0] <= now:
-            out.append(heapq.heappop(self._queue)[2])
-        return out
+        return self._arrivals.due(now)
 
     @property
     def next_due(self) -> float:
-        return self._queue[0][0] if self._queue else math.inf
+        return self._arrivals.next_at
 
     def stats(self) -> dict[str, int]:
         return {"frames": self.frames, "bytes": self.bytes, "lost": self.lost, "overflowed": self.overflowed,
@@ -145,4 +163,4 @@ class Chain:
         return min(self.first.next_due, self.second.next_due)
 
 
-__all__ = ["RadioLink", "RadioChannel", "Chain", "mission_floor_s", "BITS_PER_BYTE"]
+__all__ = ["RadioLink", "RadioChannel", "Chain", "Arrivals", "mission_floor_s", "BITS_PER_BYTE"]

@@ -23,6 +23,7 @@ import sys
 import threading
 import time
 
+from mavplan.mavlink.background import Served
 from mavplan.mavlink.link import frame_length
 from mavplan.mavlink.radio import RadioChannel, RadioLink
 from mavplan.mavlink.sockets import open_socket
@@ -46,8 +47,10 @@ def split_frames(buf: bytearray) -> list[bytes]:
     return out
 
 
-class RadioRelay:
+class RadioRelay(Served):
     """Frames between ``ground`` and ``vehicle`` through a radio link, in a loop of its own."""
+
+    thread_name = "mavplan-radio"
 
     def __init__(self, ground: str, vehicle: str, link: RadioLink, seed: int = 0):
         self.link = link
@@ -60,7 +63,6 @@ class RadioRelay:
         self.down = RadioChannel(link, random.Random(f"{seed}/down"))
         self._buffers = {id(self.ground): bytearray(), id(self.vehicle): bytearray()}
         self._stop = threading.Event()
-        self._thread: threading.Thread | None = None
         self.closed_by: str | None = None
 
     def _read(self, side, channel: RadioChannel, now: float) -> None:
@@ -99,26 +101,12 @@ class RadioRelay:
         except ConnectionError as exc:
             self.closed_by = str(exc)
 
-    def start(self) -> "RadioRelay":
-        self._thread = threading.Thread(target=self.serve, name="mavplan-radio", daemon=True)
-        self._thread.start()
-        return self
-
-    def stop(self) -> None:
-        self._stop.set()
-        if self._thread is not None:
-            self._thread.join(timeout=2.0)
+    def _close(self) -> None:
         self.ground.close()
         self.vehicle.close()
 
     def stats(self) -> dict:
         return {"up": self.up.stats(), "down": self.down.stats()}
-
-    def __enter__(self) -> "RadioRelay":
-        return self.start()
-
-    def __exit__(self, *exc) -> None:
-        self.stop()
 
 
 def main(argv: list[str] | None = None) -> int:

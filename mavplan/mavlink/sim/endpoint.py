@@ -23,6 +23,7 @@ import time
 from dataclasses import dataclass, field, replace
 
 from mavplan.frame import GeoPoint
+from mavplan.mavlink.background import Served
 from mavplan.mavlink.dialect import MAV
 from mavplan.mavlink.link import decode_datagram, open_connection
 from mavplan.mavlink.radio import Chain, RadioChannel, RadioLink
@@ -73,8 +74,10 @@ class SimConfig:
             raise ValueError(f"speedup must be a positive number, got {self.speedup}")
 
 
-class SimVehicle:
+class SimVehicle(Served):
     """A MAVLink vehicle on ``url`` that serves the mission protocol like PX4 or ArduPilot."""
+
+    thread_name = "mavplan-sim"
 
     def __init__(self, url: str, config: SimConfig = SimConfig()):
         self.url = url
@@ -274,23 +277,8 @@ class SimVehicle:
         while not self._stop.is_set() and time.monotonic() < end:
             self.step(0.05)
 
-    def start(self) -> "SimVehicle":
-        """Serve in a background thread (for tests and scripts in one process)."""
-        self._thread = threading.Thread(target=self.serve, name="mavplan-sim", daemon=True)
-        self._thread.start()
-        return self
-
-    def stop(self) -> None:
-        self._stop.set()
-        if self._thread is not None:
-            self._thread.join(timeout=2.0)
+    def _close(self) -> None:
         self.transport.close()
-
-    def __enter__(self) -> "SimVehicle":
-        return self.start()
-
-    def __exit__(self, *exc) -> None:
-        self.stop()
 
 
 __all__ = ["SimVehicle", "SimConfig", "DEFAULT_HOME"]

@@ -8,12 +8,12 @@ messages coming in.
 
 from __future__ import annotations
 
-import heapq
-import itertools
 import math
 import random
 from dataclasses import dataclass
 from typing import Any
+
+from mavplan.mavlink.radio import Arrivals
 
 
 @dataclass(frozen=True)
@@ -46,8 +46,7 @@ class FaultyChannel:
     def __init__(self, faults: LinkFaults, rng: random.Random):
         self.faults = faults
         self.rng = rng
-        self._queue: list[tuple[float, int, Any]] = []  # (due, order, item)
-        self._order = itertools.count()
+        self._queue = Arrivals()
         self._held: tuple[float, Any] | None = None
         self.dropped = self.duplicated = self.reordered = 0
 
@@ -73,7 +72,7 @@ class FaultyChannel:
         self._release_held(now)
 
     def _emit(self, item: Any, now: float) -> None:
-        heapq.heappush(self._queue, (now + self.faults.delay_ms / 1000.0, next(self._order), item))
+        self._queue.push(now + self.faults.delay_ms / 1000.0, item)
 
     def _release_held(self, now: float) -> None:
         if self._held is not None:
@@ -85,14 +84,11 @@ class FaultyChannel:
         """What has arrived by ``now``, in arrival order."""
         if self._held is not None and now - self._held[0] >= REORDER_HOLD_S:
             self._release_held(now)
-        out = []
-        while self._queue and self._queue[0][0] <= now:
-            out.append(heapq.heappop(self._queue)[2])
-        return out
+        return self._queue.due(now)
 
     @property
     def next_due(self) -> float:
-        times = [self._queue[0][0]] if self._queue else []
+        times = [self._queue.next_at]
         if self._held is not None:
             times.append(self._held[0] + REORDER_HOLD_S)
         return min(times, default=math.inf)
