@@ -163,3 +163,37 @@ def test_a_mission_arducopter_cannot_load_by_ftp_falls_back_and_names_the_item(a
         (r,) = ops.upload(link, mission, [MISSION], method="auto")
         assert not r.ok and r.method == "mission" and "at item 3 of 6" in r.error
         assert any("sent with the mission protocol" in n for n in r.notes)
+
+
+@pytest.fixture(scope="module")
+def realtime_copter():
+    """ArduCopter SITL at speedup 1: its re-request and upload timers as over a real radio."""
+    from sitl_support import start_ardupilot
+
+    sitl = start_ardupilot("copter", speedup=1)
+    with vehicle_link(sitl.url, wait=30) as link:  # its first client starts it; past the boot-time NO_SPACE
+        assert ops.upload(link, Mission.assemble("ardupilot", paper_mission().home, wps(1)), [MISSION],
+                          method="mission")[0].ok
+    yield sitl
+    sitl.stop()
+
+
+@pytest.mark.parametrize("method, n", [("auto", 300), ("mission", 40)])
+def test_a_verified_upload_through_a_lossy_radio_to_arducopter(realtime_copter, method, n):
+    """65 ms and 57600 baud each way, 10 % of the frames lost (seed 3); then the mission read
+    back on SITL's SERIAL1, without the radio."""
+    from mavplan.mavlink.radio import RadioLink
+    from mavplan.mavlink.radio_relay import RadioRelay
+    from mavlink_helpers import free_udp_port
+
+    mission = Mission.assemble("ardupilot", paper_mission().home, wps(n))
+    port = free_udp_port()
+    with RadioRelay(f"udpin:127.0.0.1:{port}", realtime_copter.url, RadioLink(65, 57600, 0.1), seed=3) as relay, \
+            vehicle_link(f"udpout:127.0.0.1:{port}", wait=10) as link:
+        (r,) = ops.upload(link, mission, [MISSION], method=method)
+        assert r.ok, r.error
+    assert relay.stats()["up"]["lost"] + relay.stats()["down"]["lost"] > 0
+    serial1 = realtime_copter.url.rsplit(":", 1)
+    with vehicle_link(f"{serial1[0]}:{int(serial1[1]) + 2}", wait=10, source_system=254) as direct:
+        down = direct.run(Download(MISSION, direct.vehicle.target))
+    assert down.ok and compare(mission.items(MISSION), down.received, "ardupilot") is None

@@ -29,7 +29,7 @@ def modules_loaded(argv: list[str] | None, extra: str = "") -> tuple[list[str], 
         "    build_parser()\n"
         "else:\n"
         "    try:\n"
-        "        main(argv)\n"
+        "        code = main(argv) or 0\n"
         "    except SystemExit as exc:\n"
         "        code = exc.code or 0\n"
         f"{extra}"
@@ -132,8 +132,9 @@ def test_the_simulated_vehicle_starts_without_the_planning_libraries():
 
 
 @pytest.mark.parametrize("argv", [
-    ["upload", "{plan}"], ["upload", "{waypoints}", "--no-verify"], ["download", "-o", "{out}/held.plan"],
-    ["download", "-o", "{out}/held.waypoints"], ["clear"],
+    ["upload", "{plan}"], ["upload", "{waypoints}", "--no-verify"], ["upload", "{plan}", "--method", "mission"],
+    ["download", "-o", "{out}/held.plan"], ["download", "-o", "{out}/held.waypoints"], ["verify", "{plan}"],
+    ["clear"],
 ], ids=lambda a: " ".join(a))
 def test_transfers_from_mission_files_load_no_planning_library(argv, mission_files, tmp_path):
     """upload/download/clear with a .plan or .waypoints: a whole transfer (with a simulated vehicle)
@@ -146,5 +147,5 @@ def test_transfers_from_mission_files_load_no_planning_library(argv, mission_fil
         heavy, code = modules_loaded([*args, "--connect", sim.url])
     finally:
         sim.stop()
-    assert code == 0
+    assert code == (6 if argv[0] == "verify" else 0)  # the fresh vehicle holds nothing: verify reads it all and differs
     assert not set(PLANNING) & set(heavy), f"`mavplan {' '.join(argv)}` imported {heavy}"
