@@ -8,8 +8,10 @@ Sections:
 - mavsdk: MAVSDK's mission server as the vehicle; mavplan uploads 100 and 1000 items, median of 5,
   MISSION_COUNT to the final ACK. Bars: 10 ms and 100 ms.
 - sim: `mavplan sim --autopilot px4` in its own process; MAVSDK's client and mavplan's upload
-  the same 1000 items to it in turn, 5 pairs. Bars: mavplan's median at most 1.25 x MAVSDK's;
-  the sim's CPU to serve 1000 items (from /proc, median) under 50 ms.
+  the same 1000 items to it in turn, 5 pairs. Bar: the sim's CPU to serve 1000 items (from
+  /proc, median) under 50 ms. mavplan's median against MAVSDK's is printed; it was a bar (at
+  most 1.25 x) until it was retired: on loopback it measures Python's CPU per message, not the
+  link (benchmarks/bench_radio.py measures over a radio).
 - spin (not run by default, and not a bar): mavplan's upload to the sim with and without
   reading awake during a transfer (mavplan.mavlink.link.SPIN_S), 8 pairs in alternation.
 - delay (not run by default, and not a bar): a minimal ground station that answers each of the
@@ -20,7 +22,8 @@ Sections:
   result checked against what the sim really stores (it runs in this process for that).
   Bars: 100 % verified success, no false success. Then as many downloads, checked the same way.
   PX4-flavoured at speedup 1 (PX4's real timers), ArduPilot-flavoured at speedup 10
-  (ArduPilot re-requests after 1 s of simulation time; a run at speedup 1 takes 20 minutes).
+  (ArduPilot re-requests after 1 s of simulation time; a run at speedup 1 takes 20 minutes),
+  by the mission protocol and, for ArduPilot, by FTP too (--method ftp).
 Exit status 1 if a bar fails. Run it on an otherwise idle machine: both ends of every
 transfer share its cores.
 """
@@ -274,7 +277,7 @@ def bench_delay(runs: int, n: int = 1000, delays_us: tuple[float, ...] = (0, 5, 
     return report
 
 
-def bench_loss(tries: int, autopilot: str, speedup: float, n: int = 100) -> dict:
+def bench_loss(tries: int, autopilot: str, speedup: float, n: int = 100, method: str = "mission") -> dict:
     m = mission(n, autopilot)
     faults = LinkFaults(drop=0.2, duplicate=0.05, reorder=0.05)
     up_ok = up_false = down_ok = down_false = 0
@@ -283,7 +286,7 @@ def bench_loss(tries: int, autopilot: str, speedup: float, n: int = 100) -> dict
         cfg = SimConfig(autopilot=autopilot, boot_not_ready_s=0, speedup=speedup, seed=seed, link=faults)
         with running_sim(cfg) as (sim, url), vehicle_link(url, wait=20) as link:
             t = time.perf_counter()
-            r = ops.upload(link, m, [MISSION])[0]
+            r = ops.upload(link, m, [MISSION], method=method)[0]
             up_times.append(time.perf_counter() - t)
             truth = compare(m.mission, sim.store.items(MISSION), autopilot) is None
             up_ok += r.ok
@@ -291,15 +294,15 @@ def bench_loss(tries: int, autopilot: str, speedup: float, n: int = 100) -> dict
             if not r.ok:
                 errors.append(r.error)
             t = time.perf_counter()
-            held, downs = ops.download(link, [MISSION])
+            held, downs = ops.download(link, [MISSION], method=method)
             down_times.append(time.perf_counter() - t)
             if downs[0].ok:
                 down_ok += 1
                 down_false += compare(sim.store.items(MISSION), held.mission, autopilot) is not None
-        print(f"  {autopilot} try {seed + 1}/{tries}: upload {'ok' if r.ok else 'FAILED'} "
+        print(f"  {autopilot} {method} try {seed + 1}/{tries}: upload {'ok' if r.ok else 'FAILED'} "
               f"{up_times[-1]:.2f} s, download {'ok' if downs[0].ok else 'FAILED'} {down_times[-1]:.2f} s",
               file=sys.stderr)
-    return {"autopilot": autopilot, "speedup": speedup, "tries": tries, "upload_verified": up_ok,
+    return {"autopilot": autopilot, "method": method, "speedup": speedup, "tries": tries, "upload_verified": up_ok,
             "upload_false_success": up_false, "upload_median_s": statistics.median(up_times),
             "download_ok": down_ok, "download_false_success": down_false,
             "download_median_s": statistics.median(down_times), "errors": errors[:5]}
@@ -323,7 +326,9 @@ def main() -> int:
                      r[1000]["median_s"] <= 0.100))
     if "sim" in only:
         r = report["sim"] = bench_sim(args.runs)
-        bars.append(("1000 items to mavplan sim: mavplan / MAVSDK's client", r["ratio"], "<= 1.25", r["ratio"] <= 1.25))
+        # Not a bar any more: on loopback it measures Python's CPU per message, not a link
+        # (the radio's bars are benchmarks/bench_radio.py's).
+        print(f"1000 items to mavplan sim: mavplan / MAVSDK's client {r['ratio']:.3g}", file=sys.stderr)
         bars.append(("mavplan sim CPU to serve 1000 items, median", r["sim_cpu_median_s"] * 1e3, "< 50 ms",
                      r["sim_cpu_median_s"] < 0.050))
     if "spin" in only:
@@ -332,9 +337,11 @@ def main() -> int:
         report["delay"] = bench_delay(args.runs)
     if "loss" in only:
         report["loss"] = []
-        for autopilot, speedup in (("px4", 1.0), ("ardupilot", 10.0)):
-            r = bench_loss(args.tries, autopilot, speedup)
+        for autopilot, speedup, method in (("px4", 1.0, "mission"), ("ardupilot", 10.0, "mission"),
+                                           ("ardupilot", 10.0, "ftp")):
+            r = bench_loss(args.tries, autopilot, speedup, method=method)
             report["loss"].append(r)
+            autopilot = f"{autopilot} ({method})"
             bars.append((f"{autopilot} sim, 20 % loss: verified uploads of {r['tries']}", r["upload_verified"],
                          f"= {r['tries']}", r["upload_verified"] == r["tries"]))
             bars.append((f"{autopilot} sim, 20 % loss: downloads of {r['tries']} right", r["download_ok"],

@@ -100,7 +100,34 @@ class Vehicle:
             self.url = f"udpin:127.0.0.1:{14540 + px4_instance}"
             self.readback_url = None
             self.autopilot = "px4"
-            time.sleep(8.0)
+            time.sleep(5.0)
+            self._quiet_px4()
+
+    def _quiet_px4(self, listen_s: float = 3.0) -> None:
+        """PX4 SITL's API link streams telemetry at up to 4 MB/s (onboard mode, -r 4000000), far
+        beyond a 57600-baud radio: turn every stream but HEARTBEAT off (SET_MESSAGE_INTERVAL -1),
+        through a relay without a radio, as a ground station on a slow link has the rates set low."""
+        proc, url = relay(self, RadioLink(), 0)
+        link = connect(url, timeout=10)
+        try:
+            vehicle = link.wait_vehicle(30)
+            for _ in range(3):
+                seen, end = set(), time.monotonic() + listen_s
+                while time.monotonic() < end:
+                    seen |= {m.get_msgId() for m in link.receive(0.1) if m.get_srcSystem() == vehicle.system}
+                seen.discard(MAV.MAVLINK_MSG_ID_HEARTBEAT)
+                if not seen:
+                    break
+                for msg_id in sorted(seen):
+                    link.send(MAV.MAVLink_command_long_message(vehicle.system, vehicle.component,
+                                                               MAV.MAV_CMD_SET_MESSAGE_INTERVAL, 0, msg_id, -1,
+                                                               0, 0, 0, 0, 0))
+                    time.sleep(0.02)
+            print(f"  px4: streams left after quieting: {sorted(seen)}", file=sys.stderr)
+        finally:
+            link.close()
+            proc.terminate()
+            proc.communicate(timeout=10)
 
     def _settle(self) -> None:
         """Connect once directly (SITL starts on its first client) and wait out its boot-time NO_SPACE."""

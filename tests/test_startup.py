@@ -75,6 +75,10 @@ def test_light_copies_of_choices_agree():
     assert mavplan.export.DEFAULT_FORMATS == flags.DEFAULT_FORMATS
     assert set(flags.DEFAULT_FORMATS) <= set(flags.FORMATS)
     assert bench.EXECUTORS == mavplan.bench.EXECUTORS
+    from mavplan.commands import mavlink_common
+    from mavplan.mavlink import operations
+
+    assert mavlink_common.METHODS == operations.METHODS
     assert plan.DEFAULT_MIN_LEG == SmoothOptions.min_leg
 
 

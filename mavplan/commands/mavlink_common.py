@@ -46,7 +46,7 @@ def add_connection_arguments(p: argparse.ArgumentParser, with_types: bool = True
     g.add_argument("--json", action="store_true", help="one JSON object per transfer on stdout")
 
 
-METHODS = ("auto", "ftp", "mission")  # as in mavplan.mavlink.ftp_missions
+METHODS = ("auto", "ftp", "mission")  # as in mavplan.mavlink.operations
 
 
 def add_method_argument(p: argparse.ArgumentParser) -> None:

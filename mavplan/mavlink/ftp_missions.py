@@ -37,7 +37,6 @@ from mavplan.mavlink.transfer import Timing
 from mavplan.mavlink.verify import compare
 from mavplan.mission import MISSION, MissionItem
 
-METHODS = ("auto", "ftp", "mission")
 Progress = Callable[[object], None]
 
 
@@ -117,4 +116,4 @@ def upload_mission(link, items: Sequence[MissionItem], timing: Timing = Timing()
     return result
 
 
-__all__ = ["METHODS", "ftp_unusable", "read_list", "upload_mission"]
+__all__ = ["ftp_unusable", "read_list", "upload_mission"]

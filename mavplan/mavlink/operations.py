@@ -21,7 +21,6 @@ import dataclasses
 from typing import Callable, Iterable, Sequence
 
 from mavplan.frame import GeoPoint
-from mavplan.mavlink import ftp_missions
 from mavplan.mavlink.link import Link
 from mavplan.mavlink.results import Failure, MavlinkError, TYPE_NAMES, TransferResult
 from mavplan.mavlink.transfer import Clear, Download, Timing, Upload
@@ -29,6 +28,7 @@ from mavplan.mavlink.verify import compare
 from mavplan.mission import FENCE, MISSION, RALLY, Mission, MissionItem
 
 ALL_TYPES = (MISSION, FENCE, RALLY)
+METHODS = ("auto", "ftp", "mission")  # see upload(); the FTP modules load only where FTP is used
 Progress = Callable[[object], None]
 
 
@@ -43,7 +43,7 @@ def upload(link: Link, mission: Mission, types: Sequence[int] = ALL_TYPES, verif
     the mission protocol, go that way) or "auto" (FTP where the vehicle serves it, the mission
     protocol where it does not or where FTP fails); see :mod:`mavplan.mavlink.ftp_missions`.
     """
-    vehicle = _vehicle(link)
+    _vehicle(link)
     use_ftp = _use_ftp(link, method, timing)
     results = []
     for mtype in types:
@@ -52,7 +52,9 @@ def upload(link: Link, mission: Mission, types: Sequence[int] = ALL_TYPES, verif
             fallback = None if method == "ftp" else \
                 (lambda why, left, items=items, mtype=mtype: _fell_back(
                     _mission_upload(link, items, mtype, verify, timing, progress, use_ftp, method), why, left))
-            result = ftp_missions.upload_mission(link, items, timing, progress, fallback)
+            from mavplan.mavlink.ftp_missions import upload_mission
+
+            result = upload_mission(link, items, timing, progress, fallback)
         elif items:
             result = _mission_upload(link, items, mtype, verify, timing, progress, use_ftp, method)
         else:
@@ -68,12 +70,15 @@ def upload(link: Link, mission: Mission, types: Sequence[int] = ALL_TYPES, verif
 
 
 def _use_ftp(link: Link, method: str, timing: Timing) -> bool:
-    """Whether lists go by FTP: never with "mission"; with "ftp", or else it is an error."""
-    if method not in ftp_missions.METHODS:
-        raise ValueError(f"method must be one of {', '.join(ftp_missions.METHODS)}, got {method!r}")
-    if method == "mission":
+    """Whether lists go by FTP: never with "mission"; with "auto" where the vehicle serves its
+    lists as files; with "ftp" always (a vehicle that does not is an error, exit 5)."""
+    if method not in METHODS:
+        raise ValueError(f"method must be one of {', '.join(METHODS)}, got {method!r}")
+    if method == "mission" or (method == "auto" and _vehicle(link).flavour != "ardupilot"):
         return False
-    why = ftp_missions.ftp_unusable(link, timing)
+    from mavplan.mavlink.ftp_missions import ftp_unusable
+
+    why = ftp_unusable(link, timing)
     if why is not None and method == "ftp":
         raise MavlinkError(f"--method ftp: {why}", Failure.REFUSED)
     return why is None
@@ -115,7 +120,9 @@ def _read_back(link: Link, mtype: int, timing: Timing, progress: Progress | None
     """One list as the vehicle holds it: its file (with FTP; by the mission protocol when that
     fails and the method is "auto"), or a mission-protocol download."""
     if use_ftp:
-        read = ftp_missions.read_list(link, mtype, timing, progress, operation)
+        from mavplan.mavlink.ftp_missions import read_list
+
+        read = read_list(link, mtype, timing, progress, operation)
         if read.ok or method == "ftp":
             return read
         why = read.error
@@ -262,4 +269,4 @@ def _vehicle(link: Link):
     return link.vehicle
 
 
-__all__ = ["upload", "download", "verify", "clear", "clear_one", "mission_from_download", "ALL_TYPES"]
+__all__ = ["upload", "download", "verify", "clear", "clear_one", "mission_from_download", "ALL_TYPES", "METHODS"]
