@@ -100,8 +100,9 @@ class Vehicle:
             self.url = f"udpin:127.0.0.1:{14540 + px4_instance}"
             self.readback_url = None
             self.autopilot = "px4"
-            time.sleep(5.0)
-            self._quiet_px4()
+            # PX4 SIH turns ATTITUDE (100 Hz), ATTITUDE_QUATERNION and GLOBAL_POSITION_INT (50 Hz)
+            # on again about 35-40 s after start, as it comes up (measured): quiet it after that
+            time.sleep(45.0)
 
     def _quiet_px4(self, listen_s: float = 3.0) -> None:
         """PX4 SITL's API link streams telemetry at up to 4 MB/s (onboard mode, -r 4000000), far
@@ -142,6 +143,8 @@ class Vehicle:
         time.sleep(1.0)
 
     def clear(self) -> None:
+        if self.kind == "px4":
+            self._quiet_px4(2.0)  # streams off before each run (PX4 turns some on again as it goes)
         if self.readback_url is None:
             return
         link = connect(self.readback_url, source_system=254, timeout=10)

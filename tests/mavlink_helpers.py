@@ -11,7 +11,8 @@ from typing import Iterator
 
 from mavplan.mavlink.link import Link, connect
 from mavplan.mavlink.sim import SimConfig, SimVehicle
-from mavplan.mission import Mission, MissionOptions, build_mission
+from mavplan.mavlink.dialect import MAV
+from mavplan.mission import Mission, MissionItem, MissionOptions, build_mission
 
 FAST_BOOT = 0.0  # the tests that are not about ArduPilot's boot-time NO_SPACE skip it
 
@@ -124,3 +125,27 @@ def check_clear_every_list(link, autopilot: str) -> None:
     assert all(r.ok for r in ops.clear(link))
     held, _ = ops.download(link)
     assert held.planned_items() == [] and held.fence == [] and held.rally == []
+
+
+def wps(n: int, lat0: float = -35.3630) -> list[MissionItem]:
+    return [MissionItem(0, MAV.MAV_FRAME_GLOBAL_RELATIVE_ALT, MAV.MAV_CMD_NAV_WAYPOINT, x=lat0 + i * 1e-6,
+                        y=149.1652, z=20.0) for i in range(n)]
+
+
+def big_mission(autopilot: str, n: int) -> Mission:
+    base = paper_mission(autopilot)
+    wps = [MissionItem(0, MAV.MAV_FRAME_GLOBAL_RELATIVE_ALT, MAV.MAV_CMD_NAV_WAYPOINT, x=-35.3630 + i * 1e-6,
+                       y=149.1652, z=20.0) for i in range(n)]
+    return Mission.assemble(autopilot, base.home, wps)
+
+
+def mavplan(*args, timeout: float = 60) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "mavplan", *map(str, args)], capture_output=True, text=True,
+                          timeout=timeout)
+
+
+def one_error_line(err: str) -> str:
+    lines = [ln for ln in err.strip().splitlines() if ln.startswith("mavplan: error")]
+    assert len(lines) == 1, err
+    assert "Traceback" not in err and "internal error" not in err
+    return lines[0]

@@ -5,8 +5,6 @@ from __future__ import annotations
 
 import json
 import os
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
@@ -14,16 +12,11 @@ import pytest
 from mavplan.formats.qgc_plan import read_plan
 from mavplan.formats.waypoints import read_waypoints
 
-from mavlink_helpers import SimProcess as Sim, free_udp_port
+from mavlink_helpers import SimProcess as Sim, free_udp_port, mavplan, one_error_line
 
 MISSIONS = Path(__file__).resolve().parent.parent / "missions"
 KEY = "00112233445566778899aabbccddeeff00112233445566778899aabbccddeeff"
 JSON_KEYS = {"ok", "type", "items", "upload_s", "verify_s", "retries", "error"}
-
-
-def mavplan(*args, timeout: float = 60) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "mavplan", *map(str, args)], capture_output=True, text=True,
-                          timeout=timeout)
 
 
 @pytest.fixture
@@ -38,13 +31,6 @@ def sim(request):
     yield start
     for s in sims:
         s.stop()
-
-
-def one_error_line(err: str) -> str:
-    lines = [ln for ln in err.strip().splitlines() if ln.startswith("mavplan: error")]
-    assert len(lines) == 1, err
-    assert "Traceback" not in err and "internal error" not in err
-    return lines[0]
 
 
 def test_upload_a_scenario_prints_one_json_object_per_list_and_the_download_matches(sim, tmp_path):

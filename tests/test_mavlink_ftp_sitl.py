@@ -18,8 +18,7 @@ from mavplan.mavlink.transfer import Download
 from mavplan.mavlink.verify import compare
 from mavplan.mission import MISSION, Mission, MissionItem
 
-from mavlink_helpers import paper_mission, running_sim, vehicle_link
-from test_mavlink_sitl import wps
+from mavlink_helpers import paper_mission, running_sim, vehicle_link, wps
 
 PATH = mission_files.FILE_NAMES[MISSION]
 HOME_BYTES = range(10, 48)  # mission.dat's item 0: the vehicle's home, which differs between the two

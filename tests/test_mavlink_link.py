@@ -17,19 +17,12 @@ from mavplan.mavlink.signing import Signing
 from mavplan.mavlink.sim import LinkFaults, SimConfig
 from mavplan.mavlink.transfer import Timing
 from mavplan.mavlink.verify import compare
-from mavplan.mission import FENCE, MISSION, RALLY, Mission, MissionItem
+from mavplan.mission import FENCE, MISSION, RALLY
 
-from mavlink_helpers import paper_mission, running_sim, vehicle_link
+from mavlink_helpers import big_mission, paper_mission, running_sim, vehicle_link
 
 FLAVOURS = ("ardupilot", "px4")
 QUICK = Timing(timeout_s=0.3, retries=2)
-
-
-def big_mission(autopilot: str, n: int) -> Mission:
-    base = paper_mission(autopilot)
-    wps = [MissionItem(0, MAV.MAV_FRAME_GLOBAL_RELATIVE_ALT, MAV.MAV_CMD_NAV_WAYPOINT, x=-35.3630 + i * 1e-6,
-                       y=149.1652, z=20.0) for i in range(n)]
-    return Mission.assemble(autopilot, base.home, wps)
 
 
 @pytest.mark.parametrize("autopilot", FLAVOURS)

@@ -19,9 +19,8 @@ from mavplan.mavlink.transfer import Timing
 from mavplan.mavlink.verify import compare
 from mavplan.mission import FENCE, MISSION, RALLY
 
-from mavlink_helpers import FAST_BOOT, SimProcess, paper_mission, running_sim, vehicle_link
-from test_mavlink_cli import mavplan, one_error_line
-from test_mavlink_link import big_mission
+from mavlink_helpers import (FAST_BOOT, SimProcess, big_mission, mavplan, one_error_line, paper_mission, running_sim,
+                             vehicle_link)
 
 QUICK = Timing(timeout_s=0.3, retries=2)
 

@@ -17,7 +17,8 @@ from mavplan.mission import FENCE, MISSION, Mission, MissionItem
 
 from mavlink_helpers import check_clear_every_list, check_plan_round_trip, paper_mission, running_sim, vehicle_link
 from sitl_support import start_px4
-from test_mavlink_sitl import PROTOCOL, wps
+from mavlink_helpers import wps
+from test_mavlink_sitl import PROTOCOL
 
 
 @pytest.fixture

@@ -14,8 +14,7 @@ from mavplan.mavlink.sim import SimConfig
 from mavplan.mavlink.sim.faults import FaultyChannel, LinkFaults
 from mavplan.mission import MISSION, Mission
 
-from mavlink_helpers import FAST_BOOT, free_udp_port, running_sim, vehicle_link
-from test_mavlink_sitl import wps
+from mavlink_helpers import FAST_BOOT, free_udp_port, running_sim, vehicle_link, wps
 
 SIK = RadioLink(latency_ms=65, baud=57600)
 

@@ -17,16 +17,12 @@ from mavplan.mavlink.results import Failure
 from mavplan.mavlink.sim import SimConfig
 from mavplan.mission import FENCE, MISSION, Mission, MissionItem
 
-from mavlink_helpers import check_clear_every_list, check_plan_round_trip, paper_mission, running_sim, vehicle_link
+from mavlink_helpers import (check_clear_every_list, check_plan_round_trip, paper_mission, running_sim, vehicle_link,
+                             wps)
 
 MISSIONS = Path(__file__).resolve().parent.parent / "missions"
 PROTOCOL = {"MISSION_REQUEST", "MISSION_REQUEST_INT", "MISSION_ACK", "MISSION_COUNT", "MISSION_ITEM",
             "MISSION_ITEM_INT"}
-
-
-def wps(n: int, lat0: float = -35.3630) -> list[MissionItem]:
-    return [MissionItem(0, MAV.MAV_FRAME_GLOBAL_RELATIVE_ALT, MAV.MAV_CMD_NAV_WAYPOINT, x=lat0 + i * 1e-6,
-                        y=149.1652, z=20.0) for i in range(n)]
 
 
 @pytest.fixture

@@ -12,50 +12,7 @@ from mavplan.mavlink.results import Failure
 from mavplan.mavlink.transfer import Clear, Download, RetryTimer, Timing, Upload
 from mavplan.mission import FENCE, MISSION, MissionItem
 
-V = (1, 1)  # the vehicle
-GCS = 255
-
-
-def items(n: int, mission_type: int = MISSION) -> list[MissionItem]:
-    return [MissionItem(seq=i, frame=MAV.MAV_FRAME_GLOBAL_RELATIVE_ALT, command=MAV.MAV_CMD_NAV_WAYPOINT,
-                        current=int(i == 0), x=-35.0 + i * 1e-4, y=149.0, z=20.0, mission_type=mission_type)
-            for i in range(n)]
-
-
-def req(seq: int, float_request: bool = False, mission_type: int = MISSION, src=V):
-    return message("MISSION_REQUEST" if float_request else "MISSION_REQUEST_INT", src=src, target_system=GCS,
-                   target_component=190, seq=seq, mission_type=mission_type)
-
-
-def ack(code: int = MAV.MAV_MISSION_ACCEPTED, mission_type: int = MISSION, src=V):
-    return message("MISSION_ACK", src=src, target_system=GCS, target_component=190, type=code,
-                   mission_type=mission_type)
-
-
-def text(s: str, src=V):
-    return message("STATUSTEXT", src=src, severity=4, text=s.encode())
-
-
-def kinds(msgs) -> list[str]:
-    return [m.get_type() for m in msgs]
-
-
-def upload(n: int = 3, timing: Timing = Timing(), seen_at: float | None = -100.0, **kw) -> Upload:
-    u = Upload(items(n), MISSION, V, timing, vehicle_seen_at=seen_at, **kw)
-    u.own_system = GCS
-    return u
-
-
-def run_upload(u: Upload, t: float = 0.0) -> float:
-    """The vehicle asks for every item in turn and acknowledges; returns the time at the end."""
-    for seq in range(u.count):
-        t += 0.001
-        out = u.handle(req(seq), t)
-        assert kinds(out) == ["MISSION_ITEM_INT"] and out[0].seq == seq
-    t += 0.001
-    assert u.handle(ack(), t) == []
-    return t
-
+from transfer_helpers import GCS, V, ack, all_items_sent, items, kinds, req, run_upload, text, upload
 
 # ---------------------------------------------------------------------------- upload
 
@@ -434,19 +391,11 @@ def test_timing_rejects_nonsense():
         Timing(retries=-1)
 
 
-def _all_items_sent(u: Upload, t: float = 0.0) -> float:
-    u.start(t)
-    for seq in range(u.count):
-        t += 0.001
-        assert kinds(u.handle(req(seq), t)) == ["MISSION_ITEM_INT"]
-    return t
-
-
 def test_ardupilots_generic_error_after_the_last_item_is_left_to_a_download():
     """ArduPilot answers a repeated last item with ERROR after it accepted the list: with the
     ACCEPTED lost, that ERROR alone cannot tell refusal from success."""
     u = upload(3, reacks_last_item=False)
-    t = _all_items_sent(u)
+    t = all_items_sent(u)
     u.handle(ack(MAV.MAV_MISSION_ERROR), t + 0.001)
     assert u.done and not u.result.ok and u.result.failure is Failure.REFUSED
     assert u.result.unacknowledged and "repeated last item" in u.result.error
@@ -470,7 +419,7 @@ def test_ardupilot_s_last_item_is_asked_again_for_as_long_as_the_retries_last():
     item goes again at each re-send, and a whole wait is a retry, not the end."""
     timing = Timing(timeout_s=1.5, retries=5)
     u = upload(301, timing=timing, reacks_last_item=False)
-    t = _all_items_sent(u)
+    t = all_items_sent(u)
     sent_again = 0
     while t < 6.0:  # the last item and the vehicle's requests for it keep getting lost
         t = u.deadline
@@ -486,7 +435,7 @@ def test_ardupilot_s_last_item_is_asked_again_for_as_long_as_the_retries_last():
 def test_ardupilot_s_last_item_unanswered_for_every_retry_is_left_to_a_download():
     timing = Timing(timeout_s=1.0, retries=3)
     u = upload(3, timing=timing, reacks_last_item=False)
-    t = _all_items_sent(u)
+    t = all_items_sent(u)
     while not u.done:
         t = u.deadline
         u.poll(t)
@@ -497,7 +446,7 @@ def test_ardupilot_s_last_item_unanswered_for_every_retry_is_left_to_a_download(
 
 def test_px4_s_lost_final_ack_still_ends_the_wait_after_one_timeout():
     u = upload(3, timing=Timing(timeout_s=1.0, retries=3))
-    t = _all_items_sent(u)
+    t = all_items_sent(u)
     while not u.done:
         t = u.deadline
         u.poll(t)
