@@ -222,6 +222,24 @@ def test_chunks_a_burst_lost_are_read_again_one_by_one(lost):
     assert m.gap_reads == len([k for k in lost if k <= 6])
 
 
+def test_burst_chunks_that_come_out_of_order_or_twice_are_put_in_their_place():
+    items = waypoints(60)  # 2290 bytes: 10 chunks
+    _, server = vehicle(items)
+    seen = {"n": -1}
+
+    def fault(direction, i, pkt):
+        if direction == "down" and pkt.req_opcode == ftp.BURST_READ_FILE:
+            seen["n"] += 1
+            return 0.03 if seen["n"] in (1, 4) else ("dup" if seen["n"] in (2, 6) else None)
+        return None
+
+    m = read()
+    r = Wire(server, fault, latency=0.001).run(m)
+    # the two late chunks come after the burst's end-of-file NAK: they may be read again as well
+    assert r.ok and len(m.data) == mission_files.file_size(60) and m.gap_reads <= 2
+    assert compare(items, mission_files.decode(m.data, MISSION), "ardupilot") is None
+
+
 def test_a_file_that_ends_on_a_chunk_boundary_is_read_to_its_end():
     items = waypoints(201)  # 10 + 201 * 38 = 7648 = 32 chunks of 239
     _, server = vehicle(items)
