@@ -57,9 +57,15 @@ def test_what_arducopter_keeps_of_each_kind_of_item_is_what_verify_expects(sitl_
 
 def test_too_many_items_is_refused_with_the_vehicles_capacity(sitl_link):
     mission = Mission.assemble("ardupilot", paper_mission().home, wps(1000))
-    r = ops.upload(sitl_link, mission, [MISSION])[0]
+    r = ops.upload(sitl_link, mission, [MISSION], method="mission")[0]
     assert r.failure is Failure.REFUSED and r.result_code == MAV.MAV_MISSION_NO_SPACE
     assert "at most" in r.error and "keeps its previous mission" in r.error
+    # By FTP ArduCopter loads the file as far as it can hold it, and says nothing: the read-back
+    # shows it, the mission protocol then says why, and the error what the file left.
+    r = ops.upload(sitl_link, mission, [MISSION])[0]
+    assert r.failure is Failure.REFUSED and r.result_code == MAV.MAV_MISSION_NO_SPACE and r.method == "mission"
+    assert "at most 650" in r.error and "holds a partial mission: the 650 items it loaded of the mission file" \
+        in r.error
 
 
 def test_a_refused_item_leaves_a_partial_mission_and_on_fail_clear_clears_it(sitl_link):
@@ -67,14 +73,15 @@ def test_a_refused_item_leaves_a_partial_mission_and_on_fail_clear_clears_it(sit
     assert ops.upload(sitl_link, Mission.assemble("ardupilot", home, wps(12, -35.3630)), [MISSION])[0].ok
     bad = wps(8, -35.3620)
     bad[5] = bad[5].replace(x=95.0)  # ArduPilot: MAV_MISSION_INVALID_PARAM5_X
-    r = ops.upload(sitl_link, Mission.assemble("ardupilot", home, bad), [MISSION])[0]
+    # how the mission protocol leaves it (by FTP see test_mavlink_ftp_sitl.py)
+    r = ops.upload(sitl_link, Mission.assemble("ardupilot", home, bad), [MISSION], method="mission")[0]
     assert r.failure is Failure.REFUSED and r.result_code == MAV.MAV_MISSION_INVALID_PARAM5_X and r.at_item == 6
     assert "partial mission" in r.error
     held, _ = ops.download(sitl_link, [MISSION])
     lats = [it.x for it in held.mission[1:]]
     assert len(lats) == 8 and lats[0] == pytest.approx(-35.3620) and lats[6] == pytest.approx(-35.3630 + 6e-6)
     r = ops.upload(sitl_link, Mission.assemble("ardupilot", home, bad), [MISSION], on_fail="clear")[0]
-    assert "was cleared" in r.error
+    assert "was cleared" in r.error and r.method == "mission"  # auto: the file did not load whole
     held, _ = ops.download(sitl_link, [MISSION])
     assert held.planned_items() == []
 
