@@ -148,7 +148,7 @@ def test_px4s_mission_start_arms_the_vehicle_and_a_refused_arming_leaves_it_disa
     from mavplan.dialect import MAV
     from mavplan.mavlink.results import MavlinkError
     from mavplan.mavlink.sim import SimConfig
-    from mavplan.mavlink.sim.flight import FlightConfig, FlightFaults
+    from mavplan.mavlink.sim.flight_config import FlightConfig, FlightFaults
 
     from mavlink_helpers import paper_mission, running_sim, vehicle_link
 

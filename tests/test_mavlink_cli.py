@@ -5,8 +5,6 @@ from __future__ import annotations
 
 import json
 import os
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
@@ -14,29 +12,17 @@ import pytest
 from mavplan.formats.qgc_plan import read_plan
 from mavplan.formats.waypoints import read_waypoints
 
-from mavlink_helpers import free_udp_port, sim_processes
+from mavlink_helpers import free_udp_port, mavplan, one_error_line, sim_processes
 
 MISSIONS = Path(__file__).resolve().parent.parent / "missions"
 KEY = "00112233445566778899aabbccddeeff00112233445566778899aabbccddeeff"
 JSON_KEYS = {"ok", "type", "items", "upload_s", "verify_s", "retries", "error"}
 
 
-def mavplan(*args, timeout: float = 60) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "mavplan", *map(str, args)], capture_output=True, text=True,
-                          timeout=timeout)
-
-
 @pytest.fixture
 def sim():
     with sim_processes() as start:
         yield start
-
-
-def one_error_line(err: str) -> str:
-    lines = [ln for ln in err.strip().splitlines() if ln.startswith("mavplan: error")]
-    assert len(lines) == 1, err
-    assert "Traceback" not in err and "internal error" not in err
-    return lines[0]
 
 
 def test_upload_with_no_file_sends_the_built_in_scenario(sim):

@@ -77,6 +77,10 @@ def test_light_copies_of_choices_agree():
     assert mavplan.formats.base.DEFAULT_FORMATS == flags.DEFAULT_FORMATS
     assert set(flags.DEFAULT_FORMATS) <= set(flags.FORMATS)
     assert bench.EXECUTORS == mavplan.bench.EXECUTORS
+    from mavplan.commands import mavlink_common
+    from mavplan.mavlink import operations
+
+    assert mavlink_common.METHODS == operations.METHODS
     assert plan.DEFAULT_MIN_LEG == SmoothOptions.min_leg
 
 
@@ -115,3 +119,52 @@ def test_upload_checks_a_plan_without_shapely_scipy_matplotlib_or_yaml(tmp_path)
     heavy, code = modules_loaded(["upload", str(path), "--connect", "udpout:127.0.0.1:9"])
     assert code == 2  # frame 77: refused before any connection
     assert not {"scipy", "shapely", "matplotlib", "yaml"} & set(heavy), heavy
+
+
+PLANNING = ("numpy", "scipy", "shapely", "pyproj")
+
+
+@pytest.fixture(scope="module")
+def mission_files(tmp_path_factory):
+    """The paper mission as a .plan and a .waypoints file (written by this process, which may
+    load anything)."""
+    from mavplan.formats.render import render
+
+    from mavlink_helpers import paper_mission
+
+    folder = tmp_path_factory.mktemp("startup")
+    mission = paper_mission("ardupilot")
+    files = {}
+    for fmt in ("plan", "waypoints"):
+        files[fmt] = folder / f"paper.{fmt}"
+        files[fmt].write_text(render(fmt, mission))
+    return files
+
+
+def test_the_simulated_vehicle_starts_without_the_planning_libraries():
+    from mavlink_helpers import free_udp_port
+
+    heavy, code = modules_loaded(["sim", "--listen", f"udpin:127.0.0.1:{free_udp_port()}", "--duration", "0.2",
+                                  "--drop", "0.1"])
+    assert code == 0
+    assert not set(PLANNING) & set(heavy), heavy
+
+
+@pytest.mark.parametrize("argv", [
+    ["upload", "{plan}"], ["upload", "{waypoints}", "--no-verify"], ["upload", "{plan}", "--method", "mission"],
+    ["download", "-o", "{out}/held.plan"], ["download", "-o", "{out}/held.waypoints"], ["verify", "{plan}"],
+    ["clear"],
+], ids=lambda a: " ".join(a))
+def test_transfers_from_mission_files_load_no_planning_library(argv, mission_files, tmp_path):
+    """upload/download/clear with a .plan or .waypoints: a whole transfer (with a simulated vehicle)
+    and not one of numpy, scipy, shapely or pyproj imported on the way."""
+    from mavlink_helpers import SimProcess
+
+    sim = SimProcess()
+    try:
+        args = [a.format(plan=mission_files["plan"], waypoints=mission_files["waypoints"], out=tmp_path) for a in argv]
+        heavy, code = modules_loaded([*args, "--connect", sim.url])
+    finally:
+        sim.stop()
+    assert code == (6 if argv[0] == "verify" else 0)  # the fresh vehicle holds nothing: verify reads it all and differs
+    assert not set(PLANNING) & set(heavy), f"`mavplan {' '.join(argv)}` imported {heavy}"

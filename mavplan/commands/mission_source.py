@@ -29,3 +29,17 @@ def source_from_args(args: argparse.Namespace):
 
     return load_source(args.source, args.planner, args.query, args.seed, mission_options_from_args(args),
                        with_fence=getattr(args, "type", None) not in ("mission", "rally"), warn=warn)
+
+
+def chosen_types(args: argparse.Namespace, source) -> tuple[int, ...]:
+    """The lists --type picks from what the input holds (a .waypoints file holds only the mission)."""
+    from mavplan.commands.mavlink_common import selected_types
+    from mavplan.errors import MavplanError
+    from mavplan.mavlink.results import TYPE_NAMES
+
+    types = selected_types(args.type, source.types)
+    if any(t not in source.types for t in types):
+        missing = ", ".join(TYPE_NAMES[t] for t in types if t not in source.types)
+        raise MavplanError(f"{source.label}: a {source.kind} file holds only the mission, not the {missing} "
+                           "(--type mission, or use a .plan)")
+    return types

@@ -5,10 +5,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import numpy as np
-
 from mavplan.errors import InputFileError
-from mavplan.frame import GEOD
 
 FORMATS = ("plan", "waypoints", "geojson", "kml", "fence", "rally")
 # fence and rally: QGC WPL 110 files of the fence and rally lists, which .waypoints cannot hold
@@ -40,6 +37,10 @@ def format_for_path(path: str | Path) -> str | None:
 
 def geodesic_circle(lat: float, lon: float, radius: float, segments: int = CIRCLE_SEGMENTS) -> list[tuple[float, float]]:
     """A closed (lat, lon) ring approximating a circle on the WGS-84 ellipsoid (for map layers)."""
+    import numpy as np
+
+    from mavplan.frame import GEOD
+
     az = np.linspace(0.0, 360.0, segments, endpoint=False)
     lons, lats, _ = GEOD.fwd(np.full(segments, lon), np.full(segments, lat), az, np.full(segments, radius))
     ring = [(float(a), float(b)) for a, b in zip(lats, lons)]

@@ -4,11 +4,11 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING
 
-import numpy as np
-
 from mavplan.formats.base import check_format
 
 if TYPE_CHECKING:  # pragma: no cover
+    import numpy as np
+
     from mavplan.mission.model import Mission
     from mavplan.scenario.model import Scenario
 

@@ -8,8 +8,6 @@ from typing import TYPE_CHECKING
 from dataclasses import dataclass
 from typing import Iterable, Sequence
 
-import numpy as np
-
 from mavplan.dialect import MAV
 from mavplan.mission.model import CIRCLE_COMMANDS, FENCE, POLYGON_COMMANDS, MissionError, MissionItem
 from mavplan.mission.options import MIN_POLYGON_VERTICES
@@ -87,6 +85,8 @@ def fence_items(scenario: Scenario, fitted) -> list[MissionItem]:
     """Fence items for a fitted fence: the area as inclusion polygon, then the exclusion
     polygons, then the exclusion circles (the order a .plan file stores and MAVSDK's importer
     returns them, so both give the same sequence numbers)."""
+    import numpy as np
+
     if fitted is None:
         return []
     frame = scenario.frame

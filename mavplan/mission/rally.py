@@ -4,8 +4,6 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING
 
-import numpy as np
-
 from mavplan.dialect import MAV
 from mavplan.mission.model import RALLY, MissionItem
 
@@ -21,6 +19,8 @@ def rally_item(lat: float, lon: float, alt: float) -> MissionItem:
 
 def build_rally(scenario: Scenario) -> list[MissionItem]:
     """Rally points at the vehicle altitude above home (frame GLOBAL_RELATIVE_ALT, as QGC/MAVSDK)."""
+    import numpy as np
+
     if not scenario.rally:
         return []
     lat, lon = scenario.frame.to_geodetic(np.asarray(scenario.rally, float).reshape(-1, 2))

@@ -3,9 +3,10 @@
 :class:`SimVehicle` listens on a pymavlink connection string, sends HEARTBEAT once a second
 of simulation time with the flavour's MAV_AUTOPILOT, and hands what it receives to the
 mission protocol (:class:`~mavplan.mavlink.server.MissionServer`). Faults (drop, duplicate,
-reorder, delay) apply to both directions and come from ``seed``. Simulation time runs at
-``speedup`` times the wall clock, and every vehicle timer (heartbeat, re-requests, protocol
-time-outs) counts simulation time, as SITL's do.
+reorder, delay) apply to both directions and come from ``seed``; a telemetry radio
+(:mod:`mavplan.mavlink.radio`: latency, a serialiser per direction, frame loss) comes after
+them. Simulation time runs at ``speedup`` times the wall clock, and every vehicle timer
+(heartbeat, re-requests, protocol time-outs) counts simulation time, as SITL's do.
 
 The endpoint is only the wire: what the vehicle stores lives in a
 :class:`~mavplan.mavlink.server.MissionStore`, and its protocol rules in the server.
@@ -15,21 +16,24 @@ from __future__ import annotations
 
 import gc
 import math
+import random
 import select
 import threading
 import time
 from dataclasses import dataclass, field, replace
 
-import numpy as np
-
 from mavplan.frame import GeoPoint
-from mavplan.dialect import MAV, use_mavlink2
-from mavplan.mavlink.link import decode_datagram
+from mavplan.dialect import MAV
+from mavplan.mavlink.background import Served
+from mavplan.mavlink.link import decode_datagram, open_connection
+from mavplan.mavlink.radio import Chain, RadioChannel, RadioLink
 from mavplan.mavlink.transport import transport_for
 from mavplan.mavlink.server import FLAVOURS, MissionServer, MissionStore, TransferFaults
 from mavplan.mavlink.signing import Signing
 from mavplan.mavlink.sim.faults import FaultyChannel, LinkFaults
-from mavplan.mavlink.sim.flight import FlightConfig, SimAutopilot
+from mavplan.mavlink.sim.flight_config import FlightConfig
+from mavplan.mavlink.sim.ftp_server import FILE_TYPES, FtpServer
+from mavplan.mavlink.sim.identity import answers_request, version_reply
 from mavplan.mavlink.sim.params import SimParams
 
 # ArduPilot SITL's default home (CMAC, Tools/autotest/locations.txt; ../run-sitl's default).
@@ -51,6 +55,7 @@ class SimConfig:
     sysid: int = 1
     capacity: int | None = None  # mission items it stores (default: the flavour's)
     link: LinkFaults = field(default_factory=LinkFaults)
+    radio: RadioLink = RadioLink()  # a telemetry radio after the faults (latency, baud, frame loss)
     transfer: TransferFaults = field(default_factory=TransferFaults)
     signing_key: bytes | None = None
     seed: int = 0
@@ -70,41 +75,49 @@ class SimConfig:
             raise ValueError(f"speedup must be a positive number, got {self.speedup}")
 
 
-class SimVehicle:
+class SimVehicle(Served):
     """A MAVLink vehicle on ``url`` that serves the mission protocol like PX4 or ArduPilot."""
 
-    def __init__(self, url: str, config: SimConfig = SimConfig()):
-        use_mavlink2()
-        from pymavlink import mavutil
+    thread_name = "mavplan-sim"
 
+    def __init__(self, url: str, config: SimConfig = SimConfig()):
         self.url = url
         self.config = config
         flavour = FLAVOURS[config.autopilot]
         if config.boot_not_ready_s is not None:
             flavour = replace(flavour, boot_not_ready_s=config.boot_not_ready_s)
         self.flavour = flavour
-        self.conn = mavutil.mavlink_connection(url, source_system=config.sysid, source_component=1,
-                                               input=True, retries=0)
+        self.conn = open_connection(url, config.sysid, 1)
         self.transport = transport_for(self.conn)
         self.mav = self.conn.mav
         self.mav.file = self
         self.mav.robust_parsing = True
         if config.signing_key is not None:
             Signing(config.signing_key, allow=UNSIGNED_ALLOWED[config.autopilot], link_id=1).apply(self.conn)
-        rng = np.random.default_rng(config.seed)
-        seeds = rng.integers(0, 2**63 - 1, size=2)
-        self.inbound = FaultyChannel(config.link, np.random.default_rng(int(seeds[0])))
-        self.outbound = FaultyChannel(config.link, np.random.default_rng(int(seeds[1])))
+        # One random stream per direction, both from the seed (Python's own generator: the sim
+        # starts without numpy).
+        self.inbound = FaultyChannel(config.link, random.Random(f"{config.seed}/in"))
+        self.outbound = FaultyChannel(config.link, random.Random(f"{config.seed}/out"))
+        if config.radio.active:
+            self.inbound = Chain(self.inbound, RadioChannel(config.radio, random.Random(f"{config.seed}/radio-in"),
+                                                            size=lambda m: len(m.get_msgbuf())))
+            self.outbound = Chain(self.outbound, RadioChannel(config.radio, random.Random(f"{config.seed}/radio-out"),
+                                                              size=lambda item: len(item[0])))
         self.store = MissionStore(flavour, config.home, plane=config.plane)
         self.server = MissionServer(flavour, self.store, sysid=config.sysid, faults=config.transfer,
                                     capacity=config.capacity)
         self.params = SimParams(config.autopilot, plane=config.plane)
-        self.autopilot: SimAutopilot | None = None
+        # ArduPilot's @MISSION files over MAVLink FTP; PX4 has none of them (it answers FileNotFound)
+        self.ftp = FtpServer(self.store, config.sysid, protocol=self.server,
+                             files=FILE_TYPES if flavour.name == "ardupilot" else {})
+        self.autopilot = None  # a SimAutopilot when flying
         if config.fly:
+            from mavplan.mavlink.sim.flight import SimAutopilot  # numpy and pyproj: only when flying
+
             flight = config.flight if config.flight.plane == config.plane else replace(config.flight, plane=config.plane)
             self.autopilot = SimAutopilot(config.autopilot, self.store, config.home, config.sysid, flight)
             self.server.mission_busy = lambda: self.autopilot.mission_running
-        self._faulty = config.link.any
+        self._faulty = config.link.any or config.radio.active
         self._peer_of: dict[int, object] = {}  # system id -> where its last message came from
         self._to: object = None  # where the message being sent goes (None: every peer)
         self._fds = [self.transport]
@@ -224,6 +237,8 @@ class SimVehicle:
         kind = msg.get_type()
         if kind == "COMMAND_LONG":
             out = self._command(msg, sim_now)
+        elif kind == "FILE_TRANSFER_PROTOCOL":
+            out = self.ftp.handle(msg, sim_now)
         elif kind in ("PARAM_SET", "PARAM_REQUEST_READ") and int(msg.target_system) == self.config.sysid:
             out = self.params.handle_set(msg) if kind == "PARAM_SET" else self.params.handle_read(msg)
         else:
@@ -234,6 +249,8 @@ class SimVehicle:
         if int(msg.target_system) not in (0, self.config.sysid):
             return []
         partner = (msg.get_srcSystem(), msg.get_srcComponent())
+        if answers_request(msg):
+            return version_reply(self.config.autopilot, partner)
         if self.autopilot is None:
             return [MAV.MAVLink_command_ack_message(int(msg.command), MAV.MAV_RESULT_UNSUPPORTED, 0, 0,
                                                     partner[0], partner[1])]
@@ -258,23 +275,8 @@ class SimVehicle:
         while not self._stop.is_set() and time.monotonic() < end:
             self.step(0.05)
 
-    def start(self) -> "SimVehicle":
-        """Serve in a background thread (for tests and scripts in one process)."""
-        self._thread = threading.Thread(target=self.serve, name="mavplan-sim", daemon=True)
-        self._thread.start()
-        return self
-
-    def stop(self) -> None:
-        self._stop.set()
-        if self._thread is not None:
-            self._thread.join(timeout=2.0)
+    def _close(self) -> None:
         self.transport.close()
-
-    def __enter__(self) -> "SimVehicle":
-        return self.start()
-
-    def __exit__(self, *exc) -> None:
-        self.stop()
 
 
 __all__ = ["SimVehicle", "SimConfig", "DEFAULT_HOME"]

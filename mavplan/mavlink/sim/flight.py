@@ -18,16 +18,17 @@ flies are the planned polylines, so clearance on real tracks is proved on SITL, 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
 
 import numpy as np
 
 from mavplan.frame import GeoPoint, LocalFrame
 from mavplan.dialect import MAV, message
+from mavplan.mavlink.sim.flight_config import FlightConfig
+from mavplan.mavlink.sim.motion import VehicleMotion
+from mavplan.mavlink.sim.telemetry import VehicleTelemetry
 from mavplan.mission.fence_items import fence_shapes
 from mavplan.mission.model import FENCE, MISSION
 
-G = 9.81
 STREAM_DEFAULTS = {  # Hz of simulation time before a ground station asks for anything
     "ardupilot": {},  # ArduPilot sends almost nothing but HEARTBEAT until streams are requested
     "px4": {MAV.MAVLINK_MSG_ID_GLOBAL_POSITION_INT: 5, MAV.MAVLINK_MSG_ID_SYS_STATUS: 1,
@@ -41,33 +42,7 @@ COPTER_MODES = {"STABILIZE": 0, "AUTO": 3, "GUIDED": 4, "LOITER": 5, "RTL": 6, "
 PLANE_MODES = {"MANUAL": 0, "AUTO": 10, "RTL": 11, "LOITER": 12, "GUIDED": 15}
 
 
-@dataclass
-class FlightFaults:
-    refuse_arm: str | None = None  # arming is refused with this reason
-    vanish_after_s: float | None = None  # the link goes silent this long (sim s) after arming
-    drift: tuple[int, float] | None = None  # at mission item SEQ, blown METRES to the left of the course
-
-
-@dataclass
-class FlightConfig:
-    plane: bool = False
-    speed: float = 5.0  # m/s until DO_CHANGE_SPEED
-    accel: float = 2.0  # m/s^2 (copter)
-    climb: float = 2.5  # m/s
-    descend: float = 1.0  # m/s
-    cruise: float = 18.0  # m/s (plane)
-    bank_deg: float = 45.0  # plane bank limit: turn radius v^2 / (g tan(bank))
-    accept_m: float = 0.5  # copter waypoint acceptance radius
-    ready_s: float = 4.0  # GPS fix and pre-arm checks pass this long after boot
-    rtl_alt: float | None = None  # RTL altitude above home (None: keep the current one)
-    faults: FlightFaults = field(default_factory=FlightFaults)
-
-    @property
-    def turn_radius(self) -> float:
-        return self.cruise ** 2 / (G * math.tan(math.radians(self.bank_deg)))
-
-
-class SimAutopilot:
+class SimAutopilot(VehicleMotion, VehicleTelemetry):
     """Vehicle state and behaviour; the endpoint feeds it commands and the clock."""
 
     def __init__(self, flavour: str, store, home: GeoPoint, sysid: int, config: FlightConfig = FlightConfig()):
@@ -372,49 +347,6 @@ class SimAutopilot:
                 self._enter("RTL", now)
         self.out.append(self._mission_current())
 
-    def _xy(self, it) -> np.ndarray:
-        return np.asarray(self.frame.to_local(it.x, it.y), float).reshape(2)
-
-    def _alt_towards(self, it, dt: float) -> None:
-        target = it.z if it.frame not in (MAV.MAV_FRAME_GLOBAL, MAV.MAV_FRAME_GLOBAL_INT) else it.z - self.home.alt
-        step = (self.cfg.climb if target > self.alt else self.cfg.descend * 2) * dt
-        self.alt += max(-step, min(step, target - self.alt))
-
-    def _move_copter(self, target: np.ndarray, dt: float, stop: bool) -> bool:
-        d = target - self.pos
-        dist = float(np.hypot(*d))
-        if dist <= self.cfg.accept_m and (not stop or np.hypot(*self.vel) < 0.3):
-            if stop:
-                self.pos, self.vel = target.copy(), np.zeros(2)
-            return True
-        u = d / max(dist, 1e-9)
-        speed = float(np.hypot(*self.vel))
-        want = self.speed if not stop else min(self.speed, math.sqrt(2 * self.cfg.accel * dist))
-        new = min(want, speed + self.cfg.accel * dt) if want > speed else max(want, speed - self.cfg.accel * dt)
-        self.vel = u * new
-        move = min(dist, new * dt)
-        self.pos = self.pos + u * move
-        return False
-
-    def _move_plane(self, target: np.ndarray, dt: float) -> bool:
-        r = self.cfg.turn_radius
-        d = target - self.pos
-        dist = float(np.hypot(*d))
-        want = math.atan2(d[1], d[0])
-        err = (want - self.heading + math.pi) % (2 * math.pi) - math.pi
-        rate = self.speed / r
-        self.heading += max(-rate * dt, min(rate * dt, err))
-        self.vel = self.speed * np.array([math.cos(self.heading), math.sin(self.heading)])
-        self.pos = self.pos + self.vel * dt
-        return dist <= max(2.0 * self.speed * dt, 0.1 * r, 5.0)
-
-    def _loiter(self, centre: np.ndarray, dt: float) -> None:
-        r = self.cfg.turn_radius
-        rel = self.pos - centre
-        ang = math.atan2(rel[1], rel[0]) + self.speed / r * dt
-        self.pos = centre + r * np.array([math.cos(ang), math.sin(ang)])
-        self.heading = ang + math.pi / 2
-
     def _fly_rtl(self, dt: float, now: float, in_mission: bool = False) -> None:
         if self.cfg.plane:
             if np.hypot(*self.pos) > self.cfg.turn_radius * 1.5:
@@ -477,65 +409,8 @@ class SimAutopilot:
             self._fence_cache = (self.store.lists[FENCE], shapes)
         return self._fence_cache[1]
 
-    # ------------------------------------------------------------------ telemetry
-    def heartbeat(self):
-        base = MAV.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED | (MAV.MAV_MODE_FLAG_SAFETY_ARMED if self.armed else 0)
-        mav_type = MAV.MAV_TYPE_FIXED_WING if self.cfg.plane else MAV.MAV_TYPE_QUADROTOR
-        autopilot = MAV.MAV_AUTOPILOT_PX4 if self.flavour == "px4" else MAV.MAV_AUTOPILOT_ARDUPILOTMEGA
-        state = MAV.MAV_STATE_ACTIVE if self.armed else MAV.MAV_STATE_STANDBY
-        return MAV.MAVLink_heartbeat_message(mav_type, autopilot, base, self.custom_mode(), state, 3)
 
-    def _mission_current(self):
-        n = len(self.mission_items())
-        state = 5 if self.completed else 3 if self.mission_running else 2 if n else 1
-        return message("MISSION_CURRENT", seq=min(self.current, max(n - 1, 0)), total=n, mission_state=state)
-
-    def _streams(self, now: float) -> None:
-        for msg_id, hz in self.rates.items():
-            if hz <= 0:
-                continue
-            due = self.next_send.get(msg_id, 0.0)
-            if now >= due:
-                self.next_send[msg_id] = now + 1.0 / hz
-                m = self._stream_message(msg_id, now)
-                if m is not None:
-                    self.out.append(m)
-
-    def _stream_message(self, msg_id: int, now: float):
-        ms = int(now * 1000)
-        if msg_id == MAV.MAVLINK_MSG_ID_GLOBAL_POSITION_INT:
-            lat, lon = self.frame.to_geodetic(self.pos)
-            return message("GLOBAL_POSITION_INT", time_boot_ms=ms, lat=int(round(float(lat) * 1e7)),
-                           lon=int(round(float(lon) * 1e7)), alt=int((self.home.alt + self.alt) * 1000),
-                           relative_alt=int(self.alt * 1000), vx=int(self.vel[1] * 100), vy=int(self.vel[0] * 100),
-                           vz=0, hdg=int(math.degrees(math.pi / 2 - self.heading) % 360 * 100))
-        if msg_id == MAV.MAVLINK_MSG_ID_SYS_STATUS:
-            ok = self.ready(now)  # a refused arm passes the pre-arm checks and fails at arming
-            bits = MAV.MAV_SYS_STATUS_PREARM_CHECK
-            present = bits if self.flavour == "ardupilot" else 0  # PX4 sets only the health bit
-            return message("SYS_STATUS", onboard_control_sensors_present=present,
-                           onboard_control_sensors_enabled=present, onboard_control_sensors_health=bits if ok else 0,
-                           load=100, voltage_battery=12600, current_battery=-1, battery_remaining=100)
-        if msg_id == MAV.MAVLINK_MSG_ID_GPS_RAW_INT:
-            lat, lon = self.frame.to_geodetic(self.pos)
-            fix = 3 if now >= min(1.0, self.cfg.ready_s) else 1
-            return message("GPS_RAW_INT", time_usec=int(now * 1e6), fix_type=fix, lat=int(float(lat) * 1e7),
-                           lon=int(float(lon) * 1e7), alt=int((self.home.alt + self.alt) * 1000), eph=100, epv=100,
-                           vel=0, cog=0, satellites_visible=10 if fix >= 3 else 3)
-        if msg_id == MAV.MAVLINK_MSG_ID_EKF_STATUS_REPORT:
-            flags = 0x33F if self.ready(now) else 0xA7
-            return message("EKF_STATUS_REPORT", flags=flags)
-        if msg_id == MAV.MAVLINK_MSG_ID_MISSION_CURRENT:
-            return self._mission_current()
-        if msg_id == MAV.MAVLINK_MSG_ID_EXTENDED_SYS_STATE:
-            landed = MAV.MAV_LANDED_STATE_ON_GROUND if self.landed else MAV.MAV_LANDED_STATE_IN_AIR
-            return message("EXTENDED_SYS_STATE", vtol_state=0, landed_state=landed)
-        if msg_id == MAV.MAVLINK_MSG_ID_HOME_POSITION:
-            return message("HOME_POSITION", latitude=int(self.home.lat * 1e7), longitude=int(self.home.lon * 1e7),
-                           altitude=int(self.home.alt * 1000), q=[1.0, 0.0, 0.0, 0.0])
-        if msg_id == MAV.MAVLINK_MSG_ID_FENCE_STATUS:
-            return message("FENCE_STATUS", breach_status=self.fence_breached, breach_count=self.fence_breached)
-        return None
+__all__ = ["SimAutopilot"]
 
 
-__all__ = ["SimAutopilot", "FlightConfig", "FlightFaults"]
+__all__ = ["SimAutopilot"]
