@@ -157,9 +157,9 @@ def test_a_mission_arducopter_cannot_load_by_ftp_falls_back_and_names_the_item(a
     items = [*wps(2), MissionItem(0, MAV.MAV_FRAME_MISSION, MAV.MAV_CMD_DO_JUMP, param1=0, param2=1), *wps(2)]
     with vehicle_link(arducopter.url, wait=20) as link:
         mission = Mission.assemble("ardupilot", paper_mission().home, items)
-        (r,) = ops.upload(link, mission, [MISSION], method="ftp")
+        (r,) = ops.upload(link, mission, [MISSION], method="ftp", check=False)
         assert not r.ok and "did not load" in r.error
-        (r,) = ops.upload(link, mission, [MISSION], method="auto")
+        (r,) = ops.upload(link, mission, [MISSION], method="auto", check=False)
         assert not r.ok and r.method == "mission" and "at item 3 of 6" in r.error
         assert any("sent with the mission protocol" in n for n in r.notes)
 
