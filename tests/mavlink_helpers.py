@@ -125,9 +125,10 @@ def query_start_home(query: int = 0, scenario=None) -> str:
     return start_as_home(scenario, scenario.queries[query])
 
 
-def check_plan_round_trip(link, autopilot: str, tmp_path) -> None:
-    """The paper plan uploads (verified), and a download written to a .plan and read again
-    holds the same mission, fence and rally points."""
+def check_plan_round_trip(link, autopilot: str, tmp_path):
+    """The paper plan uploads (verified: every list's items counted, its upload and verify
+    timed), and a download written to a .plan and read again holds the same mission, fence and
+    rally points. Returns the mission sent."""
     from mavplan.formats.qgc_plan import read_plan, write_plan
     from mavplan.mavlink import operations as ops
     from mavplan.mavlink.verify import compare
@@ -136,12 +137,15 @@ def check_plan_round_trip(link, autopilot: str, tmp_path) -> None:
     mission = paper_mission(autopilot)
     results = ops.upload(link, mission)
     assert [r.ok for r in results] == [True, True, True], [r.error for r in results]
+    assert [r.items for r in results] == [len(mission.mission), len(mission.fence), len(mission.rally)]
+    assert all(r.verify_s is not None and r.elapsed_s > 0 for r in results)
     held, downs = ops.download(link)
     assert all(d.ok for d in downs)
     write_plan(held, tmp_path / "held.plan")
     again = read_plan(tmp_path / "held.plan")
     for mtype in (MISSION, FENCE, RALLY):
         assert compare(mission.items(mtype), again.items(mtype), autopilot, mission_type=mtype) is None
+    return mission
 
 
 def check_clear_every_list(link, autopilot: str) -> None:

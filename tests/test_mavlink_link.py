@@ -8,7 +8,6 @@ import time
 
 import pytest
 
-from mavplan.formats.qgc_plan import read_plan, write_plan
 from mavplan.mavlink import operations as ops
 from mavplan.dialect import MAV
 from mavplan.mavlink.results import Failure
@@ -19,7 +18,7 @@ from mavplan.mavlink.transfer import Timing
 from mavplan.mavlink.verify import compare
 from mavplan.mission.model import FENCE, MISSION, RALLY
 
-from mavlink_helpers import big_mission, paper_mission, running_sim, vehicle_link
+from mavlink_helpers import big_mission, check_plan_round_trip, paper_mission, running_sim, vehicle_link
 
 FLAVOURS = ("ardupilot", "px4")
 QUICK = Timing(timeout_s=0.3, retries=2)
@@ -27,21 +26,11 @@ QUICK = Timing(timeout_s=0.3, retries=2)
 
 @pytest.mark.parametrize("autopilot", FLAVOURS)
 def test_upload_verify_download_round_trip_through_a_plan_file(autopilot, tmp_path):
-    mission = paper_mission(autopilot)
-    assert mission.fence and len(mission.rally) == 2
+    assert paper_mission(autopilot).fence and len(paper_mission(autopilot).rally) == 2
     with running_sim(autopilot=autopilot) as (sim, url), vehicle_link(url) as link:
         assert link.vehicle.flavour == autopilot
-        results = ops.upload(link, mission)
-        assert [r.ok for r in results] == [True, True, True], [r.error for r in results]
-        assert [r.items for r in results] == [len(mission.mission), len(mission.fence), len(mission.rally)]
-        assert all(r.verify_s is not None and r.elapsed_s > 0 for r in results)
-        held, downs = ops.download(link)
-    assert all(d.ok for d in downs)
-    write_plan(held, tmp_path / "down.plan")
-    again = read_plan(tmp_path / "down.plan")
-    # The file read back holds what the vehicle keeps of every uploaded item.
-    for mtype in (MISSION, FENCE, RALLY):
-        assert compare(mission.items(mtype), again.items(mtype), autopilot, mission_type=mtype) is None
+        # the file read back holds what the vehicle keeps of every uploaded item
+        mission = check_plan_round_trip(link, autopilot, tmp_path)
     # and the simulated vehicle stored exactly those
     for mtype in (MISSION, FENCE, RALLY):
         assert compare(mission.items(mtype), sim.store.items(mtype), autopilot, mission_type=mtype) is None
