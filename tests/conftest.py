@@ -13,6 +13,23 @@ SITL_MODULES = {"test_fly_px4_sitl.py", "test_fly_sitl.py", "test_mavlink_px4.py
 SITL_FIXTURES = {"arducopter", "px4"}
 
 
+# Without them the suite is CPU-bound and spends much of its time waiting on simulated flights:
+# `pytest -m "not sitl"` runs it on two workers (pytest-xdist, from the test extra) unless told
+# otherwise (-n, -p no:xdist). With real autopilots in the run it stays in one process: their
+# lockstep simulations must not share the cores with other tests.
+FAST_RUN_WORKERS = 2
+
+
+@pytest.hookimpl(tryfirst=True)
+def pytest_cmdline_main(config):
+    if hasattr(config, "workerinput") or not config.pluginmanager.hasplugin("xdist"):
+        return
+    marks = " ".join(str(config.getoption("markexpr", "") or "").replace("'", " ").replace('"', " ").split())
+    if marks == "not sitl" and not config.getoption("numprocesses", None) and not config.getoption("usepdb", False):
+        config.option.numprocesses = FAST_RUN_WORKERS
+        config.option.dist = "loadfile"  # a file's tests on one worker: module fixtures and tallies stay whole
+
+
 def pytest_collection_modifyitems(config, items):
     for item in items:
         if item.path.name in SITL_MODULES or SITL_FIXTURES & set(getattr(item, "fixturenames", ())):

@@ -17,7 +17,9 @@ from mavplan.cli import main
 
 MISSIONS = Path(__file__).resolve().parent.parent / "missions"
 WINGSPANS = (None, 0.5, 1.5, 2.0, 5.0)
-# every planner on the small maps; the exact planner alone on the maze (43 obstacles, a 6.5 m gap)
+# Every planner on each map as written (the maze's 43 obstacles and 6.5 m gap: the exact planner
+# alone); the other wingspans with the exact planner, which answers for whether a path exists
+# (benchmarks/bench_defaults.py runs every planner at every wingspan, as processes).
 PLANNERS = {"maze": "visibility"}
 
 
@@ -38,7 +40,8 @@ def _variant(tmp_path: Path, name: str, wingspan: float | None) -> Path:
 def test_every_map_plans_with_the_defaults(name, wingspan, tmp_path, capsys):
     scenario = _variant(tmp_path, name, wingspan)
     out = tmp_path / "out"
-    code = main(["plan", str(scenario), "--planner", PLANNERS.get(name, "all"), "--no-figures", "--out", str(out)])
+    planner = PLANNERS.get(name, "all") if wingspan is None else "visibility"
+    code = main(["plan", str(scenario), "--planner", planner, "--no-figures", "--out", str(out)])
     err = capsys.readouterr().err
     assert "internal error" not in err and "Traceback" not in err
     if code == 2:  # only a scenario that is itself invalid at this wingspan

@@ -20,7 +20,7 @@ from mavplan.scenario.model import CircleObstacle
 from mavlink_helpers import SimProcess, query_start_home, sim_processes
 
 MISSIONS = Path(__file__).resolve().parent.parent / "missions"
-SPEEDUP = 40
+SPEEDUP = 80
 
 
 def fly(*args, timeout: float = 180) -> subprocess.CompletedProcess:
@@ -134,7 +134,9 @@ def test_a_plane_lands_at_the_goal_with_its_landing_sequence(sim, tmp_path):
 def test_fly_says_when_the_vehicle_is_not_the_scenarios_type(sim):
     plane = load_scenario(MISSIONS / "plane.yaml")
     s = sim("--home", query_start_home(0, plane))  # a copter
-    r = fly(MISSIONS / "plane.yaml", "--connect", s.url, "--planner", "visibility", "--json")
+    # (a copter flying a plane's mission never circles its end: the flight is cut short, the
+    # warning is what is looked at)
+    r = fly(MISSIONS / "plane.yaml", "--connect", s.url, "--planner", "visibility", "--json", "--flight-timeout", "60")
     assert "vehicle.type is plane, but the vehicle reports itself as a multicopter" in r.stderr
 
 
