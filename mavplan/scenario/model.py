@@ -21,7 +21,8 @@ from mavplan.scenario.vehicles import (DEFAULT_MAX_BANK_DEG, DEFAULT_VERTICAL_CL
                                        flies_as_plane, turn_radius)
 
 AUTOPILOTS = tuple(MISSION_AUTOPILOTS)  # what vehicle.autopilot may name
-TOP_KEYS = {"name", "origin", "area", "vehicle", "obstacles", "queries", "planners", "rally", "mission"}
+TOP_KEYS = {"name", "origin", "area", "vehicle", "obstacles", "queries", "planners", "rally", "mission", "fleet",
+            "separation"}
 REQUIRED_TOP = ("origin", "area", "vehicle", "queries")
 VEHICLE_DEFAULTS = {"altitude": 20.0, "speed": 5.0, "autopilot": "ardupilot", "type": DEFAULT_VEHICLE_TYPE,
                     "max_bank_deg": DEFAULT_MAX_BANK_DEG, "vertical_clearance": DEFAULT_VERTICAL_CLEARANCE_M}
@@ -155,6 +156,9 @@ class Scenario:
     planners: dict[str, dict[str, Any]] = field(default_factory=dict)
     rally: tuple[tuple[float, float], ...] = ()
     mission: MissionSettings = field(default_factory=MissionSettings)
+    # Several vehicles (mavplan.scenario.fleet): who flies which queries, and how far apart they keep
+    fleet: tuple[Any, ...] = ()  # FleetVehicle
+    separation: Any = None  # Separation; None without a fleet
 
     @property
     def area_polygon(self) -> Polygon:

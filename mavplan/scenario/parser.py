@@ -118,31 +118,48 @@ class Parser:
         planners = self.planner_params(top.get("planners", {}) or {})
         rally = self.points_list(top.get("rally", []) or [], "rally")
         mission = self.mission_settings(top.get("mission", {}) or {}, "mission", vehicle)
+        fleet, separation = self.fleet(top, vehicle, len(queries))
         return Scenario(name=name, file=self.label, origin=origin, frame=self.frame, area=area,
                         vehicle=vehicle, obstacles=tuple(obstacles), queries=tuple(queries),
-                        planners=planners, rally=tuple(rally), mission=mission)
+                        planners=planners, rally=tuple(rally), mission=mission, fleet=fleet, separation=separation)
 
-    def vehicle(self, value: Any) -> Vehicle:
-        v = self.mapping(value, "vehicle")
-        self.keys(v, "vehicle", VEHICLE_KEYS, ("wingspan",))
-        merged = {**VEHICLE_DEFAULTS, **v}
-        wingspan = self.number(merged["wingspan"], "vehicle.wingspan", positive=True, hi=MAX_WINGSPAN_M, why=" m")
-        altitude = self.number(merged["altitude"], "vehicle.altitude", positive=True)
+    def fleet(self, top: dict, vehicle: Vehicle, n_queries: int):
+        """``fleet:`` and ``separation:`` (mavplan.scenario.fleet); a separation needs a fleet."""
+        from mavplan.scenario.fleet import parse_fleet, parse_separation
+
+        if "fleet" not in top:
+            if "separation" in top:
+                self.fail("separation", "only a fleet keeps a separation: add fleet: (the vehicles and their queries)")
+            return (), None
+        fleet = parse_fleet(self, top["fleet"], vehicle, n_queries)
+        return fleet, parse_separation(self, top.get("separation", {}) or {})
+
+    def vehicle(self, value: Any, fld: str = "vehicle", inherit: Vehicle | None = None) -> Vehicle:
+        """The ``vehicle`` mapping; with ``inherit``, a fleet member's overrides of it (``fld``
+        names the member, whose mapping the caller has checked for unknown keys)."""
+        v = self.mapping(value, fld)
+        if inherit is None:
+            self.keys(v, fld, VEHICLE_KEYS, ("wingspan",))
+        base = VEHICLE_DEFAULTS if inherit is None else {k: getattr(inherit, k) for k in VEHICLE_KEYS}
+        merged = {**base, **v}
+        wingspan = self.number(merged["wingspan"], f"{fld}.wingspan", positive=True, hi=MAX_WINGSPAN_M, why=" m")
+        altitude = self.number(merged["altitude"], f"{fld}.altitude", positive=True)
         if altitude >= MAX_ALTITUDE_M:
-            self.fail("vehicle.altitude", f"must be below {number(MAX_ALTITUDE_M)} m (ArduPilot refuses mission "
-                                          f"items from there up), got {number(altitude)}")
-        speed = self.number(merged["speed"], "vehicle.speed", positive=True, hi=MAX_SPEED_MS, why=" m/s")
+            self.fail(f"{fld}.altitude", f"must be below {number(MAX_ALTITUDE_M)} m (ArduPilot refuses mission "
+                                         f"items from there up), got {number(altitude)}")
+        speed = self.number(merged["speed"], f"{fld}.speed", positive=True, hi=MAX_SPEED_MS, why=" m/s")
         autopilot = merged["autopilot"]
         if autopilot not in AUTOPILOTS:
-            self.fail("vehicle.autopilot", f"expected one of {', '.join(AUTOPILOTS)}, got {short(autopilot)}")
+            self.fail(f"{fld}.autopilot", f"expected one of {', '.join(AUTOPILOTS)}, got {short(autopilot)}")
         kind = merged["type"]
         if kind not in VEHICLE_TYPES:
-            self.fail("vehicle.type", f"expected one of {', '.join(VEHICLE_TYPES)}, got {short(kind)}")
+            self.fail(f"{fld}.type", f"expected one of {', '.join(VEHICLE_TYPES)}, got {short(kind)}")
         lo, hi = MAX_BANK_RANGE_DEG
-        bank = self.number(merged["max_bank_deg"], "vehicle.max_bank_deg", lo=lo, hi=hi, why=" degrees")
-        clearance = self.number(merged["vertical_clearance"], "vehicle.vertical_clearance", lo=0.0,
+        bank = self.number(merged["max_bank_deg"], f"{fld}.max_bank_deg", lo=lo, hi=hi, why=" degrees")
+        clearance = self.number(merged["vertical_clearance"], f"{fld}.vertical_clearance", lo=0.0,
                                 hi=MAX_ALTITUDE_M, why=" m")
-        return Vehicle(wingspan, altitude, speed, autopilot, kind, bank, clearance, typed="type" in v)
+        typed = "type" in v or (inherit is not None and inherit.typed)
+        return Vehicle(wingspan, altitude, speed, autopilot, kind, bank, clearance, typed=typed)
 
     def mission_settings(self, value: Any, fld: str, vehicle: Vehicle, keys: set[str] | None = None,
                          m: dict | None = None) -> MissionSettings:
