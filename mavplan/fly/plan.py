@@ -19,28 +19,21 @@ else, rather than shrinking for the whole flight to what the tightest goal allow
 from __future__ import annotations
 
 import dataclasses
-import math
 
 import numpy as np
 
 from mavplan.fly.flight_plan import AT_START_M, FlightPlan, FlightPlanError, Leg, start_as_home
-from mavplan.mission.model import MAV, Mission
+from mavplan.mission.corner_stops import DEFAULT_CORNER_HOLD_S, corner_turns, stopping_mission
 from mavplan.mission.options import MissionOptions
 from mavplan.scenario.model import Query, Scenario
 from mavplan.scenario.vehicles import TRACKING_MARGINS_M
 from mavplan.world.free_space import World
 
-CORNER_DEG = 2.0  # turns sharper than this get a stop: a run of gentle turns round a grown corner adds up
 # Tracking margins beyond the wingspan, per (autopilot, airframe): mavplan.scenario.vehicles
 DEFAULT_MARGINS = TRACKING_MARGINS_M
 # PX4 multicopters fly missions at most this fast (DO_CHANGE_SPEED): slower, they overshoot a
 # corner stop less, and come into the next leg nearer its line.
 PX4_COPTER_MAX_SPEED = 3.0
-DEFAULT_CORNER_HOLD_S = 1.0
-# Acceptance radius at a corner stop (NAV_WAYPOINT param2): PX4 switches to the next waypoint,
-# and starts rounding the corner, once within it (its default, NAV_ACC_RAD, is 2 m);
-# ArduCopter ignores it and stops on the point.
-CORNER_ACCEPT_M = 0.3
 # A hop into the margin is flown slowly, and so are the last metres before it: PX4 SIH, arriving
 # at a hop's start at 3 m/s, ran 1.3 m past it towards the obstacle the hop leads to (and 0.8 m
 # past the goal after), 1.99 m from it with a 2 m wingspan. A stop cannot take back an overshoot
@@ -239,7 +232,7 @@ def plan_flight(scenario: Scenario, planner: str, queries: list[int], here_xy: n
         leg.last = len(points) - 1
     path = np.asarray(points, float)
     settings = _leg_speeds(legs, [leg_settings(planning, leg.query, options) for leg in legs])
-    mission = _mission(planning, world, path, options, hold, settings)
+    mission = stopping_mission(planning, world, path, options, hold, settings)
     seqs = [int(s) for s in mission.point_seq if s >= 0]
     first_seq = seqs[0] if seqs else 0
     plan = FlightPlan(scenario, planning, world, legs, path, mission, margin, hold, first_seq, list(queries))
@@ -338,44 +331,6 @@ def _leg_speeds(legs: list[Leg], settings: list) -> list:
     for first, leg_setting in out:
         merged[first] = leg_setting
     return sorted(merged.items(), key=lambda kv: kv[0])
-
-
-def _mission(scenario: Scenario, world: World, path: np.ndarray, options: MissionOptions, hold: float,
-             legs) -> Mission:
-    from mavplan.mission.builder import build_mission
-
-    mission = build_mission(scenario, path, options, world=world, legs=legs)
-    if hold <= 0:
-        return mission
-    # Stop at every corner: a hold time makes ArduCopter and PX4 come to rest on the waypoint
-    # instead of rounding the corner towards the obstacle it turns round.
-    turns = corner_turns(path)
-    items = mission.mission
-    for i, turn in enumerate(turns):
-        k = int(mission.point_seq[i])
-        if turn > math.radians(CORNER_DEG) and k >= 0 and items[k].command == MAV.MAV_CMD_NAV_WAYPOINT:
-            items[k] = items[k].replace(param1=max(float(hold), items[k].param1), param2=CORNER_ACCEPT_M)
-    # the fly-back for RTL (when there is one) passes the same corners the other way
-    last = int(mission.point_seq[len(path) - 1])
-    back = [k for k in range(last + 1, len(items)) if items[k].command == MAV.MAV_CMD_NAV_WAYPOINT]
-    for j, k in enumerate(back):
-        i = len(path) - 2 - j
-        if 0 < i < len(path) - 1 and turns[i] > math.radians(CORNER_DEG):
-            items[k] = items[k].replace(param1=max(float(hold), items[k].param1), param2=CORNER_ACCEPT_M)
-    return mission
-
-
-def corner_turns(path: np.ndarray) -> np.ndarray:
-    """Heading change at each point of the path (radians; 0 at both ends)."""
-    out = np.zeros(len(path))
-    if len(path) < 3:
-        return out
-    d1 = path[1:-1] - path[:-2]
-    d2 = path[2:] - path[1:-1]
-    a = np.arctan2(d1[:, 1], d1[:, 0])
-    b = np.arctan2(d2[:, 1], d2[:, 0])
-    out[1:-1] = np.abs((b - a + np.pi) % (2 * np.pi) - np.pi)
-    return out
 
 
 __all__ = ["plan_flight", "Hops", "corner_turns", "DEFAULT_MARGINS"]
