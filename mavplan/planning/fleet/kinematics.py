@@ -1,0 +1,90 @@
+"""How fast a multicopter flies a mission, per autopilot: the speed profile the fleet's
+timelines are predicted with, the time buffer round them, and how far a vehicle runs on after
+it is told to stop.
+
+The numbers are fitted from ArduCopter 4.6.2 SITL flights (benchmarks/fleet_calibrate.py,
+benchmarks/data/fleet_calibration.json; docs/fleet.md has the tables). A mission that stops
+at every corner is flown stop to stop: from rest, up to the commanded speed, and down to rest
+again, so its timing is that of each straight run between stops, which depends on the run's
+length and speed and little else.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class Kinematics:
+    """A multicopter's flight, as predicted; speeds in m/s, accelerations in m/s^2, times in s."""
+
+    accel: float = 1.6  # effective horizontal acceleration and braking between stops
+    climb: float = 2.5  # take-off climb rate
+    takeoff_overhead: float = 2.0  # arming to the climb's end, beyond altitude / climb
+    stop_dwell: float = 0.6  # at rest at a stop beyond its hold (reaching it, starting again)
+    descent_high: float = 1.5  # landing descent above land_alt_low
+    descent_low: float = 0.5  # landing descent below it (ArduCopter LAND_SPEED)
+    land_alt_low: float = 10.0  # m (ArduCopter LAND_ALT_LOW)
+    land_overhead: float = 3.0  # touchdown to disarmed
+    rtl_speed: float = 10.0  # ArduCopter RTL flies at WPNAV_SPEED (RTL_SPEED 0)
+    rtl_alt: float = 15.0  # m: RTL climbs to at least this (RTL_ALT)
+    rtl_loiter: float = 5.0  # s over home before it descends (RTL_LOIT_TIME)
+    # Stopping: after a stop is commanded (MAV_CMD_DO_PAUSE_CONTINUE, or a hold mode) the vehicle
+    # runs on by ``stop_latency`` x speed + speed^2 / (2 ``stop_decel``) (ArduCopter's jerk-limited
+    # braking: 6.9 m from 4.9 m/s on SITL), and by ``start_stop_m`` when stopped just after it
+    # set off from rest.
+    stop_latency: float = 0.45
+    stop_decel: float = 2.0
+    start_stop_m: float = 1.5
+    # Timing error of the prediction: a vehicle is where the timeline puts it within
+    # buffer0 + buffer_rate x (time since the fleet started), either way.
+    buffer0: float = 1.0
+    buffer_rate: float = 0.03
+    # How far the flown track strays from the route (stopping at corners): the stretches are
+    # widened by it (docs/flying.md: 0.44 m at most on ArduCopter, 1.5 m on PX4 SIH).
+    track_error: float = 0.5
+
+    def stopping_distance(self, speed: float) -> float:
+        """How far the vehicle runs on at ``speed`` after a stop is commanded."""
+        return self.stop_latency * speed + speed * speed / (2.0 * self.stop_decel)
+
+    def buffer(self, t):
+        """Seconds either way that the vehicle may be off its timeline at time ``t`` (or times)."""
+        return self.buffer0 + self.buffer_rate * np.maximum(t, 0.0)
+
+    def takeoff_time(self, altitude: float) -> float:
+        return altitude / self.climb + self.takeoff_overhead
+
+    def landing_time(self, altitude: float) -> float:
+        high = max(altitude - self.land_alt_low, 0.0)
+        return high / self.descent_high + min(altitude, self.land_alt_low) / self.descent_low + self.land_overhead
+
+
+ARDUCOPTER = Kinematics()
+# PX4 1.15 (MPC_ACC_HOR 3, MPC_Z_V_AUTO_UP 3, MPC_LAND_SPEED 0.7): its own defaults, and mavplan
+# flies PX4 multicopters at 3 m/s at most (mavplan.fly.plan); braking from the Hold switch.
+PX4_COPTER = Kinematics(accel=2.0, climb=3.0, takeoff_overhead=4.0, stop_dwell=1.0, descent_high=1.0,
+                        descent_low=0.7, land_alt_low=10.0, land_overhead=3.0, rtl_speed=5.0, rtl_alt=60.0,
+                        rtl_loiter=0.0, stop_latency=0.8, stop_decel=1.5, start_stop_m=2.0, buffer0=2.0,
+                        buffer_rate=0.05, track_error=1.5)
+KINEMATICS = {"ardupilot": ARDUCOPTER, "px4": PX4_COPTER}
+
+
+def kinematics_for(autopilot: str) -> Kinematics:
+    return KINEMATICS.get(autopilot, ARDUCOPTER)
+
+
+def segment_time(length: float, speed: float, accel: float) -> float:
+    """Rest to rest over ``length`` with a speed limit and a trapezoidal profile."""
+    if length <= 0:
+        return 0.0
+    reach = speed * speed / accel  # metres to speed up and slow down again
+    if length >= reach:
+        return length / speed + speed / accel
+    return 2.0 * math.sqrt(length / accel)
+
+
+__all__ = ["Kinematics", "ARDUCOPTER", "PX4_COPTER", "KINEMATICS", "kinematics_for", "segment_time"]
