@@ -16,6 +16,7 @@ from mavplan.atomic import write_text
 from mavplan.formats.base import DEFAULT_FORMATS, SUFFIXES
 from mavplan.formats.render import render
 from mavplan.mission.builder import build_mission
+from mavplan.mission.model import Mission
 from mavplan.mission.options import MissionOptions
 from mavplan.scenario.model import Scenario
 from mavplan.world.free_space import World
@@ -30,9 +31,15 @@ def render_mission_files(scenario: Scenario, world: World | None, smoothed_xy: n
     ``query`` gives the mission its settings (altitude, speed, end: mavplan.scenario.legs).
     """
     mission = build_mission(scenario, smoothed_xy, options or MissionOptions(), world=world, query=query)
+    return render_built(mission, scenario, smoothed_xy, formats)
+
+
+def render_built(mission: Mission, scenario: Scenario, path_xy: np.ndarray,
+                 formats: Sequence[str] | None) -> dict[str, str]:
+    """Format name -> file text of a mission already built (a fleet member's, with its holds)."""
     chosen = dict.fromkeys(DEFAULT_FORMATS if formats is None else formats)
     empty = {"fence": not mission.fence, "rally": not mission.rally}
-    return {fmt: render(fmt, mission, scenario, np.asarray(smoothed_xy, float)) for fmt in chosen
+    return {fmt: render(fmt, mission, scenario, np.asarray(path_xy, float)) for fmt in chosen
             if not empty.get(fmt, False)}
 
 
@@ -42,7 +49,11 @@ def write_mission_files(scenario: Scenario, world: World | None, smoothed_xy: np
     """Write stem.plan / .waypoints / .geojson / .kml / .fence.txt / .rally.txt (those in
     ``formats``; fence and rally files only when there is a fence or are rally points); returns
     the paths."""
-    texts = render_mission_files(scenario, world, smoothed_xy, formats, options, query)
+    return write_texts(render_mission_files(scenario, world, smoothed_xy, formats, options, query), stem)
+
+
+def write_texts(texts: dict[str, str], stem: Path) -> list[Path]:
+    """Each format's text written to ``stem`` + its suffix; returns the paths."""
     stem = Path(stem)
     written = []
     for fmt, text in texts.items():
@@ -52,4 +63,4 @@ def write_mission_files(scenario: Scenario, world: World | None, smoothed_xy: np
     return written
 
 
-__all__ = ["render_mission_files", "write_mission_files"]
+__all__ = ["render_mission_files", "write_mission_files", "render_built", "write_texts"]
