@@ -69,6 +69,9 @@ def _plan(args: argparse.Namespace, figures) -> int:
     from mavplan.planning.smoothing.smooth import SmoothOptions
 
     scenario, world = load_world(args.scenario)
+    if scenario.fleet:
+        figures.show(scenario, world, [])  # the fleet's figure is drawn here
+        return _plan_fleet(args, scenario, world)
     names = available() if args.planner == "all" else [args.planner]
     figures.show(scenario, world, names)
     overrides = parse_overrides(args.param)
@@ -170,6 +173,52 @@ def _plan(args: argparse.Namespace, figures) -> int:
     return 3 if any(not r.found for r in results) else 0
 
 
+def _plan_fleet(args: argparse.Namespace, scenario, world) -> int:
+    """A fleet (mavplan.fly.fleet_plan): every vehicle's mission with its holds, result.json and
+    fleet.png; exit 3 when no schedule keeps the separation (the error names the pair and place)."""
+    from mavplan.commands.flags import mission_options_from_args
+    from mavplan.fly.fleet_files import draw_plan, fleet_document, write_member_files
+    from mavplan.fly.fleet_plan import plan_fleet
+    from mavplan.outputset import StagedOutputs
+    from mavplan.planners import available
+
+    if args.planner == "all" or args.planner not in available():
+        raise MavplanError(f"--planner: a fleet is planned with one planner ({', '.join(available())}), "
+                           f"got {args.planner!r}")
+    if args.query != "all":
+        raise MavplanError("--query: a fleet flies the queries its fleet: section gives each vehicle; leave --query out")
+    overrides = parse_overrides(args.param)
+    check_planner_memory(scenario, world, args.planner, overrides.get(args.planner))
+    out_dir = Path(args.out) if args.out else Path("out") / safe_name(scenario.name)
+    atomic.check_writable_dir(out_dir, "--out" if args.out else "output directory")
+    with step("planning the fleet"):
+        plan = plan_fleet(scenario, args.planner, options=mission_options_from_args(args), seed=args.seed,
+                          params=overrides.get(args.planner))
+    doc = fleet_document(plan, args.planner, args.seed)
+    formats = tuple(f for f in getattr(args, "formats", None) or DEFAULT_FORMATS if f != "html")
+    with StagedOutputs(out_dir, is_plan_output, "--out" if args.out else "output directory") as stage, \
+            step("writing mission files" + ("" if args.no_figures else " and the figure")):
+        write_member_files(plan, stage.dir, args.planner, formats)
+        if not args.no_figures:
+            draw_plan(plan, world, stage.dir / "fleet.png")
+        atomic.write_text(stage.dir / "result.json", json.dumps(doc, indent=1) + "\n")
+    for entry in doc["fleet"]:
+        holds = ", ".join(f"{h['seconds']:g} s at ({h['x']:.1f}, {h['y']:.1f})" for h in entry["holds"]) or "none"
+        info(f"{entry['name']:>10}: queries {', '.join(map(str, entry['queries']))}, {entry['route_m']:.0f} m, "
+             f"ends at {entry['predicted_end_s']:.0f} s (alone {entry['alone_s']:.0f} s); holds: {holds}")
+    c = doc["min_separation"]
+    info(f"predicted: closest {doc['min_separation_m']:.2f} m ({c['pair'][0]} and {c['pair'][1]} at {c['t']:.0f} s), "
+         f"separation {scenario.separation.describe()}; makespan {doc['makespan_s']:.0f} s, longest alone "
+         f"{doc['longest_alone_s']:.0f} s")
+    for note in plan.notes:
+        warn(note)
+    info(f"wrote {len(stage.written)} files to {out_dir}/")
+    if args.json:
+        json.dump(doc, sys.stdout, indent=1)
+        sys.stdout.write("\n")
+    return 0
+
+
 def _record_fence_margins(doc: dict, fitted: dict, options) -> str | None:
     """Each result's fence (``fence``: the margin its edges keep from the route, and its items)
     and, at the top, the smallest margin of them all: ArduPilot's FENCE_MARGIN must be no more.
@@ -212,10 +261,13 @@ def is_plan_output(name: str) -> bool:
     when a rerun does not write them again."""
     from mavplan.planners import available
 
+    from mavplan.fly.fleet_files import is_fleet_output
+
     planners = "|".join(map(re.escape, available()))
     suffixes = "|".join(map(re.escape, SUFFIXES.values()))
     return name in ("result.json", "plan.html") or \
-        re.fullmatch(rf"({planners})(\.png|_q\d+({suffixes}))", name) is not None
+        re.fullmatch(rf"({planners})(\.png|_q\d+({suffixes}))", name) is not None or \
+        is_fleet_output(name, available(), list(SUFFIXES.values()))
 
 
 class _Missions:

@@ -74,6 +74,7 @@ class FlyOptions:
     smoothing: object = None
     loiter_turns: float = 1.0  # a flight that ends circling is followed for this many turns
     restore_params: bool = False  # put back every parameter the flight changed, after it
+    tick: Callable[[Commander, object], None] | None = None  # (commander, plan) as the flight is followed
 
 
 @dataclass
@@ -175,7 +176,7 @@ def fly(link, scenario, options: FlyOptions, progress: Progress | None = None) -
         result.armed_at = t.vehicle_time()
         t.recording = True
         follow(cmd, plan, options.timeout_s or default_timeout(plan, scenario, options.loiter_turns), say,
-               options.loiter_turns, result)
+               options.loiter_turns, result, options.tick)
         result.ok = True
     except MavlinkError as exc:
         result.error = str(exc)
@@ -336,9 +337,10 @@ def default_timeout(plan, scenario, loiter_turns: float = 1.0) -> float:
 
 
 def follow(cmd: Commander, plan, timeout_s: float, say: Progress, loiter_turns: float = 1.0,
-           result: FlightResult | None = None) -> None:
+           result: FlightResult | None = None, tick: Callable[[Commander, object], None] | None = None) -> None:
     """Until the mission's end (for a plane that ends circling: ``loiter_turns`` turns round
-    the loiter's centre); raises FlightError on a breach, an early disarm or the time-out."""
+    the loiter's centre); raises FlightError on a breach, an early disarm or the time-out.
+    ``tick`` is called with the commander and the plan at every turn of the loop."""
     t = cmd.telemetry
     items = plan.mission.mission
     last_wp = max(i for i, it in enumerate(items) if it.command == MAV.MAV_CMD_NAV_WAYPOINT)
@@ -350,6 +352,8 @@ def follow(cmd: Commander, plan, timeout_s: float, say: Progress, loiter_turns: 
         if end == MAV.MAV_CMD_NAV_LOITER_UNLIM else None
     while True:
         cmd.pump(0.05)
+        if tick is not None:
+            tick(cmd, plan)
         now = t.vehicle_time()
         if t.mission_current == len(items) - 1 and result is not None and result.end_started is None:
             result.end_started = now
