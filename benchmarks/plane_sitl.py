@@ -69,14 +69,17 @@ def print_table(args, table) -> bool:
     return True
 
 
-def start_sitl(workdir: str | Path, instance: int, speedup: float = 10, home: str | None = None) -> Sitl:
+def start_sitl(workdir: str | Path, instance: int, speedup: float = 10, home: str | None = None,
+               vehicle: str = "plane", sysid: int | None = None) -> Sitl:
     launcher = os.environ.get("MAVPLAN_SITL", DEFAULT_LAUNCHER)
     workdir = Path(workdir)
     shutil.rmtree(workdir, ignore_errors=True)
     workdir.mkdir(parents=True)
-    args = [launcher, "plane", str(workdir), "--speedup", f"{speedup:g}", "--instance", str(instance), "--wipe"]
+    args = [launcher, vehicle, str(workdir), "--speedup", f"{speedup:g}", "--instance", str(instance), "--wipe"]
     if home:
         args += ["--home", home]
+    if sysid is not None:
+        args += ["--sysid", str(sysid)]
     proc = subprocess.Popen(args, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
     time.sleep(0.3)
     if proc.poll() is not None:
