@@ -112,7 +112,7 @@ class Stopper:
 def fly(url: str, sc, q: int, stopper: Stopper | None = None):
     """`mavplan fly`'s flight of query ``q`` from where the vehicle stands (the library's)."""
     from mavplan.fly import FlyOptions
-    from mavplan.fly.runner import fly as fly_it
+    from mavplan.fly.session import fly as fly_it
     from mavplan.mavlink import link as links
     from mavplan.mavlink.link import connect
 

@@ -58,7 +58,8 @@ def run(args: argparse.Namespace) -> int:
     from mavplan.errors import MavplanError
     from mavplan.commands.flags import mission_options_from_args
     from mavplan.fly.report import build_report, write_report
-    from mavplan.fly.runner import EXIT_CLEARANCE, FlyOptions, fly
+    from mavplan.fly.runner import EXIT_CLEARANCE, FlyOptions
+    from mavplan.fly.session import fly
     from mavplan.planners import available
     from mavplan.atomic import check_writable_dir
     from pathlib import Path

@@ -24,7 +24,8 @@ The steps a SITL test script needs, as a Python API::
 from mavplan.fly.flight_plan import FlightPlan, FlightPlanError
 from mavplan.fly.plan import plan_flight
 from mavplan.fly.report import build_report, write_report
-from mavplan.fly.runner import FlightResult, FlyOptions, fly
+from mavplan.fly.runner import FlightResult, FlyOptions
+from mavplan.fly.session import fly
 
 __all__ = ["fly", "FlyOptions", "FlightResult", "plan_flight", "FlightPlan", "FlightPlanError", "build_report",
            "write_report"]

@@ -1,6 +1,6 @@
-"""Fly a planned mission the way a SITL test script would, and record what was flown.
+"""The steps of a scripted flight (mavplan.fly.session puts them together), and what was flown.
 
-:func:`fly` waits for the vehicle to be ready to arm (GPS fix, ArduPilot's EKF, the pre-arm
+A flight waits for the vehicle to be ready to arm (GPS fix, ArduPilot's EKF, the pre-arm
 checks: it says which it is still waiting for), plans from where the vehicle stands
 (:mod:`mavplan.fly.plan`), uploads mission, fence and rally points (verified), arms and starts
 the mission the way each autopilot expects, and follows MISSION_CURRENT, MISSION_ITEM_REACHED
@@ -25,7 +25,6 @@ from typing import Callable
 
 import numpy as np
 
-from mavplan.mavlink import operations as ops
 from mavplan.mavlink.control import Commander, Sample
 from mavplan.dialect import MAV
 from mavplan.mavlink.results import Failure, MavlinkError, TransferResult
@@ -112,97 +111,6 @@ class FlightError(MavlinkError):
         super().__init__(message, Failure.TIMEOUT)
         self.kind = failure
         self.exit_code = exit_code
-
-
-def fly(link, scenario, options: FlyOptions, progress: Progress | None = None) -> FlightResult:
-    """Plan from where the vehicle is, upload, arm, fly and follow the mission to its end."""
-    from mavplan.fly.params import ParamChanges
-    from mavplan.fly.flight_plan import vehicle_xy
-    from mavplan.fly.plan import plan_flight
-    from mavplan.fly.setup import apply_changes, enable_fence, read_guidance
-
-    say = progress or (lambda text: None)
-    vehicle = link.vehicle
-    plane = vehicle.is_plane
-    planned = planned_type(scenario, vehicle, say)
-    cmd = Commander(link, vehicle.flavour, plane)
-    t = cmd.telemetry
-    result = FlightResult(False, flavour=vehicle.flavour, vehicle=vehicle.describe(), param_changes=ParamChanges())
-    arduplane = vehicle.flavour == "ardupilot" and planned == "plane"
-    try:
-        streams = dict(STREAMS)
-        if vehicle.flavour == "ardupilot":
-            streams.update(ARDUPILOT_STREAMS)
-        if vehicle.flavour == "px4":
-            streams.update({m: 0 for m in PX4_QUIET})
-        cmd.request_streams(streams)
-        # a plane's guidance is read first: RTL_AUTOLAND among it is set before the pre-arm checks
-        guidance = read_guidance(cmd, say) if arduplane else None
-        configure(cmd, say, result.param_changes, guidance)
-        wait_ready(cmd, options.ready_timeout_s, say)
-        here = vehicle_xy(scenario, t.position.lat, t.position.lon)
-        queries = options.queries or [0]
-        heading = t.heading_deg if arduplane else None
-        plan = plan_flight(scenario, options.planner, queries, here, _autopilot(vehicle.flavour), options.mission,
-                           options.margin, options.corner_hold_s, planned == "plane", options.seed, options.params,
-                           options.smoothing, vehicle_params=guidance, heading_deg=heading)
-        result.plan = plan
-        legs = ", ".join(f"{leg.kind} {leg.query}" for leg in plan.legs)
-        say(f"planned {legs}: {_length(plan.path):.0f} m, {len(plan.mission.mission)} mission items")
-        for note in plan.notes:
-            say(f"warning: {note}")
-        if plan.guidance is not None:
-            say(plan.guidance.describe() + (f"; {plan.guidance.speed_note}" if plan.guidance.speed_note else ""))
-            say(f"climbing out on {plan.heading_deg:.0f} degrees; the end: {plan.end.note}")
-        if arduplane:
-            apply_changes(cmd, plan, guidance, result.param_changes, say)
-        result.uploads = ops.upload(link, plan.mission, timing=options.timing)
-        failed = next((r for r in result.uploads if not r.ok), None)
-        if failed is not None:
-            raise MavlinkError(f"{failed.type_name} upload failed: {failed.error}", failed.failure)
-        if plan.mission.fence:
-            from mavplan.mavlink.fence_margin import hold_fence_margin
-
-            def record(name: str, value: float, old: float, why: str) -> float:
-                return result.param_changes.set(cmd, name, value, why, {name: old}).confirmed
-
-            note = hold_fence_margin(link, plan.mission.fence_margin, set_it=True, setter=record)
-            if note:
-                say(note)
-        if arduplane:
-            result.fence = enable_fence(cmd, plan, guidance, result.param_changes, say)
-        result.fence_breaches_before = t.fence_breaches
-        start(cmd)
-        result.armed_at = t.vehicle_time()
-        t.recording = True
-        follow(cmd, plan, options.timeout_s or default_timeout(plan, scenario, options.loiter_turns), say,
-               options.loiter_turns, result, options.tick)
-        result.ok = True
-    except MavlinkError as exc:
-        result.error = str(exc)
-        result.failure = getattr(exc, "kind", exc.failure.value)
-        result.exit_code = exc.exit_code
-        if t.armed:
-            result.safe_action = make_safe(cmd, say)
-    finally:
-        result.track = list(t.track)
-        result.reached = dict(t.reached)
-        result.passed = dict(t.passed)
-        result.texts = list(t.texts)
-        result.ended_at = t.vehicle_time()
-        result.home = t.home
-        result.ended_mode = cmd.mode_name()
-        result.fence_breaches, result.fence_breach_status = t.fence_breaches, t.fence_breach
-        if options.restore_params and result.param_changes.changes:
-            try:
-                for r in result.param_changes.restore(cmd):
-                    say(f"restored {r['name']} = {r['value']:g}" if r["restored"] else
-                        f"did not restore {r['name']}: {r['why']}")
-            except MavlinkError as exc:
-                say(f"could not restore the parameters: {exc}")
-        if t in link.observers:
-            link.observers.remove(t)
-    return result
 
 
 def planned_type(scenario, vehicle, say: Progress) -> str:
@@ -464,5 +372,5 @@ def make_safe(cmd: Commander, say: Progress) -> str:
     return "tried RTL and LAND; both were refused"
 
 
-__all__ = ["fly", "FlyOptions", "FlightResult", "wait_ready", "start", "follow", "make_safe",
-           "EXIT_FLIGHT_FAILED", "EXIT_CLEARANCE"]
+__all__ = ["FlyOptions", "FlightResult", "FlightError", "wait_ready", "start", "follow", "make_safe", "configure",
+           "planned_type", "default_timeout", "EXIT_FLIGHT_FAILED", "EXIT_CLEARANCE"]
