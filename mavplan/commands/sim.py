@@ -74,15 +74,50 @@ def scenario_start(path: str | None):
     return GeoPoint(round(float(lat), 7), round(float(lon), 7), scenario.origin.alt)
 
 
+def fleet_size(text: str) -> int:
+    try:
+        n = int(text)
+    except ValueError:
+        n = 0
+    if not 1 <= n <= 250:
+        raise argparse.ArgumentTypeError(f"expected a number of vehicles, 1 to 250, got {text!r}")
+    return n
+
+
+def fleet_homes(path: str | None, n: int):
+    """Where each of ``n`` vehicles stands: its fleet member's first start (in the scenario's
+    fleet order), else the scenario's queries' starts in order."""
+    import numpy as np
+
+    from mavplan.errors import MavplanError
+    from mavplan.frame import GeoPoint
+    from mavplan.scenario.files import load_scenario
+
+    if path is None:
+        raise MavplanError("--vehicles: give --scenario FILE, whose starts the vehicles stand at")
+    scenario = load_scenario(path)
+    starts = [scenario.queries[m.queries[0]].start for m in scenario.fleet] or [q.start for q in scenario.queries]
+    if len(starts) < n:
+        raise MavplanError(f"--vehicles {n}: {path} has only {len(starts)} starts to stand the vehicles at")
+    out = []
+    for xy in starts[:n]:
+        lat, lon = scenario.frame.to_geodetic(np.asarray(xy, float))
+        out.append(GeoPoint(round(float(lat), 7), round(float(lon), 7), scenario.origin.alt))
+    return out
+
+
 def register(sub) -> None:
     p = sub.add_parser(
         "sim", help="run a simulated vehicle that serves the MAVLink mission protocol like PX4 or ArduPilot",
         description="A MAVLink vehicle on --listen: it heartbeats once a second and serves uploads, downloads "
                     "and clears of missions, fences and rally points the way the chosen autopilot does, "
                     "including its faults. Every fault is reproducible from --seed. Stop it with Ctrl-C.")
-    p.add_argument("--listen", required=True, metavar="URL",
+    p.add_argument("--listen", required=True, metavar="URL", action="append",
                    help="pymavlink connection string to serve on: udpin:HOST:PORT (answers whoever speaks first), "
-                        "tcpin:HOST:PORT, udpout:HOST:PORT")
+                        "tcpin:HOST:PORT, udpout:HOST:PORT; repeated, one vehicle on each (a fleet, on one clock)")
+    p.add_argument("--vehicles", type=fleet_size, default=None, metavar="N",
+                   help="a fleet of N vehicles on one clock: on --listen's port and the N - 1 after it, system ids "
+                        "--sysid and up, standing at the first starts of --scenario's fleet (else of its queries)")
     p.add_argument("--autopilot", choices=("ardupilot", "px4"), default="ardupilot",
                    help="whose behaviour on the wire to follow (default: ardupilot)")
     p.add_argument("--sysid", type=mavlink_id, default=1, help="its MAVLink system id (default: 1)")
@@ -143,6 +178,9 @@ def run(args: argparse.Namespace) -> int:
     except ValueError as exc:
         raise MavplanError(str(exc)) from None
     key = parse_key(args.signing_key) if args.signing_key is not None else None
+    if len(args.listen) > 1 or (args.vehicles or 1) > 1:
+        return _fleet(args, faults, key)
+    args.listen = args.listen[0]
     home = args.home or scenario_start(args.scenario)
     config = SimConfig(autopilot=args.autopilot, sysid=args.sysid, capacity=args.capacity, link=faults,
                        transfer=TransferFaults(reject=dict(args.reject), stall_at=args.stall_at,
@@ -154,6 +192,10 @@ def run(args: argparse.Namespace) -> int:
                                                                vanish_after_s=args.vanish_after, drift=args.drift)))
     try:
         sim = SimVehicle(args.listen, config)
+        if args.fly:
+            from mavplan.mavlink.sim.fleet import holding
+
+            holding(sim)
     except OSError as exc:
         raise MavplanError(f"--listen {args.listen}: cannot listen there ({exc.strerror or exc})") from None
     except ValueError as exc:
@@ -163,10 +205,47 @@ def run(args: argparse.Namespace) -> int:
          f"{home.lat:.7f},{home.lon:.7f},{home.alt:g}"
          + (f", faults: drop {args.drop:g}, duplicate {args.duplicate:g}, reorder {args.reorder:g}, "
             f"delay {args.delay_ms:g} ms, seed {args.seed}" if faults.any else ""))
+    return _serve(sim, args.duration)
+
+
+def _serve(sim, duration) -> int:
     try:
-        sim.serve(args.duration)
+        sim.serve(duration)
     except KeyboardInterrupt:
         pass
     finally:
         sim.stop()
     return 0
+
+
+def _fleet(args: argparse.Namespace, faults, key) -> int:
+    """Several vehicles, one clock (mavplan.mavlink.sim.fleet)."""
+    from mavplan.commands.mavlink_common import info
+    from mavplan.errors import MavplanError
+    from mavplan.mavlink.sim import SimConfig
+    from mavplan.mavlink.sim.fleet import SimFleet, fleet_configs, fleet_urls
+    from mavplan.mavlink.sim.flight import FlightConfig
+
+    if args.home is not None:
+        raise MavplanError("--home: a fleet stands at its scenario's starts (--scenario); leave --home out")
+    n = args.vehicles or len(args.listen)
+    if len(args.listen) > 1 and args.vehicles not in (None, len(args.listen)):
+        raise MavplanError(f"--vehicles {args.vehicles}: {len(args.listen)} --listen given, one per vehicle")
+    try:
+        urls = args.listen if len(args.listen) > 1 else fleet_urls(args.listen[0], n)
+    except ValueError as exc:
+        raise MavplanError(f"--listen: {exc}") from None
+    if args.sysid + n - 1 > 255:
+        raise MavplanError(f"--sysid {args.sysid}: {n} vehicles need system ids up to {args.sysid + n - 1}, beyond 255")
+    base = SimConfig(autopilot=args.autopilot, capacity=args.capacity, link=faults, signing_key=key, seed=args.seed,
+                     speedup=args.speedup, plane=args.frame == "plane", fly=args.fly,
+                     flight=FlightConfig(plane=args.frame == "plane", ready_s=max(args.ready_after, 0.0)))
+    configs = fleet_configs(base, fleet_homes(args.scenario, n), args.sysid)
+    try:
+        fleet = SimFleet(urls, configs)
+    except OSError as exc:
+        raise MavplanError(f"--listen: cannot listen there ({exc.strerror or exc})") from None
+    for url, c in zip(urls, configs):
+        info(f"mavplan sim: {args.autopilot} {args.frame}, system {c.sysid}, on {url}, home "
+             f"{c.home.lat:.7f},{c.home.lon:.7f},{c.home.alt:g}")
+    return _serve(fleet, args.duration)
