@@ -25,9 +25,9 @@ def register(sub) -> None:
     p.add_argument("--seed", type=int, default=0, help="random seed for the planner (default: 0)")
     p.add_argument("--report", default=None, metavar="DIR",
                    help="write flight.json, track.geojson and flight.png to DIR")
-    p.add_argument("--log", default=None, metavar="FILE|DIR",
+    p.add_argument("--log", default=None, metavar="FILE|DIR", action="append",
                    help="take the report's track from the autopilot's own log (.BIN dataflash or .ulg; the newest "
-                        "in DIR) instead of the telemetry")
+                        "in DIR) instead of the telemetry; for a fleet, NAME=FILE|DIR once per vehicle")
     p.add_argument("--margin", type=metres, default=None, metavar="M",
                    help="plan this far beyond the wingspan, for the vehicle's tracking error (default: 0.25 m "
                         "for an ArduCopter, 1.5 m for a PX4 multicopter, 0.22 L1 distances for a plane, from "
@@ -43,7 +43,7 @@ def register(sub) -> None:
                    help="after the flight, set every vehicle parameter the flight changed back to what it was "
                         "(the report lists them either way)")
     add_mission_arguments(p, with_formats=False)
-    add_connection_arguments(p, with_types=False)
+    add_connection_arguments(p, with_types=False, fleet=True)
     p.set_defaults(func=run)
 
 
@@ -82,6 +82,14 @@ def run(args: argparse.Namespace) -> int:
     if planner not in available():
         raise MavplanError(f"--planner: unknown planner {planner!r} (available: {', '.join(available())})")
     scenario, world = load_world(location)
+    if scenario.fleet or any("=" in c for c in args.connect):
+        return _fly_fleet(args, scenario, planner)
+    if len(args.connect) > 1:
+        raise MavplanError("--connect: one vehicle flies a scenario without a fleet: give --connect once")
+    args.connect = args.connect[0]
+    if args.log is not None and len(args.log) > 1:
+        raise MavplanError("--log: one vehicle flies a scenario without a fleet: give --log once")
+    args.log = args.log[0] if args.log else None
     queries = choose_queries(args.query, len(scenario.queries))
     if args.report:
         check_writable_dir(args.report, "--report")
@@ -147,5 +155,97 @@ def run(args: argparse.Namespace) -> int:
                         "closer than the wingspan")
         whys += report.get("faults") or []
         info(f"mavplan: error: the flight does not pass: {'; '.join(whys)}")
+        return EXIT_CLEARANCE
+    return 0
+
+
+def named(values: list[str] | None, flag: str, names: list[str], scenario_file: str, required: bool) -> dict[str, str]:
+    """NAME=VALUE pairs of a repeated flag, one per fleet member (all of them when ``required``)."""
+    from mavplan.errors import MavplanError
+
+    out: dict[str, str] = {}
+    for value in values or []:
+        name, sep, rest = value.partition("=")
+        if not sep or not rest or ":" in name or "/" in name:
+            raise MavplanError(f"{flag} {value}: a fleet takes {flag} NAME=VALUE, one per vehicle ({', '.join(names)})")
+        if name not in names:
+            raise MavplanError(f"{flag} {value}: {scenario_file}'s fleet has no vehicle {name!r} "
+                               f"(it has {', '.join(names)})")
+        if name in out:
+            raise MavplanError(f"{flag} {value}: {name} is given twice")
+        out[name] = rest
+    missing = [n for n in names if n not in out]
+    if required and missing:
+        raise MavplanError(f"{flag}: no {flag} for {', '.join(missing)}: a fleet flies every vehicle of its fleet: "
+                           f"section, {flag} NAME=URL for each")
+    return out
+
+
+def _fly_fleet(args: argparse.Namespace, scenario, planner: str) -> int:
+    """Every vehicle of the scenario's fleet, each on its --connect NAME=URL (mavplan.fly.fleet)."""
+    import json
+    import sys
+
+    from mavplan.atomic import check_writable_dir
+    from mavplan.commands.flags import mission_options_from_args
+    from mavplan.commands.mavlink_common import info, timing_from_args
+    from mavplan.errors import MavplanError
+    from mavplan.fly.fleet import FleetOptions, fly_fleet
+    from mavplan.fly.fleet_report import fleet_report, write_fleet_report
+    from mavplan.fly.runner import EXIT_CLEARANCE
+    from mavplan.mavlink.link import connect
+    from mavplan.mavlink.signing import signing_from_args
+
+    if not scenario.fleet:
+        raise MavplanError(f"--connect {args.connect[0]}: NAME=URL is for a fleet, and {scenario.file} has no fleet: "
+                           "section")
+    if args.query != "0" or args.target_system is not None:
+        raise MavplanError("--query, --target-system: a fleet flies the queries its fleet: section gives each "
+                           "vehicle, each answering with its own system id (the fleet's sysid:)")
+    names = [m.name for m in scenario.fleet]
+    urls = named(args.connect, "--connect", names, scenario.file, required=True)
+    logs = named(args.log, "--log", names, scenario.file, required=False)
+    if args.report:
+        check_writable_dir(args.report, "--report")
+    signing = signing_from_args(args.signing_key, args.allow_unsigned)
+    links = {}
+    try:
+        for m in scenario.fleet:
+            link = connect(urls[m.name], source_system=args.source_system, signing=signing, timeout=args.wait)
+            links[m.name] = link
+            vehicle = link.wait_vehicle(args.wait, None, args.target_component)  # its system id: checked after
+            info(f"{m.name}: {vehicle.describe()} on {urls[m.name]}")
+        options = FleetOptions(planner=planner, mission=mission_options_from_args(args), margin=args.margin,
+                               corner_hold_s=args.corner_hold, seed=args.seed, timing=timing_from_args(args),
+                               restore_params=args.restore_params)
+        tty = sys.stderr.isatty()
+        result = fly_fleet(links, scenario, options, lambda text: (tty or " item " not in text) and info(f"fly: {text}"))
+    finally:
+        for link in links.values():
+            link.close()
+    doc = fleet_report(result, scenario, logs)
+    if args.report:
+        written = write_fleet_report(doc, result, scenario, args.report)
+        info(f"wrote {len(written)} files to {args.report}/")
+    if args.json:
+        print(json.dumps({k: v for k, v in doc.items() if k != "vehicles"}), flush=True)
+    for name, v in doc["vehicles"].items():
+        info(f"{name}: closest approach {v['closest_approach_m']} m (wingspan {v['wingspan_m']:g} m), every waypoint "
+             f"reached: {v['all_waypoints_reached']}, {v['flight_time_s'] or 0:.0f} s" + ("" if v["ok"] else " - FAILS"))
+    for p in doc["pairs"]:
+        info(f"{p['pair'][0]} and {p['pair'][1]}: closest {p['closest_m']} m at {p.get('t', 0):.1f} s"
+             + ("" if p["held"] else f" - closer than the {scenario.separation.horizontal_m:g} m separation"))
+    for e in doc["holds"]:
+        info(f"{e['vehicle']} {'held' if e['held'] else 'let go'} at {e['t']:.1f} s: {e['why']}")
+    if not doc["clocks"]["together"]:
+        info(f"warning: the vehicles' clocks ran at different rates ({doc['clocks']['rates']}): their own times do "
+             "not match; the tracks are compared on the ground's clock")
+    if result.error:
+        info(f"mavplan: error: the fleet's flight failed: {result.error}")
+        return result.exit_code or 7
+    if not doc["ok"]:
+        why = [f"{p['pair'][0]} and {p['pair'][1]} came {p['closest_m']} m apart" for p in doc["pairs"] if not p["held"]]
+        why += [f"{n} does not pass" for n, v in doc["vehicles"].items() if not v["ok"]]
+        info(f"mavplan: error: the flight does not pass: {'; '.join(why)}")
         return EXIT_CLEARANCE
     return 0

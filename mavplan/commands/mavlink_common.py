@@ -17,12 +17,13 @@ TYPE_CHOICES = ("mission", "fence", "rally", "all")
 DEFAULT_WAIT_S = 10.0
 
 
-def add_connection_arguments(p: argparse.ArgumentParser, with_types: bool = True, default_type: str | None = None) \
-        -> None:
+def add_connection_arguments(p: argparse.ArgumentParser, with_types: bool = True, default_type: str | None = None,
+                             fleet: bool = False) -> None:
     g = p.add_argument_group("connection")
-    g.add_argument("--connect", required=True, metavar="URL",
+    g.add_argument("--connect", required=True, metavar="NAME=URL" if fleet else "URL", action="append" if fleet else None,
                    help="pymavlink connection string: udpin:HOST:PORT, udpout:HOST:PORT, udp:..., tcp:HOST:PORT, "
-                        "tcpin:HOST:PORT, or a serial device with ,BAUD")
+                        "tcpin:HOST:PORT, or a serial device with ,BAUD" +
+                        ("; for a scenario's fleet, NAME=URL once per vehicle" if fleet else ""))
     if with_types:
         g.add_argument("--type", choices=TYPE_CHOICES, default=default_type,
                        help="which list: mission, fence, rally or all (default: everything the input holds)"

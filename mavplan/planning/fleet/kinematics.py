@@ -34,11 +34,13 @@ class Kinematics:
     rtl_loiter: float = 5.0  # s over home before it descends (RTL_LOIT_TIME)
     # Stopping: after a stop is commanded (MAV_CMD_DO_PAUSE_CONTINUE, or a hold mode) the vehicle
     # runs on by ``stop_latency`` x speed + speed^2 / (2 ``stop_decel``) (ArduCopter's jerk-limited
-    # braking: 6.9 m from 4.9 m/s on SITL), and by ``start_stop_m`` when stopped just after it
-    # set off from rest.
+    # braking: 6.9 m from 5 m/s, 15.7 m from 8 m/s on SITL); told to stop just as it sets off from
+    # rest towards a leg flown at v, by ``start_lin`` x v + ``start_quad`` x v^2 (it follows its
+    # trajectory as that slows down: 1.1, 2.0 and 3.9 m for legs at 3, 5 and 8 m/s).
     stop_latency: float = 0.45
-    stop_decel: float = 2.0
-    start_stop_m: float = 1.5
+    stop_decel: float = 2.5
+    start_lin: float = 0.35
+    start_quad: float = 0.02
     # Timing error of the prediction: a vehicle is where the timeline puts it within
     # buffer0 + buffer_rate x (time since the fleet started), either way.
     buffer0: float = 1.0
@@ -50,6 +52,10 @@ class Kinematics:
     def stopping_distance(self, speed: float) -> float:
         """How far the vehicle runs on at ``speed`` after a stop is commanded."""
         return self.stop_latency * speed + speed * speed / (2.0 * self.stop_decel)
+
+    def setting_off_distance(self, speed: float) -> float:
+        """How far it runs on when told to stop as it sets off towards a leg flown at ``speed``."""
+        return self.start_lin * speed + self.start_quad * speed * speed
 
     def buffer(self, t):
         """Seconds either way that the vehicle may be off its timeline at time ``t`` (or times)."""
@@ -68,7 +74,7 @@ ARDUCOPTER = Kinematics()
 # flies PX4 multicopters at 3 m/s at most (mavplan.fly.plan); braking from the Hold switch.
 PX4_COPTER = Kinematics(accel=2.0, climb=3.0, takeoff_overhead=4.0, stop_dwell=1.0, descent_high=1.0,
                         descent_low=0.7, land_alt_low=10.0, land_overhead=3.0, rtl_speed=5.0, rtl_alt=60.0,
-                        rtl_loiter=0.0, stop_latency=0.8, stop_decel=1.5, start_stop_m=2.0, buffer0=2.0,
+                        rtl_loiter=0.0, stop_latency=0.8, stop_decel=1.5, start_lin=0.6, start_quad=0.05, buffer0=2.0,
                         buffer_rate=0.05, track_error=1.5)
 KINEMATICS = {"ardupilot": ARDUCOPTER, "px4": PX4_COPTER}
 

@@ -14,6 +14,9 @@ from mavplan.planning.fleet.route import Route
 
 BACK_M = 1.0  # the estimate may go back this far (the track wobbles about the route)
 AHEAD_M = 40.0  # and jump ahead at most this far between two positions
+# Where the route passes the same place twice (a way back along the path), the nearer pass in
+# arc length wins: a candidate this much farther from the route per metre ahead is as good.
+AHEAD_COST = 0.1
 
 
 class Progress:
@@ -35,8 +38,8 @@ class Progress:
         dist = np.linalg.norm(foot - p, axis=1)
         at = r.s[:-1] + f * np.sqrt(self.len2)
         near = (r.s[1:] >= self.s - self.back) & (r.s[:-1] <= self.s + self.ahead)
-        dist = np.where(near, dist, np.inf)
-        k = int(np.argmin(dist))
+        cost = np.where(near, dist + AHEAD_COST * np.maximum(at - self.s, 0.0), np.inf)
+        k = int(np.argmin(cost))
         self.off = float(dist[k])
         self.s = max(float(np.clip(at[k], self.s - self.back, self.s + self.ahead)), 0.0)
         return self.s

@@ -124,18 +124,19 @@ def gate_before(route: Route, run: Run, merged: list[tuple[float, float]]) -> Ga
     free_from = max(before) if before else 0.0
     first_stop = float(route.s[1])  # the first waypoint, above home after the climb
     free_from = max(free_from, first_stop)
-    if start - free_from < kin.start_stop_m + GATE_MARGIN_M:
-        return None
     speed = route.horizontal_speed(max(start - 1e-3, 0.0))
+    setting_off = kin.setting_off_distance(speed) + GATE_MARGIN_M
+    if start - free_from < setting_off:
+        return None
     reach = kin.stopping_distance(speed) + GATE_MARGIN_M
     if start - reach >= free_from:
         return Gate(start - reach, stop=False)
     # no room to stop from speed: it comes to rest at the latest point it can, and is held there
     candidates = route.stop_positions()
-    at_rest = candidates[(candidates >= free_from - 1e-9) & (candidates <= start - kin.start_stop_m)]
+    at_rest = candidates[(candidates >= free_from - 1e-9) & (candidates <= start - setting_off)]
     if len(at_rest):
         return Gate(float(at_rest.max()), stop=False)
-    return Gate(max(free_from, start - kin.start_stop_m - GATE_MARGIN_M), stop=True)
+    return Gate(max(free_from, start - setting_off), stop=True)
 
 
 __all__ = ["Run", "Link", "Gate", "shared_stretches", "merged_runs", "gate_before", "SAMPLE_M"]
