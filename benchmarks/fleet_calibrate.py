@@ -48,7 +48,10 @@ FIELD = {
 }
 TIMING = (0, 1, 2)  # flown one after another from where the last left the vehicle
 STOPPING = (3, 4, 5)  # each with a stop commanded just after it sets off, and one at speed
-FITTED = ("accel", "stop_dwell", "takeoff_overhead", "climb", "descent_high", "descent_low", "land_overhead")
+# fitted; the climb and descent rates are ArduCopter's defaults (WPNAV_SPEED_UP, WPNAV_SPEED_DN, LAND_SPEED)
+# (on the horizontal path, where a vehicle's time decides where it is; the take-off's two parts
+# are one sum there)
+FITTED = ("accel", "accel_lag", "stop_dwell", "takeoff_overhead", "climb", "rtl_loiter")
 
 
 def scenario():
@@ -126,30 +129,40 @@ def fly(url: str, sc, q: int, stopper: Stopper | None = None):
         link.close()
 
 
-def flown_progress(sc, result, log) -> tuple[np.ndarray, np.ndarray, np.ndarray, object]:
+def flown_progress(sc, mission, armed: float, ended: float, log) -> tuple[np.ndarray, np.ndarray, np.ndarray, object]:
     """Times since arming, arc lengths on the mission's route, and distances off it, from the log."""
     from mavplan.mission.fleet_route import route_of_mission
     from mavplan.planning.fleet.progress import Progress
 
-    track = log.between(result.armed_at, result.ended_at)
+    track = log.between(armed, ended)
     xy = np.asarray(sc.frame.to_local(track.lat, track.lon), float).reshape(-1, 2)
-    route = route_of_mission("v", result.plan.mission, sc.frame).route
+    route = route_of_mission("v", mission, sc.frame).route
     progress = Progress(route)
     s, off = [], []
     for p, z in zip(xy, track.alt):
         s.append(progress.update((p[0], p[1], max(float(z), 0.0))))
         off.append(progress.off)
-    return track.t - result.armed_at, np.maximum.accumulate(np.asarray(s)), np.asarray(off), route
+    return track.t - armed, np.maximum.accumulate(np.asarray(s)), np.asarray(off), route
 
 
-def timing_errors(route, t_act: np.ndarray, s_act: np.ndarray, kin) -> tuple[np.ndarray, np.ndarray]:
-    """(predicted time, actual - predicted) for every metre of the route the vehicle reached."""
-    import dataclasses
-
+def timing_errors(mission, sc, t_act: np.ndarray, s_act: np.ndarray, kin,
+                  horizontal: bool = False) -> tuple[np.ndarray, np.ndarray]:
+    """(predicted time, actual - predicted) for every metre of the route the vehicle reached
+    (``horizontal``: of its horizontal path only, where its time decides where it is)."""
+    from mavplan.mission.fleet_route import route_of_mission
     from mavplan.planning.fleet.timeline import timeline
 
-    tl = timeline(dataclasses.replace(route, kin=kin))
+    route = route_of_mission("v", mission, sc.frame, kin).route
+    tl = timeline(route)
     grid = np.arange(0.5, min(route.length, float(s_act.max())) - 0.2, 1.0)
+    if horizontal:
+        seg = np.clip(np.searchsorted(route.s, grid, side="right") - 1, 0, len(route.vertical) - 1)
+        grid = grid[~route.vertical[seg]]
+        # where it rests, a vehicle wobbles a few centimetres past the point while it holds: the
+        # metre after each stop says when it arrived, not when it set off
+        rests = route.s[route.rest]
+        before = rests[np.clip(np.searchsorted(rests, grid, side="right") - 1, 0, len(rests) - 1)]
+        grid = grid[grid - before > 1.0]
     reached = np.searchsorted(s_act, grid, side="left")
     ok = reached < len(s_act)
     grid, reached = grid[ok], reached[ok]
@@ -157,8 +170,8 @@ def timing_errors(route, t_act: np.ndarray, s_act: np.ndarray, kin) -> tuple[np.
     return pred, t_act[reached] - pred
 
 
-def fit(flights: list, base):
-    """Kinematics fitted to every flight's timing (least squares), and the residual errors."""
+def fit(flights: list, sc, base):
+    """Kinematics fitted to every flight's timing on its horizontal path (least squares)."""
     import dataclasses
 
     from scipy.optimize import least_squares
@@ -168,49 +181,42 @@ def fit(flights: list, base):
 
     def residuals(x):
         kin = kin_of(x)
-        return np.concatenate([timing_errors(route, t, s, kin)[1] for route, t, s in flights])
+        return np.concatenate([timing_errors(mission, sc, t, s, kin, horizontal=True)[1] for mission, t, s in flights])
 
-    x0 = np.array([getattr(base, k) for k in FITTED])
-    got = least_squares(residuals, x0, bounds=(np.full(len(x0), 0.05), np.full(len(x0), 20.0)), diff_step=1e-2)
+    x0 = np.array([max(getattr(base, k), 0.1) for k in FITTED])
+    got = least_squares(residuals, x0, bounds=(np.full(len(x0), 0.0), np.full(len(x0), 30.0)), diff_step=1e-3)
     return kin_of(got.x)
 
 
-def envelope(pred: np.ndarray, err: np.ndarray, b0: float) -> float:
-    """The least rate with |err| <= b0 + rate * pred everywhere (t >= 1 s)."""
-    k = pred >= 1.0
-    return float(max(0.0, np.max((np.abs(err[k]) - b0) / pred[k]))) if k.any() else 0.0
+def envelope(errors: list[tuple[np.ndarray, np.ndarray]], typical_s: float = 60.0) -> tuple[float, float]:
+    """(b0, rate) with |error| <= b0 + rate * t for every point, the least b0 + rate * typical_s."""
+    best = None
+    for rate in np.linspace(0.0, 0.2, 201):
+        b0 = max(float(np.max(np.abs(e) - rate * np.maximum(p, 0.0))) for p, e in errors)
+        if best is None or b0 + rate * typical_s < best[0] + best[1] * typical_s:
+            best = (b0, float(rate))
+    return best
 
 
-def stopping(sc, result, stopper, log) -> list[dict]:
+def stopping(t: np.ndarray, s: np.ndarray, armed: float, events: list[dict]) -> list[dict]:
     """How far the vehicle ran on after each stop it was told to make."""
-    t, s, _, _ = flown_progress(sc, result, log)
     out = []
-    for e in stopper.events:
+    for e in events:
         if not e["accepted"]:
             out.append({**e, "ran_on_m": None})
             continue
-        t0, t1 = e["t"] - result.armed_at, e.get("continued", e["t"] + 5) - result.armed_at
+        t0, t1 = e["t"] - armed, e.get("continued", e["t"] + 5) - armed
         at = float(np.interp(t0, t, s))
-        during = s[(t >= t0) & (t <= t1)]
-        out.append({**e, "ran_on_m": float(during.max() - at) if len(during) else None,
-                    "stopped_after_s": float(t[(t >= t0) & (t <= t1)][np.argmax(during)] - t0) if len(during) else None})
+        sel = (t >= t0) & (t <= t1)
+        out.append({**e, "ran_on_m": float(s[sel].max() - at) if sel.any() else None,
+                    "stopped_after_s": float(t[sel][np.argmax(s[sel])] - t0) if sel.any() else None})
     return out
 
 
-def main() -> int:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--instance", type=int, default=20)
-    ap.add_argument("--speedup", type=float, default=5.0, help="speedup of the timing flights (default 5)")
-    ap.add_argument("--work", default="/tmp/mavplan-fleet-calibration")
-    output_arguments(ap)
-    args = ap.parse_args()
-    if print_table(args, table):
-        return 0
-    from mavplan.planning.fleet.kinematics import ARDUCOPTER
-
-    sc = scenario()
+def fly_all(sc, args) -> list[dict]:
+    """Every flight of the calibration, as rows (where its log is, when it flew)."""
     work = Path(args.work)
-    rows, flights, stops = [], [], []
+    rows = []
     for phase, queries, speedup in (("timing", TIMING, args.speedup), ("stopping", STOPPING, 1.0)):
         sitl = start_sitl(work / phase, args.instance, speedup, home=home_of(sc, queries[0]), vehicle="copter")
         try:
@@ -219,35 +225,70 @@ def main() -> int:
                 result = fly(sitl.url, sc, q, stopper)
                 if not result.ok:
                     raise SystemExit(f"query {q}: the flight failed: {result.error}")
-                log = read_log(newest_bin(sitl.logs))
-                t, s, off, route = flown_progress(sc, result, log)
-                flights.append((route, t, s))
-                rows.append({"query": q, "phase": phase, "speedup": speedup, "speed": sc.queries[q].mission.speed,
-                             "altitude": sc.queries[q].alt, "end": sc.queries[q].mission.end,
-                             "route_m": route.length, "flight_s": float(t[-1]), "max_off_route_m": float(off.max()),
-                             "pauses": stopping(sc, result, stopper, log) if stopper is not None else []})
-                stops += rows[-1]["pauses"]
-                print(f"{phase} query {q}: {route.length:.0f} m in {t[-1]:.1f} s, off the route by at most "
-                      f"{off.max():.2f} m", flush=True)
+                rows.append({"query": q, "phase": phase, "speedup": speedup, "log": str(newest_bin(sitl.logs)),
+                             "armed_at": result.armed_at, "ended_at": result.ended_at,
+                             "from": [float(v) for v in result.plan.path[0]],
+                             "events": stopper.events if stopper is not None else []})
+                print(f"{phase} query {q}: flown", flush=True)
         finally:
             sitl.stop()
-    timing_only = [f for f, r in zip(flights, rows) if r["phase"] == "timing"]
-    kin = fit(timing_only, ARDUCOPTER)
-    for (route, t, s), row in zip(flights, rows):
-        pred, err = timing_errors(route, t, s, kin)
-        row["timing_error_s"] = {"max_abs": float(np.max(np.abs(err))), "mean": float(np.mean(err)),
-                                 "at_end": float(err[-1]), "predicted_end_s": float(pred[-1])}
-        row["errors"] = [[float(p), float(e)] for p, e in zip(pred[::5], err[::5])]
-    b0 = 1.0
-    rate = max(envelope(*timing_errors(route, t, s, kin), b0) for route, t, s in flights)
-    moving = [p for p in stops if p["ran_on_m"] is not None and p["what"] == "at speed"]
+    return rows
+
+
+def analyse(sc, rows: list[dict]) -> dict:
+    from mavplan.fly.plan import plan_flight
+    from mavplan.planning.fleet.kinematics import ARDUCOPTER
+
+    flights, stops = [], []
+    logs: dict[str, object] = {}
+    for r in rows:
+        q = r["query"]
+        mission = plan_flight(sc, "visibility", [q], np.asarray(r["from"], float), "ardupilot").mission
+        log = logs.setdefault(r["log"], read_log(Path(r["log"])))
+        t, s, off, route = flown_progress(sc, mission, r["armed_at"], r["ended_at"], log)
+        flights.append((mission, t, s))
+        r.update({"speed": sc.queries[q].mission.speed, "altitude": sc.queries[q].alt, "end": sc.queries[q].mission.end,
+                  "route_m": route.length, "flight_s": float(t[-1]), "max_off_route_m": float(off.max()),
+                  "pauses": stopping(t, s, r["armed_at"], r["events"])})
+        stops += [(r["speed"], p) for p in r["pauses"]]
+    timing = [f for f, r in zip(flights, rows) if r["phase"] == "timing"]
+    kin = fit(timing, sc, ARDUCOPTER)
+    errors = []
+    for (mission, t, s), r in zip(flights, rows):
+        pred, err = timing_errors(mission, sc, t, s, kin)
+        r["timing_error_s"] = {"max_abs": float(np.max(np.abs(err))), "mean": float(np.mean(err)),
+                               "at_end": float(err[-1]), "predicted_end_s": float(pred[-1])}
+        r["errors"] = [[float(p), float(e)] for p, e in zip(pred[::5], err[::5])]
+        if r["phase"] == "timing":
+            errors.append(timing_errors(mission, sc, t, s, kin, horizontal=True))
+            h = errors[-1][1]
+            r["timing_error_s"]["horizontal_max_abs"] = float(np.max(np.abs(h)))
+    b0, rate = envelope(errors)
+    moving = [p for _, p in stops if p["ran_on_m"] is not None and p["what"] == "at speed"]
     a = np.array([[p["speed"], p["speed"] ** 2 / 2] for p in moving])
     (latency, inv_decel), *_ = np.linalg.lstsq(a, np.array([p["ran_on_m"] for p in moving]), rcond=None)
-    setting_off = [p["ran_on_m"] for p in stops if p["ran_on_m"] is not None and p["what"] == "setting off"]
-    doc = {"flights": rows, "fitted": {k: float(getattr(kin, k)) for k in FITTED},
-           "buffer": {"b0_s": b0, "rate": rate},
-           "stopping": {"latency_s": float(latency), "decel": float(1 / inv_decel) if inv_decel > 0 else None,
-                        "setting_off_max_m": max(setting_off) if setting_off else None}}
+    off = [(v, p["ran_on_m"]) for v, p in stops if p["ran_on_m"] is not None and p["what"] == "setting off"]
+    (lin, quad), *_ = np.linalg.lstsq(np.array([[v, v * v] for v, _ in off]), np.array([d for _, d in off]), rcond=None)
+    return {"flights": rows, "fitted": {k: float(getattr(kin, k)) for k in FITTED},
+            "buffer": {"b0_s": b0, "rate": rate},
+            "stopping": {"latency_s": float(latency), "decel": float(1 / inv_decel) if inv_decel > 0 else None,
+                         "setting_off": {"lin": float(lin), "quad": float(quad), "max_m": max(d for _, d in off)}}}
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--instance", type=int, default=20)
+    ap.add_argument("--speedup", type=float, default=5.0, help="speedup of the timing flights (default 5)")
+    ap.add_argument("--work", default="/tmp/mavplan-fleet-calibration")
+    ap.add_argument("--analyse", default=None, metavar="FILE",
+                    help="analyse again the flights of an earlier --json (their logs still in --work)")
+    output_arguments(ap)
+    args = ap.parse_args()
+    if print_table(args, table):
+        return 0
+    sc = scenario()
+    rows = json.loads(Path(args.analyse).read_text())["flights"] if args.analyse else fly_all(sc, args)
+    doc = analyse(sc, rows)
     if args.json:
         Path(args.json).write_text(json.dumps(doc, indent=1) + "\n")
     print(table(doc))
@@ -255,13 +296,14 @@ def main() -> int:
 
 
 def table(doc: dict) -> str:
-    lines = ["| query | phase | speed | altitude | end | route | flown | predicted | largest timing error | "
-             "off the route |", "|---:|---|---:|---:|---|---:|---:|---:|---:|---:|"]
+    lines = ["| query | phase | speed | altitude | end | route | flown | predicted | largest timing error (on the "
+             "horizontal path) | off the route |", "|---:|---|---:|---:|---|---:|---:|---:|---:|---:|"]
     for r in doc["flights"]:
         e = r["timing_error_s"]
+        flat = f" ({e['horizontal_max_abs']:.2f} s)" if "horizontal_max_abs" in e else " (paused: not fitted)"
         lines.append(f"| {r['query']} | {r['phase']} | {r['speed']:g} m/s | {r['altitude']:g} m | {r['end']} | "
                      f"{r['route_m']:.0f} m | {r['flight_s']:.1f} s | {e['predicted_end_s']:.1f} s | "
-                     f"{e['max_abs']:.2f} s | {r['max_off_route_m']:.2f} m |")
+                     f"{e['max_abs']:.2f} s{flat} | {r['max_off_route_m']:.2f} m |")
     lines += ["", "| pause | speed | ran on | stopped after |", "|---|---:|---:|---:|"]
     for r in doc["flights"]:
         for p in r["pauses"]:
@@ -270,9 +312,10 @@ def table(doc: dict) -> str:
             lines.append(f"| {p['what']} (query {r['query']}) | {p['speed']:.2f} m/s | {ran} | {after} |")
     f, b, st = doc["fitted"], doc["buffer"], doc["stopping"]
     lines += ["", "fitted: " + ", ".join(f"{k} {v:.3g}" for k, v in f.items()),
-              f"time buffer: {b['b0_s']:g} s + {b['rate']:.4f} x t",
-              f"stopping: latency {st['latency_s']:.2f} s, deceleration {st['decel']:.2f} m/s^2, "
-              f"setting off at most {st['setting_off_max_m']:.2f} m" if st["decel"] else "stopping: not fitted"]
+              f"time buffer: {b['b0_s']:.2f} s + {b['rate']:.4f} x t",
+              f"stopping at speed: latency {st['latency_s']:.2f} s, deceleration {st['decel']:.2f} m/s^2; setting off "
+              f"towards a leg at v: {st['setting_off']['lin']:.3f} v + {st['setting_off']['quad']:.4f} v^2 "
+              f"(at most {st['setting_off']['max_m']:.2f} m)" if st["decel"] else "stopping: not fitted"]
     return "\n".join(lines)
 
 

@@ -12,7 +12,7 @@ import numpy as np
 
 from mavplan.planning.fleet.route import Route
 
-BACK_M = 1.0  # the estimate may go back this far (the track wobbles about the route)
+BACK_M = 1.0  # the estimate may go back this far from the farthest it was (the track wobbles about the route)
 AHEAD_M = 40.0  # and jump ahead at most this far between two positions
 # Where the route passes the same place twice (a way back along the path), the nearer pass in
 # arc length wins: a candidate this much farther from the route per metre ahead is as good.
@@ -26,6 +26,7 @@ class Progress:
         self.d = np.diff(route.points, axis=0)
         self.len2 = np.maximum(np.einsum("ij,ij->i", self.d, self.d), 1e-12)
         self.s = 0.0
+        self.top = 0.0  # the farthest it has been
         self.back, self.ahead = back, ahead
         self.off = 0.0  # distance of the last position from the route
 
@@ -33,15 +34,20 @@ class Progress:
         """The arc length of position ``xyz`` (local x, y and m above home)."""
         p = np.asarray(xyz, float).reshape(3)
         r = self.route
-        f = np.clip(np.einsum("ij,ij->i", p - self.a, self.d) / self.len2, 0.0, 1.0)
+        length = np.sqrt(self.len2)
+        # the foot on each segment, within the part of it that the window allows
+        lo = np.clip((self.top - self.back - r.s[:-1]) / length, 0.0, 1.0)
+        hi = np.clip((self.top + self.ahead - r.s[:-1]) / length, 0.0, 1.0)
+        f = np.clip(np.einsum("ij,ij->i", p - self.a, self.d) / self.len2, lo, hi)
         foot = self.a + f[:, None] * self.d
         dist = np.linalg.norm(foot - p, axis=1)
-        at = r.s[:-1] + f * np.sqrt(self.len2)
-        near = (r.s[1:] >= self.s - self.back) & (r.s[:-1] <= self.s + self.ahead)
-        cost = np.where(near, dist + AHEAD_COST * np.maximum(at - self.s, 0.0), np.inf)
+        at = r.s[:-1] + f * length
+        near = (r.s[1:] >= self.top - self.back) & (r.s[:-1] <= self.top + self.ahead)
+        cost = np.where(near, dist + AHEAD_COST * np.maximum(at - self.top, 0.0), np.inf)
         k = int(np.argmin(cost))
         self.off = float(dist[k])
-        self.s = max(float(np.clip(at[k], self.s - self.back, self.s + self.ahead)), 0.0)
+        self.s = max(float(np.clip(at[k], self.top - self.back, self.top + self.ahead)), 0.0)
+        self.top = max(self.top, self.s)
         return self.s
 
     def track(self, xyz: np.ndarray) -> np.ndarray:

@@ -118,7 +118,7 @@ def build_route(name: str, home: tuple[float, float], altitude: float, waypoints
     """The route of a mission: climb at ``home`` to ``altitude``, the waypoints, then ``end``
     (LAND at the last waypoint, RTL home, or HOVER at the last waypoint)."""
     v = _Vertices(home, kin)
-    v.add(home[0], home[1], altitude, kin.climb, True, 0.0)
+    v.add(home[0], home[1], altitude, kin.climb, True, kin.takeoff_settle)
     wp_vertex = []
     for w in waypoints:
         here = np.array([w.xy[0], w.xy[1], w.z])
@@ -134,7 +134,7 @@ def build_route(name: str, home: tuple[float, float], altitude: float, waypoints
     if end == LAND:
         v.descend(last[0], last[1])
     elif end == RTL:
-        up = max(last[2], kin.rtl_alt)
+        up = kin.rtl_altitude(float(last[2]), float(np.hypot(*(last[:2] - np.asarray(home)))))
         if up > last[2] + 1e-6:
             v.add(last[0], last[1], up, kin.climb, True, 0.0)
         if np.hypot(*(last[:2] - np.asarray(home))) > 1e-6:

@@ -90,7 +90,8 @@ def timeline(route: Route) -> Timeline:
         j = i + 1  # the run from rest at i to the next rest (or vertical segment) at j
         while j < n - 1 and not route.rest[j] and not route.vertical[j]:
             j += 1
-        run_t, run_s = _profile(route.s[i:j + 1], route.speed[i:j], kin.accel)
+        speeds = route.speed[i:j]
+        run_t, run_s = _profile(route.s[i:j + 1], speeds, kin.effective_accel(float(speeds.max())))
         ts.extend((t + run_t[1:]).tolist())
         ss.extend(run_s[1:].tolist())
         t += float(run_t[-1])
