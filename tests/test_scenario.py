@@ -257,6 +257,13 @@ def gj_geom(geometry: dict, **props):
 
 
 BOWTIE = [[10, 10], [20, 20], [20, 10], [10, 20]]
+FLEET_BASE = {**BASE, "queries": BASE["queries"] + [{"start": [90, 90], "goal": [10, 10]}],
+              "fleet": [{"name": "alpha", "queries": [0], "sysid": 7}]}
+
+
+def fleet_with(member: dict) -> dict:
+    """FLEET_BASE with a second member."""
+    return {**FLEET_BASE, "fleet": FLEET_BASE["fleet"] + [member]}
 NAN, INF = float("nan"), float("inf")
 
 # (id, files (first is the scenario), file the error must name, field it must name, words of the problem)
@@ -477,6 +484,41 @@ BAD_CASES = [
      "features[0].properties.radius_m", "radius_m"),
     ("geojson-radius-string", gj_geom({"type": "Point", "coordinates": lonlat(50, 50)}, radius_m="5 m"), GJ,
      "features[0].properties.radius_m", "number"),
+    # fleets
+    ("fleet-not-a-list", {"s.yaml": {**FLEET_BASE, "fleet": {"name": "a"}}}, "s.yaml", "fleet", "non-empty list"),
+    ("fleet-no-name", {"s.yaml": fleet_with({"queries": [0]})}, "s.yaml", "fleet[1].name", "missing"),
+    ("fleet-bad-name", {"s.yaml": fleet_with({"name": "a b", "queries": [1]})}, "s.yaml", "fleet[1].name",
+     "letters, digits"),
+    ("fleet-name-twice", {"s.yaml": fleet_with({"name": "alpha", "queries": [1]})}, "s.yaml", "fleet[1].name",
+     "name of fleet[0] too"),
+    ("fleet-query-twice", {"s.yaml": fleet_with({"name": "bravo", "queries": [0]})}, "s.yaml",
+     "fleet[1].queries[0]", "flown by fleet[0] (alpha) already"),
+    ("fleet-no-such-query", {"s.yaml": fleet_with({"name": "bravo", "queries": [2]})}, "s.yaml",
+     "fleet[1].queries[0]", "there is no query 2"),
+    ("fleet-query-not-int", {"s.yaml": fleet_with({"name": "bravo", "queries": [True]})}, "s.yaml",
+     "fleet[1].queries[0]", "whole number"),
+    ("fleet-unknown-key", {"s.yaml": fleet_with({"name": "bravo", "queries": [1], "colour": "red"})}, "s.yaml",
+     "fleet[1].colour", "unknown key"),
+    ("fleet-bad-wingspan", {"s.yaml": fleet_with({"name": "bravo", "queries": [1], "wingspan": -1})}, "s.yaml",
+     "fleet[1].wingspan", "positive"),
+    ("fleet-bad-autopilot", {"s.yaml": fleet_with({"name": "bravo", "queries": [1], "autopilot": "inav"})},
+     "s.yaml", "fleet[1].autopilot", "expected one of"),
+    ("fleet-plane", {"s.yaml": fleet_with({"name": "bravo", "queries": [1], "type": "plane"})}, "s.yaml",
+     "fleet[1].type", "multicopters only"),
+    ("fleet-sysid-range", {"s.yaml": fleet_with({"name": "bravo", "queries": [1], "sysid": 256})}, "s.yaml",
+     "fleet[1].sysid", "between 1 and 255"),
+    ("fleet-sysid-twice", {"s.yaml": fleet_with({"name": "bravo", "queries": [1], "sysid": 7})}, "s.yaml",
+     "fleet[1].sysid", "system id 7 is fleet[0] (alpha)'s too"),
+    ("separation-negative", {"s.yaml": {**fleet_with({"name": "bravo", "queries": [1]}),
+                                        "separation": {"horizontal_m": 0}}}, "s.yaml", "separation.horizontal_m",
+     "positive"),
+    ("separation-unknown", {"s.yaml": {**fleet_with({"name": "bravo", "queries": [1]}),
+                                       "separation": {"lateral_m": 3}}}, "s.yaml", "separation.lateral_m",
+     "unknown key"),
+    ("separation-without-fleet", {"s.yaml": {**BASE, "separation": {"horizontal_m": 5}}}, "s.yaml", "separation",
+     "only a fleet"),
+    ("fleet-wider-start", {"s.yaml": fleet_with({"name": "bravo", "queries": [1], "wingspan": 12})}, "s.yaml",
+     "queries[1].start", "bravo flies it: fleet[1].wingspan"),
 ]
 
 
@@ -594,3 +636,16 @@ def test_area_far_from_origin_is_rejected(tmp_path):
     with pytest.raises(ScenarioError) as info:
         load_scenario(path)
     assert info.value.field == "origin" and "150 km" in str(info.value)
+
+
+def test_a_fleet_loads_with_each_members_vehicle(tmp_path):
+    doc = fleet_with({"name": "bravo", "queries": [1], "speed": 3, "altitude": 30, "autopilot": "px4"})
+    doc["separation"] = {"horizontal_m": 8, "vertical_m": 4}
+    scenario, _ = load_world(str(write_case(tmp_path, {"s.yaml": doc})))
+    alpha, bravo = scenario.fleet
+    assert (alpha.name, alpha.queries, alpha.sysid, alpha.vehicle) == ("alpha", (0,), 7, scenario.vehicle)
+    assert (bravo.vehicle.speed, bravo.vehicle.altitude, bravo.vehicle.autopilot) == (3.0, 30.0, "px4")
+    assert bravo.vehicle.wingspan == scenario.vehicle.wingspan and bravo.sysid is None
+    assert (scenario.separation.horizontal_m, scenario.separation.vertical_m) == (8.0, 4.0)
+    plain, _ = load_world(str(write_case(tmp_path, {"p.yaml": fleet_with({"name": "b", "queries": [1]})})))
+    assert plain.separation.horizontal_m == 5.0 and plain.separation.vertical_m is None

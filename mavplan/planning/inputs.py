@@ -19,7 +19,7 @@ def load_world(path: str | Path | None, warn: Callable[[str], None] | None = Non
     its legal but doubtful settings go to ``warn``, one line each."""
     from mavplan.scenario.files import load_scenario
     from mavplan.scenario.model import scenario_warnings
-    from mavplan.world.checks import check_queries
+    from mavplan.world.checks import check_fleet, check_queries
     from mavplan.world.free_space import World
 
     from mavplan.progress import step
@@ -29,6 +29,7 @@ def load_world(path: str | Path | None, warn: Callable[[str], None] | None = Non
     with step("building free space"):
         world = World.from_scenario(scenario)
     check_queries(world, scenario)
+    check_fleet(world, scenario)
     for line in scenario_warnings(scenario):
         if warn is not None:
             warn(line)

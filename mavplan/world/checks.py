@@ -29,6 +29,21 @@ def check_queries(world: World, scenario: Scenario) -> None:
         check_ground_points(world, scenario.file, ends)
 
 
+def check_fleet(world: World, scenario: Scenario) -> None:
+    """A fleet member with a wingspan of its own must find its starts and goals free with it."""
+    for m in scenario.fleet:
+        if m.vehicle.wingspan == scenario.vehicle.wingspan:
+            continue
+        own = World(world.area, world.obstacles, m.vehicle.wingspan)
+        for q in m.queries:
+            for end in ("start", "goal"):
+                try:
+                    check_endpoint(own, scenario.file, f"queries[{q}].{end}", getattr(scenario.queries[q], end))
+                except ScenarioError as exc:
+                    raise ScenarioError(exc.file, exc.field, f"{exc.problem} ({m.name} flies it: "
+                                                             f"{m.source}.wingspan)") from None
+
+
 def check_ground_points(world: World, file: str, points: list[tuple[str, tuple[float, float]]]) -> None:
     """Take-off and landing points keep the wingspan (plus the 1 cm margin) from every obstacle
     the vehicle flies over: it climbs and descends there."""
@@ -105,4 +120,4 @@ def _raw_distance(ob, xy) -> float:
     return float(ob.polygon().distance(shapely.points(xy)))
 
 
-__all__ = ["check_queries", "check_endpoint", "check_ground_points"]
+__all__ = ["check_queries", "check_endpoint", "check_ground_points", "check_fleet"]

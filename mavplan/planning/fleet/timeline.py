@@ -25,13 +25,6 @@ class Timeline:
     t: np.ndarray  # non-decreasing, from 0
     s: np.ndarray  # non-decreasing arc length at each t
 
-    def __post_init__(self) -> None:
-        # the curve as first arrivals (each s at its earliest t) and as departures (at its latest)
-        first = np.concatenate([[True], np.diff(self.s) > 1e-12])
-        last = np.concatenate([np.diff(self.s) > 1e-12, [True]])
-        self._arrive = (self.s[first], self.t[first])
-        self._depart = (self.s[last], self.t[last])
-
     @property
     def end_time(self) -> float:
         """When the vehicle's mission is over (landed and disarmed, or at its last hover)."""
@@ -41,17 +34,24 @@ class Timeline:
         """The first time the vehicle is at ``s0`` or beyond; -inf where that is its start."""
         if s0 <= 1e-9:
             return -np.inf
-        s, t = self._arrive
-        if s0 > s[-1] + 1e-9:
+        k = int(np.searchsorted(self.s, s0, side="left"))  # the first point at s0 or beyond
+        if k >= len(self.s):
             return np.inf
-        return float(np.interp(s0, s, t))
+        return self._between(k - 1, k, s0)
 
     def leave(self, s1: float) -> float:
         """The last time the vehicle is at ``s1`` or before it; inf where it ends there."""
-        s, t = self._depart
-        if s1 >= s[-1] - 1e-9:
+        k = int(np.searchsorted(self.s, s1, side="right"))  # the first point beyond s1
+        if k >= len(self.s):
             return np.inf
-        return float(np.interp(s1, s, t))
+        return self._between(k - 1, k, s1)
+
+    def _between(self, a: int, b: int, at: float) -> float:
+        """The time at arc length ``at`` between points a and b (a holds the last time before)."""
+        if a < 0 or self.s[b] - self.s[a] <= 1e-12:
+            return float(self.t[b])
+        f = (at - self.s[a]) / (self.s[b] - self.s[a])
+        return float(self.t[a] + f * (self.t[b] - self.t[a]))
 
     def s_at(self, times: np.ndarray) -> np.ndarray:
         return np.interp(np.asarray(times, float), self.t, self.s)

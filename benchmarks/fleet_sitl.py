@@ -1,0 +1,138 @@
+"""A fleet on real autopilots: one SITL per vehicle of a scenario's fleet, each at its first
+start with its own system id, and `mavplan fly` with a --connect and a --log per vehicle.
+
+    python benchmarks/fleet_sitl.py SCENARIO --out DIR [--instance 21] [--speedup 1] [--planner visibility]
+                                    [--solo] [--px4-instance 1]
+
+ArduCopter 4.6.2 SITL (run-sitl, instances --instance and up: TCP 5760 + 10 I) for the
+members whose autopilot is ardupilot; PX4 1.15 SIH (run-px4-sitl, instances --px4-instance and
+up: system I + 1, udpin 14540 + I) for px4 ones, whose fleet sysid must then be I + 1. Writes
+DIR/report (mavplan's fleet report), DIR/fly.json (the exit code, the wall time) and keeps each
+SITL's folder (DIR/sitl-NAME, its logs). With ``--solo``, each vehicle is then flown again on
+its own (a fleet of one, on a fresh SITL) into DIR/solo-NAME, for the makespan bar.
+
+check_fleet_flight.py reads the bars from the logs, on its own.
+"""
+
+from __future__ import annotations
+
+import argparse
+import copy
+import json
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from plane_sitl import start_sitl  # noqa: E402
+
+PX4_LAUNCHER = os.environ.get("MAVPLAN_PX4_SITL", "/work/shared/sitl/px4/run-px4-sitl")
+
+
+def homes(doc: dict) -> dict[str, str]:
+    """Each member's first start as LAT,LON,ALT (the scenario's own frame, via mavplan's loader)."""
+    from mavplan.scenario.files import parse_scenario
+
+    sc = parse_scenario(doc, label="fleet")
+    out = {}
+    for m in sc.fleet:
+        lat, lon = sc.frame.to_geodetic(np.asarray(sc.queries[m.queries[0]].start, float))
+        out[m.name] = f"{float(lat):.7f},{float(lon):.7f},{sc.origin.alt:g}"
+    return out
+
+
+class Px4:
+    def __init__(self, workdir: Path, instance: int, speedup: float, home: str):
+        workdir.mkdir(parents=True, exist_ok=True)
+        self.workdir, self.instance = workdir, instance
+        self.process = subprocess.Popen([PX4_LAUNCHER, str(workdir), "--instance", str(instance), "--speedup",
+                                         f"{speedup:g}", "--wipe", "--home", home], stdout=subprocess.DEVNULL,
+                                        stderr=subprocess.DEVNULL, start_new_session=True)
+        self.url = f"udpin:127.0.0.1:{14540 + instance}"
+        self.logs = workdir / "log"
+
+    def stop(self) -> None:
+        if self.process.poll() is None:
+            self.process.terminate()
+            try:
+                self.process.wait(timeout=10)
+            except subprocess.TimeoutExpired:
+                self.process.kill()
+
+
+def start_all(doc: dict, out: Path, instance: int, px4_instance: int, speedup: float, tag: str) -> dict:
+    sims = {}
+    at = homes(doc)
+    fleet = doc["fleet"]
+    for k, m in enumerate(fleet):
+        autopilot = m.get("autopilot", doc["vehicle"].get("autopilot", "ardupilot"))
+        work = out / f"{tag}-{m['name']}"
+        if autopilot == "px4":
+            sims[m["name"]] = Px4(work, px4_instance + k, speedup, at[m["name"]])
+        else:
+            sims[m["name"]] = start_sitl(work, instance + k, speedup, home=at[m["name"]] + ",0", vehicle="copter",
+                                         sysid=m.get("sysid", k + 1))
+    return sims
+
+
+def fly(scenario: Path, sims: dict, report: Path, planner: str, timeout: float) -> dict:
+    args = [sys.executable, "-m", "mavplan", "fly", str(scenario), "--planner", planner, "--report", str(report),
+            "--json", "--wait", "60"]
+    for name, sim in sims.items():
+        args += ["--connect", f"{name}={sim.url}", "--log", f"{name}={sim.logs}"]
+    t0 = time.monotonic()
+    r = subprocess.run(args, capture_output=True, text=True, timeout=timeout)
+    return {"exit_code": r.returncode, "wall_s": round(time.monotonic() - t0, 1), "stderr": r.stderr[-6000:],
+            "summary": json.loads(r.stdout.splitlines()[-1]) if r.stdout.strip() else None}
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("scenario", type=Path)
+    ap.add_argument("--out", type=Path, required=True)
+    ap.add_argument("--instance", type=int, default=21)
+    ap.add_argument("--px4-instance", type=int, default=1)
+    ap.add_argument("--speedup", type=float, default=1.0)
+    ap.add_argument("--planner", default="visibility")
+    ap.add_argument("--solo", action="store_true", help="also fly each vehicle on its own")
+    ap.add_argument("--timeout", type=float, default=1200.0)
+    args = ap.parse_args()
+    doc = yaml.safe_load(args.scenario.read_text())
+    args.out.mkdir(parents=True, exist_ok=True)
+    sims = start_all(doc, args.out, args.instance, args.px4_instance, args.speedup, "sitl")
+    try:
+        time.sleep(1.0)
+        result = fly(args.scenario, sims, args.out / "report", args.planner, args.timeout)
+    finally:
+        for sim in sims.values():
+            sim.stop()
+    result["logs"] = {n: str(s.logs) for n, s in sims.items()}
+    result["speedup"] = args.speedup
+    (args.out / "fly.json").write_text(json.dumps(result, indent=1) + "\n")
+    print(f"fleet: exit {result['exit_code']} in {result['wall_s']} s of wall time", flush=True)
+    if args.solo:
+        for m in doc["fleet"]:
+            alone = copy.deepcopy(doc)
+            alone["fleet"] = [m]
+            path = args.out / f"solo-{m['name']}.yaml"
+            path.write_text(yaml.safe_dump(alone, sort_keys=False))
+            sims = start_all(alone, args.out, args.instance, args.px4_instance, args.speedup, "solo")
+            try:
+                time.sleep(1.0)
+                r = fly(path, sims, args.out / f"solo-{m['name']}-report", args.planner, args.timeout)
+            finally:
+                for sim in sims.values():
+                    sim.stop()
+            r["logs"] = {n: str(s.logs) for n, s in sims.items()}
+            (args.out / f"solo-{m['name']}.json").write_text(json.dumps(r, indent=1) + "\n")
+            print(f"{m['name']} alone: exit {r['exit_code']} in {r['wall_s']} s", flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
