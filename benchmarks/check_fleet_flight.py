@@ -10,7 +10,9 @@ obstacles and pyproj's azimuthal equidistant frame round its origin, and none of
 
 - every log is put on GPS time (UTC): a straight line from the log's clock to the GPS fixes'
   time (ArduPilot: GWk, GMS, less the 18 leap seconds; PX4: time_utc_usec), fitted over the
-  whole log; the tracks are compared on one grid of that time (20 Hz), each interpolated
+  whole log, less the vehicle's ``--utc-offset`` where given (SITL's simulated GPS time is not
+  the wall clock's: fleet_sitl.py measures each instance's, on a port of its own); the tracks
+  are compared on one grid of that time (20 Hz), each interpolated
   between its samples, a vehicle before its first sample standing where that is, after its
   last where that is (landed);
 - every pair at least SEPARATION apart horizontally at every instant (the scenario's
@@ -155,11 +157,14 @@ def clearance(f: Fleet, xy: np.ndarray) -> float:
     return float(worst)
 
 
-def check(f: Fleet, logs: dict[str, str]) -> dict:
+def check(f: Fleet, logs: dict[str, str], offsets: dict[str, float] | None = None) -> dict:
     tracks, vehicles = {}, {}
     for name, where in logs.items():
         path = newest(where)
         log = read(path)
+        shift = float((offsets or {}).get(name, 0.0))
+        log["utc"] = log["utc"] - shift
+        log["arm_utc"] = [(t - shift, a) for t, a in log["arm_utc"]]
         t0, t1 = flight_window(log)
         sel = (log["utc"] >= t0 - 1.0) & (log["utc"] <= t1 + 1.0)
         xy = f.xy(log["lat"][sel], log["lon"][sel])
@@ -169,7 +174,7 @@ def check(f: Fleet, logs: dict[str, str]) -> dict:
         m = f.members[name]
         flown = xy[air] if air.sum() > 1 else xy
         goals = [float(np.min(np.hypot(*(xy - g).T))) for g in m["goals"]]
-        vehicles[name] = {"log": str(path), "armed_utc": t0, "disarmed_utc": t1, "flight_s": round(t1 - t0, 2),
+        vehicles[name] = {"log": str(path), "utc_offset_s": shift, "armed_utc": t0, "disarmed_utc": t1, "flight_s": round(t1 - t0, 2),
                           "clock": log["clock_fit"], "samples": int(sel.sum()),
                           "closest_obstacle_m": round(clearance(f, flown), 3) if f.obstacles else None,
                           "wingspan_m": m["wingspan"],
@@ -206,12 +211,20 @@ def main() -> int:
     ap.add_argument("--solo", action="append", default=[], metavar="NAME=FILE|DIR",
                     help="a vehicle's log of its flight on its own (the makespan bar)")
     ap.add_argument("--separation", type=float, default=None)
+    ap.add_argument("--utc-offset", action="append", default=[], metavar="NAME=SECONDS",
+                    help="the vehicle's UTC less the true one (subtracted from its log's GPS time)")
+    ap.add_argument("--offsets-from", default=None, metavar="FLY.JSON",
+                    help="--utc-offset for every vehicle from fleet_sitl.py's fly.json (its median)")
     ap.add_argument("--json", default=None)
     args = ap.parse_args()
     f = Fleet(args.scenario)
     if args.separation is not None:
         f.separation = args.separation
-    doc = check(f, named(args.log))
+    offsets = {n: float(v) for n, v in named(args.utc_offset).items()}
+    if args.offsets_from:
+        measured = json.loads(Path(args.offsets_from).read_text()).get("utc_offsets", {})
+        offsets = {**{n: v["median_s"] for n, v in measured.items()}, **offsets}
+    doc = check(f, named(args.log), offsets)
     if args.solo:
         solo = {}
         for name, where in named(args.solo).items():

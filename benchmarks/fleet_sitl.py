@@ -80,15 +80,68 @@ def start_all(doc: dict, out: Path, instance: int, px4_instance: int, speedup: f
     return sims
 
 
+class UtcWatch:
+    """What each ArduPilot SITL takes the time to be (SYSTEM_TIME's UTC, set from its simulated
+    GPS) against this machine's clock, read on its second serial port (TCP 5762 + 10 I) with a
+    plain pymavlink connection while the fleet flies: SITL's GPS time is not the wall clock's
+    (measured: 2 to 3 s behind it, and a whole second apart between two instances started in
+    different seconds), so logs aligned by GPS time alone are off by that between vehicles."""
+
+    def __init__(self, sims: dict):
+        import threading
+
+        self.samples: dict[str, list[tuple[float, float]]] = {n: [] for n in sims}
+        self.stop = threading.Event()
+        self.threads = [threading.Thread(target=self._watch, args=(n, s), daemon=True) for n, s in sims.items()
+                        if hasattr(s, "instance") and not isinstance(s, Px4)]
+        for th in self.threads:
+            th.start()
+
+    def _watch(self, name: str, sim) -> None:
+        from pymavlink import mavutil
+
+        try:
+            conn = mavutil.mavlink_connection(f"tcp:127.0.0.1:{5762 + 10 * sim.instance}", retries=60)
+        except Exception:  # noqa: BLE001 - no second port: no figure
+            return
+        asked = 0.0
+        while not self.stop.is_set():
+            if time.monotonic() - asked > 5.0:  # until it streams (the link may be up before the vehicle)
+                conn.mav.command_long_send(0, 0, 511, 0, 2, 500000, 0, 0, 0, 0, 0)  # SYSTEM_TIME at 2 Hz
+                asked = time.monotonic()
+            m = conn.recv_match(type="SYSTEM_TIME", blocking=True, timeout=0.5)
+            if m is not None and m.time_unix_usec > 1e15:
+                self.samples[name].append((time.time(), m.time_unix_usec / 1e6))
+        conn.close()
+
+    def offsets(self) -> dict[str, dict]:
+        """Per vehicle: its UTC minus this machine's (the median over the flight; the least is
+        the least late message) and how many samples."""
+        self.stop.set()
+        for th in self.threads:
+            th.join(timeout=3)
+        out = {}
+        for n, rows in self.samples.items():
+            if rows:
+                d = np.array([utc - wall for wall, utc in rows])
+                out[n] = {"median_s": round(float(np.median(d)), 4), "max_s": round(float(d.max()), 4),
+                          "samples": len(d)}
+        return out
+
+
 def fly(scenario: Path, sims: dict, report: Path, planner: str, timeout: float) -> dict:
     args = [sys.executable, "-m", "mavplan", "fly", str(scenario), "--planner", planner, "--report", str(report),
             "--json", "--wait", "60"]
     for name, sim in sims.items():
         args += ["--connect", f"{name}={sim.url}", "--log", f"{name}={sim.logs}"]
+    watch = UtcWatch(sims)
     t0 = time.monotonic()
-    r = subprocess.run(args, capture_output=True, text=True, timeout=timeout)
+    try:
+        r = subprocess.run(args, capture_output=True, text=True, timeout=timeout)
+    finally:
+        offsets = watch.offsets()
     return {"exit_code": r.returncode, "wall_s": round(time.monotonic() - t0, 1), "stderr": r.stderr[-6000:],
-            "summary": json.loads(r.stdout.splitlines()[-1]) if r.stdout.strip() else None}
+            "utc_offsets": offsets, "summary": json.loads(r.stdout.splitlines()[-1]) if r.stdout.strip() else None}
 
 
 def main() -> int:

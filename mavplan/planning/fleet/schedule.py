@@ -163,12 +163,15 @@ def schedule_fleet(routes: list[Route], links: list[Link], buffered: bool = True
     attempt = _Attempt(routes, links, buffered)
     best: Schedule | None = None
     failure: tuple[Link, str] | None = None
+    best_key = None
     for priority in _priorities(routes, attempt):
         got = attempt.run(priority)
         if isinstance(got, Schedule):
-            key = (got.makespan, sum(sum(h.values()) for h in got.holds))
-            if best is None or key < (best.makespan, sum(sum(h.values()) for h in best.holds)):
-                best = got
+            # the soonest end, then the least held; to a tenth of a second, so that centimetres
+            # of difference in where the vehicles stand do not change the order chosen
+            key = (round(got.makespan, 1), round(sum(sum(h.values()) for h in got.holds), 1))
+            if best is None or key < best_key:
+                best, best_key = got, key
         elif failure is None:
             failure = got
     if best is not None:
