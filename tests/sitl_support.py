@@ -77,8 +77,10 @@ def free_instance(base: int = 5760, first: int = 3, last: int = 60) -> int:
     raise RuntimeError("no free SITL instance")
 
 
-def start_ardupilot(vehicle: str = "copter", speedup: float = 10, home: str | None = None) -> RunningSitl:
-    """Launch (or find) an ArduPilot SITL; skip the test when none is configured."""
+def start_ardupilot(vehicle: str = "copter", speedup: float = 10, home: str | None = None,
+                    sysid: int | None = None) -> RunningSitl:
+    """Launch (or find) an ArduPilot SITL (answering as system ``sysid``); skip the test when
+    none is configured."""
     url = os.environ.get(SITL_URL_ENV)
     if url:
         return RunningSitl(url, None, None, speedup)
@@ -92,6 +94,8 @@ def start_ardupilot(vehicle: str = "copter", speedup: float = 10, home: str | No
     args = [launcher, vehicle, str(workdir), "--speedup", f"{speedup:g}", "--instance", str(instance), "--wipe"]
     if home:
         args += ["--home", home]
+    if sysid is not None:
+        args += ["--sysid", str(sysid)]
     proc = subprocess.Popen(args, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
     port = 5760 + 10 * instance
     end = time.monotonic() + 20
