@@ -33,3 +33,12 @@ def test_fly_sitl_example(tmp_path):
     r = run("fly_sitl.py", tmp_path)
     assert r.returncode == 0, r.stdout[-1500:] + r.stderr[-1500:]
     assert "from the log" in r.stdout and "pass" in r.stdout
+
+
+def test_fly_fleet_sim_example(tmp_path):
+    """Three simulated vehicles, the first through the middle made late: the one after it is held."""
+    r = subprocess.run([sys.executable, str(EXAMPLES / "fly_fleet_sim.py"), "--out", str(tmp_path), "--late", "8",
+                        "--scenario", str(EXAMPLES.parent / "missions" / "fleet.yaml")],
+                       capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stdout[-1500:] + r.stderr[-1500:]
+    assert "pass" in r.stdout and " held at " in r.stdout and (tmp_path / "fleet.json").exists()
