@@ -196,7 +196,7 @@ def check(f: Fleet, logs: dict[str, str], offsets: dict[str, float] | None = Non
             pairs.append({"pair": [a, b], "closest_m": round(float(d[k]), 3), "t_s": round(float(grid[k] - start), 2),
                           "where": [[round(float(v), 2) for v in pos[a][k]], [round(float(v), 2) for v in pos[b][k]]],
                           "held": bool(d[k] >= f.separation)})
-    return {"separation_m": f.separation, "pairs": pairs, "vehicles": vehicles, "makespan_s": round(end - start, 2),
+    return {"separation_m": f.separation, "pairs": pairs, "vehicles": vehicles, "makespan_s": round(float(end - start), 2),
             "ok": all(p["held"] for p in pairs) and all(v["ok"] for v in vehicles.values())}
 
 
@@ -230,10 +230,10 @@ def main() -> int:
         for name, where in named(args.solo).items():
             log = read(newest(where))
             a, b = flight_window(log)
-            solo[name] = round(b - a, 2)
+            solo[name] = round(float(b - a), 2)
         doc["solo_s"] = solo
-        doc["makespan_ratio"] = round(doc["makespan_s"] / max(solo.values()), 3)
-        doc["ok"] = doc["ok"] and doc["makespan_ratio"] <= 1.5
+        doc["makespan_ratio"] = round(float(doc["makespan_s"] / max(solo.values())), 3)
+        doc["ok"] = bool(doc["ok"] and doc["makespan_ratio"] <= 1.5)
     if args.json:
         Path(args.json).write_text(json.dumps(doc, indent=1) + "\n")
     for p in doc["pairs"]:

@@ -69,11 +69,13 @@ def start_all(doc: dict, out: Path, instance: int, px4_instance: int, speedup: f
     sims = {}
     at = homes(doc)
     fleet = doc["fleet"]
+    px4 = 0
     for k, m in enumerate(fleet):
         autopilot = m.get("autopilot", doc["vehicle"].get("autopilot", "ardupilot"))
         work = out / f"{tag}-{m['name']}"
-        if autopilot == "px4":
-            sims[m["name"]] = Px4(work, px4_instance + k, speedup, at[m["name"]])
+        if autopilot == "px4":  # the n-th PX4 is instance --px4-instance + n: system id that + 1
+            sims[m["name"]] = Px4(work, px4_instance + px4, speedup, at[m["name"]])
+            px4 += 1
         else:
             sims[m["name"]] = start_sitl(work, instance + k, speedup, home=at[m["name"]] + ",0", vehicle="copter",
                                          sysid=m.get("sysid", k + 1))
