@@ -30,7 +30,7 @@ from importlib import import_module
 from mavplan import __version__, progress
 from mavplan.errors import MavplanError
 
-COMMANDS = ("check", "show", "plan", "planners", "export", "bench", "upload", "download", "clear", "sim", "fly")
+COMMANDS = ("check", "show", "plan", "survey", "planners", "export", "bench", "upload", "download", "clear", "sim", "fly")
 USAGE_ERROR = 2
 QUIET_HELP = "no progress on stderr (it is shown only on a terminal, for steps that take over a second)"
 BROKEN_PIPE = 128 + 13  # 128 + SIGPIPE

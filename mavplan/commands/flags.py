@@ -15,6 +15,8 @@ SUFFIXES = {"plan": ".plan", "waypoints": ".waypoints", "geojson": ".geojson", "
             "fence": ".fence.txt", "rally": ".rally.txt"}
 # fence and rally files are written only when the mission has a fence or rally points
 DEFAULT_FORMATS = ("plan", "waypoints", "geojson", "fence", "rally")
+# as in mavplan.formats.survey: a survey's files (fence and rally only where there are some)
+DEFAULT_SURVEY_FORMATS = ("plan", "waypoints", "geojson", "kml", "fence", "rally")
 # as in mavplan.mission.model
 ENDS = ("rtl", "land", "loiter", "none")
 ALT_FRAME_NAMES = ("relative", "amsl", "terrain")

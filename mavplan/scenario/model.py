@@ -23,6 +23,8 @@ from mavplan.scenario.vehicles import (DEFAULT_MAX_BANK_DEG, DEFAULT_VERTICAL_CL
 AUTOPILOTS = tuple(MISSION_AUTOPILOTS)  # what vehicle.autopilot may name
 TOP_KEYS = {"name", "origin", "area", "vehicle", "obstacles", "queries", "planners", "rally", "mission"}
 REQUIRED_TOP = ("origin", "area", "vehicle", "queries")
+# Surveys (mavplan.scenario.surveys): a scenario with a survey needs no queries.
+TOP_KEYS |= {"surveys"}
 VEHICLE_DEFAULTS = {"altitude": 20.0, "speed": 5.0, "autopilot": "ardupilot", "type": DEFAULT_VEHICLE_TYPE,
                     "max_bank_deg": DEFAULT_MAX_BANK_DEG, "vertical_clearance": DEFAULT_VERTICAL_CLEARANCE_M}
 VEHICLE_KEYS = {"wingspan", "altitude", "speed", "autopilot", "type", "max_bank_deg", "vertical_clearance"}
@@ -155,6 +157,7 @@ class Scenario:
     planners: dict[str, dict[str, Any]] = field(default_factory=dict)
     rally: tuple[tuple[float, float], ...] = ()
     mission: MissionSettings = field(default_factory=MissionSettings)
+    surveys: tuple[Any, ...] = ()  # mavplan.scenario.surveys.Survey: areas to cover with lanes
 
     @property
     def area_polygon(self) -> Polygon:

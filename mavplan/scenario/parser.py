@@ -21,7 +21,13 @@ from mavplan.scenario.fields import PointBudget, join, short, type_name
 from mavplan.scenario.geojson import GeoJsonReader
 from mavplan.scenario.model import (AUTOPILOTS, DEFAULT_LEVEL_HEIGHT_M, ENDS, MAX_ACCEPTANCE_RADIUS_M, MAX_ALTITUDE_M, MAX_AREA_REACH_M, MAX_HOLD_S, MAX_LOITER_RADIUS_M, MAX_OBSTACLES, MAX_PATH_CHARS, MAX_QUERIES, MAX_RADIUS_M, MAX_SPEED_MS, MAX_WINGSPAN_M, MISSION_KEYS, OBSTACLE_KEYS, ORIGIN_ALT_RANGE_M, QUERY_KEYS, REQUIRED_TOP, TOP_KEYS, VEHICLE_DEFAULTS, VEHICLE_KEYS, YAW_MODES, CircleObstacle, MissionSettings, Obstacle, PolygonObstacle, Query, Scenario, Vehicle)
 from mavplan.scenario.rings import polygon_ring
+from mavplan.scenario.surveys import parse_surveys
 from mavplan.scenario.vehicles import MAX_BANK_RANGE_DEG, VEHICLE_TYPES
+
+
+def required_keys(top: dict) -> tuple[str, ...]:
+    """The top-level keys a document must have: a scenario with surveys needs no queries."""
+    return tuple(k for k in REQUIRED_TOP if not (k == "queries" and "surveys" in top))
 
 
 class Parser:
@@ -99,7 +105,7 @@ class Parser:
         if doc is None:
             self.fail("", "file is empty")
         top = self.mapping(doc, "(top level)")
-        self.keys(top, "", TOP_KEYS, REQUIRED_TOP)
+        self.keys(top, "", TOP_KEYS, required_keys(top))
         name = top.get("name", default_name)
         if not isinstance(name, str) or not name.strip():
             self.fail("name", f"expected a non-empty string, got {short(name)}")
@@ -114,13 +120,20 @@ class Parser:
         vehicle = self.vehicle(top["vehicle"])
         self.vehicle_value = vehicle
         obstacles = self.obstacles(top.get("obstacles", []) or [], Polygon(area))
-        queries = self.queries(top["queries"])
+        queries = self.queries(top["queries"]) if "queries" in top else []
         planners = self.planner_params(top.get("planners", {}) or {})
         rally = self.points_list(top.get("rally", []) or [], "rally")
         mission = self.mission_settings(top.get("mission", {}) or {}, "mission", vehicle)
+        surveys = self.surveys(top, Polygon(area), vehicle)
         return Scenario(name=name, file=self.label, origin=origin, frame=self.frame, area=area,
                         vehicle=vehicle, obstacles=tuple(obstacles), queries=tuple(queries),
-                        planners=planners, rally=tuple(rally), mission=mission)
+                        planners=planners, rally=tuple(rally), mission=mission, surveys=surveys)
+
+    def surveys(self, top: dict, area: Polygon, vehicle: Vehicle) -> tuple:
+        """The ``surveys:`` section (mavplan.scenario.surveys), or none."""
+        if "surveys" not in top:
+            return ()
+        return parse_surveys(self, top["surveys"], area, vehicle)
 
     def vehicle(self, value: Any) -> Vehicle:
         v = self.mapping(value, "vehicle")

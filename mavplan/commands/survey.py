@@ -1,0 +1,99 @@
+"""`mavplan survey`: plan the scenario's surveys (lanes round the obstacles, camera triggers) and
+write result.json, a figure and the mission files of each."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from mavplan import atomic
+from mavplan.commands.common import info, load_world, parse_overrides, safe_name
+from mavplan.commands.flags import DEFAULT_SURVEY_FORMATS, add_mission_arguments, add_scenario_argument, parse_formats, \
+    whole_number
+from mavplan.errors import MavplanError
+from mavplan.progress import step
+
+
+def register(sub) -> None:
+    p = sub.add_parser("survey", help="plan survey missions: lanes over a polygon round the obstacles in it",
+                       description="Cover each survey polygon of the scenario with lanes: its free part (the "
+                                   "obstacles that block at the survey's altitude, grown by the wingspan, left "
+                                   "out) cut into boustrophedon cells, lanes at the survey's spacing in each, the "
+                                   "cells joined by planned transits, the camera on along the lanes only. Writes "
+                                   "result.json, a figure and mission files per survey into --out.")
+    add_scenario_argument(p)
+    p.add_argument("--survey", default="all", help="survey index, or 'all' (default)")
+    p.add_argument("--planner", default="visibility",
+                   help="planner for the transits (prm, voronoi, visibility: see `mavplan planners`; "
+                        "default: visibility, the shortest)")
+    p.add_argument("--seed", type=whole_number, default=0, help="random seed of the planner (default: 0)")
+    p.add_argument("--param", action="append", default=[], metavar="PLANNER.KEY=VALUE",
+                   help="override a planner parameter (repeatable)")
+    p.add_argument("--out", default=None,
+                   help="output directory (default: out/<scenario name>/survey/)")
+    p.add_argument("--json", action="store_true", help="also print result.json to stdout (and nothing else there)")
+    p.add_argument("--no-figures", action="store_true", help="do not draw figures")
+    add_mission_arguments(p, with_formats=False)
+    p.add_argument("--formats", type=parse_formats, default=DEFAULT_SURVEY_FORMATS, metavar="LIST",
+                   help=f"mission files to write per survey, comma separated (default: {','.join(DEFAULT_SURVEY_FORMATS)}; "
+                        "fence and rally files only where there is a fence or are rally points)")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from mavplan.commands.flags import mission_options_from_args
+    from mavplan.formats.survey import is_survey_output, survey_document, survey_entry, survey_stem, survey_texts
+    from mavplan.mission.survey import build_survey_mission
+    from mavplan.outputset import StagedOutputs
+    from mavplan.planners import available
+    from mavplan.planning.survey import choose_survey, plan_survey
+
+    scenario, _ = load_world(args.scenario)
+    chosen = choose_survey(scenario, args.survey)
+    if args.planner not in available():
+        raise MavplanError(f"--planner: unknown planner {args.planner!r} (available: {', '.join(available())})")
+    overrides = parse_overrides(args.param)
+    for planner in overrides:
+        if planner != args.planner:
+            raise MavplanError(f"--param {planner}.*: planner {planner!r} is not being run (running: {args.planner})")
+    options = mission_options_from_args(args)
+    out_dir = Path(args.out) if args.out else Path("out") / safe_name(scenario.name) / "survey"
+    atomic.check_writable_dir(out_dir, "--out" if args.out else "output directory")
+    done = []
+    for index in chosen:
+        with step(f"planning survey {index}"):
+            plan = plan_survey(scenario, index, args.planner, args.seed, overrides.get(args.planner), options)
+            mission = build_survey_mission(plan, options)
+        done.append((plan, mission))
+    doc = survey_document(scenario, [survey_entry(plan, mission) for plan, mission in done])
+    with StagedOutputs(out_dir, is_survey_output, "--out" if args.out else "output directory") as stage, \
+            step("writing mission files" + ("" if args.no_figures else " and figures")):
+        for plan, mission in done:
+            for name, text in survey_texts(plan, mission, args.formats).items():
+                atomic.write_text(stage.dir / name, text)
+            if not args.no_figures:
+                from mavplan.figures.survey import survey_figure
+
+                survey_figure(plan, stage.dir / f"{survey_stem(plan.index)}.png")
+        atomic.write_text(stage.dir / "result.json", json.dumps(doc, indent=1) + "\n")
+    for entry in doc["surveys"]:
+        gaps = f", {entry['uncovered_m2']:.0f} m2 not covered" if entry["uncovered_m2"] >= 1 else ""
+        gsd = f", GSD {entry['gsd_cm']:.2f} cm/px" if entry["gsd_cm"] is not None else ""
+        info(f"survey {entry['survey']} ({entry['name']}): {entry['lanes']} lanes in {entry['cells']} cells at "
+             f"{entry['angle_deg']:.0f} degrees, {entry['spacing_m']:g} m apart{gsd}; {entry['length_m']:.0f} m, "
+             f"about {entry['flight_time_s']:.0f} s; coverage {100 * entry['coverage']:.2f} %{gaps}; "
+             f"{entry['photos']} photos every {entry['trigger_m']:g} m; {entry['items']} mission items; "
+             f"clearance {entry['min_clearance_m']:.2f} m")
+    for plan, mission in done:
+        fitted = mission.fence_report
+        if fitted is not None and (fitted.simplified or fitted.left_out):
+            from mavplan.mission.builder import fenced_scenario
+
+            info(f"survey {plan.index}: fence: {fitted.summary(fenced_scenario(scenario, plan.world))}")
+    info(f"wrote {len(stage.written)} files to {out_dir}/")
+    if args.json:
+        json.dump(doc, sys.stdout, indent=1)
+        sys.stdout.write("\n")
+    return 0

@@ -1,0 +1,98 @@
+"""Paths between two points of a survey (a detour round an obstacle on a lane, a turn round a
+bulge of the boundary, a transit between cells): the straight line where it is free, else a
+path from one of mavplan's planners, built once for the whole survey and smoothed as `mavplan
+plan` smooths, so that it keeps the wingspan. Answers are kept: the lane layout asks for a
+detour's length, and the route then flies the same path."""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+from typing import Any
+
+import numpy as np
+
+from mavplan.errors import MavplanError
+from mavplan.planning.smoothing.smooth import SmoothOptions
+from mavplan.scenario.model import Query, Scenario
+from mavplan.world.free_space import World
+
+
+class NoJoin(MavplanError):
+    """No path joins two parts of a survey (exit code 3)."""
+
+    exit_code = 3
+
+
+class Joiner:
+    """Straight lines or planned paths between points of ``world``, each asked once."""
+
+    def __init__(self, scenario: Scenario, world: World, planner: str, seed: int = 0,
+                 params: dict[str, Any] | None = None, turn_radius: float | None = None):
+        self.scenario, self.world, self.planner_name = scenario, world, planner
+        self.seed, self.params = seed, params
+        self.smoothing = SmoothOptions(turn_radius=turn_radius)
+        self.planner = None
+        self.cache: dict[tuple, np.ndarray | None] = {}
+        self.planned = 0  # paths the planner found (not straight lines)
+        self.seconds = 0.0
+
+    @staticmethod
+    def _key(a: np.ndarray, b: np.ndarray) -> tuple:
+        return tuple(np.round(np.r_[a, b], 6))
+
+    def paths(self, a: np.ndarray, b: np.ndarray) -> list[np.ndarray | None]:
+        """The path from each a[i] to b[i] (None where there is none), straight where free."""
+        a, b = np.asarray(a, float).reshape(-1, 2), np.asarray(b, float).reshape(-1, 2)
+        keys = [self._key(p, q) for p, q in zip(a, b)]
+        todo = [i for i, k in enumerate(keys) if k not in self.cache]
+        if todo:
+            idx = np.asarray(todo)
+            straight = self.world.segments_free(a[idx], b[idx])
+            for i, ok in zip(todo, straight):
+                if ok:
+                    self.cache[keys[i]] = np.array([a[i], b[i]])
+            need = [i for i, ok in zip(todo, straight) if not ok]
+            for i, path in zip(need, self._plan(a[need], b[need])):
+                self.cache[keys[i]] = path
+        return [self.cache[k] for k in keys]
+
+    def path(self, a: np.ndarray, b: np.ndarray, what: str = "transit") -> np.ndarray:
+        """The path from a to b, or the error that there is none."""
+        found = self.paths(a, b)[0]
+        if found is None:
+            raise NoJoin(f"{self.scenario.file}: survey: no {what} from ({a[0]:.1f}, {a[1]:.1f}) to ({b[0]:.1f}, "
+                         f"{b[1]:.1f}) m keeps the wingspan from the obstacles")
+        return found
+
+    def _plan(self, a: np.ndarray, b: np.ndarray) -> list[np.ndarray | None]:
+        """Planned paths: the planner built on first use, then asked one query at a time."""
+        if not len(a):
+            return []
+        from mavplan.planning.pipeline import answer_query, run_planner
+
+        t0 = time.perf_counter()
+        out: list[np.ndarray | None] = []
+        queries = tuple(Query(tuple(map(float, p)), tuple(map(float, q))) for p, q in zip(a, b))
+        sub = dataclasses.replace(self.scenario, queries=queries)
+        if self.planner is None:
+            run = run_planner(sub, self.world, self.planner_name, None, self.seed, self.params, self.smoothing)
+            self.planner = run.planner
+            results = run.results
+        else:
+            results = [answer_query(sub, self.world, self.planner, self.planner_name, i, self.seed, self.smoothing)
+                       for i in range(len(queries))]
+        for r in results:
+            out.append(np.asarray(r.smoothed, float) if r.found else None)
+            self.planned += int(r.found)
+        self.seconds += time.perf_counter() - t0
+        return out
+
+
+def length(path: np.ndarray | None) -> float:
+    if path is None:
+        return float("inf")
+    return float(np.sum(np.hypot(*np.diff(np.asarray(path, float), axis=0).T))) if len(path) > 1 else 0.0
+
+
+__all__ = ["Joiner", "NoJoin", "length"]

@@ -1,0 +1,237 @@
+"""The order in which the cells are flown, and the way each is flown: a cell's lanes can be taken
+first to last or last to first, starting from either end of the first, so each cell has four
+tours, each with its own entry, exit and length.
+
+The order minimises the transits: the distance from each cell's exit to the next one's entry
+(a straight line through an obstacle counts BLOCKED_FACTOR times its length, as the way round
+is longer), from the take-off point to the first entry, and, when the vehicle returns home, from
+the last exit back. It starts from the nearest-neighbour order and improves it by 2-opt moves
+(reversing a run of cells also reverses each of its tours, which is another of the cell's four)
+and by moving one cell elsewhere in another of its tours, with each cell's tour chosen again
+by dynamic programming between rounds, until no move shortens it.
+
+Transit costs are symmetric, so a reversed run costs the same inside and only its two ends
+change: each move is judged in constant time.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Callable
+
+import numpy as np
+
+BLOCKED_FACTOR = 1.6  # a blocked straight line: the way round is about this much longer
+EXACT_PAIRS = 60_000  # up to this many (exit, entry) pairs every straight line is checked
+NEAR_CELLS = 12  # beyond that, only those to the nearest cells (others count as free)
+MAX_ROUNDS = 12
+
+
+@dataclass
+class Tours:
+    """Each cell's four tours: ``entry[c, o]``, ``exit[c, o]`` (local metres) and ``length[c, o]``
+    (lanes, turns and turnarounds); ``flip[c, o]`` is the tour that flies tour o backwards."""
+
+    entry: np.ndarray  # (n, 4, 2)
+    exit: np.ndarray  # (n, 4, 2)
+    length: np.ndarray  # (n, 4)
+    flip: np.ndarray  # (n, 4) int
+
+    def __len__(self) -> int:
+        return len(self.length)
+
+
+class _Costs:
+    """Transit costs between every exit and entry (and home), blocked lines checked in one batch."""
+
+    def __init__(self, tours: Tours, start: np.ndarray | None, free: Callable[[np.ndarray, np.ndarray], np.ndarray]):
+        n = len(tours)
+        self.n = n
+        ex = tours.exit.reshape(-1, 2)
+        en = tours.entry.reshape(-1, 2)
+        d = np.linalg.norm(ex[:, None, :] - en[None, :, :], axis=2)
+        factor = np.ones_like(d)
+        if n > 1:
+            pairs = self._pairs(tours)
+            i, j = pairs
+            ok = free(ex[i], en[j])
+            factor[i[~ok], j[~ok]] = BLOCKED_FACTOR
+        self.between = (d * factor).reshape(n, 4, n, 4)  # exit of (c, o) -> entry of (d, p)
+        self.start = None
+        self.home = None
+        if start is not None:
+            s = np.asarray(start, float).reshape(1, 2)
+            to_entry = np.linalg.norm(en - s, axis=1)
+            from_exit = np.linalg.norm(ex - s, axis=1)
+            ok_in = free(np.repeat(s, len(en), 0), en)
+            ok_out = free(ex, np.repeat(s, len(ex), 0))
+            self.start = (to_entry * np.where(ok_in, 1.0, BLOCKED_FACTOR)).reshape(n, 4)
+            self.home = (from_exit * np.where(ok_out, 1.0, BLOCKED_FACTOR)).reshape(n, 4)
+
+    @staticmethod
+    def _pairs(tours: Tours) -> tuple[np.ndarray, np.ndarray]:
+        """(exit index, entry index) pairs whose straight line is checked: all of them on a
+        small survey, else those between each cell and its nearest cells."""
+        n = len(tours)
+        if 16 * n * n <= EXACT_PAIRS:
+            i, j = np.meshgrid(np.arange(4 * n), np.arange(4 * n), indexing="ij")
+            keep = (i // 4) != (j // 4)
+            return i[keep], j[keep]
+        centre = tours.entry.mean(axis=1)
+        near = np.argsort(np.linalg.norm(centre[:, None] - centre[None], axis=2), axis=1)[:, 1:NEAR_CELLS + 1]
+        c = np.repeat(np.arange(n), near.shape[1])
+        other = near.ravel()
+        o = np.arange(4)
+        i = (4 * c[:, None, None] + o[None, :, None]).repeat(4, axis=2)
+        j = (4 * other[:, None, None] + o[None, None, :]).repeat(4, axis=1)
+        i, j = i.ravel(), j.ravel()
+        return np.r_[i, j // 4 * 4 + i % 4], np.r_[j, i // 4 * 4 + j % 4]
+
+
+def order_cells(tours: Tours, start: np.ndarray | None, return_home: bool,
+                free: Callable[[np.ndarray, np.ndarray], np.ndarray]) -> list[tuple[int, int]]:
+    """(cell, tour) in flying order. ``start``: the take-off point (None: the first entry is
+    home, and the way back is not counted); ``return_home``: the flight ends back at ``start``
+    (RTL), so that leg counts too; ``free``: which straight segments a[i]-b[i] are free (the
+    world's batch test)."""
+    n = len(tours)
+    if n == 0:
+        return []
+    costs = _Costs(tours, start, free)
+    if not return_home:
+        costs.home = None
+    seq = _nearest_neighbour(tours, costs)
+    orient = _orientations(tours, costs, seq)
+    best = _total(tours, costs, seq, orient)
+    for _ in range(MAX_ROUNDS):
+        seq, orient = _two_opt(tours, costs, seq, orient)
+        seq, orient = _move_cells(tours, costs, seq, orient)
+        orient = _orientations(tours, costs, seq)
+        total = _total(tours, costs, seq, orient)
+        if total >= best - 1e-9:
+            break
+        best = total
+    return list(zip(seq, orient))
+
+
+def _nearest_neighbour(tours: Tours, costs: _Costs) -> list[int]:
+    n = len(tours)
+    left = np.ones(n, bool)
+    first = tours.length + (costs.start if costs.start is not None else 0.0)
+    c, o = np.unravel_index(int(np.argmin(first)), (n, 4))
+    seq = [int(c)]
+    left[c] = False
+    for _ in range(n - 1):
+        step = costs.between[seq[-1], o] + np.where(left[:, None], 0.0, np.inf)
+        c, o = np.unravel_index(int(np.argmin(step)), (n, 4))
+        seq.append(int(c))
+        left[c] = False
+    return seq
+
+
+def _orientations(tours: Tours, costs: _Costs, seq: list[int]) -> list[int]:
+    """The best tour of each cell for this order: dynamic programming over the four tours."""
+    f = tours.length[seq[0]] + (costs.start[seq[0]] if costs.start is not None else 0.0)
+    back = []
+    for k in range(1, len(seq)):
+        step = f[:, None] + costs.between[seq[k - 1], :, seq[k], :]
+        back.append(np.argmin(step, axis=0))
+        f = step.min(axis=0) + tours.length[seq[k]]
+    if costs.home is not None:
+        f = f + costs.home[seq[-1]]
+    o = int(np.argmin(f))
+    out = [o]
+    for b in reversed(back):
+        o = int(b[o])
+        out.append(o)
+    return out[::-1]
+
+
+def _total(tours: Tours, costs: _Costs, seq: list[int], orient: list[int]) -> float:
+    total = float(tours.length[seq, orient].sum())
+    if len(seq) > 1:
+        total += float(costs.between[seq[:-1], orient[:-1], seq[1:], orient[1:]].sum())
+    return total + _into(costs, seq, orient, 0) + _out(costs, seq, orient, len(seq) - 1)
+
+
+def _into(costs: _Costs, seq, orient, i: int, node=None) -> float:
+    """The transit into position i (from the take-off point at 0), with ``node`` there instead."""
+    c, o = node if node is not None else (seq[i], orient[i])
+    if i == 0:
+        return float(costs.start[c, o]) if costs.start is not None else 0.0
+    return float(costs.between[seq[i - 1], orient[i - 1], c, o])
+
+
+def _out(costs: _Costs, seq, orient, j: int, node=None) -> float:
+    """The transit out of position j (home, after the last, when the flight returns)."""
+    c, o = node if node is not None else (seq[j], orient[j])
+    if j == len(seq) - 1:
+        return float(costs.home[c, o]) if costs.home is not None else 0.0
+    return float(costs.between[c, o, seq[j + 1], orient[j + 1]])
+
+
+def _two_opt(tours: Tours, costs: _Costs, seq, orient):
+    """Reverse runs of cells (each cell flown backwards: its flipped tour) while that shortens
+    the transits; the run's inside is unchanged, as transits are symmetric."""
+    seq, orient = list(seq), list(orient)
+    n = len(seq)
+    improved = True
+    while improved:
+        improved = False
+        for i in range(n):
+            for j in range(i + 1, n):
+                before = _into(costs, seq, orient, i) + _out(costs, seq, orient, j)
+                head = (seq[j], int(tours.flip[seq[j], orient[j]]))
+                tail = (seq[i], int(tours.flip[seq[i], orient[i]]))
+                after = _into(costs, seq, orient, i, head) + _out(costs, seq, orient, j, tail)
+                if after < before - 1e-9:
+                    run = [(seq[k], int(tours.flip[seq[k], orient[k]])) for k in range(j, i - 1, -1)]
+                    seq[i:j + 1] = [c for c, _ in run]
+                    orient[i:j + 1] = [o for _, o in run]
+                    improved = True
+    return seq, orient
+
+
+def _move_cells(tours: Tours, costs: _Costs, seq, orient):
+    """Take one cell out and put it back where (and as whichever of its tours) it costs least;
+    every place and tour judged at once."""
+    seq, orient = list(seq), list(orient)
+    if len(seq) < 3:
+        return seq, orient
+    for _ in range(len(seq)):
+        moved = False
+        for k in range(len(seq)):
+            c = seq[k]
+            removed = _into(costs, seq, orient, k) + _out(costs, seq, orient, k) + float(tours.length[c, orient[k]])
+            rest_s = np.array(seq[:k] + seq[k + 1:])
+            rest_o = np.array(orient[:k] + orient[k + 1:])
+            bridge = costs.between[rest_s[k - 1], rest_o[k - 1], rest_s[k], rest_o[k]] \
+                if 0 < k < len(seq) - 1 else (costs.start[rest_s[0], rest_o[0]] if k == 0 and costs.start is not None
+                                              else (costs.home[rest_s[-1], rest_o[-1]]
+                                                    if k == len(seq) - 1 and costs.home is not None else 0.0))
+            gain_out = removed - float(bridge)  # what taking it out saves
+            # putting it back at position p (before rest[p]), tour o: (m + 1, 4) costs
+            m = len(rest_s)
+            into = np.empty((m + 1, 4))
+            out = np.empty((m + 1, 4))
+            old = np.empty(m + 1)
+            into[0] = costs.start[c] if costs.start is not None else 0.0
+            into[1:] = costs.between[rest_s, rest_o, c, :]
+            out[:m] = costs.between[c, :, rest_s, rest_o] if m else 0.0
+            out[m] = costs.home[c] if costs.home is not None else 0.0
+            old[0] = costs.start[rest_s[0], rest_o[0]] if costs.start is not None else 0.0
+            old[1:m] = costs.between[rest_s[:-1], rest_o[:-1], rest_s[1:], rest_o[1:]]
+            old[m] = costs.home[rest_s[-1], rest_o[-1]] if costs.home is not None else 0.0
+            add = into + out + tours.length[c][None, :] - old[:, None]
+            p, o = np.unravel_index(int(np.argmin(add)), add.shape)
+            if add[p, o] < gain_out - 1e-9:
+                seq = list(rest_s[:p]) + [c] + list(rest_s[p:])
+                orient = list(rest_o[:p]) + [int(o)] + list(rest_o[p:])
+                seq, orient = [int(x) for x in seq], [int(x) for x in orient]
+                moved = True
+        if not moved:
+            break
+    return seq, orient
+
+
+__all__ = ["Tours", "order_cells", "BLOCKED_FACTOR"]

@@ -1,0 +1,280 @@
+"""A survey planned: the free part of its polygon decomposed into boustrophedon cells, lanes laid
+in each, the cells ordered and joined by transits from mavplan's planners, and the coverage of
+the camera-on lanes measured - the library call behind `mavplan survey` and `mavplan fly
+--survey`."""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from mavplan.errors import MavplanError
+from mavplan.planning.survey.angle import best_heading
+from mavplan.planning.survey.cells import Cell, decompose
+from mavplan.planning.survey.coverage import Coverage, coverage
+from mavplan.planning.survey.lanes import LaneFrame, Lanes, lay_lanes
+from mavplan.planning.survey.joins import Joiner
+from mavplan.planning.survey.order import order_cells
+from mavplan.planning.survey.region import SurveyRegion, survey_region
+from mavplan.planning.survey.route import Route, build_route
+from mavplan.planning.survey.slices import Slices, merge_pieces
+from mavplan.planning.survey.tours import CellTours, free_reach, turn_step
+from mavplan.scenario.model import Scenario
+from mavplan.scenario.surveys import Survey
+from mavplan.world.free_space import World
+
+DEFAULT_PLANNER = "visibility"  # transits: the shortest way round
+# The flight time estimate: a multicopter slows to a stop at every corner and speeds up again
+# (ArduCopter's WPNAV_ACCEL default, 250 cm/s^2), climbs at WPNAV_SPEED_UP (250 cm/s) and comes
+# down at WPNAV_SPEED_DN (150 cm/s).
+ACCEL_MS2 = 2.5
+CLIMB_MS = 2.5
+DESCENT_MS = 1.5
+CORNER_DEG = 2.0
+
+
+class SurveyError(MavplanError):
+    """A survey that cannot be planned as asked (exit code 2)."""
+
+
+@dataclass(frozen=True)
+class SurveySettings:
+    """What the survey is flown with, resolved from the survey, the mission settings and the vehicle."""
+
+    altitude: float
+    speed: float
+    spacing: float
+    trigger: float
+    heading: float  # the lanes' direction, compass degrees
+    heading_auto: bool
+    turnaround: float
+    turn_radius: float | None  # a plane's
+    end: str
+    gsd_cm: float | None
+    footprint_m: tuple[float, float] | None
+
+
+@dataclass
+class SurveyPlan:
+    scenario: Scenario
+    index: int
+    survey: Survey
+    settings: SurveySettings
+    world: World
+    region: SurveyRegion
+    lanes: Lanes
+    slices: Slices
+    cells: list[Cell]
+    tours: CellTours
+    order: list[tuple[int, int]]
+    route: Route
+    coverage: Coverage
+    home: np.ndarray
+    min_clearance_m: float
+    unreachable_cells: list[int] = field(default_factory=list)
+    timings: dict[str, float] = field(default_factory=dict)
+    planner: str = DEFAULT_PLANNER
+
+    @property
+    def camera_segments(self) -> np.ndarray:
+        """(K, 2, 2): every lane flown with the camera on, entry to exit, in flying order."""
+        p = self.route.path
+        return np.array([[p[i], p[j]] for i, j in self.route.lanes], float).reshape(-1, 2, 2)
+
+    @property
+    def photos(self) -> int:
+        """Photos taken: one at each lane's entry, then one every trigger distance."""
+        seg = self.camera_segments
+        lengths = np.hypot(*(seg[:, 1] - seg[:, 0]).T) if len(seg) else np.zeros(0)
+        return int(np.sum(np.floor(lengths / self.settings.trigger + 1e-9) + 1))
+
+    @property
+    def flight_time_s(self) -> float:
+        """An estimate: the path at the survey's speed, a stop at every corner (a multicopter),
+        the climb, and the descent at the end (the way home for RTL included)."""
+        s = self.settings
+        path = self.route.path
+        t = self.route.length_m / s.speed + s.altitude / CLIMB_MS
+        if self.scenario.vehicle.type == "multicopter":
+            t += _corners(path) * s.speed / ACCEL_MS2
+            if s.end in ("rtl", "land"):
+                t += s.altitude / DESCENT_MS
+        if s.end == "rtl" and len(path) > 1:
+            t += float(np.hypot(*(path[-1] - path[0]))) / s.speed
+        return float(t)
+
+    def to_json(self) -> dict[str, Any]:
+        s = self.settings
+        kinds: dict[str, float] = {}
+        for leg in self.route.legs:
+            seg = self.route.path[leg.first:leg.last + 1]
+            kinds[leg.kind] = kinds.get(leg.kind, 0.0) + float(np.sum(np.hypot(*np.diff(seg, axis=0).T)))
+        free = float(self.region.target.area)
+        return {
+            "survey": self.index, "name": self.survey.name, "planner": self.planner,
+            "coverage": round(self.coverage.fraction, 6), "uncovered_m2": round(self.coverage.uncovered_m2, 2),
+            "uncovered": self.coverage.gaps(), "target_m2": round(free, 2),
+            "lanes": len(self.route.lanes), "cells": len(self.order), "length_m": round(self.route.length_m, 2),
+            "length_by_kind_m": {k: round(v, 2) for k, v in kinds.items()},
+            "length_bound_ratio": round(self.route.length_m / (free / s.spacing), 4) if free > 0 else None,
+            "flight_time_s": round(self.flight_time_s, 1), "photos": self.photos,
+            "gsd_cm": None if s.gsd_cm is None else round(s.gsd_cm, 4),
+            "footprint_m": None if s.footprint_m is None else [round(v, 3) for v in s.footprint_m],
+            "spacing_m": round(s.spacing, 4), "trigger_m": round(s.trigger, 4),
+            "min_clearance_m": _num(self.min_clearance_m), "wingspan_m": self.world.inflation,
+            "altitude_m": s.altitude, "speed_m_s": s.speed, "angle_deg": round(s.heading, 3),
+            "angle": "auto" if s.heading_auto else "given", "turnaround_m": s.turnaround, "end": s.end,
+            "home": [float(v) for v in self.home], "transits_planned": self.route.planned,
+            "unreachable_cells": len(self.unreachable_cells),
+            "timings_s": {k: round(v, 4) for k, v in self.timings.items()},
+            "path": [[round(float(x), 3), round(float(y), 3)] for x, y in self.route.path],
+            "camera_on": [[int(i), int(j)] for i, j in self.route.lanes],
+        }
+
+
+def _corners(path: np.ndarray) -> int:
+    if len(path) < 3:
+        return 0
+    d1, d2 = path[1:-1] - path[:-2], path[2:] - path[1:-1]
+    turn = np.abs((np.arctan2(d2[:, 1], d2[:, 0]) - np.arctan2(d1[:, 1], d1[:, 0]) + np.pi) % (2 * np.pi) - np.pi)
+    return int(np.sum(turn > math.radians(CORNER_DEG))) + 2  # and the stops at both ends
+
+
+def _num(x: float) -> float | None:
+    return None if not math.isfinite(x) else round(float(x), 4)
+
+
+def survey_settings(scenario: Scenario, survey: Survey, options: Any = None) -> SurveySettings:
+    """The survey's settings: its own, then the mission's (``options``: --end), then the vehicle's."""
+    from mavplan.scenario.legs import leg_settings
+
+    legs = leg_settings(scenario, None, options)
+    speed = survey.speed if survey.speed is not None else legs.speed
+    radius = scenario.vehicle.turn_radius(speed)
+    turnaround = survey.turnaround if survey.turnaround is not None else (radius or 0.0)
+    return SurveySettings(altitude=survey.altitude, speed=speed, spacing=survey.spacing, trigger=survey.trigger,
+                          heading=survey.angle if survey.angle is not None else math.nan,
+                          heading_auto=survey.angle is None, turnaround=float(turnaround), turn_radius=radius,
+                          end=legs.end, gsd_cm=survey.gsd_cm, footprint_m=survey.footprint_m)
+
+
+def choose_survey(scenario: Scenario, text: str | int) -> list[int]:
+    """``--survey N|all`` -> indices, or the error naming what the scenario has."""
+    count = len(scenario.surveys)
+    if count == 0:
+        raise SurveyError(f"{scenario.file}: the scenario has no surveys (add a surveys: list; see docs/surveys.md)")
+    if str(text) == "all":
+        return list(range(count))
+    try:
+        index = int(text)
+    except ValueError:
+        raise SurveyError(f"--survey: expected a survey index or 'all', got {text!r}") from None
+    if not 0 <= index < count:
+        raise SurveyError(f"--survey: index {index} out of range (the scenario has {count} surveys: 0..{count - 1})")
+    return [index]
+
+
+def plan_survey(scenario: Scenario, index: int, planner: str = DEFAULT_PLANNER, seed: int = 0,
+                params: dict[str, Any] | None = None, options: Any = None, start: np.ndarray | None = None,
+                world: World | None = None) -> SurveyPlan:
+    """Plan survey ``index`` of ``scenario``: lanes, cells, order, transits and coverage.
+
+    ``start`` overrides the survey's take-off point (`mavplan fly`: where the vehicle stands);
+    ``world`` is the world at the survey's altitude (built when not given); ``options``
+    (MissionOptions) carry --end."""
+    from mavplan.world.checks import check_endpoint, check_ground_points
+
+    survey = scenario.surveys[index]
+    timings: dict[str, float] = {}
+    t0 = time.perf_counter()
+    world = world if world is not None else World.from_scenario(scenario, altitude=survey.altitude)
+    settings = survey_settings(scenario, survey, options)
+    region = survey_region(scenario, survey, world)
+    home = np.asarray(start if start is not None else survey.start, float) if (start is not None or
+                                                                              survey.start is not None) else None
+    if home is not None and start is None:
+        check_endpoint(world, scenario.file, f"{survey.source}.start", tuple(home))
+        check_ground_points(world, scenario.file, [(f"{survey.source}.start", tuple(home))])
+    timings["region"] = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    if settings.heading_auto:
+        heading = best_heading(region, settings.spacing, settings.speed)
+        settings = _with_heading(settings, heading)
+    timings["angle"] = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    lanes = lay_lanes(region.target, region.flyable, LaneFrame(settings.heading), settings.spacing)
+    if not len(lanes):
+        raise SurveyError(f"{scenario.file}: {survey.source}: no lane {settings.spacing:g} m apart crosses the free part "
+                          "of the polygon: use a smaller spacing")
+    joiner = Joiner(scenario, world, planner, seed, params, settings.turn_radius)
+    slices = merge_pieces(lanes, joiner, settings.spacing, planned=settings.turn_radius is None)
+    cells = decompose(lanes, region.flyable, slices.of_piece(len(lanes)), len(slices))
+    step = turn_step(settings.spacing, settings.turn_radius)
+    tours = CellTours(lanes, slices, cells, settings.turnaround, step, free_reach(world))
+    timings["lanes"] = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    reachable, unreachable = _reachable(world, tours, home)
+    sub = _subset(tours, reachable)
+    ordered = order_cells(sub, home, settings.end == "rtl", world.segments_free)
+    order = [(reachable[c], o) for c, o in ordered]
+    if home is None:
+        c, o = order[0]
+        home = tours.passes[c][o][0].before
+        if start is None:
+            check_ground_points(world, scenario.file, [(f"{survey.source} (its first lane, where it takes off: give "
+                                                        "start)", tuple(home))])
+    timings["order"] = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    route = build_route(world, tours, order, home, settings.end == "rtl", joiner, settings.turn_radius)
+    timings["route"] = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    if not world.path_free(route.path):
+        raise MavplanError(f"{scenario.file}: {survey.source}: the survey path leaves the free space (internal check)")
+    clearance = world.path_clearance(route.path)
+    plan = SurveyPlan(scenario, index, survey, settings, world, region, lanes, slices, cells, tours, order, route,
+                      coverage(region.target, np.zeros((0, 2, 2)), settings.spacing / 2), home, clearance,
+                      unreachable, timings, planner)
+    plan.coverage = coverage(region.target, plan.camera_segments, settings.spacing / 2)
+    timings["coverage"] = time.perf_counter() - t0
+    return plan
+
+
+def _with_heading(settings: SurveySettings, heading: float) -> SurveySettings:
+    import dataclasses
+
+    return dataclasses.replace(settings, heading=float(heading))
+
+
+def _reachable(world: World, tours: CellTours, home: np.ndarray | None) -> tuple[list[int], list[int]]:
+    """The cells in the free-space region of the take-off point (without one: in the region with
+    the most lane length), and the others, which no flight from there can reach."""
+    regions = world.regions
+    if regions.count <= 1:
+        return list(range(len(tours.cells))), []
+    entry = tours.tours.entry[:, 0]
+    label = [regions.region_of(p) for p in entry]
+    if home is not None:
+        main = regions.region_of(home)
+    else:
+        weight: dict[Any, float] = {}
+        for c, r in enumerate(label):
+            weight[r] = weight.get(r, 0.0) + float(tours.tours.length[c, 0])
+        main = max(weight, key=weight.get)
+    keep = [c for c, r in enumerate(label) if r == main]
+    return keep, [c for c, r in enumerate(label) if r != main]
+
+
+def _subset(tours: CellTours, cells: list[int]):
+    from mavplan.planning.survey.order import Tours
+
+    t = tours.tours
+    idx = np.asarray(cells, int)
+    return Tours(t.entry[idx], t.exit[idx], t.length[idx], t.flip[idx])
+
+
+__all__ = ["SurveyPlan", "SurveySettings", "SurveyError", "plan_survey", "survey_settings", "choose_survey",
+           "DEFAULT_PLANNER"]

@@ -1,0 +1,165 @@
+"""How each cell is flown: its lanes back and forth, each lane with its turnaround (flown straight
+beyond both ends with the camera off, so that a plane is level and on the lane's line when the
+camera comes on), in one of four tours: lanes first to last or last to first, from either end.
+
+A multicopter takes the lanes in order. A plane cannot turn between lanes closer than twice its
+turn radius, so it takes them in passes: every ``step``-th lane one way, then the lanes between
+them the other way, each jump at least ``step - 1`` lanes (Fields2Cover's and Mission Planner's
+answer to the same problem); the turns are rounded to its radius afterwards.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Callable
+
+import numpy as np
+import shapely
+
+from mavplan.planning.survey.cells import Cell
+from mavplan.planning.survey.lanes import Lanes
+from mavplan.planning.survey.order import Tours
+from mavplan.planning.survey.slices import Slices
+
+
+@dataclass(frozen=True)
+class SlicePass:
+    """One slice as a tour flies it: its pieces (lane, entry, exit) with the camera on, the
+    detours between them, and the points flown before and after it with the camera off (its
+    turnaround; the ends themselves where there is none)."""
+
+    pieces: tuple[tuple[int, np.ndarray, np.ndarray], ...]
+    detours: tuple[np.ndarray, ...]  # between pieces k and k + 1, in flying order
+    before: np.ndarray
+    after: np.ndarray
+
+    @property
+    def entry(self) -> np.ndarray:
+        return self.pieces[0][1]
+
+    @property
+    def exit(self) -> np.ndarray:
+        return self.pieces[-1][2]
+
+    def points(self) -> list[np.ndarray]:
+        out = [self.before] if np.hypot(*(self.before - self.entry)) > 1e-9 else []
+        for k, (_, entry, exit_) in enumerate(self.pieces):
+            out += [entry, exit_]
+            if k < len(self.detours):
+                out += list(self.detours[k][1:-1])
+        if np.hypot(*(self.after - self.exit)) > 1e-9:
+            out.append(self.after)
+        return out
+
+
+def lane_sequence(n: int, step: int) -> list[int]:
+    """Lane order in a cell of ``n`` lanes: 0, 1, 2, ... for ``step`` 1; else passes of every
+    ``step``-th lane, alternately forward and back, so that no two lanes flown one after the
+    other are fewer than ``step - 1`` lanes apart (``step`` lanes within a pass)."""
+    if step <= 1 or n <= 2:
+        return list(range(n))
+    out: list[int] = []
+    forward = True
+    for start in range(step):
+        run = list(range(start, n, step))
+        if not run:
+            continue
+        out += run if forward else run[::-1]
+        forward = not forward
+    return out
+
+
+def turn_step(spacing: float, turn_radius: float | None) -> int:
+    """The pass step for lanes ``spacing`` apart and a vehicle that turns at ``turn_radius``:
+    1 where the U-turn fits between neighbouring lanes."""
+    if not turn_radius or spacing >= 2 * turn_radius:
+        return 1
+    return math.ceil(2 * turn_radius / spacing) + 1
+
+
+class CellTours:
+    """The four tours of every cell, as passes over its slices, with the ``Tours`` the ordering
+    works on."""
+
+    def __init__(self, lanes: Lanes, slices: Slices, cells: list[Cell], turnaround: float, step: int,
+                 free_part: Callable[[np.ndarray, np.ndarray], np.ndarray]):
+        self.lanes, self.slices, self.cells, self.turnaround, self.step = lanes, slices, cells, turnaround, step
+        a, b = lanes.all_ends()
+        first = np.array([p[0] for p in slices.pieces], int)
+        last = np.array([p[-1] for p in slices.pieces], int)
+        u = lanes.frame.along
+        # each slice's turnaround beyond its ends (a0 end: backwards along, a1 end: forwards), kept free
+        sa, sb = a[first], b[last]
+        self.beyond = (free_part(sa, sa - turnaround * u), free_part(sb, sb + turnaround * u)) if turnaround > 0 \
+            else (sa, sb)
+        self.ends = (a, b)
+        self.passes: list[list[list[SlicePass]]] = [[self._tour(cell, o) for o in range(4)] for cell in cells]
+        self.tours = self._summary()
+
+    def _slice_pass(self, s: int, d: int) -> SlicePass:
+        """Slice s flown from its a0 end (``d`` 0) or its a1 end (1)."""
+        a, b = self.ends
+        pieces = self.slices.pieces[s]
+        detours = [self.slices.detours[(i, j)] for i, j in zip(pieces[:-1], pieces[1:])]
+        if d == 0:
+            flown = tuple((i, a[i], b[i]) for i in pieces)
+            ways = tuple(detours)
+        else:
+            flown = tuple((i, b[i], a[i]) for i in pieces[::-1])
+            ways = tuple(p[::-1] for p in detours[::-1])
+        return SlicePass(flown, ways, self.beyond[d][s], self.beyond[1 - d][s])
+
+    def _tour(self, cell: Cell, o: int) -> list[SlicePass]:
+        rev, side = divmod(o, 2)
+        order = [cell.slices[k] for k in lane_sequence(len(cell.slices), self.step)]
+        if rev:
+            order = order[::-1]
+        return [self._slice_pass(s, side if j % 2 == 0 else 1 - side) for j, s in enumerate(order)]
+
+    def points(self, c: int, o: int) -> np.ndarray:
+        return np.asarray([p for sp in self.passes[c][o] for p in sp.points()], float)
+
+    def _summary(self) -> Tours:
+        n = len(self.cells)
+        entry, exit_, length = np.zeros((n, 4, 2)), np.zeros((n, 4, 2)), np.zeros((n, 4))
+        flip = np.zeros((n, 4), int)
+        for c in range(n):
+            for o in range(4):
+                pts = self.points(c, o)
+                entry[c, o], exit_[c, o] = pts[0], pts[-1]
+                length[c, o] = float(np.sum(np.hypot(*np.diff(pts, axis=0).T))) if len(pts) > 1 else 0.0
+            for o in range(4):  # the tour that flies tour o backwards: entry and exit swapped
+                same = np.flatnonzero((np.hypot(*(entry[c] - exit_[c, o]).T) < 1e-9)
+                                      & (np.hypot(*(exit_[c] - entry[c, o]).T) < 1e-9))
+                flip[c, o] = int(same[0]) if len(same) else o
+        return Tours(entry, exit_, length, flip)
+
+
+def free_reach(world) -> Callable[[np.ndarray, np.ndarray], np.ndarray]:
+    """A function (a, b) -> the point on each segment a[i] -> b[i] as far towards b[i] as the
+    free space reaches from a[i] (a[i] is free): where a turnaround beyond a lane end stops."""
+    def reach(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        a, b = np.asarray(a, float).reshape(-1, 2), np.asarray(b, float).reshape(-1, 2)
+        out = b.copy()
+        bad = ~world.segments_free(a, b)
+        if bad.any():
+            lines = shapely.linestrings(np.stack([a[bad], b[bad]], axis=1))
+            cut, which = shapely.get_parts(shapely.intersection(lines, world.free), return_index=True)
+            idx = np.flatnonzero(bad)
+            out[idx] = a[idx]
+            starts = shapely.get_coordinates(shapely.get_point(cut, 0))
+            ends = shapely.get_coordinates(shapely.get_point(cut, -1))
+            for k, s, e in zip(which, starts, ends):
+                i = idx[k]
+                if np.hypot(*(s - a[i])) < 1e-6:
+                    # pulled back a millimetre, so that the point is strictly free
+                    d = e - a[i]
+                    length = float(np.hypot(*d))
+                    out[i] = a[i] + d * max(0.0, length - 1e-3) / max(length, 1e-12)
+        return out
+
+    return reach
+
+
+__all__ = ["SlicePass", "CellTours", "lane_sequence", "turn_step", "free_reach"]
