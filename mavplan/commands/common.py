@@ -40,6 +40,8 @@ def load_world(path):
 
 
 def choose_queries(text: str, count: int) -> list[int]:
+    if count == 0:
+        raise MavplanError("the scenario has no queries (it has surveys: plan them with mavplan survey)")
     if text == "all":
         return list(range(count))
     try:

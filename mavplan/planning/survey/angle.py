@@ -5,7 +5,9 @@ Each candidate is laid out and decomposed for real (a few milliseconds each); it
 length of its lanes, a turn between neighbouring lanes (one spacing each), TURN_S seconds of
 flight for every lane end (the vehicle slows, stops and speeds up again there), and
 CELL_SPACINGS spacings for every cell (a transit between cells, and the turns that do not fit
-a cell's shape). Ties go to an edge's direction.
+a cell's shape), and UNCOVERED_WEIGHT times the lane length it would take to cover what its
+lanes leave uncovered (lanes a degree off an edge leave a wedge along it). Ties go to an edge's
+direction.
 """
 
 from __future__ import annotations
@@ -23,6 +25,7 @@ TURN_S = 4.0
 CELL_SPACINGS = 4.0
 EDGE_MIN_SPACINGS = 1.0  # edges shorter than this many spacings give no candidate
 SAME_DEG = 1.0
+UNCOVERED_WEIGHT = 4.0  # ground left uncovered counts as this many times the lane length it would take
 
 
 def candidate_headings(polygon, spacing: float) -> list[float]:
@@ -50,24 +53,26 @@ def _apart(a: float, b: float) -> float:
 
 def layout_cost(target, flyable, heading: float, spacing: float, speed: float) -> float:
     """What the layout at ``heading`` costs, in metres (see the module docstring)."""
+    from mavplan.planning.survey.coverage import coverage
+
     lanes = lay_lanes(target, flyable, LaneFrame(heading), spacing)
     if not len(lanes):
         return math.inf
     cells = decompose(lanes, flyable)
+    a, b = lanes.all_ends()
+    missed = coverage(target, np.stack([a, b], axis=1), spacing / 2).uncovered_m2
     return float(lanes.lengths.sum()) + spacing * (len(lanes) - len(cells)) + \
-        2 * len(lanes) * TURN_S * speed + CELL_SPACINGS * spacing * len(cells)
+        2 * len(lanes) * TURN_S * speed + CELL_SPACINGS * spacing * len(cells) + UNCOVERED_WEIGHT * missed / spacing
 
 
-def best_heading(region, spacing: float, speed: float) -> float:
-    """The cheapest heading for the survey's lanes (``angle: auto``)."""
+def ranked_headings(region, spacing: float, speed: float) -> list[float]:
+    """The candidate headings for the survey's lanes (``angle: auto``), cheapest first (a stable
+    sort: an edge's direction before the sweep's at the same cost)."""
     target, flyable = region.target, region.flyable
     polygon = region.polygon if region.polygon.geom_type == "Polygon" else shapely.convex_hull(region.polygon)
-    best = None
-    for h in candidate_headings(polygon, spacing):
-        cost = layout_cost(target, flyable, h, spacing, speed)
-        if best is None or cost < best[0] - 1e-6:
-            best = (cost, h)
-    return best[1] if best is not None else 0.0
+    rated = [(layout_cost(target, flyable, h, spacing, speed), k, h)
+             for k, h in enumerate(candidate_headings(polygon, spacing))]
+    return [h for cost, _, h in sorted(rated) if math.isfinite(cost)]
 
 
-__all__ = ["best_heading", "candidate_headings", "layout_cost"]
+__all__ = ["ranked_headings", "candidate_headings", "layout_cost", "UNCOVERED_WEIGHT"]

@@ -34,6 +34,7 @@ class Joiner:
         self.smoothing = SmoothOptions(turn_radius=turn_radius)
         self.planner = None
         self.cache: dict[tuple, np.ndarray | None] = {}
+        self.lengths: list[tuple[np.ndarray, np.ndarray, float]] = []  # planned: (a, b, length)
         self.planned = 0  # paths the planner found (not straight lines)
         self.seconds = 0.0
 
@@ -55,7 +56,19 @@ class Joiner:
             need = [i for i, ok in zip(todo, straight) if not ok]
             for i, path in zip(need, self._plan(a[need], b[need])):
                 self.cache[keys[i]] = path
+                self.lengths.append((a[i], b[i], length(path)))
         return [self.cache[k] for k in keys]
+
+    def known(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        """The length of each planned path a[i] -> b[i] (either way) already asked for; inf
+        where there is none (a straight line's length is its distance anyway)."""
+        a, b = np.asarray(a, float).reshape(-1, 2), np.asarray(b, float).reshape(-1, 2)
+        out = np.full(len(a), np.inf)
+        for p, q, d in self.lengths:
+            for u, v in ((p, q), (q, p)):
+                hit = (np.abs(a - u).max(axis=1) < 1e-6) & (np.abs(b - v).max(axis=1) < 1e-6)
+                out[hit] = d
+        return out
 
     def path(self, a: np.ndarray, b: np.ndarray, what: str = "transit") -> np.ndarray:
         """The path from a to b, or the error that there is none."""

@@ -10,7 +10,7 @@ reach them.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import shapely
@@ -47,8 +47,9 @@ class LaneFrame:
 
 @dataclass
 class Lanes:
-    """The lane pieces of one layout: ``line[i]`` the line each is on (0, 1, ... across),
-    ``a0[i] < a1[i]`` its ends along, ``c[i]`` its across value; sorted by line, then along."""
+    """The lane pieces of one layout: ``line[i]`` the line each is on (0, 1, ... across; a fill
+    lane off the lines, -1 - k, has its own across value ``extra[k]``), ``a0[i] < a1[i]`` its ends
+    along, ``c[i]`` its across value; sorted by line, then along (the fill lanes last)."""
 
     frame: LaneFrame
     spacing: float
@@ -56,10 +57,15 @@ class Lanes:
     line: np.ndarray
     a0: np.ndarray
     a1: np.ndarray
+    extra: np.ndarray = field(default_factory=lambda: np.zeros(0))  # across values of the fill lanes
 
     @property
     def c(self) -> np.ndarray:
-        return self.offsets[self.line]
+        on = self.line >= 0
+        out = np.empty(len(self.line))
+        out[on] = self.offsets[self.line[on]]
+        out[~on] = self.extra[-1 - self.line[~on]]
+        return out
 
     def __len__(self) -> int:
         return len(self.line)
@@ -112,4 +118,44 @@ def lay_lanes(target, flyable, frame: LaneFrame, spacing: float) -> Lanes:
     return Lanes(frame, spacing, offsets, which[order].astype(int), a0[order], a1[order])
 
 
-__all__ = ["LaneFrame", "Lanes", "lay_lanes", "line_offsets", "MIN_LANE_M"]
+def fill_lanes(lanes: Lanes, flyable, uncovered, min_m2: float) -> Lanes:
+    """The lanes with a short lane added in each gap the lines leave of at least ``min_m2``
+    (beside an obstacle, where the next line is cut by it): along the middle of the gap, across
+    its extent along the lanes, where that is flyable (else a quarter of the way in from either
+    side), kept where it covers at least ``min_m2`` of the gap."""
+    import shapely
+
+    parts = [p for p in shapely.get_parts(uncovered) if p.area >= min_m2]
+    if not parts:
+        return lanes
+    frame, half = lanes.frame, lanes.spacing / 2
+    new_c, new_a0, new_a1 = [], [], []
+    for part in parts:
+        ac = frame.to_frame(shapely.get_coordinates(part))
+        (a_lo, c_lo), (a_hi, c_hi) = ac.min(axis=0), ac.max(axis=0)
+        best = None
+        for c in (0.5 * (c_lo + c_hi), 0.75 * c_lo + 0.25 * c_hi, 0.25 * c_lo + 0.75 * c_hi):
+            line = shapely.linestrings(frame.to_local(np.array([[a_lo, c], [a_hi, c]])))
+            pieces = [g for g in shapely.get_parts(shapely.intersection(line, flyable))
+                      if g.geom_type == "LineString" and g.length > MIN_LANE_M]
+            if not pieces:
+                continue
+            gained = float(shapely.intersection(part, shapely.union_all(shapely.buffer(pieces, half))).area)
+            if best is None or gained > best[0]:
+                best = (gained, c, pieces)
+        if best is None or best[0] < min_m2:
+            continue
+        for g in best[2]:
+            along = frame.to_frame(np.asarray(g.coords))[:, 0]
+            new_c.append(best[1])
+            new_a0.append(float(along.min()) + END_INSET_M)
+            new_a1.append(float(along.max()) - END_INSET_M)
+    if not new_c:
+        return lanes
+    k = len(lanes.extra)
+    ids = -1 - (k + np.arange(len(new_c)))
+    return Lanes(frame, lanes.spacing, lanes.offsets, np.r_[lanes.line, ids].astype(int), np.r_[lanes.a0, new_a0],
+                 np.r_[lanes.a1, new_a1], np.r_[lanes.extra, new_c])
+
+
+__all__ = ["LaneFrame", "Lanes", "lay_lanes", "fill_lanes", "line_offsets", "MIN_LANE_M"]

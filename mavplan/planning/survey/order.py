@@ -29,78 +29,89 @@ MAX_ROUNDS = 12
 
 @dataclass
 class Tours:
-    """Each cell's four tours: ``entry[c, o]``, ``exit[c, o]`` (local metres) and ``length[c, o]``
-    (lanes, turns and turnarounds); ``flip[c, o]`` is the tour that flies tour o backwards."""
+    """Each unit's ways of being flown (a cell's four tours, a slice's two directions):
+    ``entry[c, o]``, ``exit[c, o]`` (local metres) and ``length[c, o]`` (lanes, turns and
+    turnarounds); ``flip[c, o]`` is the way that flies way o backwards."""
 
-    entry: np.ndarray  # (n, 4, 2)
-    exit: np.ndarray  # (n, 4, 2)
-    length: np.ndarray  # (n, 4)
-    flip: np.ndarray  # (n, 4) int
+    entry: np.ndarray  # (n, k, 2)
+    exit: np.ndarray  # (n, k, 2)
+    length: np.ndarray  # (n, k)
+    flip: np.ndarray  # (n, k) int
 
     def __len__(self) -> int:
         return len(self.length)
 
+    @property
+    def ways(self) -> int:
+        return self.length.shape[1]
+
 
 class _Costs:
-    """Transit costs between every exit and entry (and home), blocked lines checked in one batch."""
+    """Transit costs between every exit and entry (and home), blocked lines checked in one batch;
+    ``known`` lengths (planned paths) replace the estimates where given."""
 
-    def __init__(self, tours: Tours, start: np.ndarray | None, free: Callable[[np.ndarray, np.ndarray], np.ndarray]):
-        n = len(tours)
-        self.n = n
+    def __init__(self, tours: Tours, start: np.ndarray | None, free: Callable[[np.ndarray, np.ndarray], np.ndarray],
+                 known: Callable[[np.ndarray, np.ndarray], np.ndarray] | None = None):
+        n, k = len(tours), tours.ways
+        self.n, self.k = n, k
         ex = tours.exit.reshape(-1, 2)
         en = tours.entry.reshape(-1, 2)
         d = np.linalg.norm(ex[:, None, :] - en[None, :, :], axis=2)
-        factor = np.ones_like(d)
         if n > 1:
-            pairs = self._pairs(tours)
-            i, j = pairs
-            ok = free(ex[i], en[j])
-            factor[i[~ok], j[~ok]] = BLOCKED_FACTOR
-        self.between = (d * factor).reshape(n, 4, n, 4)  # exit of (c, o) -> entry of (d, p)
+            i, j = self._pairs(tours)
+            d[i, j] = self._estimate(ex[i], en[j], d[i, j], free, known)
+        self.between = d.reshape(n, k, n, k)  # exit of (c, o) -> entry of (d, p)
         self.start = None
         self.home = None
         if start is not None:
-            s = np.asarray(start, float).reshape(1, 2)
-            to_entry = np.linalg.norm(en - s, axis=1)
-            from_exit = np.linalg.norm(ex - s, axis=1)
-            ok_in = free(np.repeat(s, len(en), 0), en)
-            ok_out = free(ex, np.repeat(s, len(ex), 0))
-            self.start = (to_entry * np.where(ok_in, 1.0, BLOCKED_FACTOR)).reshape(n, 4)
-            self.home = (from_exit * np.where(ok_out, 1.0, BLOCKED_FACTOR)).reshape(n, 4)
+            s = np.repeat(np.asarray(start, float).reshape(1, 2), len(en), 0)
+            self.start = self._estimate(s, en, np.linalg.norm(en - s, axis=1), free, known).reshape(n, k)
+            self.home = self._estimate(ex, s, np.linalg.norm(ex - s, axis=1), free, known).reshape(n, k)
+
+    @staticmethod
+    def _estimate(a, b, d, free, known) -> np.ndarray:
+        out = np.where(free(a, b), d, d * BLOCKED_FACTOR)
+        if known is not None:
+            planned = known(a, b)
+            out = np.where(np.isfinite(planned), planned, out)
+        return out
 
     @staticmethod
     def _pairs(tours: Tours) -> tuple[np.ndarray, np.ndarray]:
         """(exit index, entry index) pairs whose straight line is checked: all of them on a
-        small survey, else those between each cell and its nearest cells."""
-        n = len(tours)
-        if 16 * n * n <= EXACT_PAIRS:
-            i, j = np.meshgrid(np.arange(4 * n), np.arange(4 * n), indexing="ij")
-            keep = (i // 4) != (j // 4)
+        small survey, else those between each unit and its nearest (the others count as free)."""
+        n, k = len(tours), tours.ways
+        if (k * n) ** 2 <= EXACT_PAIRS:
+            i, j = np.meshgrid(np.arange(k * n), np.arange(k * n), indexing="ij")
+            keep = (i // k) != (j // k)
             return i[keep], j[keep]
         centre = tours.entry.mean(axis=1)
         near = np.argsort(np.linalg.norm(centre[:, None] - centre[None], axis=2), axis=1)[:, 1:NEAR_CELLS + 1]
         c = np.repeat(np.arange(n), near.shape[1])
         other = near.ravel()
-        o = np.arange(4)
-        i = (4 * c[:, None, None] + o[None, :, None]).repeat(4, axis=2)
-        j = (4 * other[:, None, None] + o[None, None, :]).repeat(4, axis=1)
-        i, j = i.ravel(), j.ravel()
-        return np.r_[i, j // 4 * 4 + i % 4], np.r_[j, i // 4 * 4 + j % 4]
+        o = np.arange(k)
+        i = (k * c[:, None, None] + o[None, :, None]).repeat(k, axis=2).ravel()
+        j = (k * other[:, None, None] + o[None, None, :]).repeat(k, axis=1).ravel()
+        pairs = np.unique(np.r_[np.c_[i, j], np.c_[j // k * k + i % k, i // k * k + j % k]], axis=0)
+        return pairs[:, 0], pairs[:, 1]
 
 
 def order_cells(tours: Tours, start: np.ndarray | None, return_home: bool,
-                free: Callable[[np.ndarray, np.ndarray], np.ndarray]) -> list[tuple[int, int]]:
-    """(cell, tour) in flying order. ``start``: the take-off point (None: the first entry is
+                free: Callable[[np.ndarray, np.ndarray], np.ndarray],
+                initial: list[tuple[int, int]] | None = None,
+                known: Callable[[np.ndarray, np.ndarray], np.ndarray] | None = None) -> list[tuple[int, int]]:
+    """(unit, way) in flying order. ``start``: the take-off point (None: the first entry is
     home, and the way back is not counted); ``return_home``: the flight ends back at ``start``
     (RTL), so that leg counts too; ``free``: which straight segments a[i]-b[i] are free (the
-    world's batch test)."""
+    world's batch test); ``initial``: the order to improve (default: nearest neighbour);
+    ``known``: planned lengths of joins (inf where not known)."""
     n = len(tours)
     if n == 0:
         return []
-    costs = _Costs(tours, start, free)
+    costs = _Costs(tours, start, free, known)
     if not return_home:
         costs.home = None
-    seq = _nearest_neighbour(tours, costs)
+    seq = [c for c, _ in initial] if initial else _nearest_neighbour(tours, costs)
     orient = _orientations(tours, costs, seq)
     best = _total(tours, costs, seq, orient)
     for _ in range(MAX_ROUNDS):
@@ -114,16 +125,26 @@ def order_cells(tours: Tours, start: np.ndarray | None, return_home: bool,
     return list(zip(seq, orient))
 
 
+def tour_cost(tours: Tours, start: np.ndarray | None, return_home: bool, free, order: list[tuple[int, int]],
+              known=None) -> float:
+    """What an order costs, as order_cells judges it."""
+    costs = _Costs(tours, start, free, known)
+    if not return_home:
+        costs.home = None
+    return _total(tours, costs, [c for c, _ in order], [o for _, o in order])
+
+
 def _nearest_neighbour(tours: Tours, costs: _Costs) -> list[int]:
     n = len(tours)
     left = np.ones(n, bool)
     first = tours.length + (costs.start if costs.start is not None else 0.0)
-    c, o = np.unravel_index(int(np.argmin(first)), (n, 4))
+    k = tours.ways
+    c, o = np.unravel_index(int(np.argmin(first)), (n, k))
     seq = [int(c)]
     left[c] = False
     for _ in range(n - 1):
         step = costs.between[seq[-1], o] + np.where(left[:, None], 0.0, np.inf)
-        c, o = np.unravel_index(int(np.argmin(step)), (n, 4))
+        c, o = np.unravel_index(int(np.argmin(step)), (n, k))
         seq.append(int(c))
         left[c] = False
     return seq
@@ -212,8 +233,8 @@ def _move_cells(tours: Tours, costs: _Costs, seq, orient):
             gain_out = removed - float(bridge)  # what taking it out saves
             # putting it back at position p (before rest[p]), tour o: (m + 1, 4) costs
             m = len(rest_s)
-            into = np.empty((m + 1, 4))
-            out = np.empty((m + 1, 4))
+            into = np.empty((m + 1, tours.ways))
+            out = np.empty((m + 1, tours.ways))
             old = np.empty(m + 1)
             into[0] = costs.start[c] if costs.start is not None else 0.0
             into[1:] = costs.between[rest_s, rest_o, c, :]
@@ -234,4 +255,4 @@ def _move_cells(tours: Tours, costs: _Costs, seq, orient):
     return seq, orient
 
 
-__all__ = ["Tours", "order_cells", "BLOCKED_FACTOR"]
+__all__ = ["Tours", "order_cells", "tour_cost", "BLOCKED_FACTOR"]

@@ -5,6 +5,7 @@ the camera-on lanes measured - the library call behind `mavplan survey` and `mav
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from dataclasses import dataclass, field
@@ -13,16 +14,16 @@ from typing import Any
 import numpy as np
 
 from mavplan.errors import MavplanError
-from mavplan.planning.survey.angle import best_heading
-from mavplan.planning.survey.cells import Cell, decompose
-from mavplan.planning.survey.coverage import Coverage, coverage
-from mavplan.planning.survey.lanes import LaneFrame, Lanes, lay_lanes
+from mavplan.planning.survey.angle import UNCOVERED_WEIGHT, ranked_headings
+from mavplan.planning.survey.cells import Cell
+from mavplan.planning.survey.coverage import Coverage
 from mavplan.planning.survey.joins import Joiner
-from mavplan.planning.survey.order import order_cells
+from mavplan.planning.survey.lanes import Lanes
+from mavplan.planning.survey.layout import Layout, flown_length, lay_out
 from mavplan.planning.survey.region import SurveyRegion, survey_region
-from mavplan.planning.survey.route import Route, build_route
-from mavplan.planning.survey.slices import Slices, merge_pieces
-from mavplan.planning.survey.tours import CellTours, free_reach, turn_step
+from mavplan.planning.survey.route import Route
+from mavplan.planning.survey.slices import Slices
+from mavplan.planning.survey.tours import CellTours
 from mavplan.scenario.model import Scenario
 from mavplan.scenario.surveys import Survey
 from mavplan.world.free_space import World
@@ -35,6 +36,7 @@ ACCEL_MS2 = 2.5
 CLIMB_MS = 2.5
 DESCENT_MS = 1.5
 CORNER_DEG = 2.0
+AUTO_LAYOUTS = 3  # headings laid out in full for angle: auto
 
 
 class SurveyError(MavplanError):
@@ -185,7 +187,9 @@ def plan_survey(scenario: Scenario, index: int, planner: str = DEFAULT_PLANNER, 
 
     ``start`` overrides the survey's take-off point (`mavplan fly`: where the vehicle stands);
     ``world`` is the world at the survey's altitude (built when not given); ``options``
-    (MissionOptions) carry --end."""
+    (MissionOptions) carry --end. For ``angle: auto`` the AUTO_LAYOUTS headings that
+    mavplan.planning.survey.angle rates best are laid out in full, and the one that flies the
+    shortest time (uncovered ground counted as in the rating) is kept."""
     from mavplan.world.checks import check_endpoint, check_ground_points
 
     survey = scenario.surveys[index]
@@ -194,86 +198,51 @@ def plan_survey(scenario: Scenario, index: int, planner: str = DEFAULT_PLANNER, 
     world = world if world is not None else World.from_scenario(scenario, altitude=survey.altitude)
     settings = survey_settings(scenario, survey, options)
     region = survey_region(scenario, survey, world)
-    home = np.asarray(start if start is not None else survey.start, float) if (start is not None or
-                                                                              survey.start is not None) else None
+    given = start if start is not None else survey.start  # the take-off point, where one is given
+    home = None if given is None else np.asarray(given, float)
     if home is not None and start is None:
         check_endpoint(world, scenario.file, f"{survey.source}.start", tuple(home))
         check_ground_points(world, scenario.file, [(f"{survey.source}.start", tuple(home))])
     timings["region"] = time.perf_counter() - t0
     t0 = time.perf_counter()
-    if settings.heading_auto:
-        heading = best_heading(region, settings.spacing, settings.speed)
-        settings = _with_heading(settings, heading)
+    headings = [settings.heading] if not settings.heading_auto else \
+        ranked_headings(region, settings.spacing, settings.speed)[:AUTO_LAYOUTS]
     timings["angle"] = time.perf_counter() - t0
     t0 = time.perf_counter()
-    lanes = lay_lanes(region.target, region.flyable, LaneFrame(settings.heading), settings.spacing)
-    if not len(lanes):
+    joiner = Joiner(scenario, world, planner, seed, params, settings.turn_radius)
+    best = None
+    for heading in headings:
+        layout = lay_out(world, region, dataclasses.replace(settings, heading=heading), heading, home, joiner)
+        if layout is None:
+            continue
+        score = _score(layout, settings, scenario.vehicle.type)
+        if best is None or score < best[0] - 1e-6:
+            best = (score, layout)
+    if best is None:
         raise SurveyError(f"{scenario.file}: {survey.source}: no lane {settings.spacing:g} m apart crosses the free part "
                           "of the polygon: use a smaller spacing")
-    joiner = Joiner(scenario, world, planner, seed, params, settings.turn_radius)
-    slices = merge_pieces(lanes, joiner, settings.spacing, planned=settings.turn_radius is None)
-    cells = decompose(lanes, region.flyable, slices.of_piece(len(lanes)), len(slices))
-    step = turn_step(settings.spacing, settings.turn_radius)
-    tours = CellTours(lanes, slices, cells, settings.turnaround, step, free_reach(world))
-    timings["lanes"] = time.perf_counter() - t0
-    t0 = time.perf_counter()
-    reachable, unreachable = _reachable(world, tours, home)
-    sub = _subset(tours, reachable)
-    ordered = order_cells(sub, home, settings.end == "rtl", world.segments_free)
-    order = [(reachable[c], o) for c, o in ordered]
+    layout = best[1]
+    settings = dataclasses.replace(settings, heading=float(layout.heading))
+    timings["layout"] = time.perf_counter() - t0
     if home is None:
-        c, o = order[0]
-        home = tours.passes[c][o][0].before
-        if start is None:
-            check_ground_points(world, scenario.file, [(f"{survey.source} (its first lane, where it takes off: give "
-                                                        "start)", tuple(home))])
-    timings["order"] = time.perf_counter() - t0
-    t0 = time.perf_counter()
-    route = build_route(world, tours, order, home, settings.end == "rtl", joiner, settings.turn_radius)
-    timings["route"] = time.perf_counter() - t0
-    t0 = time.perf_counter()
+        check_ground_points(world, scenario.file, [(f"{survey.source} (its first lane, where it takes off: give "
+                                                    "it a start)", tuple(layout.home))])
+    route = layout.route
     if not world.path_free(route.path):
         raise MavplanError(f"{scenario.file}: {survey.source}: the survey path leaves the free space (internal check)")
-    clearance = world.path_clearance(route.path)
-    plan = SurveyPlan(scenario, index, survey, settings, world, region, lanes, slices, cells, tours, order, route,
-                      coverage(region.target, np.zeros((0, 2, 2)), settings.spacing / 2), home, clearance,
-                      unreachable, timings, planner)
-    plan.coverage = coverage(region.target, plan.camera_segments, settings.spacing / 2)
-    timings["coverage"] = time.perf_counter() - t0
-    return plan
+    timings["planner"] = joiner.seconds
+    return SurveyPlan(scenario, index, survey, settings, world, region, layout.lanes, layout.slices, layout.cells,
+                      layout.tours, layout.order, route, layout.coverage, layout.home,
+                      world.path_clearance(route.path), layout.unreachable, timings, planner)
 
 
-def _with_heading(settings: SurveySettings, heading: float) -> SurveySettings:
-    import dataclasses
-
-    return dataclasses.replace(settings, heading=float(heading))
-
-
-def _reachable(world: World, tours: CellTours, home: np.ndarray | None) -> tuple[list[int], list[int]]:
-    """The cells in the free-space region of the take-off point (without one: in the region with
-    the most lane length), and the others, which no flight from there can reach."""
-    regions = world.regions
-    if regions.count <= 1:
-        return list(range(len(tours.cells))), []
-    entry = tours.tours.entry[:, 0]
-    label = [regions.region_of(p) for p in entry]
-    if home is not None:
-        main = regions.region_of(home)
-    else:
-        weight: dict[Any, float] = {}
-        for c, r in enumerate(label):
-            weight[r] = weight.get(r, 0.0) + float(tours.tours.length[c, 0])
-        main = max(weight, key=weight.get)
-    keep = [c for c, r in enumerate(label) if r == main]
-    return keep, [c for c, r in enumerate(label) if r != main]
-
-
-def _subset(tours: CellTours, cells: list[int]):
-    from mavplan.planning.survey.order import Tours
-
-    t = tours.tours
-    idx = np.asarray(cells, int)
-    return Tours(t.entry[idx], t.exit[idx], t.length[idx], t.flip[idx])
+def _score(layout: Layout, settings: SurveySettings, vehicle_type: str) -> float:
+    """What a layout costs, in metres: the time it flies (a stop at every corner for a
+    multicopter) at the survey's speed, and the ground it leaves uncovered as angle.py counts it."""
+    path = layout.route.path
+    stops = _corners(path) * settings.speed / ACCEL_MS2 if vehicle_type == "multicopter" else 0.0
+    return flown_length(layout.route, settings.end == "rtl") + stops * settings.speed + \
+        UNCOVERED_WEIGHT * layout.coverage.uncovered_m2 / settings.spacing
 
 
 __all__ = ["SurveyPlan", "SurveySettings", "SurveyError", "plan_survey", "survey_settings", "choose_survey",

@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from mavplan.planning.survey.joins import Joiner
-from mavplan.planning.survey.tours import CellTours, SlicePass
+from mavplan.planning.survey.tours import SlicePass
 from mavplan.world.free_space import World
 
 
@@ -69,17 +69,18 @@ class _Builder:
         self.at = sp.after
 
 
-def build_route(world: World, tours: CellTours, order: list[tuple[int, int]], home: np.ndarray,
-                return_home: bool, joiner: Joiner, turn_radius: float | None = None) -> Route:
-    """The flight path for the cells in ``order`` ((cell, tour) pairs), from ``home``; back
-    there at the end (where the straight line is blocked) when ``return_home``. Joins that are
-    not free straight lines are ``joiner``'s planned paths."""
+def build_route(world: World, passes: list[tuple[SlicePass, int]], home: np.ndarray, return_home: bool,
+                joiner: Joiner, turn_radius: float | None = None) -> Route:
+    """The flight path through the slices in ``passes`` ((pass, cell) in flying order), from
+    ``home``; back there at the end (where the straight line is blocked) when ``return_home``.
+    A join within a cell is a turn, one between cells a transit; those that are not free
+    straight lines are ``joiner``'s planned paths."""
     b = _Builder(home)
-    for c, o in order:
-        passes = tours.passes[c][o]
-        b.join("transit", passes[0].before)
-        for sp in passes:
-            b.slice(sp, c)
+    cell = None
+    for sp, c in passes:
+        b.join("turn" if c == cell else "transit", sp.before)
+        b.slice(sp, c)
+        cell = c
     if return_home and len(b.pieces):
         end = b.at
         if np.hypot(*(end - b.home)) > 1e-9 and not bool(world.segments_free(end[None], b.home[None])[0]):

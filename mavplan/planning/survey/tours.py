@@ -97,7 +97,7 @@ class CellTours:
         self.passes: list[list[list[SlicePass]]] = [[self._tour(cell, o) for o in range(4)] for cell in cells]
         self.tours = self._summary()
 
-    def _slice_pass(self, s: int, d: int) -> SlicePass:
+    def slice_pass(self, s: int, d: int) -> SlicePass:
         """Slice s flown from its a0 end (``d`` 0) or its a1 end (1)."""
         a, b = self.ends
         pieces = self.slices.pieces[s]
@@ -115,10 +115,41 @@ class CellTours:
         order = [cell.slices[k] for k in lane_sequence(len(cell.slices), self.step)]
         if rev:
             order = order[::-1]
-        return [self._slice_pass(s, side if j % 2 == 0 else 1 - side) for j, s in enumerate(order)]
+        return [self.slice_pass(s, side if j % 2 == 0 else 1 - side) for j, s in enumerate(order)]
 
     def points(self, c: int, o: int) -> np.ndarray:
         return np.asarray([p for sp in self.passes[c][o] for p in sp.points()], float)
+
+    def slice_ways(self) -> Tours:
+        """Every slice's two ways (from its a0 end, from its a1 end), for ordering the slices
+        themselves once the cells are ordered."""
+        n = len(self.slices)
+        entry, exit_, length = np.zeros((n, 2, 2)), np.zeros((n, 2, 2)), np.zeros((n, 2))
+        for s in range(n):
+            for d in range(2):
+                pts = np.asarray(self.slice_pass(s, d).points(), float)
+                entry[s, d], exit_[s, d] = pts[0], pts[-1]
+                length[s, d] = float(np.sum(np.hypot(*np.diff(pts, axis=0).T))) if len(pts) > 1 else 0.0
+        return Tours(entry, exit_, length, np.tile([1, 0], (n, 1)))
+
+    def slices_of(self, order: list[tuple[int, int]]) -> list[tuple[int, int]]:
+        """(slice, way) in flying order for cells flown in ``order`` ((cell, tour) pairs)."""
+        out = []
+        for c, o in order:
+            for sp in self.passes[c][o]:
+                first = sp.pieces[0][0]
+                out.append((self.slice_of[first], 0 if np.allclose(sp.entry, self.ends[0][first]) else 1))
+        return out
+
+    @property
+    def slice_of(self) -> np.ndarray:
+        return self.slices.of_piece(len(self.lanes))
+
+    def cell_of_slice(self) -> np.ndarray:
+        out = np.zeros(len(self.slices), int)
+        for c, cell in enumerate(self.cells):
+            out[list(cell.slices)] = c
+        return out
 
     def _summary(self) -> Tours:
         n = len(self.cells)

@@ -1,0 +1,116 @@
+"""One survey laid out at one lane heading: the lanes (and the short lanes that fill the gaps
+beside obstacles), the slices and cells, their order, the route, and its coverage. `plan_survey`
+lays out the given heading, or for ``angle: auto`` the few best candidates, and keeps the best."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from mavplan.planning.survey.cells import Cell, decompose
+from mavplan.planning.survey.coverage import Coverage, coverage
+from mavplan.planning.survey.joins import Joiner
+from mavplan.planning.survey.lanes import LaneFrame, Lanes, fill_lanes, lay_lanes
+from mavplan.planning.survey.order import Tours, order_cells
+from mavplan.planning.survey.region import SurveyRegion
+from mavplan.planning.survey.route import Route, build_route
+from mavplan.planning.survey.slices import Slices, merge_pieces
+from mavplan.planning.survey.tours import CellTours, free_reach, turn_step
+from mavplan.world.free_space import World
+
+FILL_MIN_SPACINGS2 = 0.25  # a gap of at least this many square spacings gets a short lane of its own
+
+
+@dataclass
+class Layout:
+    heading: float
+    lanes: Lanes
+    slices: Slices
+    cells: list[Cell]
+    tours: CellTours
+    order: list[tuple[int, int]]  # (cell, tour) as the cells were ordered
+    flown: list[tuple[int, int]]  # (slice, way) as flown
+    route: Route
+    home: np.ndarray
+    coverage: Coverage
+    unreachable: list[int]
+
+
+def lay_out(world: World, region: SurveyRegion, settings: Any, heading: float, home: np.ndarray | None,
+            joiner: Joiner) -> Layout | None:
+    """The survey at ``heading`` (None where no lane crosses its free part)."""
+    spacing = settings.spacing
+    lanes = lay_lanes(region.target, region.flyable, LaneFrame(heading), spacing)
+    if not len(lanes):
+        return None
+    a, b = lanes.all_ends()
+    missed = coverage(region.target, np.stack([a, b], axis=1), spacing / 2).uncovered
+    lanes = fill_lanes(lanes, region.flyable, missed, FILL_MIN_SPACINGS2 * spacing ** 2)
+    slices = merge_pieces(lanes, joiner, spacing, planned=settings.turn_radius is None)
+    cells = decompose(lanes, region.flyable, slices.of_piece(len(lanes)), len(slices))
+    step = turn_step(spacing, settings.turn_radius)
+    tours = CellTours(lanes, slices, cells, settings.turnaround, step, free_reach(world))
+    reachable, unreachable = _reachable(world, tours, home)
+    rtl = settings.end == "rtl"
+    ordered = order_cells(_subset(tours.tours, reachable), home, rtl, world.segments_free)
+    order = [(reachable[c], o) for c, o in ordered]
+    flown = tours.slices_of(order)
+    if step == 1:
+        # a multicopter: the slices themselves reordered, each either way (the cells give the start)
+        flown = order_cells(tours.slice_ways(), home, rtl, world.segments_free, initial=flown)
+    route, first = _route(world, tours, flown, home, rtl, joiner, settings.turn_radius)
+    if step == 1:
+        # again, with the lengths of the paths now planned in place of their estimates
+        again = order_cells(tours.slice_ways(), home, rtl, world.segments_free, initial=flown, known=joiner.known)
+        if again != flown:
+            other, other_first = _route(world, tours, again, home, rtl, joiner, settings.turn_radius)
+            if flown_length(other, rtl) < flown_length(route, rtl) - 1e-6:
+                route, first, flown = other, other_first, again
+    lanes_flown = np.array([[route.path[i], route.path[j]] for i, j in route.lanes], float).reshape(-1, 2, 2)
+    return Layout(heading, lanes, slices, cells, tours, order, flown, route, first,
+                  coverage(region.target, lanes_flown, spacing / 2), unreachable)
+
+
+def _route(world: World, tours: CellTours, flown: list[tuple[int, int]], home: np.ndarray | None, rtl: bool,
+           joiner: Joiner, turn_radius: float | None) -> tuple[Route, np.ndarray]:
+    """The route through the slices ``flown`` ((slice, way) in order), from ``home`` (None: the
+    first slice's first point)."""
+    cell_of = tours.cell_of_slice()
+    passes = [(tours.slice_pass(s, d), int(cell_of[s])) for s, d in flown]
+    start = passes[0][0].before if home is None else home
+    return build_route(world, passes, start, rtl, joiner, turn_radius), np.asarray(start, float)
+
+
+def flown_length(route: Route, rtl: bool) -> float:
+    """The route's length with the straight way home an RTL flies."""
+    extra = float(np.hypot(*(route.path[-1] - route.path[0]))) if rtl and len(route.path) > 1 else 0.0
+    return route.length_m + extra
+
+
+def _reachable(world: World, tours: CellTours, home: np.ndarray | None) -> tuple[list[int], list[int]]:
+    """The cells in the free-space region of the take-off point (without one: in the region with
+    the most lane length), and the others, which no flight from there can reach."""
+    regions = world.regions
+    if regions.count <= 1:
+        return list(range(len(tours.cells))), []
+    entry = tours.tours.entry[:, 0]
+    label = [regions.region_of(p) for p in entry]
+    if home is not None:
+        main = regions.region_of(home)
+    else:
+        weight: dict[Any, float] = {}
+        for c, r in enumerate(label):
+            weight[r] = weight.get(r, 0.0) + float(tours.tours.length[c, 0])
+        main = max(weight, key=weight.get)
+    keep = [c for c, r in enumerate(label) if r == main]
+    return keep, [c for c, r in enumerate(label) if r != main]
+
+
+def _subset(t: Tours, cells: list[int]) -> Tours:
+    idx = np.asarray(cells, int)
+    return Tours(t.entry[idx], t.exit[idx], t.length[idx], t.flip[idx])
+
+
+__all__ = ["Layout", "lay_out", "flown_length"]

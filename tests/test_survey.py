@@ -1,0 +1,253 @@
+"""Surveys: the scenario's surveys: section, QGC's camera maths, the boustrophedon cells, the lanes
+and their coverage (checked independently on the .plan: tests/survey_check.py), the mission's
+camera items, and every bad input as one line with exit code 2."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+import shapely
+import yaml
+
+from mavplan.cli import main
+from mavplan.dialect import MAV
+from mavplan.scenario.camera import Camera, lane_spacing, trigger_distance
+from mavplan.scenario.files import load_scenario, parse_scenario
+from survey_check import Field, raster_coverage, read_plan
+
+ORIGIN = {"lat": -35.363262, "lon": 149.165237, "alt": 584.0}
+# A field of the tests' own: a polygon with a notch, a pylon, a shed and a wall reaching in from
+# its edge, 150 m x 100 m inside a 190 m x 140 m area.
+FIELD = [[0, 0], [150, 0], [150, 100], [95, 100], [75, 60], [55, 100], [0, 100]]
+OBSTACLES = [{"circle": {"center": [40, 40], "radius": 3}},
+             {"polygon": [[100, 20], [122, 26], [118, 40], [96, 34]]},
+             {"polygon": [[20, 70], [24, 70], [24, 104], [20, 104]]}]
+A_CAMERA = {"sensor_width_mm": 23.5, "sensor_height_mm": 15.6, "focal_mm": 16.0, "image_width_px": 6000,
+            "image_height_px": 4000}
+
+
+def doc(survey: dict | None = None, obstacles=OBSTACLES, **top) -> dict:
+    s = {"name": "field", "polygon": FIELD, "spacing": 15, "start": [-10, -10]}
+    s.update(survey or {})
+    d = {"name": "surveyfield", "origin": ORIGIN, "area": [[-20, -20], [170, -20], [170, 120], [-20, 120]],
+         "vehicle": {"wingspan": 2.0, "altitude": 30.0}, "obstacles": obstacles, "surveys": [s]}
+    d.update(top)
+    return d
+
+
+def write(tmp_path, d: dict, name: str = "field.yaml"):
+    path = tmp_path / name
+    path.write_text(yaml.safe_dump(d))
+    return path
+
+
+def run(capsys, *args) -> tuple[int, str, str]:
+    code = main([str(a) for a in args])
+    out = capsys.readouterr()
+    return code, out.out, out.err
+
+
+# --------------------------------------------------------------------------- the scenario
+
+
+def test_a_survey_needs_no_queries_and_takes_the_vehicles_altitude():
+    s = parse_scenario(doc({"trigger_m": 12, "angle": 200}))
+    assert s.queries == ()
+    sv = s.surveys[0]
+    assert (sv.altitude, sv.spacing, sv.trigger, sv.angle) == (30.0, 15.0, 12.0, 20.0)  # 200 degrees: lanes run both ways
+    assert sv.start == (-10.0, -10.0) and sv.camera is None and sv.gsd_cm is None
+    auto = parse_scenario(doc({"altitude": 45})).surveys[0]
+    assert auto.angle is None and auto.altitude == 45.0 and auto.trigger == 15.0  # the trigger distance: the spacing
+
+
+def test_the_polygon_may_come_from_geojson_in_lon_lat(tmp_path):
+    s0 = parse_scenario(doc())
+    lat, lon = s0.frame.to_geodetic(np.asarray(FIELD, float))
+    ring = [[float(b), float(a)] for a, b in zip(lat, lon)]
+    (tmp_path / "field.geojson").write_text(json.dumps({"type": "FeatureCollection", "features": [
+        {"type": "Feature", "properties": {}, "geometry": {"type": "Polygon", "coordinates": [ring + ring[:1]]}}]}))
+    s = load_scenario(write(tmp_path, doc({"polygon": {"geojson": "field.geojson"}})))
+    assert np.allclose(s.surveys[0].polygon, FIELD, atol=1e-6)
+
+
+def test_camera_maths_are_qgcs():
+    """CameraCalc::_recalcTriggerDistance: GSD = alt * sensor width * 100 / (image width * focal);
+    footprints image width (side) and height (front) * GSD / 100 in landscape; spacing and trigger
+    distance the footprints times (100 - overlap) / 100."""
+    cam = Camera(23.5, 15.6, 16.0, 6000, 4000)
+    gsd = 50 * 23.5 * 100 / (6000 * 16)
+    assert cam.gsd_cm(50) == pytest.approx(gsd) == pytest.approx(1.2239583, rel=1e-6)
+    side, front = cam.footprint_m(50)
+    assert (side, front) == (pytest.approx(6000 * gsd / 100), pytest.approx(4000 * gsd / 100))
+    assert Camera(23.5, 15.6, 16.0, 6000, 4000, landscape=False).footprint_m(50) == (pytest.approx(front),
+                                                                                      pytest.approx(side))
+    assert lane_spacing(side, 70) == pytest.approx(side * 0.3)
+    assert trigger_distance(front, 80) == pytest.approx(front * 0.2)
+    d = doc({"camera": A_CAMERA, "side_overlap": 70, "front_overlap": 80, "altitude": 50})
+    del d["surveys"][0]["spacing"]
+    sv = parse_scenario(d).surveys[0]
+    assert sv.gsd_cm == pytest.approx(gsd)
+    assert sv.spacing == pytest.approx(side * 0.3) and sv.trigger == pytest.approx(front * 0.2)
+
+
+# --------------------------------------------------------------------------- bad input
+
+
+def _camera_survey(**extra) -> dict:
+    d = doc({"camera": A_CAMERA, "side_overlap": 70, "front_overlap": 80})
+    del d["surveys"][0]["spacing"]
+    d["surveys"][0].update(extra)
+    return d
+
+
+BAD = {
+    "outside": (doc({"polygon": [[300, 300], [400, 300], [400, 400]]}), "surveys[0].polygon", "wholly outside the area"),
+    "reaching out": (doc({"polygon": [[0, 0], [200, 0], [200, 100], [0, 100]]}), "surveys[0].polygon",
+                     "reaches 30 m outside the area"),
+    "self-intersecting": (doc({"polygon": [[0, 0], [100, 100], [100, 0], [0, 100]]}), "surveys[0].polygon",
+                          "Self-intersection"),
+    "spacing too small": (doc({"spacing": 0.2}), "surveys[0].spacing", "must be between 1 and"),
+    "footprint too small": (_camera_survey(altitude=0.5), "surveys[0].camera", "less than 1 m"),
+    "overlap above 95": (_camera_survey(side_overlap=96), "surveys[0].side_overlap", "between 0 and 95"),
+    "overlap below 0": (_camera_survey(front_overlap=-1), "surveys[0].front_overlap", "between 0 and 95"),
+    "both": (_camera_survey(spacing=10), "surveys[0]", "not both"),
+    "neither": (doc({"spacing": None}), "surveys[0].spacing", "expected a number"),
+    "overlap without camera": (doc({"side_overlap": 50}), "surveys[0].side_overlap", "needs a camera"),
+    "trigger with camera": (_camera_survey(trigger_m=3), "surveys[0].trigger_m", "front_overlap sets"),
+    "angle": (doc({"angle": "diagonal"}), "surveys[0].angle", "auto or a heading"),
+    "no free part": (doc({"polygon": [[60, 10], [90, 10], [90, 30], [60, 30]]},
+                         obstacles=[{"polygon": [[55, 5], [95, 5], [95, 35], [55, 35]]}]),
+                     "surveys[0].polygon", "no free part"),
+    "start in an obstacle": (doc({"start": [40, 41]}), "surveys[0].start", "inside obstacles[0].circle"),
+}
+
+
+@pytest.mark.parametrize("case", sorted(BAD))
+def test_bad_surveys_are_one_line_with_exit_2(tmp_path, capsys, case):
+    d, field, words = BAD[case]
+    path = write(tmp_path, d)
+    code, out, err = run(capsys, "survey", path, "--out", tmp_path / "out", "--no-figures")
+    assert code == 2, err
+    assert err.count("\n") == 1 and err.startswith(f"mavplan: error: {path}: {field}: "), err
+    assert words in err, err
+    assert not (tmp_path / "out").exists() or not any((tmp_path / "out").iterdir())
+
+
+def test_too_many_items_says_how_to_split(tmp_path, capsys):
+    path = write(tmp_path, doc())
+    code, _, err = run(capsys, "survey", path, "--out", tmp_path / "out", "--no-figures", "--max-items", "40")
+    assert code == 2 and err.count("\n") == 1
+    assert "more than the limit of 40 (set by --max-items)" in err and "split the survey into" in err, err
+
+
+def test_plan_on_a_survey_only_scenario_says_there_are_no_queries(tmp_path, capsys):
+    code, _, err = run(capsys, "plan", write(tmp_path, doc()), "--out", tmp_path / "out", "--no-figures")
+    assert code == 2 and "no queries" in err, err
+
+
+# --------------------------------------------------------------------------- the survey itself
+
+
+@pytest.fixture(scope="module")
+def surveyed(tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("survey")
+    path = write(tmp, doc())
+    code = main(["-q", "survey", str(path), "--out", str(tmp / "out"), "--no-figures"])
+    assert code == 0
+    return path, tmp / "out", json.loads((tmp / "out" / "result.json").read_text())
+
+
+def test_result_json_has_the_contracts_keys(surveyed):
+    _, _, result = surveyed
+    entry = result["surveys"][0]
+    for key in ("coverage", "uncovered_m2", "uncovered", "lanes", "length_m", "flight_time_s", "photos", "gsd_cm",
+                "spacing_m", "trigger_m", "min_clearance_m", "items"):
+        assert key in entry, key
+    assert entry["gsd_cm"] is None and entry["spacing_m"] == 15 and entry["lanes"] >= 9
+    assert all(g["area_m2"] >= 1 for g in entry["uncovered"])
+
+
+def test_the_plans_camera_legs_cover_the_field_and_keep_the_wingspan(surveyed):
+    """Checked on the .plan alone (tests/survey_check.py): a sampled coverage that agrees with
+    result.json's, every leg of the mission a wingspan from every raw obstacle."""
+    path, out, result = surveyed
+    entry = result["surveys"][0]
+    field = Field.read(path)
+    legs = read_plan(out / "survey0.plan", field.origin)
+    assert len(legs.camera_legs) == entry["lanes"]
+    fraction, samples = raster_coverage(field.target(), legs.camera_legs, field.spacing / 2, step=0.5)
+    assert samples > 50_000
+    assert fraction >= 0.98
+    assert fraction == pytest.approx(entry["coverage"], abs=0.003)
+    assert field.clearance(legs.points) >= 2.0
+    assert entry["min_clearance_m"] >= 2.0
+    assert set(legs.trigger_m) == {15.0}
+
+
+def test_the_camera_is_on_along_the_lanes_only(surveyed):
+    from mavplan.formats.qgc_plan import read_plan as read_qgc_plan
+
+    _, out, result = surveyed
+    mission = read_qgc_plan(out / "survey0.plan")
+    items = mission.planned_items()
+    assert items[0].command == MAV.MAV_CMD_NAV_TAKEOFF and items[-1].command == MAV.MAV_CMD_NAV_RETURN_TO_LAUNCH
+    cams = [(k, it) for k, it in enumerate(items) if it.command == MAV.MAV_CMD_DO_SET_CAM_TRIGG_DIST]
+    assert len(cams) == 2 * result["surveys"][0]["lanes"]
+    for n, (k, it) in enumerate(cams):
+        assert items[k - 1].command == MAV.MAV_CMD_NAV_WAYPOINT  # right after the lane's entry (or exit)
+        assert (it.param1, it.param3) == ((15.0, 1.0) if n % 2 == 0 else (0.0, 0.0))
+    assert len(mission.mission) == result["surveys"][0]["items"]  # ArduPilot's home at seq 0 included
+
+
+def test_cells_are_monotone_runs_of_joined_lanes():
+    from mavplan.planning.survey import plan_survey
+
+    plan = plan_survey(parse_scenario(doc({"angle": 0})), 0)
+    lanes, slices = plan.lanes, plan.slices
+    line = lanes.line[[p[0] for p in slices.pieces]]
+    assert len(plan.cells) >= 2  # the notch splits the lanes that cross it
+    for cell in plan.cells:
+        assert np.all(np.diff(line[list(cell.slices)]) == 1)  # one slice a line, on consecutive lines
+    flyable = plan.region.flyable.buffer(1e-6)
+    assert all(shapely.covers(flyable, seg) for seg in lanes.segments())
+    # every piece of every line is flown exactly once
+    flown = sorted(leg.lane for leg in plan.route.legs if leg.kind == "lane")
+    assert flown == list(range(len(lanes)))
+
+
+def test_auto_angle_runs_the_lanes_along_a_long_thin_field():
+    from mavplan.planning.survey import plan_survey
+
+    h = math.radians(30.0)  # the field's long side points 30 degrees east of north
+    u, v = np.array([math.sin(h), math.cos(h)]), np.array([math.cos(h), -math.sin(h)])
+    ring = [list(p) for p in (np.zeros(2), 120 * u, 120 * u + 30 * v, 30 * v)]
+    d = doc({"polygon": ring, "start": [0, -5]}, obstacles=[])
+    d["area"] = [[-50, -50], [120, -50], [120, 130], [-50, 130]]
+    plan = plan_survey(parse_scenario(d), 0)
+    assert plan.settings.heading == pytest.approx(30.0, abs=0.5)
+    assert len(plan.route.lanes) == 2
+
+
+def test_a_qgc_style_survey_flies_through_the_obstacles_and_this_one_does_not():
+    from mavplan.planning.survey import plan_survey
+    from mavplan.planning.survey.qgc_style import qgc_style
+
+    plan = plan_survey(parse_scenario(doc()), 0)
+    qgc = qgc_style(plan.region.polygon, plan.region.target, plan.world.blocked, plan.settings.heading,
+                    plan.settings.spacing)
+    assert qgc.through_m > 10 and qgc.transects_through >= 2
+    assert plan.min_clearance_m >= plan.world.inflation
+    inside = shapely.intersection(shapely.linestrings(plan.route.path), plan.world.blocked)
+    assert inside.length < 1e-6
+
+
+def test_overflown_obstacles_are_no_holes():
+    from mavplan.planning.survey import plan_survey
+
+    low = [dict(OBSTACLES[1], height_m=5.0)]  # 5 m + 10 m clearance below the survey's 30 m
+    plan = plan_survey(parse_scenario(doc(obstacles=low)), 0)
+    assert plan.region.target.area == pytest.approx(plan.region.polygon.area)
+    assert not plan.world.obstacles and len(plan.world.overflown) == 1
