@@ -22,6 +22,10 @@ def register(sub) -> None:
                    help="a scenario file, or a result.json of mavplan plan (default: the built-in paper scenario)")
     p.add_argument("--planner", default=None, help="planner (default: prm, or the result's first planner)")
     p.add_argument("--query", default="0", help="query index, or 'all' to fly them in turn (default: 0)")
+    p.add_argument("--survey", default=None, metavar="N",
+                   help="fly survey N of the scenario instead of its queries (mavplan survey's lanes, from where the "
+                        "vehicle stands, the camera on along the lanes); the report adds the ground the camera saw "
+                        "(default planner: visibility)")
     p.add_argument("--seed", type=int, default=0, help="random seed for the planner (default: 0)")
     p.add_argument("--report", default=None, metavar="DIR",
                    help="write flight.json, track.geojson and flight.png to DIR")
@@ -77,11 +81,20 @@ def run(args: argparse.Namespace) -> int:
         location = result_scenario_location(source, ref)
         if planner is None:
             planner = next((r.get("planner") for r in doc.get("results", []) if isinstance(r, dict)), None)
-    planner = planner or "prm"
+    planner = planner or ("visibility" if args.survey is not None else "prm")
     if planner not in available():
         raise MavplanError(f"--planner: unknown planner {planner!r} (available: {', '.join(available())})")
     scenario, world = load_world(location)
-    queries = choose_queries(args.query, len(scenario.queries))
+    if args.survey is not None:
+        from mavplan.planning.survey import choose_survey
+
+        survey = choose_survey(scenario, args.survey)
+        if len(survey) != 1:
+            raise MavplanError("--survey: fly one survey at a time (an index, not all)")
+        queries = []
+    else:
+        survey = [None]
+        queries = choose_queries(args.query, len(scenario.queries))
     if args.report:
         check_writable_dir(args.report, "--report")
     if args.log and not (Path(args.log).exists() or Path(args.log).parent.is_dir()):
@@ -90,7 +103,7 @@ def run(args: argparse.Namespace) -> int:
     options = FlyOptions(planner=planner, queries=queries, mission=mission_options_from_args(args),
                          margin=args.margin, corner_hold_s=args.corner_hold, timeout_s=args.flight_timeout,
                          timing=timing_from_args(args), seed=args.seed, loiter_turns=args.loiter_turns,
-                         restore_params=args.restore_params)
+                         restore_params=args.restore_params, survey=survey[0])
     tty = sys.stderr.isatty()
 
     def say(text: str) -> None:
@@ -112,6 +125,10 @@ def run(args: argparse.Namespace) -> int:
         log = newest_log(args.log)
         track, source_name, truth = read_track(log), f"log {log}", read_truth(log)
     report = build_report(result, scenario, track, source_name, truth)
+    if args.survey is not None:
+        from mavplan.fly.survey import survey_report
+
+        report["survey"] = survey_report(report, result, args.log)
     if args.report and result.plan is not None:
         written = write_report(report, scenario, result.plan.world, args.report)
         info(f"wrote {', '.join(str(p) for p in written)}")
@@ -131,6 +148,11 @@ def run(args: argparse.Namespace) -> int:
         info(f"the simulator's true position ({true['source']}): closest approach {true['closest_approach_m']:.2f} m, "
              f"largest cross-track error {true['max_cross_track_m']:.2f} m"
              + ("" if true["kept_wingspan"] else " - closer than the wingspan"))
+    seen = report.get("survey")
+    if seen:
+        info(f"survey {seen['survey']}: the camera saw {100 * seen['coverage']:.2f} % of the free part from the track "
+             f"({seen['lanes_flown']} of {seen['lanes_planned']} lanes, camera times from the {seen['camera_on_from']}; "
+             f"planned {100 * seen['planned_coverage']:.2f} %), {seen['uncovered_m2']:.0f} m2 not seen")
     for key, what in (("loiter", "loiter"), ("landing", "landing"), ("fence", "fence")):
         if report.get(key):
             info(f"{what}: " + ", ".join(f"{k} {v}" for k, v in report[key].items() if not isinstance(v, (list, dict))))

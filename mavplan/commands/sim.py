@@ -59,8 +59,9 @@ BUILTIN_START = (-35.3624508, 149.165347, 584.0)
 
 
 def scenario_start(path: str | None):
-    """The home a vehicle for ``path`` stands at: its first query's start, on the ground at the
-    origin's altitude (mavplan.fly.plan.start_as_home); the built-in scenario's without a path."""
+    """The home a vehicle for ``path`` stands at: its first query's start (without queries: its
+    first survey's start, else a point of its polygon), on the ground at the origin's altitude
+    (mavplan.fly.plan.start_as_home); the built-in scenario's without a path."""
     from mavplan.frame import GeoPoint
 
     if path is None:
@@ -70,7 +71,12 @@ def scenario_start(path: str | None):
     from mavplan.scenario.files import load_scenario
 
     scenario = load_scenario(path)
-    lat, lon = scenario.frame.to_geodetic(np.asarray(scenario.queries[0].start, float))
+    if scenario.queries:
+        start = scenario.queries[0].start
+    else:
+        survey = scenario.surveys[0]
+        start = survey.start if survey.start is not None else survey.polygon_shape.representative_point().coords[0]
+    lat, lon = scenario.frame.to_geodetic(np.asarray(start, float))
     return GeoPoint(round(float(lat), 7), round(float(lon), 7), scenario.origin.alt)
 
 

@@ -43,6 +43,14 @@ def register(sub) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from mavplan.figures.background import Background
+
+    # the figure process starts first: it imports matplotlib while the surveys are planned
+    with Background(enabled=not args.no_figures) as figures:
+        return _survey(args, figures)
+
+
+def _survey(args: argparse.Namespace, figures) -> int:
     from mavplan.commands.flags import mission_options_from_args
     from mavplan.formats.survey import is_survey_output, survey_document, survey_entry, survey_stem, survey_texts
     from mavplan.mission.survey import build_survey_mission
@@ -70,14 +78,16 @@ def run(args: argparse.Namespace) -> int:
     doc = survey_document(scenario, [survey_entry(plan, mission) for plan, mission in done])
     with StagedOutputs(out_dir, is_survey_output, "--out" if args.out else "output directory") as stage, \
             step("writing mission files" + ("" if args.no_figures else " and figures")):
+        if not args.no_figures:
+            from mavplan.figures.survey import draw_survey, survey_drawing
+
+            for plan, _ in done:
+                figures.draw(draw_survey, survey_drawing(plan), stage.dir / f"{survey_stem(plan.index)}.png")
         for plan, mission in done:
             for name, text in survey_texts(plan, mission, args.formats).items():
                 atomic.write_text(stage.dir / name, text)
-            if not args.no_figures:
-                from mavplan.figures.survey import survey_figure
-
-                survey_figure(plan, stage.dir / f"{survey_stem(plan.index)}.png")
         atomic.write_text(stage.dir / "result.json", json.dumps(doc, indent=1) + "\n")
+        figures.wait()
     for entry in doc["surveys"]:
         gaps = f", {entry['uncovered_m2']:.0f} m2 not covered" if entry["uncovered_m2"] >= 1 else ""
         gsd = f", GSD {entry['gsd_cm']:.2f} cm/px" if entry["gsd_cm"] is not None else ""

@@ -4,7 +4,9 @@ beside a QGC-style one of the same polygon (docs/surveys.md)."""
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from pathlib import Path
+from types import SimpleNamespace
 from typing import Sequence
 
 import numpy as np
@@ -28,35 +30,66 @@ def _lines(ax, paths: Sequence[np.ndarray], **kw) -> None:
     polylines(ax, np.vstack(paths), starts, **kw)
 
 
-def survey_figure(plan, target: str | Path, title: str | None = None) -> None:
+@dataclass(frozen=True)
+class SurveyDrawing:
+    """What the survey figure shows, light enough to send to the figure process."""
+
+    scenario: object
+    world: object  # area, obstacles (raw, grown, flown over), free space: as draw_world reads them
+    polygon: object
+    covered: object
+    uncovered: object
+    fraction: float
+    legs: tuple[tuple[str, np.ndarray], ...]  # (kind, points) in flying order
+    home: np.ndarray
+    altitude: float
+    spacing: float
+    heading: float
+    title: str
+
+
+def survey_drawing(plan) -> SurveyDrawing:
+    w = plan.world
+    world = SimpleNamespace(area=w.area, inflated=w.inflated, obstacles=w.obstacles, overflown=w.overflown,
+                            free=w.free, inflation=w.inflation)
+    route, s, cov = plan.route, plan.settings, plan.coverage
+    legs = tuple((leg.kind, route.path[leg.first:leg.last + 1]) for leg in route.legs)
+    title = (f"{plan.scenario.name}: survey {plan.survey.name}, {len(route.lanes)} lanes in {len(plan.order)} cells, "
+             f"{route.length_m:.0f} m, coverage {100 * cov.fraction:.2f} %")
+    return SurveyDrawing(plan.scenario, world, plan.region.polygon, cov.covered, cov.uncovered, cov.fraction, legs,
+                         plan.home, s.altitude, s.spacing, s.heading, title)
+
+
+def survey_figure(plan, target: str | Path) -> None:
+    """The figure of a planned survey (mavplan.planning.survey.SurveyPlan)."""
+    draw_survey(survey_drawing(plan), target)
+
+
+def draw_survey(d: SurveyDrawing, target: str | Path) -> None:
     """Lanes (camera on), turns, transits, covered and uncovered ground, with the coverage."""
     from matplotlib.lines import Line2D
     from matplotlib.patches import Patch
 
-    scenario, world, route = plan.scenario, plan.world, plan.route
-    cov = plan.coverage
-    s = plan.settings
-    title = title or (f"{scenario.name}: survey {plan.survey.name}, {len(route.lanes)} lanes in {len(plan.order)} cells, "
-                      f"{route.length_m:.0f} m, coverage {100 * cov.fraction:.2f} %")
-    fig, ax = map_axes(title, world, scenario)
-    handles = draw_world(ax, world, s.altitude, scenario.vehicle.vertical_clearance)
-    _fill(ax, cov.covered, color=COVERED, zorder=1.5, alpha=0.9)
-    _fill(ax, cov.uncovered, color=UNCOVERED, zorder=1.6)
-    _outline(ax, plan.region.polygon, color=POLYGON, lw=1.4, ls="--", zorder=2.5)
-    kinds = {"lane": [], "turn": [], "turnaround": [], "transit": [], "return": []}
-    for leg in route.legs:
-        kinds.setdefault(leg.kind, []).append(route.path[leg.first:leg.last + 1])
-    _lines(ax, kinds["turn"] + kinds["turnaround"], color=TURN, lw=0.9, zorder=4)
-    _lines(ax, kinds["transit"] + kinds["return"], color=TRANSIT, lw=1.3, ls="dashed", zorder=4)
-    _lines(ax, kinds["lane"], color=LANE, lw=2.2, zorder=5)
-    home = plan.home
-    ax.plot([home[0]], [home[1]], marker="o", color="white", mec="black", ms=7, zorder=7)
-    spacing = f"{s.spacing:g} m apart, {s.heading:.0f} degrees"
+    scenario, world = d.scenario, d.world
+    fig, ax = map_axes(d.title, world, scenario)
+    handles = draw_world(ax, world, d.altitude, scenario.vehicle.vertical_clearance)
+    _fill(ax, d.covered, color=COVERED, zorder=1.5, alpha=0.9)
+    _fill(ax, d.uncovered, color=UNCOVERED, zorder=1.6)
+    _outline(ax, d.polygon, color=POLYGON, lw=1.4, ls="--", zorder=2.5)
+    kinds: dict[str, list] = {}
+    for kind, pts in d.legs:
+        kinds.setdefault(kind, []).append(pts)
+    _lines(ax, kinds.get("turn", []) + kinds.get("turnaround", []) + kinds.get("detour", []), color=TURN, lw=0.9,
+           zorder=4)
+    _lines(ax, kinds.get("transit", []) + kinds.get("return", []), color=TRANSIT, lw=1.3, ls="dashed", zorder=4)
+    _lines(ax, kinds.get("lane", []), color=LANE, lw=2.2, zorder=5)
+    ax.plot([d.home[0]], [d.home[1]], marker="o", color="white", mec="black", ms=7, zorder=7)
     handles += [Line2D([], [], color=POLYGON, lw=1.4, ls="--", label="survey polygon"),
-                Patch(color=COVERED, label=f"covered: {100 * cov.fraction:.2f} % of the free part"),
-                Patch(color=UNCOVERED, label=f"not covered: {cov.uncovered_m2:.0f} m2"),
-                Line2D([], [], color=LANE, lw=2.2, label=f"lanes, camera on ({spacing})"),
-                Line2D([], [], color=TURN, lw=0.9, label="turns and turnarounds, camera off"),
+                Patch(color=COVERED, label=f"covered: {100 * d.fraction:.2f} % of the free part"),
+                Patch(color=UNCOVERED, label=f"not covered: {d.uncovered.area:.0f} m2"),
+                Line2D([], [], color=LANE, lw=2.2, label=f"lanes, camera on ({d.spacing:g} m apart, {d.heading:.0f} "
+                                                         "degrees)"),
+                Line2D([], [], color=TURN, lw=0.9, label="turns, turnarounds and detours, camera off"),
                 Line2D([], [], color=TRANSIT, lw=1.3, ls="--", label="transits (planned), camera off"),
                 Line2D([], [], color="white", mec="black", marker="o", lw=0, ms=7, label="take-off")]
     legend(ax, handles)
@@ -93,4 +126,4 @@ def comparison_figure(plan, qgc, target: str | Path) -> None:
     save(fig, target, layout=False)
 
 
-__all__ = ["survey_figure", "comparison_figure"]
+__all__ = ["survey_figure", "survey_drawing", "draw_survey", "SurveyDrawing", "comparison_figure"]

@@ -54,6 +54,7 @@ class FlightPlan:
     end: object = None
     heading_deg: float | None = None
     expected_path: np.ndarray | None = None  # the path with what the end flies (a loiter's circle)
+    survey: object = None  # a survey's flight: its plan (mavplan.planning.survey.SurveyPlan)
 
     def seq_of_point(self, i: int) -> int:
         """The mission seq of path point i, or of the first point after it that is flown to

@@ -78,6 +78,31 @@ def _dataflash_samples(path: Path, kind: str, fields) -> list[Sample]:
     return out
 
 
+def camera_commands(path: str | Path) -> list[tuple[float, int, float]] | None:
+    """(time, mission seq, distance) of every DO_SET_CAM_TRIGG_DIST the autopilot ran, from an
+    ArduPilot dataflash log's MISE messages (each mission command as it starts; CMD is the mission as
+    uploaded); None
+    for a log without them (PX4's ULog: the telemetry's times are used instead)."""
+    from pymavlink import DFReader
+
+    p = newest_log(path)
+    if p.suffix.lower() != ".bin":
+        return None
+    try:
+        log = DFReader.DFReader_binary(str(p), zero_time_base=False)
+    except Exception as exc:  # noqa: BLE001
+        raise LogError(f"{p}: not a readable dataflash log ({exc.__class__.__name__}: {exc})") from None
+    out = []
+    while True:
+        m = log.recv_match(type="MISE")
+        if m is None:
+            break
+        if int(m.CId) == CAM_TRIGG_DIST:
+            out.append((m.TimeUS / 1e6, int(m.CNum), float(m.Prm1)))
+    return out
+
+
+CAM_TRIGG_DIST = 206  # MAV_CMD_DO_SET_CAM_TRIGG_DIST
 GROUNDTRUTH_TOPIC = "vehicle_global_position_groundtruth"
 
 
@@ -104,4 +129,4 @@ def _ulog_samples(path: Path, topic: str) -> list[Sample]:
             for t, la, lo, a in zip(d["timestamp"], d["lat"], d["lon"], d["alt"])]
 
 
-__all__ = ["read_track", "read_truth", "newest_log", "dataflash_track", "ulog_track", "LogError"]
+__all__ = ["read_track", "read_truth", "newest_log", "dataflash_track", "ulog_track", "camera_commands", "LogError"]

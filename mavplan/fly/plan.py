@@ -344,11 +344,15 @@ def _mission(scenario: Scenario, world: World, path: np.ndarray, options: Missio
              legs) -> Mission:
     from mavplan.mission.builder import build_mission
 
-    mission = build_mission(scenario, path, options, world=world, legs=legs)
+    return hold_corners(build_mission(scenario, path, options, world=world, legs=legs), path, hold)
+
+
+def hold_corners(mission: Mission, path: np.ndarray, hold: float) -> Mission:
+    """The mission with a stop of ``hold`` seconds at every corner of ``path`` sharper than
+    CORNER_DEG: a hold time makes ArduCopter and PX4 come to rest on the waypoint instead of
+    rounding the corner towards the obstacle it turns round."""
     if hold <= 0:
         return mission
-    # Stop at every corner: a hold time makes ArduCopter and PX4 come to rest on the waypoint
-    # instead of rounding the corner towards the obstacle it turns round.
     turns = corner_turns(path)
     items = mission.mission
     for i, turn in enumerate(turns):
@@ -378,4 +382,4 @@ def corner_turns(path: np.ndarray) -> np.ndarray:
     return out
 
 
-__all__ = ["plan_flight", "Hops", "corner_turns", "DEFAULT_MARGINS"]
+__all__ = ["plan_flight", "Hops", "corner_turns", "hold_corners", "DEFAULT_MARGINS"]

@@ -74,6 +74,7 @@ class FlyOptions:
     smoothing: object = None
     loiter_turns: float = 1.0  # a flight that ends circling is followed for this many turns
     restore_params: bool = False  # put back every parameter the flight changed, after it
+    survey: int | None = None  # fly this survey of the scenario (mavplan.fly.survey), not queries
 
 
 @dataclass
@@ -142,11 +143,19 @@ def fly(link, scenario, options: FlyOptions, progress: Progress | None = None) -
         here = vehicle_xy(scenario, t.position.lat, t.position.lon)
         queries = options.queries or [0]
         heading = t.heading_deg if arduplane else None
-        plan = plan_flight(scenario, options.planner, queries, here, _autopilot(vehicle.flavour), options.mission,
-                           options.margin, options.corner_hold_s, planned == "plane", options.seed, options.params,
-                           options.smoothing, vehicle_params=guidance, heading_deg=heading)
+        if options.survey is not None:
+            from mavplan.fly.survey import plan_survey_flight
+
+            plan = plan_survey_flight(scenario, options.survey, options.planner, here, _autopilot(vehicle.flavour),
+                                      options.mission, options.margin, options.corner_hold_s, planned == "plane",
+                                      options.seed, options.params)
+            legs = f"survey {options.survey} ({len(plan.survey.route.lanes)} lanes)"
+        else:
+            plan = plan_flight(scenario, options.planner, queries, here, _autopilot(vehicle.flavour), options.mission,
+                               options.margin, options.corner_hold_s, planned == "plane", options.seed, options.params,
+                               options.smoothing, vehicle_params=guidance, heading_deg=heading)
+            legs = ", ".join(f"{leg.kind} {leg.query}" for leg in plan.legs)
         result.plan = plan
-        legs = ", ".join(f"{leg.kind} {leg.query}" for leg in plan.legs)
         say(f"planned {legs}: {_length(plan.path):.0f} m, {len(plan.mission.mission)} mission items")
         for note in plan.notes:
             say(f"warning: {note}")

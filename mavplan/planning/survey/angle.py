@@ -17,7 +17,6 @@ import math
 import numpy as np
 import shapely
 
-from mavplan.planning.survey.cells import decompose
 from mavplan.planning.survey.lanes import LaneFrame, lay_lanes
 
 SWEEP_DEG = 10.0
@@ -52,17 +51,39 @@ def _apart(a: float, b: float) -> float:
 
 
 def layout_cost(target, flyable, heading: float, spacing: float, speed: float) -> float:
-    """What the layout at ``heading`` costs, in metres (see the module docstring)."""
-    from mavplan.planning.survey.coverage import coverage
-
+    """What the layout at ``heading`` costs, in metres (see the module docstring). Quick
+    estimates: cells counted from the lanes' overlaps along (mavplan.planning.survey.cells
+    joins them through the region), coverage from each lane's strip a spacing wide (the strips
+    of one layout do not overlap)."""
     lanes = lay_lanes(target, flyable, LaneFrame(heading), spacing)
     if not len(lanes):
         return math.inf
-    cells = decompose(lanes, flyable)
-    a, b = lanes.all_ends()
-    missed = coverage(target, np.stack([a, b], axis=1), spacing / 2).uncovered_m2
-    return float(lanes.lengths.sum()) + spacing * (len(lanes) - len(cells)) + \
-        2 * len(lanes) * TURN_S * speed + CELL_SPACINGS * spacing * len(cells) + UNCOVERED_WEIGHT * missed / spacing
+    cells = _cells_estimate(lanes)
+    a0 = lanes.frame.to_local(np.c_[lanes.a0, lanes.c - spacing / 2])
+    a1 = lanes.frame.to_local(np.c_[lanes.a1, lanes.c - spacing / 2])
+    b1 = lanes.frame.to_local(np.c_[lanes.a1, lanes.c + spacing / 2])
+    b0 = lanes.frame.to_local(np.c_[lanes.a0, lanes.c + spacing / 2])
+    strips = shapely.polygons(np.stack([a0, a1, b1, b0], axis=1))
+    missed = max(0.0, float(target.area) - float(shapely.area(shapely.intersection(strips, target)).sum()))
+    return float(lanes.lengths.sum()) + spacing * (len(lanes) - cells) + \
+        2 * len(lanes) * TURN_S * speed + CELL_SPACINGS * spacing * cells + UNCOVERED_WEIGHT * missed / spacing
+
+
+def _cells_estimate(lanes) -> int:
+    """Runs of lanes that overlap one to one along, from line to line (the cells, roughly)."""
+    line, a0, a1 = lanes.line, lanes.a0, lanes.a1
+    nxt = np.searchsorted(line, line + 1)  # first lane of the next line
+    end = np.searchsorted(line, line + 2)
+    joined = 0
+    for i in range(len(line)):
+        j = np.arange(nxt[i], end[i])
+        over = j[(a0[j] < a1[i]) & (a1[j] > a0[i])]
+        if len(over) == 1:
+            k = over[0]
+            prev = np.arange(np.searchsorted(line, line[k] - 1), np.searchsorted(line, line[k]))
+            if np.sum((a0[prev] < a1[k]) & (a1[prev] > a0[k])) == 1:
+                joined += 1
+    return len(line) - joined
 
 
 def ranked_headings(region, spacing: float, speed: float) -> list[float]:

@@ -48,7 +48,7 @@ def lay_out(world: World, region: SurveyRegion, settings: Any, heading: float, h
     a, b = lanes.all_ends()
     missed = coverage(region.target, np.stack([a, b], axis=1), spacing / 2).uncovered
     lanes = fill_lanes(lanes, region.flyable, missed, FILL_MIN_SPACINGS2 * spacing ** 2)
-    slices = merge_pieces(lanes, joiner, spacing, planned=settings.turn_radius is None)
+    slices = merge_pieces(lanes, world, spacing, planned=settings.turn_radius is None)
     cells = decompose(lanes, region.flyable, slices.of_piece(len(lanes)), len(slices))
     step = turn_step(spacing, settings.turn_radius)
     tours = CellTours(lanes, slices, cells, settings.turnaround, step, free_reach(world))

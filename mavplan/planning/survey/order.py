@@ -22,8 +22,8 @@ from typing import Callable
 import numpy as np
 
 BLOCKED_FACTOR = 1.6  # a blocked straight line: the way round is about this much longer
-EXACT_PAIRS = 60_000  # up to this many (exit, entry) pairs every straight line is checked
-NEAR_CELLS = 12  # beyond that, only those to the nearest cells (others count as free)
+EXACT_PAIRS = 6_000  # up to this many (exit, entry) pairs every straight line is checked
+NEAR_CELLS = 8  # beyond that, only those to the nearest cells (others count as free)
 MAX_ROUNDS = 12
 
 
@@ -47,8 +47,9 @@ class Tours:
 
 
 class _Costs:
-    """Transit costs between every exit and entry (and home), blocked lines checked in one batch;
-    ``known`` lengths (planned paths) replace the estimates where given."""
+    """Transit costs between every exit and entry (and home). The straight lines are checked in
+    one batch, once per set of tours (kept on it: the slices are ordered more than once); where
+    one is blocked, ``known`` lengths (planned paths) replace the estimate."""
 
     def __init__(self, tours: Tours, start: np.ndarray | None, free: Callable[[np.ndarray, np.ndarray], np.ndarray],
                  known: Callable[[np.ndarray, np.ndarray], np.ndarray] | None = None):
@@ -56,24 +57,39 @@ class _Costs:
         self.n, self.k = n, k
         ex = tours.exit.reshape(-1, 2)
         en = tours.entry.reshape(-1, 2)
-        d = np.linalg.norm(ex[:, None, :] - en[None, :, :], axis=2)
-        if n > 1:
-            i, j = self._pairs(tours)
-            d[i, j] = self._estimate(ex[i], en[j], d[i, j], free, known)
-        self.between = d.reshape(n, k, n, k)  # exit of (c, o) -> entry of (d, p)
+        key = None if start is None else tuple(np.round(np.asarray(start, float), 6))
+        cache = tours.__dict__.setdefault("_costs", {})
+        if key not in cache:
+            d = np.linalg.norm(ex[:, None, :] - en[None, :, :], axis=2)
+            blocked = np.zeros(d.shape, bool)
+            if n > 1:
+                i, j = self._pairs(tours)
+                blocked[i, j] = ~free(ex[i], en[j])
+            ends = None
+            if start is not None:
+                s = np.repeat(np.asarray(start, float).reshape(1, 2), len(en), 0)
+                ends = (np.linalg.norm(en - s, axis=1), ~free(s, en), np.linalg.norm(ex - s, axis=1), ~free(ex, s), s)
+            cache[key] = (d, blocked, ends)
+        d, blocked, ends = cache[key]
+        self.between = self._estimate(ex, en, d, blocked, known).reshape(n, k, n, k)  # exit (c, o) -> entry (d, p)
         self.start = None
         self.home = None
-        if start is not None:
-            s = np.repeat(np.asarray(start, float).reshape(1, 2), len(en), 0)
-            self.start = self._estimate(s, en, np.linalg.norm(en - s, axis=1), free, known).reshape(n, k)
-            self.home = self._estimate(ex, s, np.linalg.norm(ex - s, axis=1), free, known).reshape(n, k)
+        if ends is not None:
+            to_entry, in_blocked, from_exit, out_blocked, s = ends
+            self.start = self._estimate(s, en, to_entry, in_blocked, known, paired=True).reshape(n, k)
+            self.home = self._estimate(ex, s, from_exit, out_blocked, known, paired=True).reshape(n, k)
 
     @staticmethod
-    def _estimate(a, b, d, free, known) -> np.ndarray:
-        out = np.where(free(a, b), d, d * BLOCKED_FACTOR)
-        if known is not None:
-            planned = known(a, b)
-            out = np.where(np.isfinite(planned), planned, out)
+    def _estimate(a, b, d, blocked, known, paired: bool = False) -> np.ndarray:
+        """The distances, blocked ones times BLOCKED_FACTOR or their planned lengths. ``d`` is
+        a matrix over (a, b) pairs, or with ``paired`` a vector over a[i] -> b[i]."""
+        out = np.where(blocked, d * BLOCKED_FACTOR, d)
+        if known is not None and blocked.any():
+            idx = np.nonzero(blocked)
+            pa, pb = (a[idx[0]], b[idx[0]]) if paired else (a[idx[0]], b[idx[1]])
+            planned = known(pa, pb)
+            got = np.isfinite(planned)
+            out[tuple(x[got] for x in idx)] = planned[got]
         return out
 
     @staticmethod

@@ -15,10 +15,18 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from mavplan.planning.survey.joins import Joiner, length
+import shapely
+import shapely.ops
+
+from mavplan.planning.survey.joins import length
 from mavplan.planning.survey.lanes import Lanes
+from mavplan.planning.smoothing.merge import merge_short_legs
+from mavplan.world.free_space import World
 
 MERGE_SPACINGS = 3.0
+HULL_TOUCH_M = 0.05  # a lane end this near the hull of the obstacles it stops at is on it
+HULL_OUT_M = 1e-3
+DETOUR_LEG_M = 3.0  # the legs of a detour, at least (a multicopter stops at each of its corners)
 
 
 @dataclass
@@ -36,7 +44,7 @@ class Slices:
         return out
 
 
-def merge_pieces(lanes: Lanes, joiner: Joiner | None, spacing: float, planned: bool = True) -> Slices:
+def merge_pieces(lanes: Lanes, world: World, spacing: float, planned: bool = True) -> Slices:
     """The slices: neighbouring pieces on a line joined where the detour between them is short
     (``planned``: round obstacles too, else only straight across a free gap)."""
     n = len(lanes)
@@ -44,14 +52,11 @@ def merge_pieces(lanes: Lanes, joiner: Joiner | None, spacing: float, planned: b
     gap = lanes.a0[same + 1] - lanes.a1[same]
     cand = same[gap <= MERGE_SPACINGS * spacing]
     joined: dict[int, np.ndarray] = {}
-    if len(cand) and joiner is not None:
+    if len(cand):
         a0, a1 = lanes.all_ends()
-        if planned:
-            paths = joiner.paths(a1[cand], a0[cand + 1])
-        else:
-            ok = joiner.world.segments_free(a1[cand], a0[cand + 1])
-            paths = [np.array([a1[i], a0[i + 1]]) if free else None for i, free in zip(cand, ok)]
-        for i, path in zip(cand, paths):
+        ok = world.segments_free(a1[cand], a0[cand + 1])
+        for i, free in zip(cand, ok):
+            path = np.array([a1[i], a0[i + 1]]) if free else (hull_detour(world, a1[i], a0[i + 1]) if planned else None)
             if path is not None and length(path) <= MERGE_SPACINGS * spacing:
                 joined[int(i)] = path
     pieces: list[tuple[int, ...]] = []
@@ -67,4 +72,35 @@ def merge_pieces(lanes: Lanes, joiner: Joiner | None, spacing: float, planned: b
     return Slices(pieces, {(i, i + 1): p for i, p in joined.items()})
 
 
-__all__ = ["Slices", "merge_pieces", "MERGE_SPACINGS"]
+def hull_detour(world: World, a: np.ndarray, b: np.ndarray) -> np.ndarray | None:
+    """The way from a to b round the obstacles the straight line crosses: along the shorter side
+    of the convex hull of their grown shapes (a and b lie on its edge: the ends of lane pieces
+    that stop at them), or None where that way is not free (another obstacle, the boundary)."""
+    if world.inflated_tree is None:
+        return None
+    line = shapely.linestrings(np.stack([a, b]))
+    hits = world.inflated_tree.query(line, predicate="intersects")
+    if not len(hits):
+        return None
+    # a millimetre out, so that the way round lies in free space, not on its edge
+    hull = shapely.convex_hull(shapely.union_all([world.inflated[k] for k in hits])).buffer(
+        HULL_OUT_M, join_style="mitre")
+    ring = hull.exterior
+    if ring.distance(shapely.points(a)) > HULL_TOUCH_M or ring.distance(shapely.points(b)) > HULL_TOUCH_M:
+        return None
+    total = ring.length
+    sa, sb = ring.project(shapely.points(a)), ring.project(shapely.points(b))
+    lo, hi = min(sa, sb), max(sa, sb)
+    one = shapely.ops.substring(ring, lo, hi)
+    other = shapely.ops.substring(ring, hi, total).coords[:] + shapely.ops.substring(ring, 0.0, lo).coords[1:]
+    best = None
+    for way, backwards in ((np.asarray(one.coords), sa > sb), (np.asarray(other), sa < sb)):
+        path = np.vstack([a, way[::-1] if backwards else way, b])
+        if best is None or length(path) < length(best):
+            if world.path_free(path):
+                best = path
+    # the many short legs round a grown obstacle's rounded corners as a few corners just outside them
+    return None if best is None else merge_short_legs(world, best, DETOUR_LEG_M)
+
+
+__all__ = ["Slices", "merge_pieces", "hull_detour", "MERGE_SPACINGS"]

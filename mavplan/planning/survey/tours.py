@@ -122,7 +122,9 @@ class CellTours:
 
     def slice_ways(self) -> Tours:
         """Every slice's two ways (from its a0 end, from its a1 end), for ordering the slices
-        themselves once the cells are ordered."""
+        themselves once the cells are ordered (made once)."""
+        if getattr(self, "_slice_ways", None) is not None:
+            return self._slice_ways
         n = len(self.slices)
         entry, exit_, length = np.zeros((n, 2, 2)), np.zeros((n, 2, 2)), np.zeros((n, 2))
         for s in range(n):
@@ -130,7 +132,8 @@ class CellTours:
                 pts = np.asarray(self.slice_pass(s, d).points(), float)
                 entry[s, d], exit_[s, d] = pts[0], pts[-1]
                 length[s, d] = float(np.sum(np.hypot(*np.diff(pts, axis=0).T))) if len(pts) > 1 else 0.0
-        return Tours(entry, exit_, length, np.tile([1, 0], (n, 1)))
+        self._slice_ways = Tours(entry, exit_, length, np.tile([1, 0], (n, 1)))
+        return self._slice_ways
 
     def slices_of(self, order: list[tuple[int, int]]) -> list[tuple[int, int]]:
         """(slice, way) in flying order for cells flown in ``order`` ((cell, tour) pairs)."""
