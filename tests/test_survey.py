@@ -240,7 +240,8 @@ def test_a_qgc_style_survey_flies_through_the_obstacles_and_this_one_does_not():
                     plan.settings.spacing)
     assert qgc.through_m > 10 and qgc.transects_through >= 2
     assert plan.min_clearance_m >= plan.world.inflation
-    inside = shapely.intersection(shapely.linestrings(plan.route.path), plan.world.blocked)
+    # (a detour may run along a grown obstacle's edge: that is free space)
+    inside = shapely.intersection(shapely.linestrings(plan.route.path), plan.world.blocked.buffer(-1e-3))
     assert inside.length < 1e-6
 
 
