@@ -252,3 +252,26 @@ def test_overflown_obstacles_are_no_holes():
     plan = plan_survey(parse_scenario(doc(obstacles=low)), 0)
     assert plan.region.target.area == pytest.approx(plan.region.polygon.area)
     assert not plan.world.obstacles and len(plan.world.overflown) == 1
+
+
+def test_a_planes_survey_takes_its_lanes_in_passes_and_turns_at_its_radius(tmp_path, capsys):
+    from mavplan.formats.qgc_plan import read_plan as read_qgc_plan
+    from mavplan.scenario.vehicles import flyable_radius
+
+    d = doc({"polygon": [[0, 0], [400, 0], [400, 300], [0, 300]], "spacing": 25, "start": [-150, -100]},
+            obstacles=[{"circle": {"center": [200, 150], "radius": 10}}])
+    d["vehicle"] = {"wingspan": 2.0, "altitude": 40.0, "speed": 12.0, "type": "plane"}
+    d["area"] = [[-300, -300], [700, -300], [700, 600], [-300, 600]]
+    path = write(tmp_path, d)
+    code, _, err = run(capsys, "survey", path, "--out", tmp_path / "out", "--no-figures")
+    assert code == 0, err
+    result = json.loads((tmp_path / "out" / "result.json").read_text())["surveys"][0]
+    radius = 12.0 ** 2 / (9.80665 * math.tan(math.radians(45)))
+    assert result["turnaround_m"] == pytest.approx(radius)  # a plane's default: its turn radius
+    assert flyable_radius(np.asarray(result["path"]))[0] >= radius * (1 - 5e-3)  # (result.json: to the mm)
+    mission = read_qgc_plan(tmp_path / "out" / "survey0.plan")
+    assert mission.vehicle_type == 1 and mission.planned_items()[0].command == MAV.MAV_CMD_NAV_TAKEOFF
+    # no two lanes flown one after the other are closer than twice the turn radius
+    seg = np.asarray(result["path"])[np.asarray(result["camera_on"])]
+    across = seg[:, 0, 1]  # lanes run east-west here
+    assert np.all(np.abs(np.diff(across)) >= 2 * radius - 1e-6)

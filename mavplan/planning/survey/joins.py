@@ -98,8 +98,31 @@ class Joiner:
         for r in results:
             out.append(np.asarray(r.smoothed, float) if r.found else None)
             self.planned += int(r.found)
+        if self.smoothing.turn_radius:
+            out = [self._wider(p, q, path) for p, q, path in zip(a, b, out)]
         self.seconds += time.perf_counter() - t0
         return out
+
+    def _wider(self, a: np.ndarray, b: np.ndarray, path: np.ndarray | None) -> np.ndarray | None:
+        """A plane's path that turns tighter than its radius (the obstacles leave the arcs no
+        room), planned again keeping half a radius, then a whole one, more from the obstacles
+        (as `mavplan plan` does for a plane's query); the first that turns wide enough."""
+        from mavplan.planning.pipeline import run_planner
+        from mavplan.scenario.vehicles import flyable_radius
+
+        radius = float(self.smoothing.turn_radius)
+        if path is None or flyable_radius(path)[0] >= radius * (1 - 1e-3):
+            return path
+        sub = dataclasses.replace(self.scenario, queries=(Query(tuple(map(float, a)), tuple(map(float, b))),))
+        for extra in (0.5 * radius, radius):
+            wide = World(self.world.area, self.world.obstacles, self.world.inflation + extra)
+            if not (wide.points_free(a[None])[0] and wide.points_free(b[None])[0]):
+                # the ends keep only the wingspan: from the nearest points that keep the berth
+                continue
+            r = run_planner(sub, wide, self.planner_name, None, self.seed, self.params, self.smoothing).results[0]
+            if r.found and flyable_radius(r.smoothed)[0] >= radius * (1 - 1e-3) and self.world.path_free(r.smoothed):
+                return np.asarray(r.smoothed, float)
+        return path
 
 
 def length(path: np.ndarray | None) -> float:

@@ -118,6 +118,23 @@ def lay_lanes(target, flyable, frame: LaneFrame, spacing: float) -> Lanes:
     return Lanes(frame, spacing, offsets, which[order].astype(int), a0[order], a1[order])
 
 
+def make_room(lanes: Lanes, reach, need: float) -> Lanes:
+    """The lanes shortened where an end has less than ``need`` metres of free space straight on
+    beyond it (a plane's turnaround and the turn after it; ``reach(a, b)``: how far from a[i]
+    towards b[i] the free space reaches, mavplan.planning.survey.tours.free_reach); lanes left
+    shorter than MIN_LANE_M are dropped."""
+    if need <= 0 or not len(lanes):
+        return lanes
+    a, b = lanes.all_ends()
+    u = lanes.frame.along
+    back = np.hypot(*(reach(a, a - need * u) - a).T)
+    ahead = np.hypot(*(reach(b, b + need * u) - b).T)
+    a0 = lanes.a0 + np.maximum(0.0, need - back)
+    a1 = lanes.a1 - np.maximum(0.0, need - ahead)
+    keep = a1 - a0 > MIN_LANE_M
+    return Lanes(lanes.frame, lanes.spacing, lanes.offsets, lanes.line[keep], a0[keep], a1[keep], lanes.extra)
+
+
 def fill_lanes(lanes: Lanes, flyable, uncovered, min_m2: float) -> Lanes:
     """The lanes with a short lane added in each gap the lines leave of at least ``min_m2``
     (beside an obstacle, where the next line is cut by it): along the middle of the gap, across
@@ -158,4 +175,4 @@ def fill_lanes(lanes: Lanes, flyable, uncovered, min_m2: float) -> Lanes:
                  np.r_[lanes.a1, new_a1], np.r_[lanes.extra, new_c])
 
 
-__all__ = ["LaneFrame", "Lanes", "lay_lanes", "fill_lanes", "line_offsets", "MIN_LANE_M"]
+__all__ = ["LaneFrame", "Lanes", "lay_lanes", "fill_lanes", "make_room", "line_offsets", "MIN_LANE_M"]

@@ -12,7 +12,7 @@ import numpy as np
 from mavplan.planning.survey.cells import Cell, decompose
 from mavplan.planning.survey.coverage import Coverage, coverage
 from mavplan.planning.survey.joins import Joiner
-from mavplan.planning.survey.lanes import LaneFrame, Lanes, fill_lanes, lay_lanes
+from mavplan.planning.survey.lanes import LaneFrame, Lanes, fill_lanes, lay_lanes, make_room
 from mavplan.planning.survey.order import Tours, order_cells
 from mavplan.planning.survey.region import SurveyRegion
 from mavplan.planning.survey.route import Route, build_route
@@ -48,6 +48,8 @@ def lay_out(world: World, region: SurveyRegion, settings: Any, heading: float, h
     a, b = lanes.all_ends()
     missed = coverage(region.target, np.stack([a, b], axis=1), spacing / 2).uncovered
     lanes = fill_lanes(lanes, region.flyable, missed, FILL_MIN_SPACINGS2 * spacing ** 2)
+    if settings.turn_radius:  # a plane needs room to turn beyond each lane's turnaround
+        lanes = make_room(lanes, free_reach(world), settings.turnaround + settings.turn_radius)
     slices = merge_pieces(lanes, world, spacing, planned=settings.turn_radius is None)
     cells = decompose(lanes, region.flyable, slices.of_piece(len(lanes)), len(slices))
     step = turn_step(spacing, settings.turn_radius)

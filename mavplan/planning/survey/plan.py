@@ -228,12 +228,27 @@ def plan_survey(scenario: Scenario, index: int, planner: str = DEFAULT_PLANNER, 
         check_ground_points(world, scenario.file, [(f"{survey.source} (its first lane, where it takes off: give "
                                                     "it a start)", tuple(layout.home))])
     route = layout.route
+    if settings.turn_radius:
+        _check_turns(scenario, survey, route, settings.turn_radius)
     if not world.path_free(route.path):
         raise MavplanError(f"{scenario.file}: {survey.source}: the survey path leaves the free space (internal check)")
     timings["planner"] = joiner.seconds
     return SurveyPlan(scenario, index, survey, settings, world, region, layout.lanes, layout.slices, layout.cells,
                       layout.tours, layout.order, route, layout.coverage, layout.home,
                       world.path_clearance(route.path), layout.unreachable, timings, planner)
+
+
+def _check_turns(scenario: Scenario, survey: Survey, route: Route, radius: float) -> None:
+    """A plane's survey turns no tighter than its radius, or the error says where it cannot."""
+    from mavplan.humanize import metres, point
+    from mavplan.scenario.vehicles import flyable_radius
+
+    flown, corner = flyable_radius(route.path)
+    if flown < radius * (1 - 1e-3):
+        raise SurveyError(f"{scenario.file}: {survey.source}: the survey turns near {point(corner)} with a radius of "
+                          f"{metres(flown)}, tighter than the {metres(radius)} the plane turns at: an obstacle or the "
+                          "area's edge leaves no room for the turn there (give the survey a larger turnaround_m or "
+                          "spacing, a lower speed, or another angle)")
 
 
 def _score(layout: Layout, settings: SurveySettings, vehicle_type: str) -> float:

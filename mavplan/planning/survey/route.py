@@ -102,16 +102,16 @@ def build_route(world: World, passes: list[tuple[SlicePass, int]], home: np.ndar
 
 def _round_turns(world: World, pieces, joins: list[int], radius: float):
     """A plane's joins with their corners rounded: each join with the legs next to it (its
-    turnarounds, so that the arc starts where the camera is off), the arc's ends moved onto
-    them; a lane is never shortened (a join next to a lane without a turnaround keeps that
-    corner sharp, and the mission's turn check refuses what a plane cannot fly)."""
+    turnarounds, so that the arc starts where the camera is off; where a lane has none, as at an
+    obstacle, the lane itself, which the arc then shortens), the arc's ends moved onto them.
+    What still turns too tight is refused by the survey's turn check."""
     from mavplan.planning.smoothing.arcs import round_corners
 
     out = list(pieces)
     for k in joins:
         kind, pts, extra = out[k]
-        prev_ok = k > 0 and out[k - 1][0] == "turnaround"
-        next_ok = k + 1 < len(out) and out[k + 1][0] == "turnaround"
+        prev_ok = k > 0 and out[k - 1][0] in ("turnaround", "lane")
+        next_ok = k + 1 < len(out) and out[k + 1][0] in ("turnaround", "lane")
         path = np.vstack(([out[k - 1][1][0]] if prev_ok else []) + [pts] + ([out[k + 1][1][-1]] if next_ok else []))
         rounded, _ = round_corners(world, path, radius)
         if not world.path_free(rounded):
