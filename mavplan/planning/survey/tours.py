@@ -3,9 +3,8 @@ beyond both ends with the camera off, so that a plane is level and on the lane's
 camera comes on), in one of four tours: lanes first to last or last to first, from either end.
 
 A multicopter takes the lanes in order. A plane cannot turn between lanes closer than twice its
-turn radius, so it takes them in passes: every ``step``-th lane one way, then the lanes between
-them the other way, each jump at least ``step - 1`` lanes (Fields2Cover's and Mission Planner's
-answer to the same problem); the turns are rounded to its radius afterwards.
+turn radius, so it takes them in pairs ``step`` lanes apart, every jump at least ``step - 1``
+lanes (lane_sequence); the turns are rounded to its radius afterwards.
 """
 
 from __future__ import annotations
@@ -54,19 +53,20 @@ class SlicePass:
 
 
 def lane_sequence(n: int, step: int) -> list[int]:
-    """Lane order in a cell of ``n`` lanes: 0, 1, 2, ... for ``step`` 1; else passes of every
-    ``step``-th lane, alternately forward and back, so that no two lanes flown one after the
-    other are fewer than ``step - 1`` lanes apart (``step`` lanes within a pass)."""
+    """Lane order in a cell of ``n`` lanes: 0, 1, 2, ... for ``step`` 1; else in blocks of
+    2 x ``step`` lanes, taken in pairs ``step`` apart - 0, k, 1, k + 1, ..., k - 1, 2k - 1, then the
+    next block the other way round (3k, 2k, 3k + 1, 2k + 1, ...) - so that no two lanes flown one
+    after the other are fewer than ``step - 1`` apart. A last block of fewer lanes is taken in
+    the same order without the lanes it lacks: its jumps may be shorter (the turn there is then a
+    loop, where it is free)."""
     if step <= 1 or n <= 2:
         return list(range(n))
+    k = step
     out: list[int] = []
-    forward = True
-    for start in range(step):
-        run = list(range(start, n, step))
-        if not run:
-            continue
-        out += run if forward else run[::-1]
-        forward = not forward
+    for block, base in enumerate(range(0, n, 2 * k)):
+        pairs = [(base + i, base + i + k) for i in range(k)]
+        order = [x for a, b in pairs for x in ((a, b) if block % 2 == 0 else (b, a))]
+        out += [x for x in order if x < n]
     return out
 
 
