@@ -16,11 +16,14 @@ from mavplan.planning.survey.lanes import LaneFrame, Lanes, fill_lanes, lay_lane
 from mavplan.planning.survey.order import Tours, order_cells
 from mavplan.planning.survey.region import SurveyRegion
 from mavplan.planning.survey.route import Route, build_route
-from mavplan.planning.survey.slices import Slices, merge_pieces
+from mavplan.planning.survey.slices import Slices, inset_ends, merge_pieces
 from mavplan.planning.survey.tours import CellTours, free_reach, turn_step
 from mavplan.world.free_space import World
 
 FILL_MIN_SPACINGS2 = 0.25  # a gap of at least this many square spacings gets a short lane of its own
+# A lane stops this many spacings short of the edge it runs into: the round end of its swath
+# reaches the edge (mavplan.planning.survey.slices.inset_ends)
+END_INSET_SPACINGS = 0.25
 
 
 @dataclass
@@ -51,6 +54,7 @@ def lay_out(world: World, region: SurveyRegion, settings: Any, heading: float, h
     if settings.turn_radius:  # a plane needs room to turn beyond each lane's turnaround
         lanes = make_room(lanes, free_reach(world), settings.turnaround + settings.turn_radius)
     slices = merge_pieces(lanes, world, spacing, planned=settings.turn_radius is None)
+    lanes = inset_ends(lanes, slices, END_INSET_SPACINGS * spacing)
     cells = decompose(lanes, region.flyable, slices.of_piece(len(lanes)), len(slices))
     step = turn_step(spacing, settings.turn_radius)
     tours = CellTours(lanes, slices, cells, settings.turnaround, step, free_reach(world))

@@ -72,6 +72,20 @@ def merge_pieces(lanes: Lanes, world: World, spacing: float, planned: bool = Tru
     return Slices(pieces, {(i, i + 1): p for i, p in joined.items()})
 
 
+def inset_ends(lanes: Lanes, slices: Slices, inset: float) -> Lanes:
+    """The lanes with each slice's two outer ends pulled ``inset`` metres in (at most a quarter of
+    the piece): a lane that stops short of the edge it runs into still covers it with the round
+    end of its swath, but for two small corners (at a quarter spacing, 0.011 spacing^2 an end)."""
+    if inset <= 0 or not len(lanes):
+        return lanes
+    a0, a1 = lanes.a0.copy(), lanes.a1.copy()
+    first = np.array([p[0] for p in slices.pieces], int)
+    last = np.array([p[-1] for p in slices.pieces], int)
+    a0[first] += np.minimum(inset, 0.25 * (lanes.a1[first] - lanes.a0[first]))
+    a1[last] -= np.minimum(inset, 0.25 * (lanes.a1[last] - lanes.a0[last]))
+    return Lanes(lanes.frame, lanes.spacing, lanes.offsets, lanes.line, a0, a1, lanes.extra)
+
+
 def hull_detour(world: World, a: np.ndarray, b: np.ndarray) -> np.ndarray | None:
     """The way from a to b round the obstacles the straight line crosses: along the shorter side
     of the convex hull of their grown shapes (a and b lie on its edge: the ends of lane pieces
@@ -103,4 +117,4 @@ def hull_detour(world: World, a: np.ndarray, b: np.ndarray) -> np.ndarray | None
     return None if best is None else merge_short_legs(world, best, DETOUR_LEG_M)
 
 
-__all__ = ["Slices", "merge_pieces", "hull_detour", "MERGE_SPACINGS"]
+__all__ = ["Slices", "merge_pieces", "inset_ends", "hull_detour", "MERGE_SPACINGS"]
