@@ -1,6 +1,6 @@
 """The survey bar on a real autopilot: the survey of a field flown by `mavplan fly --survey` on
 ArduCopter 4.6.2 SITL (speedup 20), and the dataflash log read here on its own: DFReader for POS
-(from arming to disarm, airborne) and MISE (when each DO_SET_CAM_TRIGG_DIST ran), pyproj's own
+(airborne) and MISE (when each DO_SET_CAM_TRIGG_DIST ran), pyproj's own
 frame, shapely on the scenario file's raw obstacles (tests/survey_check.py).
 
 - the log's track keeps the wingspan from every raw obstacle (the bar);
@@ -47,28 +47,22 @@ def home_of(field: Path, survey: int) -> str:
 
 
 def read_log(log: Path):
-    """POS (t, lat, lon) from the first ARM to the last disarm, airborne; MISE camera (t, distance)."""
+    """POS (t, lat, lon) while airborne and the MISE camera items (t, distance): the whole log, the
+    one flight of a SITL started for it."""
     from pymavlink import DFReader
 
     reader = DFReader.DFReader_binary(str(log), zero_time_base=False)
-    pos, cam, armed = [], [], []
+    pos, cam = [], []
     while True:
-        m = reader.recv_match(type=["POS", "MISE", "ARM"])
+        m = reader.recv_match(type=["POS", "MISE"])
         if m is None:
             break
-        t = m.TimeUS / 1e6
-        kind = m.get_type()
-        if kind == "ARM":
-            armed.append((t, int(m.ArmState)))
-        elif kind == "POS" and m.RelHomeAlt >= 0.5:
-            pos.append((t, m.Lat, m.Lng))
-        elif kind == "MISE" and int(m.CId) == 206:
-            cam.append((t, float(m.Prm1)))
-    t0 = next(t for t, s in armed if s == 1)
-    t1 = max((t for t, s in armed if s == 0 and t > t0), default=float("inf"))
-    pos = np.asarray([p for p in pos if t0 <= p[0] <= t1], float)
-    cam = [c for c in cam if t0 <= c[0] <= t1]
-    return pos, cam, (t0, t1)
+        if m.get_type() == "POS" and m.RelHomeAlt >= 0.5:
+            pos.append((m.TimeUS / 1e6, m.Lat, m.Lng))
+        elif m.get_type() == "MISE" and int(m.CId) == 206:
+            cam.append((m.TimeUS / 1e6, float(m.Prm1)))
+    pos = np.asarray(pos, float)
+    return pos, cam, (float(pos[0, 0]), float(pos[-1, 0]))
 
 
 def main() -> int:
@@ -93,18 +87,19 @@ def main() -> int:
                               str(work / "report"), "--log", str(work / "sitl" / "logs"), "--json", "--wait", "60"],
                              capture_output=True, text=True, timeout=3600)
         wall = time.perf_counter() - t_wall
+        if fly.returncode not in (0, 8):
+            print(fly.stderr[-3000:], file=sys.stderr)
+            return 1
+        # read while the autopilot runs: stopped, it may not have written its last blocks
+        log = max((work / "sitl" / "logs").glob("*.BIN"), key=lambda p: p.stat().st_mtime)
+        pos, cam, (t0, t1) = read_log(log)
     finally:
         sitl.send_signal(signal.SIGTERM)
         try:
             sitl.wait(timeout=10)
         except subprocess.TimeoutExpired:
             sitl.kill()
-    if fly.returncode not in (0, 8):
-        print(fly.stderr[-3000:], file=sys.stderr)
-        return 1
     report = json.loads(fly.stdout)
-    log = max((work / "sitl" / "logs").glob("*.BIN"), key=lambda p: p.stat().st_mtime)
-    pos, cam, (t0, t1) = read_log(log)
     spec = Field.read(field, args.survey)
     proj = Proj(proj="aeqd", lat_0=spec.origin[0], lon_0=spec.origin[1], ellps="WGS84")
     xy = np.c_[proj(pos[:, 2], pos[:, 1])]

@@ -24,7 +24,7 @@ TURN_S = 4.0
 CELL_SPACINGS = 4.0
 EDGE_MIN_SPACINGS = 1.0  # edges shorter than this many spacings give no candidate
 SAME_DEG = 1.0
-UNCOVERED_WEIGHT = 4.0  # ground left uncovered counts as this many times the lane length it would take
+UNCOVERED_WEIGHT = 10.0  # ground left uncovered counts as this many times the lane length it would take
 
 
 def candidate_headings(polygon, spacing: float) -> list[float]:
@@ -96,4 +96,4 @@ def ranked_headings(region, spacing: float, speed: float) -> list[float]:
     return [h for cost, _, h in sorted(rated) if math.isfinite(cost)]
 
 
-__all__ = ["ranked_headings", "candidate_headings", "layout_cost", "UNCOVERED_WEIGHT"]
+__all__ = ["ranked_headings", "candidate_headings", "layout_cost", "UNCOVERED_WEIGHT", "TURN_S"]

@@ -14,7 +14,7 @@ from typing import Any
 import numpy as np
 
 from mavplan.errors import MavplanError
-from mavplan.planning.survey.angle import UNCOVERED_WEIGHT, ranked_headings
+from mavplan.planning.survey.angle import TURN_S, UNCOVERED_WEIGHT, ranked_headings
 from mavplan.planning.survey.cells import Cell
 from mavplan.planning.survey.coverage import Coverage
 from mavplan.planning.survey.joins import Joiner
@@ -189,7 +189,7 @@ def plan_survey(scenario: Scenario, index: int, planner: str = DEFAULT_PLANNER, 
     ``world`` is the world at the survey's altitude (built when not given); ``options``
     (MissionOptions) carry --end. For ``angle: auto`` the AUTO_LAYOUTS headings that
     mavplan.planning.survey.angle rates best are laid out in full, and the one that flies the
-    shortest time (uncovered ground counted as in the rating) is kept."""
+    least (mavplan.planning.survey.angle's measure, on the layout itself) is kept."""
     from mavplan.world.checks import check_endpoint, check_ground_points
 
     survey = scenario.surveys[index]
@@ -252,11 +252,11 @@ def _check_turns(scenario: Scenario, survey: Survey, route: Route, radius: float
 
 
 def _score(layout: Layout, settings: SurveySettings, vehicle_type: str) -> float:
-    """What a layout costs, in metres: the time it flies (a stop at every corner for a
-    multicopter) at the survey's speed, and the ground it leaves uncovered as angle.py counts it."""
-    path = layout.route.path
-    stops = _corners(path) * settings.speed / ACCEL_MS2 if vehicle_type == "multicopter" else 0.0
-    return flown_length(layout.route, settings.end == "rtl") + stops * settings.speed + \
+    """What a layout costs, in metres, as mavplan.planning.survey.angle rates a heading: the
+    length it flies (the way home of an RTL included), TURN_S seconds at the survey's speed for
+    every lane's end, and the ground it leaves uncovered."""
+    ends = 2 * len(layout.route.lanes)
+    return flown_length(layout.route, settings.end == "rtl") + ends * TURN_S * settings.speed + \
         UNCOVERED_WEIGHT * layout.coverage.uncovered_m2 / settings.spacing
 
 
