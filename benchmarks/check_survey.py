@@ -56,9 +56,9 @@ def check(field_path: Path, survey: int, out: Path, planner: str = "visibility")
            "free_area_over_spacing_m": round(bound, 1), "length_ratio": round(waypoints_m / bound, 4),
            "length_with_rtl_ratio": round(legs.length_m / bound, 4), "angle_deg": mavplan["angle_deg"],
            "cells": mavplan["cells"], "flight_time_s": mavplan["flight_time_s"]}
-    doc["bars"] = {"coverage >= 98 %": doc["coverage"] >= COVERAGE_BAR,
-                   "every leg keeps the wingspan": doc["min_clearance_m"] >= field.wingspan,
-                   "length <= 1.25 x free area / spacing": doc["length_ratio"] <= LENGTH_BAR}
+    doc["bars"] = {"coverage >= 98 %": bool(doc["coverage"] >= COVERAGE_BAR),
+                   "every leg keeps the wingspan": bool(doc["min_clearance_m"] >= field.wingspan),
+                   "length <= 1.25 x free area / spacing": bool(doc["length_ratio"] <= LENGTH_BAR)}
     return doc
 
 

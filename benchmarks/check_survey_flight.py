@@ -117,7 +117,7 @@ def main() -> int:
                    "coverage": report["survey"]["coverage"], "planned_coverage": report["survey"]["planned_coverage"],
                    "camera_on_from": report["survey"]["camera_on_from"],
                    "simulator_closest_m": (report.get("simulator_truth") or {}).get("closest_approach_m")}}
-    doc["bars"] = {"the log's track keeps the wingspan from every raw obstacle": clearance >= spec.wingspan}
+    doc["bars"] = {"the log's track keeps the wingspan from every raw obstacle": bool(clearance >= spec.wingspan)}
     print(f"{doc['field']} survey {args.survey} on ArduCopter SITL (speedup {SPEEDUP}): {doc['flight_s']:.0f} s of "
           f"flight ({doc['wall_s']:.0f} s wall), {doc['samples']} POS samples, {doc['camera_lanes']} camera-on lanes")
     print(f"  least clearance of the log's track from a raw obstacle: {clearance:.3f} m (wingspan {spec.wingspan:g} m); "

@@ -1,6 +1,6 @@
 # A second L-shaped field of about 40,000 m2 with a barn, a pylon, a tree line and a pond inside it,
-# turned 31 degrees the other way: made after the survey code's last change had been measured on
-# the first (l-field.yaml), to measure the bars on a field it was not tuned on.
+# turned 31 degrees the other way: made once the first (l-field.yaml) had been measured and looked
+# at while the survey code was improved, and measured itself only with the code as it was then.
 name: l-field-2
 origin: {lat: -34.9871, lon: 138.6012, alt: 41.0}
 area: [[-30.00, -153.61], [364.48, -153.61], [364.48, 177.34], [-30.00, 177.34]]
