@@ -33,3 +33,11 @@ def test_fly_sitl_example(tmp_path):
     r = run("fly_sitl.py", tmp_path)
     assert r.returncode == 0, r.stdout[-1500:] + r.stderr[-1500:]
     assert "from the log" in r.stdout and "pass" in r.stdout
+
+
+def test_survey_example_plans_and_writes_the_mission(tmp_path):
+    # (without --no-fly it flies the survey on the simulated vehicle too: 30 s, run by hand)
+    r = subprocess.run([sys.executable, str(EXAMPLES / "survey.py"), "--out", str(tmp_path), "--no-fly"],
+                       capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stdout[-1500:] + r.stderr[-1500:]
+    assert "coverage" in r.stdout and (tmp_path / "survey0.plan").exists() and (tmp_path / "survey0.png").exists()

@@ -19,7 +19,7 @@ import shapely
 
 from mavplan.planning.survey.lanes import LaneFrame, lay_lanes
 
-SWEEP_DEG = 10.0
+SWEEP_DEG = 15.0
 TURN_S = 4.0
 CELL_SPACINGS = 4.0
 EDGE_MIN_SPACINGS = 1.0  # edges shorter than this many spacings give no candidate

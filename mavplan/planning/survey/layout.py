@@ -16,7 +16,7 @@ from mavplan.planning.survey.lanes import LaneFrame, Lanes, fill_lanes, lay_lane
 from mavplan.planning.survey.order import Tours, order_cells
 from mavplan.planning.survey.region import SurveyRegion
 from mavplan.planning.survey.route import Route, build_route
-from mavplan.planning.survey.slices import Slices, inset_ends, merge_pieces
+from mavplan.planning.survey.slices import MERGE_SPACINGS, Slices, inset_ends, merge_pieces
 from mavplan.planning.survey.tours import CellTours, free_reach, turn_step
 from mavplan.world.free_space import World
 
@@ -24,6 +24,7 @@ FILL_MIN_SPACINGS2 = 0.25  # a gap of at least this many square spacings gets a 
 # A lane stops this many spacings short of the edge it runs into: the round end of its swath
 # reaches the edge (mavplan.planning.survey.slices.inset_ends)
 END_INSET_SPACINGS = 0.25
+SAME_M = 1.0  # two routes this close in length fly as far
 
 
 @dataclass
@@ -42,8 +43,9 @@ class Layout:
 
 
 def lay_out(world: World, region: SurveyRegion, settings: Any, heading: float, home: np.ndarray | None,
-            joiner: Joiner) -> Layout | None:
-    """The survey at ``heading`` (None where no lane crosses its free part)."""
+            joiner: Joiner, merge: float = MERGE_SPACINGS) -> Layout | None:
+    """The survey at ``heading`` (None where no lane crosses its free part), its lanes flown
+    round obstacles by detours up to ``merge`` spacings long."""
     spacing = settings.spacing
     lanes = lay_lanes(region.target, region.flyable, LaneFrame(heading), spacing)
     if not len(lanes):
@@ -53,7 +55,7 @@ def lay_out(world: World, region: SurveyRegion, settings: Any, heading: float, h
     lanes = fill_lanes(lanes, region.flyable, missed, FILL_MIN_SPACINGS2 * spacing ** 2)
     if settings.turn_radius:  # a plane needs room to turn beyond each lane's turnaround
         lanes = make_room(lanes, free_reach(world), settings.turnaround + settings.turn_radius)
-    slices = merge_pieces(lanes, world, spacing, planned=settings.turn_radius is None)
+    slices = merge_pieces(lanes, world, spacing, planned=settings.turn_radius is None, most=merge)
     lanes = inset_ends(lanes, slices, END_INSET_SPACINGS * spacing)
     cells = decompose(lanes, region.flyable, slices.of_piece(len(lanes)), len(slices))
     step = turn_step(spacing, settings.turn_radius)
@@ -74,6 +76,13 @@ def lay_out(world: World, region: SurveyRegion, settings: Any, heading: float, h
             other, other_first = _route(world, tours, again, home, rtl, joiner, settings.turn_radius)
             if flown_length(other, rtl) < flown_length(route, rtl) - 1e-6:
                 route, first, flown = other, other_first, again
+    if rtl and home is not None:
+        # flown the other way round, the tour costs the same; where that puts its longest leg
+        # last, RTL flies it (straight, where it is free) and the mission itself is shorter
+        back = [(s, 1 - d) for s, d in reversed(flown)]
+        other, other_first = _route(world, tours, back, home, rtl, joiner, settings.turn_radius)
+        if flown_length(other, rtl) <= flown_length(route, rtl) + SAME_M and other.length_m < route.length_m - SAME_M:
+            route, first, flown = other, other_first, back
     lanes_flown = np.array([[route.path[i], route.path[j]] for i, j in route.lanes], float).reshape(-1, 2, 2)
     return Layout(heading, lanes, slices, cells, tours, order, flown, route, first,
                   coverage(region.target, lanes_flown, spacing / 2), unreachable)

@@ -25,6 +25,7 @@ BLOCKED_FACTOR = 1.6  # a blocked straight line: the way round is about this muc
 EXACT_PAIRS = 6_000  # up to this many (exit, entry) pairs every straight line is checked
 NEAR_CELLS = 8  # beyond that, only those to the nearest cells (others count as free)
 MAX_ROUNDS = 12
+MOVE_RUNS = 3  # runs of up to this many units are moved at once
 
 
 @dataclass
@@ -229,46 +230,73 @@ def _two_opt(tours: Tours, costs: _Costs, seq, orient):
     return seq, orient
 
 
-def _move_cells(tours: Tours, costs: _Costs, seq, orient):
-    """Take one cell out and put it back where (and as whichever of its tours) it costs least;
-    every place and tour judged at once."""
+def _move_cells(tours: Tours, costs: _Costs, seq, orient, longest: int = MOVE_RUNS):
+    """Take a run of up to ``longest`` units out and put it back where it costs least, as it was
+    or flown backwards (each unit then flown its flipped way; a single unit in any of its ways):
+    every place and way judged at once (or-opt)."""
     seq, orient = list(seq), list(orient)
     if len(seq) < 3:
         return seq, orient
     for _ in range(len(seq)):
         moved = False
-        for k in range(len(seq)):
-            c = seq[k]
-            removed = _into(costs, seq, orient, k) + _out(costs, seq, orient, k) + float(tours.length[c, orient[k]])
-            rest_s = np.array(seq[:k] + seq[k + 1:])
-            rest_o = np.array(orient[:k] + orient[k + 1:])
-            bridge = costs.between[rest_s[k - 1], rest_o[k - 1], rest_s[k], rest_o[k]] \
-                if 0 < k < len(seq) - 1 else (costs.start[rest_s[0], rest_o[0]] if k == 0 and costs.start is not None
-                                              else (costs.home[rest_s[-1], rest_o[-1]]
-                                                    if k == len(seq) - 1 and costs.home is not None else 0.0))
-            gain_out = removed - float(bridge)  # what taking it out saves
-            # putting it back at position p (before rest[p]), tour o: (m + 1, 4) costs
-            m = len(rest_s)
-            into = np.empty((m + 1, tours.ways))
-            out = np.empty((m + 1, tours.ways))
-            old = np.empty(m + 1)
-            into[0] = costs.start[c] if costs.start is not None else 0.0
-            into[1:] = costs.between[rest_s, rest_o, c, :]
-            out[:m] = costs.between[c, :, rest_s, rest_o] if m else 0.0
-            out[m] = costs.home[c] if costs.home is not None else 0.0
-            old[0] = costs.start[rest_s[0], rest_o[0]] if costs.start is not None else 0.0
-            old[1:m] = costs.between[rest_s[:-1], rest_o[:-1], rest_s[1:], rest_o[1:]]
-            old[m] = costs.home[rest_s[-1], rest_o[-1]] if costs.home is not None else 0.0
-            add = into + out + tours.length[c][None, :] - old[:, None]
-            p, o = np.unravel_index(int(np.argmin(add)), add.shape)
-            if add[p, o] < gain_out - 1e-9:
-                seq = list(rest_s[:p]) + [c] + list(rest_s[p:])
-                orient = list(rest_o[:p]) + [int(o)] + list(rest_o[p:])
-                seq, orient = [int(x) for x in seq], [int(x) for x in orient]
-                moved = True
+        for run in range(1, min(longest, len(seq) - 1) + 1):
+            k = 0
+            while k + run <= len(seq):
+                found = _best_move(tours, costs, seq, orient, k, run)
+                if found is not None:
+                    seq, orient = found
+                    moved = True
+                k += 1
         if not moved:
             break
     return seq, orient
+
+
+def _best_move(tours: Tours, costs: _Costs, seq, orient, k: int, run: int):
+    """The order with units k .. k + run - 1 moved to where they cost least, or None where no
+    place is cheaper than where they are."""
+    units, ways = seq[k:k + run], orient[k:k + run]
+    inside = float(tours.length[units, ways].sum()) + float(sum(costs.between[a, x, b, y] for a, x, b, y in
+                                                                zip(units, ways, units[1:], ways[1:])))
+    removed = _into(costs, seq, orient, k) + _out(costs, seq, orient, k + run - 1) + inside
+    rest_s = np.array(seq[:k] + seq[k + run:])
+    rest_o = np.array(orient[:k] + orient[k + run:])
+    m = len(rest_s)
+    if 0 < k < len(seq) - run:
+        bridge = float(costs.between[rest_s[k - 1], rest_o[k - 1], rest_s[k], rest_o[k]])
+    elif k == 0:
+        bridge = float(costs.start[rest_s[0], rest_o[0]]) if costs.start is not None else 0.0
+    else:
+        bridge = float(costs.home[rest_s[-1], rest_o[-1]]) if costs.home is not None else 0.0
+    old = np.empty(m + 1)  # the transit the run goes into, at each place
+    old[0] = costs.start[rest_s[0], rest_o[0]] if costs.start is not None else 0.0
+    old[1:m] = costs.between[rest_s[:-1], rest_o[:-1], rest_s[1:], rest_o[1:]]
+    old[m] = costs.home[rest_s[-1], rest_o[-1]] if costs.home is not None else 0.0
+    if run == 1:
+        options = [([units[0]], [w]) for w in range(tours.ways)]
+    else:
+        flipped = [int(tours.flip[c, w]) for c, w in zip(units[::-1], ways[::-1])]
+        options = [(units, ways), (units[::-1], flipped)]
+    best = None
+    for u, w in options:
+        first, last = (u[0], w[0]), (u[-1], w[-1])
+        into = np.empty(m + 1)
+        out = np.empty(m + 1)
+        into[0] = costs.start[first] if costs.start is not None else 0.0
+        into[1:] = costs.between[rest_s, rest_o, first[0], first[1]]
+        out[:m] = costs.between[last[0], last[1], rest_s, rest_o]
+        out[m] = costs.home[last] if costs.home is not None else 0.0
+        inner = float(tours.length[u, w].sum()) + float(sum(costs.between[a, x, b, y] for a, x, b, y in
+                                                            zip(u, w, u[1:], w[1:])))
+        add = into + out + inner - old
+        p = int(np.argmin(add))
+        if best is None or add[p] < best[0]:
+            best = (float(add[p]), p, u, w)
+    gain, p, u, w = best
+    if gain >= removed - bridge - 1e-9:
+        return None
+    return ([int(x) for x in list(rest_s[:p]) + list(u) + list(rest_s[p:])],
+            [int(x) for x in list(rest_o[:p]) + list(w) + list(rest_o[p:])])
 
 
 __all__ = ["Tours", "order_cells", "tour_cost", "BLOCKED_FACTOR"]

@@ -22,6 +22,7 @@ from mavplan.planning.survey.lanes import Lanes
 from mavplan.planning.survey.layout import Layout, flown_length, lay_out
 from mavplan.planning.survey.region import SurveyRegion, survey_region
 from mavplan.planning.survey.route import Route
+from mavplan.planning.survey.slices import MERGE_SPACINGS
 from mavplan.planning.survey.slices import Slices
 from mavplan.planning.survey.tours import CellTours
 from mavplan.scenario.model import Scenario
@@ -37,6 +38,7 @@ CLIMB_MS = 2.5
 DESCENT_MS = 1.5
 CORNER_DEG = 2.0
 AUTO_LAYOUTS = 3  # headings laid out in full for angle: auto
+SHORT_MERGE_SPACINGS = 1.5  # and the best of them once more with detours this long at most
 
 
 class SurveyError(MavplanError):
@@ -211,13 +213,20 @@ def plan_survey(scenario: Scenario, index: int, planner: str = DEFAULT_PLANNER, 
     t0 = time.perf_counter()
     joiner = Joiner(scenario, world, planner, seed, params, settings.turn_radius)
     best = None
-    for heading in headings:
-        layout = lay_out(world, region, dataclasses.replace(settings, heading=heading), heading, home, joiner)
+    tries = [(h, MERGE_SPACINGS) for h in headings]
+    k = 0
+    while k < len(tries):
+        heading, merge = tries[k]
+        k += 1
+        layout = lay_out(world, region, dataclasses.replace(settings, heading=heading), heading, home, joiner, merge)
         if layout is None:
             continue
         score = _score(layout, settings, scenario.vehicle.type)
         if best is None or score < best[0] - 1e-6:
             best = (score, layout)
+        if k == len(tries) and merge == MERGE_SPACINGS and _long_detours(best[1], settings.spacing):
+            # the best heading again, with only the shorter detours (the others split its cells)
+            tries.append((best[1].heading, SHORT_MERGE_SPACINGS))
     if best is None:
         raise SurveyError(f"{scenario.file}: {survey.source}: no lane {settings.spacing:g} m apart crosses the free part "
                           "of the polygon: use a smaller spacing")
@@ -236,6 +245,13 @@ def plan_survey(scenario: Scenario, index: int, planner: str = DEFAULT_PLANNER, 
     return SurveyPlan(scenario, index, survey, settings, world, region, layout.lanes, layout.slices, layout.cells,
                       layout.tours, layout.order, route, layout.coverage, layout.home,
                       world.path_clearance(route.path), layout.unreachable, timings, planner)
+
+
+def _long_detours(layout: Layout, spacing: float) -> bool:
+    """Whether a layout flies a detour longer than SHORT_MERGE_SPACINGS spacings."""
+    from mavplan.planning.survey.joins import length
+
+    return any(length(path) > SHORT_MERGE_SPACINGS * spacing for path in layout.slices.detours.values())
 
 
 def _check_turns(scenario: Scenario, survey: Survey, route: Route, radius: float) -> None:

@@ -44,20 +44,22 @@ class Slices:
         return out
 
 
-def merge_pieces(lanes: Lanes, world: World, spacing: float, planned: bool = True) -> Slices:
-    """The slices: neighbouring pieces on a line joined where the detour between them is short
-    (``planned``: round obstacles too, else only straight across a free gap)."""
+def merge_pieces(lanes: Lanes, world: World, spacing: float, planned: bool = True,
+                 most: float = MERGE_SPACINGS) -> Slices:
+    """The slices: neighbouring pieces on a line joined where the detour between them is at
+    most ``most`` spacings long (``planned``: round obstacles too, else only straight across a
+    free gap)."""
     n = len(lanes)
     same = np.flatnonzero(lanes.line[1:] == lanes.line[:-1]) if n > 1 else np.zeros(0, int)
     gap = lanes.a0[same + 1] - lanes.a1[same]
-    cand = same[gap <= MERGE_SPACINGS * spacing]
+    cand = same[gap <= most * spacing]
     joined: dict[int, np.ndarray] = {}
     if len(cand):
         a0, a1 = lanes.all_ends()
         ok = world.segments_free(a1[cand], a0[cand + 1])
         for i, free in zip(cand, ok):
             path = np.array([a1[i], a0[i + 1]]) if free else (hull_detour(world, a1[i], a0[i + 1]) if planned else None)
-            if path is not None and length(path) <= MERGE_SPACINGS * spacing:
+            if path is not None and length(path) <= most * spacing:
                 joined[int(i)] = path
     pieces: list[tuple[int, ...]] = []
     run = [0] if n else []
