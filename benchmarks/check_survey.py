@@ -25,7 +25,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "tests"))
 
-from survey_check import Field, raster_coverage, read_plan  # noqa: E402
+from survey_check import Field, print_bars, raster_coverage, read_plan  # noqa: E402
 
 FIELD = ROOT / "benchmarks" / "data" / "survey_maps" / "l-field.yaml"
 COVERAGE_BAR = 0.98
@@ -81,12 +81,7 @@ def main() -> int:
     print(f"  length {doc['length_m']:.0f} m = {doc['length_ratio']:.3f} x free area / spacing "
           f"({doc['free_area_over_spacing_m']:.0f} m); with the RTL leg home {doc['length_with_rtl_m']:.0f} m = "
           f"{doc['length_with_rtl_ratio']:.3f} x")
-    for bar, ok in doc["bars"].items():
-        print(f"  {'PASS' if ok else 'FAIL'}: {bar}")
-    if args.json:
-        text = json.dumps(doc, indent=1)
-        (sys.stdout.write(text + "\n") if args.json == "-" else Path(args.json).write_text(text + "\n"))
-    return 0 if all(doc["bars"].values()) else 1
+    return print_bars(doc, args.json)
 
 
 if __name__ == "__main__":

@@ -24,14 +24,13 @@ import tempfile
 import time
 from pathlib import Path
 
-import numpy as np
 import yaml
 from pyproj import Proj
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "tests"))
 
-from survey_check import Field, raster_coverage  # noqa: E402
+from survey_check import Field, camera_track, local_xy, print_bars, raster_coverage, read_dataflash  # noqa: E402
 
 FIELD = ROOT / "benchmarks" / "data" / "survey_maps" / "l-field.yaml"
 LAUNCHER = os.environ.get("MAVPLAN_SITL", str(ROOT.parent.parent / "shared" / "sitl" / "run-sitl"))
@@ -44,25 +43,6 @@ def home_of(field: Path, survey: int) -> str:
     x, y = doc["surveys"][survey]["start"]
     lon, lat = Proj(proj="aeqd", lat_0=o["lat"], lon_0=o["lon"], ellps="WGS84")(x, y, inverse=True)
     return f"{lat:.7f},{lon:.7f},{o.get('alt', 0.0):g},0"
-
-
-def read_log(log: Path):
-    """POS (t, lat, lon) while airborne and the MISE camera items (t, distance): the whole log, the
-    one flight of a SITL started for it."""
-    from pymavlink import DFReader
-
-    reader = DFReader.DFReader_binary(str(log), zero_time_base=False)
-    pos, cam = [], []
-    while True:
-        m = reader.recv_match(type=["POS", "MISE"])
-        if m is None:
-            break
-        if m.get_type() == "POS" and m.RelHomeAlt >= 0.5:
-            pos.append((m.TimeUS / 1e6, m.Lat, m.Lng))
-        elif m.get_type() == "MISE" and int(m.CId) == 206:
-            cam.append((m.TimeUS / 1e6, float(m.Prm1)))
-    pos = np.asarray(pos, float)
-    return pos, cam, (float(pos[0, 0]), float(pos[-1, 0]))
 
 
 def main() -> int:
@@ -92,7 +72,7 @@ def main() -> int:
             return 1
         # read while the autopilot runs: stopped, it may not have written its last blocks
         log = max((work / "sitl" / "logs").glob("*.BIN"), key=lambda p: p.stat().st_mtime)
-        pos, cam, (t0, t1) = read_log(log)
+        pos, cam = read_dataflash(log)  # the whole log: the one flight of a SITL started for it
     finally:
         sitl.send_signal(signal.SIGTERM)
         try:
@@ -101,17 +81,15 @@ def main() -> int:
             sitl.kill()
     report = json.loads(fly.stdout)
     spec = Field.read(field, args.survey)
-    proj = Proj(proj="aeqd", lat_0=spec.origin[0], lon_0=spec.origin[1], ellps="WGS84")
-    xy = np.c_[proj(pos[:, 2], pos[:, 1])]
+    xy = local_xy(spec.origin, pos[:, 1], pos[:, 2])
     clearance = spec.clearance(xy)
-    ons = [(a, b) for (a, da), (b, db) in zip(cam[::2], cam[1::2]) if da > 0 and db <= 0]
-    parts = [xy[(pos[:, 0] >= a) & (pos[:, 0] <= b)] for a, b in ons]
-    legs = np.concatenate([np.stack([p[:-1], p[1:]], axis=1) for p in parts if len(p) > 1])
+    legs, lanes = camera_track(xy, pos[:, 0], cam)
     coverage, samples = raster_coverage(spec.target(), legs, spec.spacing / 2, step=0.5)
+    t0, t1 = float(pos[0, 0]), float(pos[-1, 0])
     doc = {"field": str(field.relative_to(ROOT) if field.is_relative_to(ROOT) else field), "survey": args.survey,
            "speedup": SPEEDUP, "log": log.name, "flight_s": round(t1 - t0, 1), "wall_s": round(wall, 1),
            "samples": int(len(pos)), "min_clearance_m": round(clearance, 4), "wingspan_m": spec.wingspan,
-           "camera_lanes": len(ons), "coverage_from_log": round(coverage, 5), "coverage_samples": samples,
+           "camera_lanes": lanes, "coverage_from_log": round(coverage, 5), "coverage_samples": samples,
            "fly": {"ok": report["ok"], "closest_approach_m": report["closest_approach_m"],
                    "max_cross_track_m": report["max_cross_track_m"], "margin_m": report["tracking_margin_m"],
                    "coverage": report["survey"]["coverage"], "planned_coverage": report["survey"]["planned_coverage"],
@@ -125,14 +103,9 @@ def main() -> int:
           f"{doc['fly']['simulator_closest_m']} m")
     print(f"  ground seen (within half a spacing of the track while the camera was on): {100 * coverage:.2f} % "
           f"(fly said {100 * report['survey']['coverage']:.2f} %, planned {100 * report['survey']['planned_coverage']:.2f} %)")
-    for bar, ok in doc["bars"].items():
-        print(f"  {'PASS' if ok else 'FAIL'}: {bar}")
-    if args.json:
-        text = json.dumps(doc, indent=1)
-        (sys.stdout.write(text + "\n") if args.json == "-" else Path(args.json).write_text(text + "\n"))
     if not args.keep:
         shutil.rmtree(work, ignore_errors=True)
-    return 0 if all(doc["bars"].values()) else 1
+    return print_bars(doc, args.json)
 
 
 if __name__ == "__main__":

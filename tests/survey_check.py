@@ -135,4 +135,50 @@ def raster_coverage(target, legs: np.ndarray, half_width: float, step: float = 0
     return float(near.mean()) if len(pts) else 0.0, len(pts)
 
 
-__all__ = ["Field", "PlanLegs", "read_plan", "raster_coverage"]
+def read_dataflash(log: str | Path, t0: float = -math.inf, t1: float = math.inf):
+    """An ArduPilot dataflash log read with pymavlink's DFReader: POS (t, lat, lon) while
+    airborne, and the MISE records of DO_SET_CAM_TRIGG_DIST (t, distance), within [t0, t1]."""
+    from pymavlink import DFReader
+
+    reader = DFReader.DFReader_binary(str(log), zero_time_base=False)
+    pos, cam = [], []
+    while True:
+        m = reader.recv_match(type=["POS", "MISE"])
+        if m is None:
+            break
+        t = m.TimeUS / 1e6
+        if not t0 <= t <= t1:
+            continue
+        if m.get_type() == "POS" and m.RelHomeAlt >= 0.5:
+            pos.append((t, m.Lat, m.Lng))
+        elif m.get_type() == "MISE" and int(m.CId) == CAM_TRIGG_DIST:
+            cam.append((t, float(m.Prm1)))
+    return np.asarray(pos, float).reshape(-1, 3), cam
+
+
+def camera_track(xy: np.ndarray, times: np.ndarray, cam: list[tuple[float, float]]) -> tuple[np.ndarray, int]:
+    """The track's legs (K, 2, 2) while the camera was on (from each camera item with a distance
+    to the next with none), and how many such stretches there were."""
+    ons = [(a, b) for (a, da), (b, db) in zip(cam[::2], cam[1::2]) if da > 0 and db <= 0]
+    parts = [xy[(times >= a) & (times <= b)] for a, b in ons]
+    legs = [np.stack([p[:-1], p[1:]], axis=1) for p in parts if len(p) > 1]
+    return (np.concatenate(legs) if legs else np.zeros((0, 2, 2))), len(ons)
+
+
+def local_xy(origin: tuple[float, float], lat, lon) -> np.ndarray:
+    proj = Proj(proj="aeqd", lat_0=origin[0], lon_0=origin[1], ellps="WGS84")
+    return np.c_[proj(np.asarray(lon, float), np.asarray(lat, float))]
+
+
+def print_bars(doc: dict, out: str | None) -> int:
+    """Each bar's PASS or FAIL, the figures as JSON to ``out`` ('-': stdout); the exit status."""
+    for bar, ok in doc["bars"].items():
+        print(f"  {'PASS' if ok else 'FAIL'}: {bar}")
+    if out:
+        text = json.dumps(doc, indent=1)
+        (print(text) if out == "-" else Path(out).write_text(text + "\n"))
+    return 0 if all(doc["bars"].values()) else 1
+
+
+__all__ = ["Field", "PlanLegs", "read_plan", "raster_coverage", "read_dataflash", "camera_track", "local_xy",
+           "print_bars"]

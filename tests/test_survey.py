@@ -275,3 +275,11 @@ def test_a_planes_survey_takes_its_lanes_in_passes_and_turns_at_its_radius(tmp_p
     seg = np.asarray(result["path"])[np.asarray(result["camera_on"])]
     across = seg[:, 0, 1]  # lanes run east-west here
     assert np.all(np.abs(np.diff(across)) >= 2 * radius - 1e-6)
+
+
+def test_the_light_copy_of_the_survey_formats_agrees():
+    import mavplan.commands.flags as flags
+    import mavplan.formats.survey
+
+    assert flags.DEFAULT_SURVEY_FORMATS == mavplan.formats.survey.DEFAULT_SURVEY_FORMATS
+    assert set(flags.DEFAULT_SURVEY_FORMATS) <= set(flags.FORMATS)

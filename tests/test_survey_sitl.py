@@ -7,12 +7,11 @@ from __future__ import annotations
 
 import json
 
-import numpy as np
 import pytest
 import yaml
 
 from sitl_support import fly, start_ardupilot
-from survey_check import Field, raster_coverage
+from survey_check import Field, camera_track, local_xy, raster_coverage, read_dataflash
 
 ORIGIN = {"lat": -35.3632620, "lon": 149.1652370, "alt": 584.0}
 FIELD = {"name": "sitl-field", "origin": ORIGIN, "area": [[-30, -30], [120, -30], [120, 80], [-30, 80]],
@@ -24,26 +23,6 @@ FIELD = {"name": "sitl-field", "origin": ORIGIN, "area": [[-30, -30], [120, -30]
 SPEEDUP = 20
 
 
-def dataflash(log, t0: float, t1: float):
-    """POS (lat, lon, time) while airborne, and the MISE times of the camera items, in [t0, t1]."""
-    from pymavlink import DFReader
-
-    reader = DFReader.DFReader_binary(str(log), zero_time_base=False)
-    pos, cam = [], []
-    while True:
-        m = reader.recv_match(type=["POS", "MISE"])
-        if m is None:
-            break
-        t = m.TimeUS / 1e6
-        if not t0 <= t <= t1:
-            continue
-        if m.get_type() == "POS" and m.RelHomeAlt >= 0.5:
-            pos.append((t, m.Lat, m.Lng))
-        elif m.get_type() == "MISE" and int(m.CId) == 206:
-            cam.append((t, float(m.Prm1)))
-    return np.asarray(pos, float), cam
-
-
 @pytest.fixture(scope="module")
 def field(tmp_path_factory):
     path = tmp_path_factory.mktemp("sitl-survey") / "field.yaml"
@@ -52,8 +31,6 @@ def field(tmp_path_factory):
 
 
 def test_arducopter_flies_a_survey_round_the_obstacles_and_its_log_keeps_the_wingspan(field, tmp_path):
-    from pyproj import Proj
-
     home = "-35.3633521,149.1651270,584,0"  # the survey's start, (-10, -10) m
     sitl = start_ardupilot("copter", speedup=SPEEDUP, home=home)
     try:
@@ -66,18 +43,17 @@ def test_arducopter_flies_a_survey_round_the_obstacles_and_its_log_keeps_the_win
         assert seen["camera_on_from"] == "log" and seen["lanes_flown"] == seen["lanes_planned"] >= 3
         full = json.loads((tmp_path / "flight.json").read_text())
         log = max((sitl.workdir / "logs").glob("*.BIN"), key=lambda p: p.stat().st_mtime)
-        pos, cam = dataflash(log, full["track"][0][0], full["track"][-1][0])
+        pos, cam = read_dataflash(log, full["track"][0][0], full["track"][-1][0])
     finally:
         sitl.stop()
     assert len(pos) > 100
     spec = Field.read(field)
-    proj = Proj(proj="aeqd", lat_0=spec.origin[0], lon_0=spec.origin[1], ellps="WGS84")
-    xy = np.c_[proj(pos[:, 2], pos[:, 1])]
+    xy = local_xy(spec.origin, pos[:, 1], pos[:, 2])
     assert spec.clearance(xy) >= spec.wingspan
     # the camera on and off once a lane, in turn; the track while it was on covers the field
     assert [d > 0 for _, d in cam] == [True, False] * seen["lanes_planned"]
-    on = [xy[(pos[:, 0] >= a) & (pos[:, 0] <= b)] for (a, _), (b, _) in zip(cam[::2], cam[1::2])]
-    legs = np.concatenate([np.stack([p[:-1], p[1:]], axis=1) for p in on if len(p) > 1])
+    legs, lanes = camera_track(xy, pos[:, 0], cam)
+    assert lanes == seen["lanes_planned"]
     fraction, _ = raster_coverage(spec.target(), legs, spec.spacing / 2, step=0.5)
     assert fraction >= 0.97
     assert fraction == pytest.approx(seen["coverage"], abs=0.005)

@@ -40,17 +40,11 @@ def load_world(path):
 
 
 def choose_queries(text: str, count: int) -> list[int]:
+    from mavplan.planning.inputs import choose_indices
+
     if count == 0:
         raise MavplanError("the scenario has no queries (it has surveys: plan them with mavplan survey)")
-    if text == "all":
-        return list(range(count))
-    try:
-        index = int(text)
-    except ValueError:
-        raise MavplanError(f"--query: expected a query index or 'all', got {text!r}") from None
-    if not 0 <= index < count:
-        raise MavplanError(f"--query: index {index} out of range (the scenario has {count} queries: 0..{count - 1})")
-    return [index]
+    return choose_indices(text, count, "--query", "query", "queries")
 
 
 def parse_overrides(items: list[str]) -> dict[str, dict[str, Any]]:

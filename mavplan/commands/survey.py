@@ -43,10 +43,10 @@ def register(sub) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from mavplan.figures.background import Background
+    from mavplan.figures.process import Figures
 
     # the figure process starts first: it imports matplotlib while the surveys are planned
-    with Background(enabled=not args.no_figures) as figures:
+    with Figures(enabled=not args.no_figures) as figures:
         return _survey(args, figures)
 
 
@@ -78,16 +78,21 @@ def _survey(args: argparse.Namespace, figures) -> int:
     doc = survey_document(scenario, [survey_entry(plan, mission) for plan, mission in done])
     with StagedOutputs(out_dir, is_survey_output, "--out" if args.out else "output directory") as stage, \
             step("writing mission files" + ("" if args.no_figures else " and figures")):
-        if not args.no_figures:
-            from mavplan.figures.survey import draw_survey, survey_drawing
+        try:
+            if not args.no_figures:
+                from mavplan.figures.survey import draw_survey, survey_drawing
 
-            for plan, _ in done:
-                figures.draw(draw_survey, survey_drawing(plan), stage.dir / f"{survey_stem(plan.index)}.png")
-        for plan, mission in done:
-            for name, text in survey_texts(plan, mission, args.formats).items():
-                atomic.write_text(stage.dir / name, text)
-        atomic.write_text(stage.dir / "result.json", json.dumps(doc, indent=1) + "\n")
-        figures.wait()
+                for plan, _ in done:
+                    target = stage.dir / f"{survey_stem(plan.index)}.png"
+                    figures.call(target, draw_survey, survey_drawing(plan), target)
+            for plan, mission in done:
+                for name, text in survey_texts(plan, mission, args.formats).items():
+                    atomic.write_text(stage.dir / name, text)
+            atomic.write_text(stage.dir / "result.json", json.dumps(doc, indent=1) + "\n")
+            figures.finish()
+        except BaseException:
+            figures.abandon()  # before the staged outputs are removed: nothing writes there after
+            raise
     for entry in doc["surveys"]:
         gaps = f", {entry['uncovered_m2']:.0f} m2 not covered" if entry["uncovered_m2"] >= 1 else ""
         gsd = f", GSD {entry['gsd_cm']:.2f} cm/px" if entry["gsd_cm"] is not None else ""

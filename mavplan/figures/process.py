@@ -175,6 +175,18 @@ class Figures:
             return
         self._draw_here(*job)
 
+    def call(self, target: str | Path, func, *args) -> None:
+        """Another figure, ``func(*args)`` (a module-level function that writes ``target``),
+        drawn in the child as the planner figures are, or here at once without one (a survey's
+        figure: mavplan.figures.survey)."""
+        if self._conn is not None:
+            if not self._post(("call", func, args)):
+                self._stop()
+                raise MavplanError(f"{target}: the figure was not drawn (its process ended)")
+            self._pending.append(str(target))
+            return
+        func(*args)
+
     def finish(self) -> None:
         """Wait for every figure; a failure is raised as the MavplanError the drawing gave."""
         errors = []
@@ -321,6 +333,14 @@ def _serve(conn) -> None:
                 ahead(job[1], lambda f, roadmap=job[2]: f.add_roadmap(roadmap))
             elif kind == "path":
                 ahead(job[1], lambda f, result=job[2], seqs=job[3]: f.add_path(result, seqs))
+            elif kind == "call":
+                try:
+                    job[1](*job[2])
+                    conn.send((True, ""))
+                except MavplanError as exc:
+                    conn.send((False, str(exc)))
+                except Exception as exc:  # noqa: BLE001 - reported by the parent as one line
+                    conn.send((False, f"the figure could not be drawn: {type(exc).__name__}: {exc}"))
             else:
                 _, name, run, target, seqs = job
                 why = broken or failed.pop(name, "")

@@ -62,4 +62,21 @@ def check_planner_memory(scenario: Scenario, world: World, name: str, overrides:
     check_memory(cls, merged, world, where)
 
 
-__all__ = ["load_world", "check_planner_settings", "check_planner_memory"]
+def choose_indices(text: str, count: int, flag: str, what: str, plural: str | None = None) -> list[int]:
+    """``--query N|all`` (``--survey N|all``) -> the indices, or the error that names how many
+    ``what`` (query, survey) the scenario has."""
+    from mavplan.errors import MavplanError
+
+    if str(text) == "all":
+        return list(range(count))
+    try:
+        index = int(text)
+    except ValueError:
+        raise MavplanError(f"{flag}: expected a {what} index or 'all', got {text!r}") from None
+    if not 0 <= index < count:
+        raise MavplanError(f"{flag}: index {index} out of range (the scenario has {count} {plural or what + 's'}"
+                           f"{f': 0..{count - 1}' if count else ''})")
+    return [index]
+
+
+__all__ = ["load_world", "check_planner_settings", "check_planner_memory", "choose_indices"]

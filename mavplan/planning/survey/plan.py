@@ -168,18 +168,11 @@ def survey_settings(scenario: Scenario, survey: Survey, options: Any = None) -> 
 
 def choose_survey(scenario: Scenario, text: str | int) -> list[int]:
     """``--survey N|all`` -> indices, or the error naming what the scenario has."""
-    count = len(scenario.surveys)
-    if count == 0:
+    from mavplan.planning.inputs import choose_indices
+
+    if not scenario.surveys:
         raise SurveyError(f"{scenario.file}: the scenario has no surveys (add a surveys: list; see docs/surveys.md)")
-    if str(text) == "all":
-        return list(range(count))
-    try:
-        index = int(text)
-    except ValueError:
-        raise SurveyError(f"--survey: expected a survey index or 'all', got {text!r}") from None
-    if not 0 <= index < count:
-        raise SurveyError(f"--survey: index {index} out of range (the scenario has {count} surveys: 0..{count - 1})")
-    return [index]
+    return choose_indices(str(text), len(scenario.surveys), "--survey", "survey")
 
 
 def plan_survey(scenario: Scenario, index: int, planner: str = DEFAULT_PLANNER, seed: int = 0,
