@@ -32,7 +32,7 @@ MARGIN_M = 10.0
 MAPS = [("missions/paper.yaml", 10.0), ("missions/town.yaml", 20.0), ("missions/maze.yaml", 20.0),
         ("missions/city.yaml", 20.0), ("benchmarks/data/plane_maps/plane-field-1.yaml", 25.0),
         ("benchmarks/data/plane_maps/plane-field-2.yaml", 25.0), ("benchmarks/data/plane_maps/plane-field-3.yaml", 25.0),
-        ("benchmarks/data/survey_maps/l-field.yaml", 20.0)]
+        ("benchmarks/data/survey_maps/l-field.yaml", 20.0), ("benchmarks/data/survey_maps/l-field-2.yaml", 20.0)]
 FIGURE_MAP = "missions/town.yaml"
 
 

@@ -86,14 +86,16 @@ def _cells_estimate(lanes) -> int:
     return len(line) - joined
 
 
-def ranked_headings(region, spacing: float, speed: float) -> list[float]:
+def ranked_headings(region, spacing: float, speed: float, within: float = math.inf) -> list[float]:
     """The candidate headings for the survey's lanes (``angle: auto``), cheapest first (a stable
-    sort: an edge's direction before the sweep's at the same cost)."""
+    sort: an edge's direction before the sweep's at the same cost), those rated at most
+    ``within`` (a fraction) above the cheapest."""
     target, flyable = region.target, region.flyable
     polygon = region.polygon if region.polygon.geom_type == "Polygon" else shapely.convex_hull(region.polygon)
-    rated = [(layout_cost(target, flyable, h, spacing, speed), k, h)
-             for k, h in enumerate(candidate_headings(polygon, spacing))]
-    return [h for cost, _, h in sorted(rated) if math.isfinite(cost)]
+    rated = sorted((layout_cost(target, flyable, h, spacing, speed), k, h)
+                   for k, h in enumerate(candidate_headings(polygon, spacing)))
+    best = rated[0][0] if rated else math.inf
+    return [h for cost, _, h in rated if math.isfinite(cost) and cost <= best * (1 + within)]
 
 
 __all__ = ["ranked_headings", "candidate_headings", "layout_cost", "UNCOVERED_WEIGHT", "TURN_S"]

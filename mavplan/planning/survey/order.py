@@ -26,6 +26,7 @@ EXACT_PAIRS = 6_000  # up to this many (exit, entry) pairs every straight line i
 NEAR_CELLS = 8  # beyond that, only those to the nearest cells (others count as free)
 MAX_ROUNDS = 12
 MOVE_RUNS = 3  # runs of up to this many units are moved at once
+MANY_UNITS = 80  # (one at a time among more units than this)
 
 
 @dataclass
@@ -133,7 +134,7 @@ def order_cells(tours: Tours, start: np.ndarray | None, return_home: bool,
     best = _total(tours, costs, seq, orient)
     for _ in range(MAX_ROUNDS):
         seq, orient = _two_opt(tours, costs, seq, orient)
-        seq, orient = _move_cells(tours, costs, seq, orient)
+        seq, orient = _move_cells(tours, costs, seq, orient, MOVE_RUNS if len(seq) <= MANY_UNITS else 1)
         orient = _orientations(tours, costs, seq)
         total = _total(tours, costs, seq, orient)
         if total >= best - 1e-9:

@@ -37,7 +37,8 @@ ACCEL_MS2 = 2.5
 CLIMB_MS = 2.5
 DESCENT_MS = 1.5
 CORNER_DEG = 2.0
-AUTO_LAYOUTS = 3  # headings laid out in full for angle: auto
+AUTO_LAYOUTS = 3  # headings laid out in full for angle: auto, at most
+AUTO_WITHIN = 0.05  # those rated at most this much above the best
 SHORT_MERGE_SPACINGS = 1.5  # and the best of them once more with detours this long at most
 
 
@@ -182,8 +183,8 @@ def plan_survey(scenario: Scenario, index: int, planner: str = DEFAULT_PLANNER, 
 
     ``start`` overrides the survey's take-off point (`mavplan fly`: where the vehicle stands);
     ``world`` is the world at the survey's altitude (built when not given); ``options``
-    (MissionOptions) carry --end. For ``angle: auto`` the AUTO_LAYOUTS headings that
-    mavplan.planning.survey.angle rates best are laid out in full, and the one that flies the
+    (MissionOptions) carry --end. For ``angle: auto`` the (up to AUTO_LAYOUTS) headings that
+    mavplan.planning.survey.angle rates within AUTO_WITHIN of the best are laid out in full, and the one that flies the
     least (mavplan.planning.survey.angle's measure, on the layout itself) is kept."""
     from mavplan.world.checks import check_endpoint, check_ground_points
 
@@ -201,7 +202,7 @@ def plan_survey(scenario: Scenario, index: int, planner: str = DEFAULT_PLANNER, 
     timings["region"] = time.perf_counter() - t0
     t0 = time.perf_counter()
     headings = [settings.heading] if not settings.heading_auto else \
-        ranked_headings(region, settings.spacing, settings.speed)[:AUTO_LAYOUTS]
+        ranked_headings(region, settings.spacing, settings.speed, AUTO_WITHIN)[:AUTO_LAYOUTS]
     timings["angle"] = time.perf_counter() - t0
     t0 = time.perf_counter()
     joiner = Joiner(scenario, world, planner, seed, params, settings.turn_radius)
