@@ -42,3 +42,9 @@ def test_fly_fleet_sim_example(tmp_path):
                        capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, r.stdout[-1500:] + r.stderr[-1500:]
     assert "pass" in r.stdout and " held at " in r.stdout and (tmp_path / "fleet.json").exists()
+def test_survey_example_plans_and_writes_the_mission(tmp_path):
+    # (without --no-fly it flies the survey on the simulated vehicle too: 30 s, run by hand)
+    r = subprocess.run([sys.executable, str(EXAMPLES / "survey.py"), "--out", str(tmp_path), "--no-fly"],
+                       capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stdout[-1500:] + r.stderr[-1500:]
+    assert "coverage" in r.stdout and (tmp_path / "survey0.plan").exists() and (tmp_path / "survey0.png").exists()

@@ -74,6 +74,7 @@ class FlyOptions:
     loiter_turns: float = 1.0  # a flight that ends circling is followed for this many turns
     restore_params: bool = False  # put back every parameter the flight changed, after it
     tick: Callable[[Commander, object], None] | None = None  # (commander, plan) as the flight is followed
+    survey: int | None = None  # fly this survey of the scenario (mavplan.fly.survey), not queries
 
 
 @dataclass

@@ -58,17 +58,26 @@ class FlightSession:
         return vehicle_xy(self.scenario, t.position.lat, t.position.lon)
 
     def plan(self, here: np.ndarray):
-        """The flight from ``here`` through the chosen queries (mavplan.fly.plan)."""
+        """The flight from ``here`` through the chosen queries (mavplan.fly.plan), or the chosen
+        survey (mavplan.fly.survey)."""
+        o, t = self.options, self.cmd.telemetry
+        if o.survey is not None:
+            from mavplan.fly.survey import plan_survey_flight
+
+            return plan_survey_flight(self.scenario, o.survey, o.planner, here, self.autopilot, o.mission, o.margin,
+                                      o.corner_hold_s, self.planned == "plane", o.seed, o.params)
         from mavplan.fly.plan import plan_flight
 
-        o, t = self.options, self.cmd.telemetry
         heading = t.heading_deg if self.arduplane else None
         return plan_flight(self.scenario, o.planner, o.queries or [0], here, self.autopilot, o.mission, o.margin,
                            o.corner_hold_s, self.planned == "plane", o.seed, o.params, o.smoothing,
                            vehicle_params=self.guidance, heading_deg=heading)
 
     def tell_plan(self, plan) -> None:
-        legs = ", ".join(f"{leg.kind} {leg.query}" for leg in plan.legs)
+        if self.options.survey is not None:
+            legs = f"survey {self.options.survey} ({len(plan.survey.route.lanes)} lanes)"
+        else:
+            legs = ", ".join(f"{leg.kind} {leg.query}" for leg in plan.legs)
         length = float(np.sum(np.hypot(*np.diff(plan.path, axis=0).T))) if len(plan.path) > 1 else 0.0
         self.say(f"planned {legs}: {length:.0f} m, {len(plan.mission.mission)} mission items")
         for note in plan.notes:

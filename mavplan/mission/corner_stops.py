@@ -44,7 +44,12 @@ def stopping_mission(scenario: "Scenario", world: "World", path: np.ndarray, opt
     corner sharper than CORNER_DEG, on the way out and on a fly-back for RTL."""
     from mavplan.mission.builder import build_mission
 
-    mission = build_mission(scenario, path, options, world=world, legs=legs, query=query)
+    return hold_corners(build_mission(scenario, path, options, world=world, legs=legs, query=query), path, hold)
+
+
+def hold_corners(mission: Mission, path: np.ndarray, hold: float) -> Mission:
+    """``mission`` (of ``path``, its points at ``mission.point_seq``) with a stop of ``hold``
+    seconds at every corner sharper than CORNER_DEG, on the way out and on a fly-back for RTL."""
     if hold <= 0:
         return mission
     turns = corner_turns(path)
@@ -63,4 +68,4 @@ def stopping_mission(scenario: "Scenario", world: "World", path: np.ndarray, opt
     return mission
 
 
-__all__ = ["stopping_mission", "corner_turns", "CORNER_DEG", "CORNER_ACCEPT_M", "DEFAULT_CORNER_HOLD_S"]
+__all__ = ["stopping_mission", "hold_corners", "corner_turns", "CORNER_DEG", "CORNER_ACCEPT_M", "DEFAULT_CORNER_HOLD_S"]

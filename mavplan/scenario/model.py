@@ -22,8 +22,8 @@ from mavplan.scenario.vehicles import (DEFAULT_MAX_BANK_DEG, DEFAULT_VERTICAL_CL
 
 AUTOPILOTS = tuple(MISSION_AUTOPILOTS)  # what vehicle.autopilot may name
 TOP_KEYS = {"name", "origin", "area", "vehicle", "obstacles", "queries", "planners", "rally", "mission", "fleet",
-            "separation"}
-REQUIRED_TOP = ("origin", "area", "vehicle", "queries")
+            "separation", "surveys"}
+REQUIRED_TOP = ("origin", "area", "vehicle", "queries")  # a scenario with surveys: needs no queries
 VEHICLE_DEFAULTS = {"altitude": 20.0, "speed": 5.0, "autopilot": "ardupilot", "type": DEFAULT_VEHICLE_TYPE,
                     "max_bank_deg": DEFAULT_MAX_BANK_DEG, "vertical_clearance": DEFAULT_VERTICAL_CLEARANCE_M}
 VEHICLE_KEYS = {"wingspan", "altitude", "speed", "autopilot", "type", "max_bank_deg", "vertical_clearance"}
@@ -159,6 +159,7 @@ class Scenario:
     # Several vehicles (mavplan.scenario.fleet): who flies which queries, and how far apart they keep
     fleet: tuple[Any, ...] = ()  # FleetVehicle
     separation: Any = None  # Separation; None without a fleet
+    surveys: tuple[Any, ...] = ()  # mavplan.scenario.surveys.Survey: areas to cover with lanes
 
     @property
     def area_polygon(self) -> Polygon:
