@@ -20,7 +20,7 @@ WINGSPANS = (None, 0.5, 1.5, 2.0, 5.0)
 # Every planner on each map as written (the maze's 43 obstacles and 6.5 m gap: the exact planner
 # alone); the other wingspans with the exact planner, which answers for whether a path exists
 # (benchmarks/bench_defaults.py runs every planner at every wingspan, as processes).
-PLANNERS = {"maze": "visibility"}
+PLANNERS = {"maze": "visibility", "fleet": "visibility"}  # (a fleet is planned with one planner)
 
 
 def _variant(tmp_path: Path, name: str, wingspan: float | None) -> Path:
@@ -41,7 +41,10 @@ def test_every_map_plans_with_the_defaults(name, wingspan, tmp_path, capsys):
     scenario = _variant(tmp_path, name, wingspan)
     out = tmp_path / "out"
     planner = PLANNERS.get(name, "all") if wingspan is None else "visibility"
-    code = main(["plan", str(scenario), "--planner", planner, "--no-figures", "--out", str(out)])
+    survey = "surveys" in yaml.safe_load(scenario.read_text())  # planned by `mavplan survey`
+    if survey:
+        planner = "visibility"
+    code = main(["survey" if survey else "plan", str(scenario), "--planner", planner, "--no-figures", "--out", str(out)])
     err = capsys.readouterr().err
     assert "internal error" not in err and "Traceback" not in err
     if code == 2:  # only a scenario that is itself invalid at this wingspan
@@ -55,6 +58,11 @@ def test_every_map_plans_with_the_defaults(name, wingspan, tmp_path, capsys):
         assert wingspan is not None, f"{name} as written has no path: {err}"
         return
     assert code == 0, err
+    if survey:
+        for entry in doc["surveys"]:
+            assert entry["coverage"] >= 0.98 and entry["min_clearance_m"] >= entry["wingspan_m"] - 1e-6, entry["name"]
+            assert 0 < entry["fence"]["margin_m"] <= 2.0
+        return
     assert all(r["found"] for r in doc["results"])
     assert 0 < doc["fence"]["margin_m"] <= 2.0 and doc["fence"]["margin"] == "auto"
     if (wingspan or 2.0) >= 2.0:

@@ -18,6 +18,15 @@ def fleet_document(plan, planner: str, seed: int) -> dict[str, Any]:
     doc = {"scenario": plan.scenario.name, "scenario_file": scenario_reference(plan.scenario), "seed": seed,
            "results": member_result_entries(plan, planner)}
     doc.update(plan.to_json())
+    fences = {m.name: m.flight.mission for m in plan.members if m.flight.mission.fence_margin is not None}
+    for r in doc["results"]:
+        mission = fences.get(r["vehicle"])
+        if mission is not None:
+            r["fence"] = {"margin_m": mission.fence_margin, "items": len(mission.fence)}
+    if fences:  # as mavplan plan records it: the smallest margin (ArduPilot's FENCE_MARGIN must be no more)
+        tightest = min(fences.values(), key=lambda mission: mission.fence_margin)
+        auto = bool(getattr(tightest.fence_report, "auto_margin", False))
+        doc["fence"] = {"margin_m": tightest.fence_margin, "margin": "auto" if auto else "given"}
     return doc
 
 
