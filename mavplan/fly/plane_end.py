@@ -32,6 +32,9 @@ RING_SPACING = 0.5  # places for a loiter are tried on rings this many turn radi
 RINGS = 8  # ... this many of them ...
 PLACES_PER_RING = 16  # ... and this many places on each
 PLANNED_PLACES = 12  # at most this many places get a way planned to them
+CENTRE_GRID_M = 10.0  # where no place on the rings works: circles whose whole ring is free, on this grid ...
+CENTRES = 8  # ... the nearest this many (at least half a turn radius apart) ...
+ENTRIES = 16  # ... each joined at this many points, either way round, by a turn, a straight and a turn
 
 
 @dataclass
@@ -57,6 +60,29 @@ def ring_free(world, centre: np.ndarray, flown: tuple[float, float]) -> bool:
     if inner > 1.0:
         ring = ring.difference(shapely.Point(*centre).buffer(max(inner - 0.5, 0.0), quad_segs=32))
     return bool(world.free.contains(ring))
+
+
+def free_ring_centres(world, flown: tuple[float, float], near: np.ndarray, within: float) -> np.ndarray:
+    """Centres on a CENTRE_GRID_M grid within ``within`` of ``near`` whose every circle between
+    the flown radii lies in free space (ring_free, for all of them at once), nearest first: a
+    ring crosses none of the free space's boundary lines when each of them lies wholly inside
+    its inner circle or wholly outside its outer one."""
+    inner, outer = flown[0] - 0.5, flown[1] + 0.5
+    g = np.arange(-within, within + CENTRE_GRID_M, CENTRE_GRID_M)
+    xy = (near + np.stack(np.meshgrid(g, g), -1).reshape(-1, 2))
+    xy = xy[np.hypot(*(xy - near).T) <= within]
+    xy = xy[world.points_free(xy + np.array([0.5 * (inner + outer), 0.0]))]
+    if not len(xy) or world.free.is_empty:
+        return np.zeros((0, 2))
+    pts = shapely.points(xy)
+    ok = np.ones(len(xy), bool)
+    for part in shapely.get_parts(world.free):
+        for ring in [part.exterior, *part.interiors]:
+            verts = np.asarray(ring.coords, float)
+            far = np.max(np.hypot(xy[:, None, 0] - verts[None, :, 0], xy[:, None, 1] - verts[None, :, 1]), axis=1)
+            ok &= (shapely.distance(pts, ring) > outer) | (far < max(inner, 0.0))
+    xy = xy[ok]
+    return xy[np.argsort(np.hypot(*(xy - near).T), kind="stable")]
 
 
 def loiter_at(world, p: np.ndarray, d: np.ndarray, radius: float, guidance: PlaneGuidance):
@@ -135,9 +161,43 @@ def _loiter_end(router: Router, p: np.ndarray, d: np.ndarray, r: float, guidance
         if there is None:
             continue
         c, signed, flown = there
-        return EndPlan("loiter", way[1:], f"circling {float(np.hypot(*(c - p))):.0f} m from the last goal, where the "
-                       f"circle fits ({length(way):.0f} m on from the goal; NAV_LOITER_UNLIM radius {r:g} m, flown at "
-                       f"{flown[0]:.0f} to {flown[1]:.0f} m)", c, signed, flown)
+        return _elsewhere(p, way, c, signed, flown, r)
+    return _joined(router, p, d, r, guidance)
+
+
+def _elsewhere(p, way, c, signed, flown, r) -> EndPlan:
+    return EndPlan("loiter", way[1:], f"circling {float(np.hypot(*(c - p))):.0f} m from the last goal, where the "
+                   f"circle fits ({length(way):.0f} m on from the goal; NAV_LOITER_UNLIM radius {r:g} m, flown at "
+                   f"{flown[0]:.0f} to {flown[1]:.0f} m)", c, signed, flown)
+
+
+def _joined(router: Router, p: np.ndarray, d: np.ndarray, r: float, guidance: PlaneGuidance) -> EndPlan | None:
+    """A loiter on one of the nearest circles whose ring is free, joined along its tangent by a
+    turn, a straight and a turn of the plane's radius (mavplan.fly.plane_legs), the nearest
+    join first."""
+    from mavplan.fly.plane_legs import arrive_at
+
+    world = router.world
+    flown = guidance.loiter_flown(r)
+    r_c = 0.5 * (flown[0] + flown[1])
+    chosen: list[np.ndarray] = []
+    for c in free_ring_centres(world, flown, p, RINGS * RING_SPACING * guidance.turn_radius):
+        if all(np.hypot(*(c - o)) >= RING_SPACING * guidance.turn_radius for o in chosen):
+            chosen.append(c)
+        if len(chosen) >= CENTRES:
+            break
+    a = np.linspace(0, 2 * np.pi, ENTRIES, endpoint=False)
+    joins = []
+    for c in chosen:
+        for cw in (True, False):
+            e = c + r_c * np.c_[np.cos(a), np.sin(a)]
+            h = np.c_[np.sin(a), -np.cos(a)] if cw else np.c_[-np.sin(a), np.cos(a)]
+            joins += [(float(np.hypot(*(ei - p))), ei, hi, c, cw) for ei, hi in zip(e, h)]
+    for _, e, h, c, cw in sorted(joins, key=lambda j: j[0]):
+        way = arrive_at(router, p, d, e, h, guidance.turn_radius, planned=False)
+        if way is None or len(way) < 2:
+            continue
+        return _elsewhere(p, way, c, r if cw else -r, flown, r)
     return None
 
 

@@ -19,7 +19,8 @@ import numpy as np
 
 from mavplan.fly.plane import ARC_STEP_DEG, TAKEOFF_REACH_M, TIGHT_PERIOD, PlaneGuidance
 from mavplan.fly.plane_end import EndError, choose_end
-from mavplan.fly.plane_route import Router, bearing_of, heading_vector, turn_onto, unit
+from mavplan.fly.plane_legs import RouteError, plan_route
+from mavplan.fly.plane_route import Router, bearing_of, heading_vector
 from mavplan.dialect import MAV
 from mavplan.mission.options import MissionOptions
 from mavplan.scenario.model import Scenario
@@ -40,25 +41,29 @@ def plan_plane(scenario: Scenario, planner: str, queries: list[int], here_xy, au
     speed = max(leg_settings(scenario, q, options).speed for q in queries)
     amsl = scenario.origin.alt + min(scenario.cruise_altitude(q) for q in queries)
     guidance = PlaneGuidance.from_params(vehicle_params or {}, speed, amsl)
-    attempts = [guidance]
+    periods = [guidance]
     if guidance.period > TIGHT_PERIOD and margin is None:
-        attempts.append(guidance.with_period(
+        periods.append(guidance.with_period(
             TIGHT_PERIOD, f"with NAVL1_PERIOD {guidance.period:g} no plan fits the map (L1 {guidance.l1:.0f} m, arcs of "
                           f"{guidance.turn_radius:.0f} m)"))
-    error = None
-    for g in attempts:
+    # each leg arriving as its own path does first; then with the arrival headings searched
+    # (mavplan.fly.plane_legs), the tighter turns first: they leave more ways round
+    attempts = [(g, False) for g in periods] + [(g, True) for g in reversed(periods)]
+    error, searched = None, False
+    for g, search in attempts:
         try:
             return _plan_with(scenario, planner, queries, np.asarray(here_xy, float).reshape(2), autopilot, options,
-                              margin, seed, params, g, heading_deg)
+                              margin, seed, params, g, heading_deg, search)
         except (FlightPlanError, EndError) as exc:
-            error = exc
+            if error is None or (search and not searched):  # the tightest turns' own reason
+                error, searched = exc, search
     if isinstance(error, EndError):
         raise FlightPlanError(f"{scenario.file}: {error}")
     raise error  # type: ignore[misc]
 
 
 def _plan_with(scenario, planner, queries, here, autopilot, options, margin, seed, params, g: PlaneGuidance,
-               heading_deg):
+               heading_deg, search: bool):
     from mavplan.fly.flight_plan import AT_START_M, FlightPlan, FlightPlanError, Leg, start_as_home
     from mavplan.scenario.legs import leg_settings
     from mavplan.mission.builder import build_mission
@@ -107,24 +112,38 @@ def _plan_with(scenario, planner, queries, here, autopilot, options, margin, see
             wanted.append((start, "transit", q))
         wanted.append((goal, "query", q))
         at = goal
-    legs: list[Leg] = []
-    pose_p, pose_d = climb_end, d
-    for k, (target, kind, q) in enumerate(wanted):
-        way = turn_onto(router, pose_p, pose_d, target, radius)
-        if way is None:
-            what = f"transit to query {q}'s start" if kind == "transit" else f"path for query {q}"
-            why = f": {router.last_reason}" if router.last_reason else ""
-            raise FlightPlanError(f"{scenario.file}: planner {planner} found no {what} that a plane turning at "
-                                  f"{radius:.0f} m can fly from where the last leg leaves it{why}")
-        legs.append(Leg(kind, q, np.vstack([here[None], way]) if k == 0 else way))
-        pose_p, pose_d = target, unit(way[-1] - way[-2])
-    # the end
     last_q = queries[-1]
     own = scenario.queries[last_q].mission
     explicit = options.end or own.end or scenario.mission.end
     wanted_end = "land" if explicit == "land" else "loiter"
     explicit_radius = own.loiter_radius or options.loiter_radius or scenario.mission.loiter_radius or None
-    end = choose_end(router, pose_p, pose_d, g, wanted_end, explicit_radius, explicit in ("loiter", "land"))
+
+    end_errors: list[EndError] = []
+
+    def finish(p: np.ndarray, heading: np.ndarray):
+        """The end for the last goal reached flying ``heading``; None (its error kept) where none fits."""
+        try:
+            return choose_end(router, p, heading, g, wanted_end, explicit_radius, explicit in ("loiter", "land"))
+        except EndError as exc:
+            end_errors.append(exc)
+            return None
+
+    # the arrival heading at each point is chosen for the leg after it (mavplan.fly.plane_legs)
+    try:
+        ways, end = plan_route(router, climb_end, d, [t for t, _, _ in wanted], radius, finish, search)
+    except RouteError as exc:
+        if exc.leg == len(wanted) and end_errors:
+            raise end_errors[0]
+        _, kind, q = wanted[exc.leg]
+        what = f"transit to query {q}'s start" if kind == "transit" else f"path for query {q}"
+        why = f": {router.last_reason}" if router.last_reason else ""
+        raise FlightPlanError(f"{scenario.file}: planner {planner} found no {what} that a plane turning at "
+                              f"{radius:.0f} m can fly from where the last leg leaves it, arriving on any "
+                              f"heading{why}") from None
+    legs: list[Leg] = []
+    for k, ((_, kind, q), way) in enumerate(zip(wanted, ways)):
+        legs.append(Leg(kind, q, np.vstack([here[None], way]) if k == 0 else way))
+    pose_p = wanted[-1][0]
     if len(end.way):
         legs.append(Leg("end", last_q, np.vstack([pose_p, end.way])))
     points = [legs[0].path[0]]

@@ -55,13 +55,25 @@ class Router:
                                    smoothing).planner
         self.asked = 0
         self.last_reason: str | None = None
+        self._known: dict[tuple, tuple] = {}  # the same ends asked again (a search asks often)
 
     def path(self, a: np.ndarray, b: np.ndarray) -> np.ndarray | None:
         """The smoothed path from a to b, or None (last_reason says why)."""
-        from mavplan.planning.pipeline import answer_query
-
         if float(np.hypot(*(b - a))) < 1e-6:
             return np.asarray([a, b], float)
+        key = tuple(np.round(np.r_[a, b], 6))
+        if key in self._known:
+            path, reason = self._known[key]
+            if path is None:
+                self.last_reason = reason
+            return path
+        path = self._ask(a, b)
+        self._known[key] = (path, self.last_reason)
+        return path
+
+    def _ask(self, a: np.ndarray, b: np.ndarray) -> np.ndarray | None:
+        from mavplan.planning.pipeline import answer_query
+
         one = dataclasses.replace(self.scenario, queries=(Query(tuple(map(float, a)), tuple(map(float, b))),))
         result = answer_query(one, self.world, self.planner, self.name, 0, self.seed + self.asked, self.smoothing)
         self.asked += 1

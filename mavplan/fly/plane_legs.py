@@ -1,0 +1,230 @@
+"""A plane's legs chosen together: the heading it arrives with at each point it must pass is
+chosen for the leg after it.
+
+mavplan.fly.plane_route plans each leg from where the last one left the plane, with whatever
+heading its planned path arrives on. A point near the area's edge or an obstacle (a start or
+goal 40 m from the edge, with turns of 60 m) can be reached heading straight at the edge, and
+then nothing is flyable after it. So the route is searched depth first: at each point the leg's
+own arrival comes first; where nothing is flyable after it, the leg is planned again to arrive
+on one of HEADINGS headings (the ones nearest the way on first), as a turn out of the plane's
+heading, a planned path, and a turn into the point's heading (of the plane's radius; where the
+path between is a straight line, the circles' exact common tangent). Every arc and segment is
+checked against the grown obstacles and the area. A state (a point and a heading, to within a
+heading step) from which nothing was flyable is not tried again.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Callable, Optional
+
+import numpy as np
+
+from mavplan.fly.plane_route import ITERATIONS, SETTLED_M, Router, bearing_of, circle_arc, length, tangent_turn, \
+    turn_onto, unit
+
+HEADINGS = 24  # arrival headings tried at a point, every 360 / HEADINGS degrees
+EXTENSIONS = (0.0, 0.5, 1.0)  # straight on before the first turn, in turn radii, tried in turn
+
+
+def _side(v: np.ndarray, right: bool) -> np.ndarray:
+    """The unit normal of direction v to its right (or left)."""
+    return np.array([v[1], -v[0]]) if right else np.array([-v[1], v[0]])
+
+
+def _arc(centre: np.ndarray, radius: float, a: np.ndarray, b: np.ndarray, clockwise: bool) -> np.ndarray:
+    """The arc's waypoints from a to b (both on the circle) in the direction given."""
+    a0 = math.atan2(a[1] - centre[1], a[0] - centre[0])
+    a1 = math.atan2(b[1] - centre[1], b[0] - centre[0])
+    sweep = -((a0 - a1) % (2 * math.pi)) if clockwise else (a1 - a0) % (2 * math.pi)
+    if min(abs(sweep), 2 * math.pi - abs(sweep)) < math.radians(0.5):
+        return np.asarray([a], float)
+    return circle_arc(centre, radius, a0, sweep)
+
+
+def common_tangent(c1: np.ndarray, cw1: bool, c2: np.ndarray, cw2: bool, radius: float):
+    """Where a plane circling c1 (clockwise if cw1) leaves it, and joins the circle round c2 of
+    the same radius (clockwise if cw2), on a straight tangent to both: (P1, P2), or None where
+    no such tangent exists (opposite turns on overlapping circles)."""
+    rel = c2 - c1
+    dist = float(np.hypot(*rel))
+    if dist < 1e-9:
+        return None
+    s1, s2 = (1.0 if cw1 else -1.0), (1.0 if cw2 else -1.0)
+    k = (s1 - s2) * radius / dist
+    if abs(k) > 1.0:
+        return None
+    phi = math.atan2(rel[1], rel[0]) - math.asin(k)
+    v = np.array([math.cos(phi), math.sin(phi)])
+    left = np.array([-v[1], v[0]])  # a clockwise circle's centre lies to the right of the way
+    return c1 + s1 * radius * left, c2 + s2 * radius * left
+
+
+def _straight(world, p, d, target, h, radius, cw1, cw2) -> np.ndarray | None:
+    """Turn, straight, turn: the way from p (heading d) into target (heading h), or None."""
+    c1 = p + radius * _side(d, cw1)
+    c2 = target + radius * _side(h, cw2)
+    tangent = common_tangent(c1, cw1, c2, cw2, radius)
+    if tangent is None:
+        return None
+    p1, p2 = tangent
+    arc1, arc2 = _arc(c1, radius, p, p1, cw1), _arc(c2, radius, p2, target, cw2)
+    if not bool(world.segments_free(p1[None], p2[None])[0]):
+        return None
+    if (len(arc1) > 1 and not world.path_free(arc1)) or (len(arc2) > 1 and not world.path_free(arc2)):
+        return None
+    return np.vstack([arc1, arc2])
+
+
+def _planned(router: Router, p, d, target, h, radius, cw1, cw2) -> np.ndarray | None:
+    """Turn, planned path, turn: the path's ends found again until its first and last points
+    settle (the turn out leaves towards its first point, the turn in comes from its last)."""
+    world = router.world
+    guess = router.path(p, target)
+    if guess is None or len(guess) < 3:
+        return None
+    aim1, aim2 = guess[1], guess[-2]
+    middle = None
+    for _ in range(ITERATIONS):
+        t1 = tangent_turn(p, d, radius, cw1, aim1)
+        t2 = tangent_turn(target, -h, radius, not cw2, aim2)  # the turn in, flown backwards
+        if t1 is None or t2 is None:
+            return None
+        middle = router.path(t1[0][-1], t2[0][-1])
+        if middle is None or len(middle) < 3:
+            return None
+        n1, n2 = middle[1], middle[-2]
+        settled = float(np.hypot(*(n1 - aim1))) <= SETTLED_M and float(np.hypot(*(n2 - aim2))) <= SETTLED_M
+        aim1, aim2 = n1, n2
+        if settled:
+            break
+    t1 = tangent_turn(p, d, radius, cw1, aim1)
+    t2 = tangent_turn(target, -h, radius, not cw2, aim2)
+    if t1 is None or t2 is None or middle is None:
+        return None
+    arc1, arc2 = t1[0], t2[0][::-1]
+    if (len(arc1) > 1 and not world.path_free(arc1)) or (len(arc2) > 1 and not world.path_free(arc2)):
+        return None
+    ends_free = world.segments_free(np.asarray([arc1[-1], middle[-2]]), np.asarray([middle[1], arc2[0]]))
+    if not bool(ends_free.all()):
+        return None
+    return np.vstack([arc1, middle[1:-1], arc2])
+
+
+def arrive_at(router: Router, p: np.ndarray, d: np.ndarray, target: np.ndarray, h: np.ndarray,
+              radius: float, planned: bool = True) -> np.ndarray | None:
+    """The shortest way from p, flying d, that passes ``target`` flying h: straight on for a
+    while (EXTENSIONS), a turn to either side, a straight (or, if ``planned``, a planned path
+    where the straight is not free), and a turn to either side into the target. None where
+    nothing is free."""
+    world = router.world
+    p, d, target, h = np.asarray(p, float), unit(d), np.asarray(target, float), unit(h)
+    for ext in EXTENSIONS:
+        q0 = p + d * ext * radius
+        if ext > 0 and not bool(world.segments_free(p[None], q0[None])[0]):
+            break
+        best: tuple[float, np.ndarray] | None = None
+        for cw1 in (True, False):
+            for cw2 in (True, False):
+                way = _straight(world, q0, d, target, h, radius, cw1, cw2)
+                if way is None and planned:
+                    way = _planned(router, q0, d, target, h, radius, cw1, cw2)
+                if way is None:
+                    continue
+                full = np.vstack([p[None], way]) if ext > 0 else way
+                cost = length(full)
+                if best is None or cost < best[0]:
+                    best = (cost, full)
+        if best is not None:
+            return best[1]
+    return None
+
+
+def _headings(prefer: np.ndarray, skip: float | None) -> list[np.ndarray]:
+    """HEADINGS unit vectors, nearest ``prefer`` first, less any within half a step of the
+    bearing ``skip`` (already tried)."""
+    step = 360.0 / HEADINGS
+    base = bearing_of(prefer)
+    out = []
+    for b in sorted((base + step * k for k in range(HEADINGS)), key=lambda b: abs((b - base + 180) % 360 - 180)):
+        if skip is not None and abs((b - skip + 180) % 360 - 180) < step / 2:
+            continue
+        r = math.radians(b)
+        out.append(np.array([math.sin(r), math.cos(r)]))
+    return out
+
+
+class RouteError(Exception):
+    """No flyable route: ``leg`` is the index of the leg (len(targets): the end) that failed
+    the deepest into the route."""
+
+    def __init__(self, leg: int):
+        super().__init__(leg)
+        self.leg = leg
+
+
+def plan_route(router: Router, p: np.ndarray, d: np.ndarray, targets: list[np.ndarray], radius: float,
+               finish: Callable[[np.ndarray, np.ndarray], Optional[object]], search: bool = True):
+    """The ways from p (flying d) through every target in turn, and the end ``finish`` gives
+    for the last target and the heading it is reached with (None where none fits):
+    (ways, end). Without ``search``, each leg arrives as its own path does. Raises RouteError."""
+    step = 360.0 / HEADINGS
+    dead: set[tuple[int, int]] = set()
+    deepest = [0]
+
+    def key(k: int, heading: np.ndarray) -> tuple[int, int]:
+        return k, int(round(bearing_of(heading) / step)) % HEADINGS
+
+    def fail(k: int) -> None:
+        deepest[0] = max(deepest[0], k)
+
+    def go(k: int, at: np.ndarray, heading: np.ndarray):
+        if key(k, heading) in dead:
+            return None
+        if k == len(targets):
+            end = finish(at, heading)
+            if end is None:
+                fail(k)
+                dead.add(key(k, heading))
+                return None
+            return [], end
+        target = targets[k]
+        after = targets[k + 1] if k + 1 < len(targets) else None
+        for way in _candidates(router, at, heading, target, after, radius, search):
+            rest = go(k + 1, target, unit(way[-1] - way[-2]))
+            if rest is not None:
+                return [way, *rest[0]], rest[1]
+        fail(k)
+        dead.add(key(k, heading))
+        return None
+
+    found = go(0, np.asarray(p, float), unit(d))
+    if found is None:
+        raise RouteError(deepest[0])
+    return found
+
+
+def _candidates(router: Router, p, d, target, after, radius, search: bool):
+    """The ways into ``target`` to try, lazily: the leg's own arrival first, then arrivals on
+    each heading, nearest the direction on to ``after`` (or the leg's own arrival) first."""
+    own = turn_onto(router, p, d, target, radius)
+    skip = None
+    if own is not None and len(own) > 1:
+        yield own
+        skip = bearing_of(own[-1] - own[-2])
+    if not search:
+        return
+    prefer = None
+    if after is not None:
+        on = router.path(target, np.asarray(after, float))
+        if on is not None and len(on) > 1:
+            prefer = on[1] - on[0]
+    if prefer is None:
+        prefer = (own[-1] - own[-2]) if own is not None and len(own) > 1 else (target - p)
+    for h in _headings(prefer, skip):
+        way = arrive_at(router, p, d, target, h, radius)
+        if way is not None and len(way) > 1:
+            yield way
+
+
+__all__ = ["plan_route", "arrive_at", "common_tangent", "RouteError", "HEADINGS"]
