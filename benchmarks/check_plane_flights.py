@@ -1,6 +1,6 @@
 """The plane flight bars, read from ArduPlane's own dataflash log by this script alone:
 
-    python benchmarks/check_plane_flights.py MAP.yaml [MAP.yaml ...] [--planner visibility] [--far]
+    python benchmarks/check_plane_flights.py MAP.yaml|DIR [...] [--planner visibility] [--far]
 
 For each map (a scenario in local metres, such as benchmarks/make_plane_maps.py writes), on
 ArduPlane 4.6.2 SITL at speedup 10: SITL starts at its default home (or, with --far, the map is
@@ -312,7 +312,9 @@ def table(results: list[dict]) -> str:
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("maps", nargs="*", type=Path)
+    ap.add_argument("maps", nargs="*", type=Path,
+                    help="scenario files, or folders of them (each *.yaml in it, by name), such as "
+                         "benchmarks/data/plane_maps_unseen")
     ap.add_argument("--planner", default="visibility")
     sitl_arguments(ap, 57)
     ap.add_argument("--far", action="store_true", help="also fly each map moved to another continent")
@@ -323,7 +325,8 @@ def main() -> int:
         return 0
     work = Path(tempfile.mkdtemp(prefix="check-plane-"))
     results = []
-    for path in args.maps:
+    maps = [m for p in args.maps for m in (sorted(p.glob("*.yaml")) if p.is_dir() else [p])]
+    for path in maps:
         for far in ((False, True) if args.far else (False,)):
             res = check_map(path, args.planner, args.instance, far, work, args.speedup, args.end)
             results.append(res)
