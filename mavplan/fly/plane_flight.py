@@ -8,7 +8,9 @@ then sets.
 
 The flight: a straight climb-out along the heading the vehicle has (ArduPlane climbs on its
 launch heading), refused with the heading to use where that line is not free; then every leg
-from where the last left the plane (mavplan.fly.plane_route), and the end (mavplan.fly.plane_end).
+from where the last left the plane (mavplan.fly.plane_route), each start and goal passed on a
+heading from which the next leg and the end can be flown (mavplan.fly.plane_legs; first as each
+leg's own path arrives, then searched), and the end (mavplan.fly.plane_end).
 """
 
 from __future__ import annotations
