@@ -9,7 +9,8 @@ from sitl_support import start_ardupilot, start_px4
 # Tests that fly or talk to a real autopilot: marked `sitl`, so that everyday work can leave them
 # out (`pytest -m "not sitl"`); CI runs them all. A test elsewhere that starts SITL marks itself.
 SITL_MODULES = {"test_fly_px4_sitl.py", "test_fly_sitl.py", "test_mavlink_px4.py", "test_mavlink_sitl.py",
-                "test_plane_sitl.py", "test_fleet_sitl.py", "test_survey_sitl.py"}
+                "test_plane_sitl.py", "test_fleet_sitl.py", "test_survey_sitl.py",
+                "test_mavlink_ftp_sitl.py"}
 SITL_FIXTURES = {"arducopter", "px4"}
 
 

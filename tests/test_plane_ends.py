@@ -23,6 +23,8 @@ MISSIONS = Path(__file__).resolve().parent.parent / "missions"
 def as_plane(name: str, folder: Path) -> Path:
     doc = yaml.safe_load((MISSIONS / name).read_text())
     doc.setdefault("vehicle", {})["type"] = "plane"
+    if doc.pop("fleet", None) is not None:  # a fleet is planned for multicopters only: its queries, one plane
+        doc.pop("separation", None)
     out = folder / name
     out.write_text(yaml.safe_dump(doc))
     for extra in MISSIONS.glob("*.geojson"):
@@ -33,7 +35,8 @@ def as_plane(name: str, folder: Path) -> Path:
 @pytest.mark.parametrize("name", sorted(p.name for p in MISSIONS.glob("*.yaml")))
 def test_plan_for_a_plane_exits_0_on_every_map_with_its_default_end(name, tmp_path):
     path = as_plane(name, tmp_path)
-    r = subprocess.run([sys.executable, "-m", "mavplan", "plan", str(path), "--out", str(tmp_path / "out"),
+    command = "survey" if "surveys" in yaml.safe_load(path.read_text()) else "plan"
+    r = subprocess.run([sys.executable, "-m", "mavplan", command, str(path), "--out", str(tmp_path / "out"),
                         "--no-figures", "--formats", "plan", "-q"], capture_output=True, text=True, timeout=600)
     assert r.returncode == 0, r.stderr[-2000:]
 
