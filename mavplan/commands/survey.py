@@ -97,7 +97,8 @@ def _survey(args: argparse.Namespace, figures) -> int:
         gaps = f", {entry['uncovered_m2']:.0f} m2 not covered" if entry["uncovered_m2"] >= 1 else ""
         gsd = f", GSD {entry['gsd_cm']:.2f} cm/px" if entry["gsd_cm"] is not None else ""
         info(f"survey {entry['survey']} ({entry['name']}): {entry['lanes']} lanes in {entry['cells']} cells at "
-             f"{entry['angle_deg']:.0f} degrees, {entry['spacing_m']:g} m apart{gsd}; {entry['length_m']:.0f} m, "
+             f"{' and '.join(f'{h:.0f}' for h in entry.get('angles_deg') or [entry['angle_deg']])} degrees, "
+             f"{entry['spacing_m']:g} m apart{gsd}; {entry['length_m']:.0f} m, "
              f"about {entry['flight_time_s']:.0f} s; coverage {100 * entry['coverage']:.2f} %{gaps}; "
              f"{entry['photos']} photos every {entry['trigger_m']:g} m; {entry['items']} mission items; "
              f"clearance {entry['min_clearance_m']:.2f} m")

@@ -46,6 +46,15 @@ class SurveyDrawing:
     spacing: float
     heading: float
     title: str
+    headings: tuple[float, ...] = ()  # each part's, where parts of the polygon have headings of their own
+
+
+def _headings(d: SurveyDrawing) -> str:
+    """The lanes' heading, or each part's ("121 and 31")."""
+    if len(d.headings) < 2:
+        return f"{d.heading:.0f}"
+    text = [f"{h:.0f}" for h in d.headings]
+    return ", ".join(text[:-1]) + " and " + text[-1]
 
 
 def survey_drawing(plan) -> SurveyDrawing:
@@ -57,7 +66,8 @@ def survey_drawing(plan) -> SurveyDrawing:
     title = (f"{plan.scenario.name}: survey {plan.survey.name}, {len(route.lanes)} lanes in {len(plan.order)} cells, "
              f"{route.length_m:.0f} m, coverage {100 * cov.fraction:.2f} %")
     return SurveyDrawing(plan.scenario, world, plan.region.polygon, cov.covered, cov.uncovered, cov.fraction, legs,
-                         plan.home, s.altitude, s.spacing, s.heading, title)
+                         plan.home, s.altitude, s.spacing, s.heading, title,
+                         tuple(p.heading for p in getattr(plan, "parts", ())))
 
 
 def survey_figure(plan, target: str | Path) -> None:
@@ -87,7 +97,7 @@ def draw_survey(d: SurveyDrawing, target: str | Path) -> None:
     handles += [Line2D([], [], color=POLYGON, lw=1.4, ls="--", label="survey polygon"),
                 Patch(color=COVERED, label=f"covered: {100 * d.fraction:.2f} % of the free part"),
                 Patch(color=UNCOVERED, label=f"not covered: {d.uncovered.area:.0f} m2"),
-                Line2D([], [], color=LANE, lw=2.2, label=f"lanes, camera on ({d.spacing:g} m apart, {d.heading:.0f} "
+                Line2D([], [], color=LANE, lw=2.2, label=f"lanes, camera on ({d.spacing:g} m apart, {_headings(d)} "
                                                          "degrees)"),
                 Line2D([], [], color=TURN, lw=0.9, label="turns, turnarounds and detours, camera off"),
                 Line2D([], [], color=TRANSIT, lw=1.3, ls="--", label="transits (planned), camera off"),

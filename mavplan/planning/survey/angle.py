@@ -27,7 +27,7 @@ SAME_DEG = 1.0
 UNCOVERED_WEIGHT = 10.0  # ground left uncovered counts as this many times the lane length it would take
 
 
-def candidate_headings(polygon, spacing: float) -> list[float]:
+def candidate_headings(polygon, spacing: float, sweep: bool = True) -> list[float]:
     """The polygon's edge directions (longest first, each once within SAME_DEG) and the sweep."""
     ring = np.asarray(polygon.exterior.coords)
     d = np.diff(ring, axis=0)
@@ -39,7 +39,7 @@ def candidate_headings(polygon, spacing: float) -> list[float]:
             continue
         if all(_apart(heading[k], h) >= SAME_DEG for h in out):
             out.append(float(heading[k]))
-    for h in np.arange(0.0, 180.0, SWEEP_DEG):
+    for h in np.arange(0.0, 180.0, SWEEP_DEG) if sweep else ():
         if all(_apart(h, x) >= SAME_DEG for x in out):
             out.append(float(h))
     return out

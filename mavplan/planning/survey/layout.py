@@ -5,7 +5,7 @@ lays out the given heading, or for ``angle: auto`` the few best candidates, and 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Sequence
 
 import numpy as np
 
@@ -17,7 +17,7 @@ from mavplan.planning.survey.order import Tours, order_cells
 from mavplan.planning.survey.region import SurveyRegion
 from mavplan.planning.survey.route import Route, build_route
 from mavplan.planning.survey.slices import MERGE_SPACINGS, Slices, inset_ends, merge_pieces
-from mavplan.planning.survey.tours import CellTours, free_reach, turn_step
+from mavplan.planning.survey.tours import CellTours, JointTours, free_reach, turn_step
 from mavplan.world.free_space import World
 
 FILL_MIN_SPACINGS2 = 0.25  # a gap of at least this many square spacings gets a short lane of its own
@@ -28,12 +28,22 @@ SAME_M = 1.0  # two routes this close in length fly as far
 
 
 @dataclass
-class Layout:
+class Part:
+    """One part of the survey polygon laid out at its own heading (the whole polygon, where the
+    survey has one heading)."""
+
     heading: float
     lanes: Lanes
     slices: Slices
     cells: list[Cell]
     tours: CellTours
+
+
+@dataclass
+class Layout:
+    heading: float  # the first (largest) part's
+    parts: list[Part]
+    tours: CellTours | JointTours  # every cell's tours (the parts' numbered on from one to the next)
     order: list[tuple[int, int]]  # (cell, tour) as the cells were ordered
     flown: list[tuple[int, int]]  # (slice, way) as flown
     route: Route
@@ -41,25 +51,41 @@ class Layout:
     coverage: Coverage
     unreachable: list[int]
 
+    @property
+    def headings(self) -> list[float]:
+        return [p.heading for p in self.parts]
+
+    @property
+    def lanes(self) -> Lanes:
+        return self.parts[0].lanes
+
+    @property
+    def slices(self) -> Slices:
+        return self.parts[0].slices
+
+    @property
+    def cells(self) -> list[Cell]:
+        return self.tours.cells
+
 
 def lay_out(world: World, region: SurveyRegion, settings: Any, heading: float, home: np.ndarray | None,
             joiner: Joiner, merge: float = MERGE_SPACINGS) -> Layout | None:
     """The survey at ``heading`` (None where no lane crosses its free part), its lanes flown
     round obstacles by detours up to ``merge`` spacings long."""
+    return lay_out_parts(world, region, settings, [(region, heading)], home, joiner, merge)
+
+
+def lay_out_parts(world: World, region: SurveyRegion, settings: Any, parts: Sequence[tuple[SurveyRegion, float]],
+                  home: np.ndarray | None, joiner: Joiner, merge: float = MERGE_SPACINGS) -> Layout | None:
+    """The survey with each of ``parts`` (a part of the region, its heading) laid out at its own
+    heading, the cells of all of them ordered and joined as one (None where no lane crosses the
+    free part of any)."""
     spacing = settings.spacing
-    lanes = lay_lanes(region.target, region.flyable, LaneFrame(heading), spacing)
-    if not len(lanes):
-        return None
-    a, b = lanes.all_ends()
-    missed = coverage(region.target, np.stack([a, b], axis=1), spacing / 2).uncovered
-    lanes = fill_lanes(lanes, region.flyable, missed, FILL_MIN_SPACINGS2 * spacing ** 2)
-    if settings.turn_radius:  # a plane needs room to turn beyond each lane's turnaround
-        lanes = make_room(lanes, free_reach(world), settings.turnaround + settings.turn_radius)
-    slices = merge_pieces(lanes, world, spacing, planned=settings.turn_radius is None, most=merge)
-    lanes = inset_ends(lanes, slices, END_INSET_SPACINGS * spacing)
-    cells = decompose(lanes, region.flyable, slices.of_piece(len(lanes)), len(slices))
     step = turn_step(spacing, settings.turn_radius)
-    tours = CellTours(lanes, slices, cells, settings.turnaround, step, free_reach(world))
+    laid = [p for p in (_lay_part(world, r, settings, h, step, merge) for r, h in parts) if p is not None]
+    if not laid:
+        return None
+    tours = laid[0].tours if len(laid) == 1 else JointTours([p.tours for p in laid])
     reachable, unreachable = _reachable(world, tours, home)
     rtl = settings.end == "rtl"
     ordered = order_cells(_subset(tours.tours, reachable), home, rtl, world.segments_free)
@@ -84,11 +110,31 @@ def lay_out(world: World, region: SurveyRegion, settings: Any, heading: float, h
         if flown_length(other, rtl) <= flown_length(route, rtl) + SAME_M and other.length_m < route.length_m - SAME_M:
             route, first, flown = other, other_first, back
     lanes_flown = np.array([[route.path[i], route.path[j]] for i, j in route.lanes], float).reshape(-1, 2, 2)
-    return Layout(heading, lanes, slices, cells, tours, order, flown, route, first,
+    return Layout(laid[0].heading, laid, tours, order, flown, route, first,
                   coverage(region.target, lanes_flown, spacing / 2), unreachable)
 
 
-def _route(world: World, tours: CellTours, flown: list[tuple[int, int]], home: np.ndarray | None, rtl: bool,
+def _lay_part(world: World, region: SurveyRegion, settings: Any, heading: float, step: int,
+              merge: float) -> Part | None:
+    """One part's lanes (the gaps beside obstacles filled, room made for a plane's turns), its
+    slices with their detours, its cells and their tours."""
+    spacing = settings.spacing
+    lanes = lay_lanes(region.target, region.flyable, LaneFrame(heading), spacing)
+    if not len(lanes):
+        return None
+    a, b = lanes.all_ends()
+    missed = coverage(region.target, np.stack([a, b], axis=1), spacing / 2).uncovered
+    lanes = fill_lanes(lanes, region.flyable, missed, FILL_MIN_SPACINGS2 * spacing ** 2)
+    if settings.turn_radius:  # a plane needs room to turn beyond each lane's turnaround
+        lanes = make_room(lanes, free_reach(world), settings.turnaround + settings.turn_radius)
+    slices = merge_pieces(lanes, world, spacing, planned=settings.turn_radius is None, most=merge)
+    lanes = inset_ends(lanes, slices, END_INSET_SPACINGS * spacing)
+    cells = decompose(lanes, region.flyable, slices.of_piece(len(lanes)), len(slices))
+    tours = CellTours(lanes, slices, cells, settings.turnaround, step, free_reach(world))
+    return Part(heading, lanes, slices, cells, tours)
+
+
+def _route(world: World, tours: CellTours | JointTours, flown: list[tuple[int, int]], home: np.ndarray | None, rtl: bool,
            joiner: Joiner, turn_radius: float | None) -> tuple[Route, np.ndarray]:
     """The route through the slices ``flown`` ((slice, way) in order), from ``home`` (None: the
     first slice's first point)."""
@@ -104,7 +150,7 @@ def flown_length(route: Route, rtl: bool) -> float:
     return route.length_m + extra
 
 
-def _reachable(world: World, tours: CellTours, home: np.ndarray | None) -> tuple[list[int], list[int]]:
+def _reachable(world: World, tours: CellTours | JointTours, home: np.ndarray | None) -> tuple[list[int], list[int]]:
     """The cells in the free-space region of the take-off point (without one: in the region with
     the most lane length), and the others, which no flight from there can reach."""
     regions = world.regions
@@ -128,4 +174,4 @@ def _subset(t: Tours, cells: list[int]) -> Tours:
     return Tours(t.entry[idx], t.exit[idx], t.length[idx], t.flip[idx])
 
 
-__all__ = ["Layout", "lay_out", "flown_length"]
+__all__ = ["Layout", "Part", "lay_out", "lay_out_parts", "flown_length"]

@@ -19,12 +19,13 @@ from mavplan.planning.survey.cells import Cell
 from mavplan.planning.survey.coverage import Coverage
 from mavplan.planning.survey.joins import Joiner
 from mavplan.planning.survey.lanes import Lanes
-from mavplan.planning.survey.layout import Layout, flown_length, lay_out
+from mavplan.planning.survey.parts import part_headings
+from mavplan.planning.survey.layout import Layout, Part, flown_length, lay_out_parts
 from mavplan.planning.survey.region import SurveyRegion, survey_region
 from mavplan.planning.survey.route import Route
 from mavplan.planning.survey.slices import MERGE_SPACINGS
 from mavplan.planning.survey.slices import Slices
-from mavplan.planning.survey.tours import CellTours
+from mavplan.planning.survey.tours import CellTours, JointTours
 from mavplan.scenario.model import Scenario
 from mavplan.scenario.surveys import Survey
 from mavplan.world.free_space import World
@@ -71,10 +72,10 @@ class SurveyPlan:
     settings: SurveySettings
     world: World
     region: SurveyRegion
-    lanes: Lanes
+    lanes: Lanes  # the first (largest) part's lanes and slices (see parts)
     slices: Slices
-    cells: list[Cell]
-    tours: CellTours
+    cells: list[Cell]  # every part's (their slices numbered on from one part to the next)
+    tours: CellTours | JointTours
     order: list[tuple[int, int]]
     route: Route
     coverage: Coverage
@@ -83,6 +84,7 @@ class SurveyPlan:
     unreachable_cells: list[int] = field(default_factory=list)
     timings: dict[str, float] = field(default_factory=dict)
     planner: str = DEFAULT_PLANNER
+    parts: list[Part] = field(default_factory=list)  # the parts of the polygon flown at headings of their own
 
     @property
     def camera_segments(self) -> np.ndarray:
@@ -132,6 +134,7 @@ class SurveyPlan:
             "spacing_m": round(s.spacing, 4), "trigger_m": round(s.trigger, 4),
             "min_clearance_m": _num(self.min_clearance_m), "wingspan_m": self.world.inflation,
             "altitude_m": s.altitude, "speed_m_s": s.speed, "angle_deg": round(s.heading, 3),
+            "angles_deg": [round(p.heading, 3) for p in self.parts] or [round(s.heading, 3)],
             "angle": "auto" if s.heading_auto else "given", "turnaround_m": s.turnaround, "end": s.end,
             "home": [float(v) for v in self.home], "transits_planned": self.route.planned,
             "unreachable_cells": len(self.unreachable_cells),
@@ -203,24 +206,29 @@ def plan_survey(scenario: Scenario, index: int, planner: str = DEFAULT_PLANNER, 
     t0 = time.perf_counter()
     headings = [settings.heading] if not settings.heading_auto else \
         ranked_headings(region, settings.spacing, settings.speed, AUTO_WITHIN)[:AUTO_LAYOUTS]
-    timings["angle"] = time.perf_counter() - t0
-    t0 = time.perf_counter()
     joiner = Joiner(scenario, world, planner, seed, params, settings.turn_radius)
     best = None
-    tries = [(h, MERGE_SPACINGS) for h in headings]
+    tries = [([(region, h)], MERGE_SPACINGS) for h in headings]
+    if settings.heading_auto:
+        mixed = part_headings(region, settings.spacing, settings.speed)
+        if mixed is not None:
+            tries.append((mixed, MERGE_SPACINGS))
+    timings["angle"] = time.perf_counter() - t0
+    t0 = time.perf_counter()
     k = 0
     while k < len(tries):
-        heading, merge = tries[k]
+        parts, merge = tries[k]
         k += 1
-        layout = lay_out(world, region, dataclasses.replace(settings, heading=heading), heading, home, joiner, merge)
+        layout = lay_out_parts(world, region, dataclasses.replace(settings, heading=parts[0][1]), parts, home,
+                               joiner, merge)
         if layout is None:
             continue
         score = _score(layout, settings, scenario.vehicle.type)
         if best is None or score < best[0] - 1e-6:
-            best = (score, layout)
+            best = (score, layout, parts)
         if k == len(tries) and merge == MERGE_SPACINGS and _long_detours(best[1], settings.spacing):
-            # the best heading again, with only the shorter detours (the others split its cells)
-            tries.append((best[1].heading, SHORT_MERGE_SPACINGS))
+            # the best heading(s) again, with only the shorter detours (the others split its cells)
+            tries.append((best[2], SHORT_MERGE_SPACINGS))
     if best is None:
         raise SurveyError(f"{scenario.file}: {survey.source}: no lane {settings.spacing:g} m apart crosses the free part "
                           "of the polygon: use a smaller spacing")
@@ -238,14 +246,15 @@ def plan_survey(scenario: Scenario, index: int, planner: str = DEFAULT_PLANNER, 
     timings["planner"] = joiner.seconds
     return SurveyPlan(scenario, index, survey, settings, world, region, layout.lanes, layout.slices, layout.cells,
                       layout.tours, layout.order, route, layout.coverage, layout.home,
-                      world.path_clearance(route.path), layout.unreachable, timings, planner)
+                      world.path_clearance(route.path), layout.unreachable, timings, planner, layout.parts)
 
 
 def _long_detours(layout: Layout, spacing: float) -> bool:
     """Whether a layout flies a detour longer than SHORT_MERGE_SPACINGS spacings."""
     from mavplan.planning.survey.joins import length
 
-    return any(length(path) > SHORT_MERGE_SPACINGS * spacing for path in layout.slices.detours.values())
+    return any(length(path) > SHORT_MERGE_SPACINGS * spacing for part in layout.parts
+               for path in part.slices.detours.values())
 
 
 def _check_turns(scenario: Scenario, survey: Survey, route: Route, radius: float) -> None:

@@ -44,4 +44,14 @@ def survey_region(scenario: Scenario, survey: Survey, world: World) -> SurveyReg
     return SurveyRegion(polygon, target, flyable, world)
 
 
-__all__ = ["SurveyRegion", "survey_region", "MIN_FREE_M2"]
+def region_part(region: SurveyRegion, piece: Polygon) -> SurveyRegion | None:
+    """The part of ``region`` inside ``piece`` (a part of its polygon), or None where nothing of
+    it is flyable."""
+    target = polygonal(shapely.make_valid(shapely.intersection(region.target, piece)))
+    flyable = polygonal(shapely.make_valid(shapely.intersection(region.flyable, piece)))
+    if flyable.area < MIN_FREE_M2:
+        return None
+    return SurveyRegion(piece, target, flyable, region.world)
+
+
+__all__ = ["SurveyRegion", "survey_region", "region_part", "MIN_FREE_M2"]

@@ -170,6 +170,50 @@ class CellTours:
         return Tours(entry, exit_, length, flip)
 
 
+class JointTours:
+    """The cells of several parts, each part's lanes at a heading of its own, as one set to order
+    and fly: cells, slices and lanes numbered on from one part to the next."""
+
+    def __init__(self, parts: list[CellTours]):
+        self.parts = parts
+        self.cell_base = np.cumsum([0] + [len(p.cells) for p in parts])
+        self.slice_base = np.cumsum([0] + [len(p.slices) for p in parts])
+        self.lane_base = np.cumsum([0] + [len(p.lanes) for p in parts])
+        self.cells = [Cell(tuple(int(s + self.slice_base[k]) for s in c.slices))
+                      for k, p in enumerate(parts) for c in p.cells]
+        ts = [p.tours for p in parts]
+        self.tours = Tours(np.concatenate([t.entry for t in ts]), np.concatenate([t.exit for t in ts]),
+                           np.concatenate([t.length for t in ts]), np.concatenate([t.flip for t in ts]))
+        self._slice_ways: Tours | None = None
+
+    def _part(self, base: np.ndarray, i: int) -> tuple[int, int]:
+        k = int(np.searchsorted(base, i, side="right")) - 1
+        return k, int(i - base[k])
+
+    def slice_pass(self, s: int, d: int) -> SlicePass:
+        k, local = self._part(self.slice_base, s)
+        sp = self.parts[k].slice_pass(local, d)
+        lb = int(self.lane_base[k])
+        return SlicePass(tuple((i + lb, a, b) for i, a, b in sp.pieces), sp.detours, sp.before, sp.after)
+
+    def slice_ways(self) -> Tours:
+        if self._slice_ways is None:
+            ts = [p.slice_ways() for p in self.parts]
+            self._slice_ways = Tours(np.concatenate([t.entry for t in ts]), np.concatenate([t.exit for t in ts]),
+                                     np.concatenate([t.length for t in ts]), np.concatenate([t.flip for t in ts]))
+        return self._slice_ways
+
+    def slices_of(self, order: list[tuple[int, int]]) -> list[tuple[int, int]]:
+        out = []
+        for c, o in order:
+            k, local = self._part(self.cell_base, c)
+            out += [(int(s + self.slice_base[k]), d) for s, d in self.parts[k].slices_of([(local, o)])]
+        return out
+
+    def cell_of_slice(self) -> np.ndarray:
+        return np.concatenate([p.cell_of_slice() + self.cell_base[k] for k, p in enumerate(self.parts)])
+
+
 def free_reach(world) -> Callable[[np.ndarray, np.ndarray], np.ndarray]:
     """A function (a, b) -> the point on each segment a[i] -> b[i] as far towards b[i] as the
     free space reaches from a[i] (a[i] is free): where a turnaround beyond a lane end stops."""
@@ -196,4 +240,4 @@ def free_reach(world) -> Callable[[np.ndarray, np.ndarray], np.ndarray]:
     return reach
 
 
-__all__ = ["SlicePass", "CellTours", "lane_sequence", "turn_step", "free_reach"]
+__all__ = ["SlicePass", "CellTours", "JointTours", "lane_sequence", "turn_step", "free_reach"]

@@ -1,0 +1,143 @@
+"""Parts of a concave survey polygon, each flown at its own lane heading.
+
+One heading for an L-shaped field runs the lanes along one arm and across the other, where they
+are short (a turn, and the stops at both ends, for every few metres of lane) and cut by whatever
+stands in that arm. The remedy (Choset's decomposition into regions, as Fields2Cover and Coombes
+et al. use it) is to cut the polygon at a reflex vertex into parts, and give each part the
+heading it is best flown at.
+
+A cut runs from a reflex vertex along one of its two edges, extended into the polygon to the
+boundary beyond (so that it leaves no new reflex vertex on that side). Each candidate cut is
+rated on the polygon's shape alone (no obstacles: a few milliseconds a part) by
+mavplan.planning.survey.angle's measure at each part's best edge direction (a convex shape is
+narrowest across one of its edges, so no sweep is needed); the best cut is taken where the parts
+together rate at least SPLIT_GAIN below the whole, and its parts are cut again, up to MAX_PARTS.
+Whether the parts are then flown at their own headings is decided on the real layouts
+(mavplan.planning.survey.plan): only where that costs less than one heading for the whole.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import shapely
+import shapely.ops
+from shapely.geometry import LineString, Polygon
+from shapely.geometry.polygon import orient
+
+from mavplan.planning.survey.angle import SAME_DEG, candidate_headings, layout_cost, ranked_headings
+from mavplan.planning.survey.region import SurveyRegion, region_part
+
+MAX_PARTS = 4
+CUT_TRIES = 2  # the cuts tried, best first, until one gives parts of different headings
+SPLIT_GAIN = 0.03  # the parts must rate at least this fraction below the whole
+MIN_PART_SPACINGS2 = 4.0  # no part smaller than this many square spacings
+CUT_EXTEND_M = 1e-6  # a cut reaches this far past the boundary, so that it splits the polygon
+REFLEX_SIN = 1e-3  # a vertex turns at least this much (the sine of its angle) to be reflex
+
+
+def reflex_cuts(polygon: Polygon) -> list[tuple[Polygon, Polygon]]:
+    """The two parts of each cut from a reflex vertex along one of its edges to the boundary."""
+    ring = np.asarray(orient(polygon, sign=1.0).exterior.coords)[:-1]
+    n = len(ring)
+    if n < 4:
+        return []
+    reach = 2.0 * math.hypot(*np.ptp(ring, axis=0))
+    out: list[tuple[Polygon, Polygon]] = []
+    seen: set[tuple] = set()
+    for i in range(n):
+        prev, v, nxt = ring[i - 1], ring[i], ring[(i + 1) % n]
+        d_in, d_out = v - prev, nxt - v
+        cross = d_in[0] * d_out[1] - d_in[1] * d_out[0]
+        if cross >= -REFLEX_SIN * np.hypot(*d_in) * np.hypot(*d_out):
+            continue  # convex (counter-clockwise ring: a reflex vertex turns right)
+        for d in (d_in, -d_out):
+            u = d / np.hypot(*d)
+            parts = _cut(polygon, v, u, reach)
+            if parts is None:
+                continue
+            key = tuple(sorted(round(p.area, 3) for p in parts))
+            if key not in seen:
+                seen.add(key)
+                out.append(parts)
+    return out
+
+
+def _cut(polygon: Polygon, v: np.ndarray, u: np.ndarray, reach: float) -> tuple[Polygon, Polygon] | None:
+    """The polygon cut by the ray from vertex v along u, to where it first leaves the polygon."""
+    ray = LineString([v + 1e-7 * u, v + reach * u])
+    inside = shapely.intersection(ray, polygon)
+    first = None
+    for g in shapely.get_parts(inside):
+        if g.geom_type == "LineString" and g.length > 0 and shapely.distance(shapely.points(v), g) < 1e-6:
+            first = g
+    if first is None:
+        return None
+    end = np.asarray(first.coords)
+    far = end[np.argmax(np.hypot(*(end - v).T))]
+    line = LineString([v - CUT_EXTEND_M * u, far + CUT_EXTEND_M * u])
+    pieces = [p for p in shapely.get_parts(shapely.ops.split(polygon, line)) if p.geom_type == "Polygon"]
+    if len(pieces) != 2:
+        return None
+    return pieces[0], pieces[1]
+
+
+def shape_cost(polygon: Polygon, spacing: float, speed: float) -> float:
+    """What a polygon costs at its best edge direction, by its shape alone."""
+    headings = candidate_headings(polygon, spacing, sweep=False)
+    return min((layout_cost(polygon, polygon, h, spacing, speed) for h in headings), default=math.inf)
+
+
+def rated_cuts(polygon: Polygon, spacing: float, speed: float, cost: float | None = None) -> list[tuple[float, Polygon, Polygon]]:
+    """The cuts whose two parts rate at least SPLIT_GAIN below the whole (``cost``: the whole's
+    shape_cost), cheapest first: (the parts' cost, part, part)."""
+    whole = shape_cost(polygon, spacing, speed) if cost is None else cost
+    out = []
+    for a, b in reflex_cuts(polygon):
+        if min(a.area, b.area) < MIN_PART_SPACINGS2 * spacing ** 2:
+            continue
+        both = shape_cost(a, spacing, speed) + shape_cost(b, spacing, speed)
+        if both < whole * (1 - SPLIT_GAIN):
+            out.append((both, a, b))
+    return sorted(out, key=lambda c: c[0])
+
+
+def split_polygon(polygon: Polygon, spacing: float, speed: float, most: int = MAX_PARTS) -> list[Polygon]:
+    """The polygon's parts by the best cut, each part cut again the same way (itself alone where
+    no cut rates better), largest first."""
+    cuts = rated_cuts(polygon, spacing, speed)
+    if not cuts or most < 2:
+        return [polygon]
+    _, a, b = cuts[0]
+    first = split_polygon(a, spacing, speed, most - 1)
+    parts = first + split_polygon(b, spacing, speed, most - len(first))
+    return sorted(parts, key=lambda p: -p.area)
+
+
+def part_headings(region: SurveyRegion, spacing: float, speed: float) -> list[tuple[SurveyRegion, float]] | None:
+    """The parts of the region and the heading each rates best at (mavplan.planning.survey.angle,
+    obstacles and all), largest first; None where the polygon is not cut or its parts would all
+    be flown at one heading anyway."""
+    if region.polygon.geom_type != "Polygon":
+        return None
+    for _, a, b in rated_cuts(region.polygon, spacing, speed)[:CUT_TRIES]:
+        first = split_polygon(a, spacing, speed, MAX_PARTS - 1)
+        pieces = sorted(first + split_polygon(b, spacing, speed, MAX_PARTS - len(first)), key=lambda p: -p.area)
+        out = []
+        for piece in pieces:
+            sub = region_part(region, piece)
+            ranked = ranked_headings(sub, spacing, speed) if sub is not None else []
+            if ranked:
+                out.append((sub, ranked[0]))
+        if len(out) >= 2 and any(_apart(h, out[0][1]) >= SAME_DEG for _, h in out):
+            return out
+    return None
+
+
+def _apart(a: float, b: float) -> float:
+    d = abs(a - b) % 180.0
+    return min(d, 180.0 - d)
+
+
+__all__ = ["part_headings", "split_polygon", "rated_cuts", "reflex_cuts", "shape_cost", "MAX_PARTS"]
