@@ -229,6 +229,65 @@ def test_auto_angle_runs_the_lanes_along_a_long_thin_field():
     plan = plan_survey(parse_scenario(d), 0)
     assert plan.settings.heading == pytest.approx(30.0, abs=0.5)
     assert len(plan.route.lanes) == 2
+    assert len(plan.parts) == 1  # a convex field keeps one heading
+
+
+# An L of two arms 60 m wide and 300 m long, a pylon in one: one heading runs its lanes along one
+# arm and across the other, in short lanes (a turn and two stops every 60 m).
+ELL = [[0, 0], [300, 0], [300, 60], [60, 60], [60, 300], [0, 300]]
+
+
+def ell_doc(**survey) -> dict:
+    d = doc({"polygon": ELL, "spacing": 20, "start": [-10, -10], **survey},
+            obstacles=[{"circle": {"center": [150, 30], "radius": 4}}])
+    d["area"] = [[-40, -40], [360, -40], [360, 360], [-40, 360]]
+    return d
+
+
+def test_a_concave_polygon_is_cut_at_its_reflex_vertex_and_a_convex_one_is_not():
+    from mavplan.planning.survey.parts import reflex_cuts, split_polygon
+
+    ell = shapely.Polygon(ELL)
+    cuts = reflex_cuts(ell)
+    assert len(cuts) == 2  # along either edge of the one reflex vertex, (60, 60)
+    for a, b in cuts:
+        assert a.area + b.area == pytest.approx(ell.area)
+        assert shapely.convex_hull(a).area == pytest.approx(a.area) and shapely.convex_hull(b).area == pytest.approx(b.area)
+    parts = split_polygon(ell, 20.0, 5.0)
+    assert len(parts) == 2 and sum(p.area for p in parts) == pytest.approx(ell.area)
+    square = shapely.Polygon([[0, 0], [300, 0], [300, 300], [0, 300]])
+    assert reflex_cuts(square) == [] and split_polygon(square, 20.0, 5.0) == [square]
+    # a shallow notch is not worth a cut: its parts would not rate better
+    notched = shapely.Polygon([[0, 0], [300, 0], [300, 300], [160, 300], [150, 290], [140, 300], [0, 300]])
+    assert split_polygon(notched, 20.0, 5.0) == [notched]
+
+
+def test_an_l_shaped_field_flies_each_arm_at_its_own_heading(tmp_path, capsys):
+    """Each arm along its length: shorter than either heading for the whole L, every lane flown
+    once, and the .plan (tests/survey_check.py) still covers the field and keeps the wingspan."""
+    from mavplan.planning.survey import plan_survey
+
+    path = write(tmp_path, ell_doc())
+    code, out, err = run(capsys, "survey", path, "--out", tmp_path / "out", "--no-figures")
+    assert code == 0, err
+    entry = json.loads((tmp_path / "out" / "result.json").read_text())["surveys"][0]
+    assert sorted(round(h) for h in entry["angles_deg"]) == [0, 90]
+    assert "at 90 and 0 degrees" in out + err
+    single = [plan_survey(parse_scenario(ell_doc(angle=h)), 0).route.length_m for h in (0, 90)]
+    assert entry["length_m"] < min(single) - 50
+    field = Field.read(path)
+    legs = read_plan(tmp_path / "out" / "survey0.plan", field.origin)
+    fraction, _ = raster_coverage(field.target(), legs.camera_legs, field.spacing / 2, step=0.5)
+    assert fraction >= 0.98 and fraction == pytest.approx(entry["coverage"], abs=0.003)
+    assert field.clearance(legs.points) >= 2.0
+    plan = plan_survey(parse_scenario(ell_doc()), 0)
+    assert len(plan.parts) == 2
+    flown = sorted(leg.lane for leg in plan.route.legs if leg.kind == "lane")
+    assert flown == list(range(sum(len(p.lanes) for p in plan.parts)))  # every part's every lane, once
+    for part in plan.parts:  # each part's lanes at its own heading
+        a, b = part.lanes.all_ends()
+        d = b - a
+        assert np.allclose(np.degrees(np.arctan2(d[:, 0], d[:, 1])) % 180, part.heading % 180, atol=1e-6)
 
 
 def test_a_qgc_style_survey_flies_through_the_obstacles_and_this_one_does_not():

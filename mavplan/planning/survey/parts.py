@@ -54,18 +54,21 @@ def reflex_cuts(polygon: Polygon) -> list[tuple[Polygon, Polygon]]:
             continue  # convex (counter-clockwise ring: a reflex vertex turns right)
         for d in (d_in, -d_out):
             u = d / np.hypot(*d)
-            parts = _cut(polygon, v, u, reach)
-            if parts is None:
+            cut = _cut(polygon, v, u, reach)
+            if cut is None:
                 continue
-            key = tuple(sorted(round(p.area, 3) for p in parts))
+            line, parts = cut
+            key = tuple(sorted(tuple(np.round(p, 3)) for p in line))  # the same cut from its other end
             if key not in seen:
                 seen.add(key)
                 out.append(parts)
     return out
 
 
-def _cut(polygon: Polygon, v: np.ndarray, u: np.ndarray, reach: float) -> tuple[Polygon, Polygon] | None:
-    """The polygon cut by the ray from vertex v along u, to where it first leaves the polygon."""
+def _cut(polygon: Polygon, v: np.ndarray, u: np.ndarray,
+         reach: float) -> tuple[tuple[np.ndarray, np.ndarray], tuple[Polygon, Polygon]] | None:
+    """The polygon cut by the ray from vertex v along u, to where it first leaves the polygon:
+    the cut's two ends and the two parts."""
     ray = LineString([v + 1e-7 * u, v + reach * u])
     inside = shapely.intersection(ray, polygon)
     first = None
@@ -77,10 +80,11 @@ def _cut(polygon: Polygon, v: np.ndarray, u: np.ndarray, reach: float) -> tuple[
     end = np.asarray(first.coords)
     far = end[np.argmax(np.hypot(*(end - v).T))]
     line = LineString([v - CUT_EXTEND_M * u, far + CUT_EXTEND_M * u])
-    pieces = [p for p in shapely.get_parts(shapely.ops.split(polygon, line)) if p.geom_type == "Polygon"]
+    pieces = [shapely.remove_repeated_points(p) for p in shapely.get_parts(shapely.ops.split(polygon, line))
+              if p.geom_type == "Polygon"]
     if len(pieces) != 2:
         return None
-    return pieces[0], pieces[1]
+    return (v, far), (pieces[0], pieces[1])
 
 
 def shape_cost(polygon: Polygon, spacing: float, speed: float) -> float:
