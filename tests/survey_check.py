@@ -52,7 +52,7 @@ class Field:
         s = doc["surveys"][survey]
         return cls((doc["origin"]["lat"], doc["origin"]["lon"]), float(doc["vehicle"]["wingspan"]),
                    shapely.Polygon(s["polygon"]), np.asarray(circles, float).reshape(-1, 3), polygons,
-                   float(s.get("spacing", 0.0)))
+                   float(s["spacing"]) if "spacing" in s else camera_spacing(s, doc["vehicle"]["altitude"]))
 
     def target(self):
         grown = [shapely.Point(x, y).buffer(r + self.wingspan, quad_segs=64) for x, y, r in self.circles] + \
@@ -88,6 +88,15 @@ class PlanLegs:
     @property
     def length_m(self) -> float:
         return float(np.sum(np.hypot(*np.diff(self.points, axis=0).T)))
+
+
+def camera_spacing(survey: dict, vehicle_altitude: float) -> float:
+    """The lane spacing a camera survey gives, as QGC's CameraCalc works it out: the footprint
+    across the lanes (image width x GSD; height in portrait) less the side overlap."""
+    cam, alt = survey["camera"], float(survey.get("altitude", vehicle_altitude))
+    gsd_m = alt * cam["sensor_width_mm"] / (cam["image_width_px"] * cam["focal_mm"])
+    side_px = cam["image_width_px"] if cam.get("landscape", True) else cam["image_height_px"]
+    return side_px * gsd_m * (100.0 - float(survey["side_overlap"])) / 100.0
 
 
 def read_plan(path: str | Path, origin: tuple[float, float]) -> PlanLegs:
