@@ -252,7 +252,7 @@ def test_a_concave_polygon_is_cut_at_its_reflex_vertex_and_a_convex_one_is_not()
     assert len(cuts) == 2  # along either edge of the one reflex vertex, (60, 60)
     for a, b in cuts:
         assert a.area + b.area == pytest.approx(ell.area)
-        assert shapely.convex_hull(a).area == pytest.approx(a.area) and shapely.convex_hull(b).area == pytest.approx(b.area)
+        assert all(shapely.convex_hull(p).area == pytest.approx(p.area) for p in (a, b))  # convex parts
     parts = split_polygon(ell, 20.0, 5.0)
     assert len(parts) == 2 and sum(p.area for p in parts) == pytest.approx(ell.area)
     square = shapely.Polygon([[0, 0], [300, 0], [300, 300], [0, 300]])

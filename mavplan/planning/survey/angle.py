@@ -37,15 +37,16 @@ def candidate_headings(polygon, spacing: float, sweep: bool = True) -> list[floa
     for k in np.argsort(-length):
         if length[k] < EDGE_MIN_SPACINGS * spacing:
             continue
-        if all(_apart(heading[k], h) >= SAME_DEG for h in out):
+        if all(apart_deg(heading[k], h) >= SAME_DEG for h in out):
             out.append(float(heading[k]))
     for h in np.arange(0.0, 180.0, SWEEP_DEG) if sweep else ():
-        if all(_apart(h, x) >= SAME_DEG for x in out):
+        if all(apart_deg(h, x) >= SAME_DEG for x in out):
             out.append(float(h))
     return out
 
 
-def _apart(a: float, b: float) -> float:
+def apart_deg(a: float, b: float) -> float:
+    """How far apart two lane headings are, in degrees (lanes are flown both ways)."""
     d = abs(a - b) % 180.0
     return min(d, 180.0 - d)
 
@@ -98,4 +99,4 @@ def ranked_headings(region, spacing: float, speed: float, within: float = math.i
     return [h for cost, _, h in rated if math.isfinite(cost) and cost <= best * (1 + within)]
 
 
-__all__ = ["ranked_headings", "candidate_headings", "layout_cost", "UNCOVERED_WEIGHT", "TURN_S"]
+__all__ = ["ranked_headings", "apart_deg", "candidate_headings", "layout_cost", "UNCOVERED_WEIGHT", "TURN_S"]

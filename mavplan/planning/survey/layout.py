@@ -134,8 +134,8 @@ def _lay_part(world: World, region: SurveyRegion, settings: Any, heading: float,
     return Part(heading, lanes, slices, cells, tours)
 
 
-def _route(world: World, tours: CellTours | JointTours, flown: list[tuple[int, int]], home: np.ndarray | None, rtl: bool,
-           joiner: Joiner, turn_radius: float | None) -> tuple[Route, np.ndarray]:
+def _route(world: World, tours: CellTours | JointTours, flown: list[tuple[int, int]], home: np.ndarray | None,
+           rtl: bool, joiner: Joiner, turn_radius: float | None) -> tuple[Route, np.ndarray]:
     """The route through the slices ``flown`` ((slice, way) in order), from ``home`` (None: the
     first slice's first point)."""
     cell_of = tours.cell_of_slice()

@@ -11,7 +11,8 @@ boundary beyond (so that it leaves no new reflex vertex on that side). Each cand
 rated on the polygon's shape alone (no obstacles: a few milliseconds a part) by
 mavplan.planning.survey.angle's measure at each part's best edge direction (a convex shape is
 narrowest across one of its edges, so no sweep is needed); the best cut is taken where the parts
-together rate at least SPLIT_GAIN below the whole, and its parts are cut again, up to MAX_PARTS.
+together rate at least SPLIT_GAIN below the whole, and its parts are cut again, up to MAX_PARTS
+(where the best cut's parts would all take one heading, the next best, up to CUT_TRIES).
 Whether the parts are then flown at their own headings is decided on the real layouts
 (mavplan.planning.survey.plan): only where that costs less than one heading for the whole.
 """
@@ -26,7 +27,7 @@ import shapely.ops
 from shapely.geometry import LineString, Polygon
 from shapely.geometry.polygon import orient
 
-from mavplan.planning.survey.angle import SAME_DEG, candidate_headings, layout_cost, ranked_headings
+from mavplan.planning.survey.angle import SAME_DEG, apart_deg, candidate_headings, layout_cost, ranked_headings
 from mavplan.planning.survey.region import SurveyRegion, region_part
 
 MAX_PARTS = 4
@@ -93,7 +94,8 @@ def shape_cost(polygon: Polygon, spacing: float, speed: float) -> float:
     return min((layout_cost(polygon, polygon, h, spacing, speed) for h in headings), default=math.inf)
 
 
-def rated_cuts(polygon: Polygon, spacing: float, speed: float, cost: float | None = None) -> list[tuple[float, Polygon, Polygon]]:
+def rated_cuts(polygon: Polygon, spacing: float, speed: float,
+               cost: float | None = None) -> list[tuple[float, Polygon, Polygon]]:
     """The cuts whose two parts rate at least SPLIT_GAIN below the whole (``cost``: the whole's
     shape_cost), cheapest first: (the parts' cost, part, part)."""
     whole = shape_cost(polygon, spacing, speed) if cost is None else cost
@@ -134,14 +136,9 @@ def part_headings(region: SurveyRegion, spacing: float, speed: float) -> list[tu
             ranked = ranked_headings(sub, spacing, speed) if sub is not None else []
             if ranked:
                 out.append((sub, ranked[0]))
-        if len(out) >= 2 and any(_apart(h, out[0][1]) >= SAME_DEG for _, h in out):
+        if len(out) >= 2 and any(apart_deg(h, out[0][1]) >= SAME_DEG for _, h in out):
             return out
     return None
-
-
-def _apart(a: float, b: float) -> float:
-    d = abs(a - b) % 180.0
-    return min(d, 180.0 - d)
 
 
 __all__ = ["part_headings", "split_polygon", "rated_cuts", "reflex_cuts", "shape_cost", "MAX_PARTS"]

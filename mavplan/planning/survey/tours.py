@@ -181,9 +181,7 @@ class JointTours:
         self.lane_base = np.cumsum([0] + [len(p.lanes) for p in parts])
         self.cells = [Cell(tuple(int(s + self.slice_base[k]) for s in c.slices))
                       for k, p in enumerate(parts) for c in p.cells]
-        ts = [p.tours for p in parts]
-        self.tours = Tours(np.concatenate([t.entry for t in ts]), np.concatenate([t.exit for t in ts]),
-                           np.concatenate([t.length for t in ts]), np.concatenate([t.flip for t in ts]))
+        self.tours = _joined([p.tours for p in parts])
         self._slice_ways: Tours | None = None
 
     def _part(self, base: np.ndarray, i: int) -> tuple[int, int]:
@@ -198,9 +196,7 @@ class JointTours:
 
     def slice_ways(self) -> Tours:
         if self._slice_ways is None:
-            ts = [p.slice_ways() for p in self.parts]
-            self._slice_ways = Tours(np.concatenate([t.entry for t in ts]), np.concatenate([t.exit for t in ts]),
-                                     np.concatenate([t.length for t in ts]), np.concatenate([t.flip for t in ts]))
+            self._slice_ways = _joined([p.slice_ways() for p in self.parts])
         return self._slice_ways
 
     def slices_of(self, order: list[tuple[int, int]]) -> list[tuple[int, int]]:
@@ -212,6 +208,12 @@ class JointTours:
 
     def cell_of_slice(self) -> np.ndarray:
         return np.concatenate([p.cell_of_slice() + self.cell_base[k] for k, p in enumerate(self.parts)])
+
+
+def _joined(ts: list[Tours]) -> Tours:
+    """Several sets of tours as one (the units of each numbered on from the last)."""
+    return Tours(np.concatenate([t.entry for t in ts]), np.concatenate([t.exit for t in ts]),
+                 np.concatenate([t.length for t in ts]), np.concatenate([t.flip for t in ts]))
 
 
 def free_reach(world) -> Callable[[np.ndarray, np.ndarray], np.ndarray]:
