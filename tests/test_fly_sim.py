@@ -134,10 +134,11 @@ def test_a_plane_lands_at_the_goal_with_its_landing_sequence(sim, tmp_path):
 def test_fly_says_when_the_vehicle_is_not_the_scenarios_type(sim):
     plane = load_scenario(MISSIONS / "plane.yaml")
     s = sim("--home", query_start_home(0, plane))  # a copter
-    # (a copter flying a plane's mission never circles its end: the flight is cut short, the
-    # warning is what is looked at)
-    r = fly(MISSIONS / "plane.yaml", "--connect", s.url, "--planner", "visibility", "--json", "--flight-timeout", "60")
+    # (the warning, given before the flight, is what is looked at: the flight is cut short)
+    r = fly(MISSIONS / "plane.yaml", "--connect", s.url, "--planner", "visibility", "--json", "--flight-timeout", "2",
+            "--fence", "none")
     assert "vehicle.type is plane, but the vehicle reports itself as a multicopter" in r.stderr
+    assert r.returncode != 0 and "fly: planned" in r.stderr
 
 
 def test_px4s_mission_start_arms_the_vehicle_and_a_refused_arming_leaves_it_disarmed():

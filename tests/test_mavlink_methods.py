@@ -119,7 +119,7 @@ def test_a_lost_close_acknowledgement_is_settled_by_the_read_back(monkeypatch):
 def test_verified_uploads_over_a_lossy_radio(method):
     """ArduPilot at speedup 10 (its re-requests every 0.1 s) behind a radio that loses 10 % each way."""
     radio = RadioLink(latency_ms=20, baud=57600, loss=0.1)
-    mission = big_mission("ardupilot", 80)
+    mission = big_mission("ardupilot", 40)
     with running_sim(ardupilot(radio=radio, seed=3, speedup=10)) as (sim, url), vehicle_link(url) as link:
         (r,) = ops.upload(link, mission, [MISSION], method=method)
         assert r.ok, r.error

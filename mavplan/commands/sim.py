@@ -229,6 +229,9 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _serve(sim, duration) -> int:
+    import gc
+
+    gc.freeze()  # this process is the vehicle: what exists now lives as long as it, out of every collection
     try:
         sim.serve(duration)
     except KeyboardInterrupt:

@@ -177,6 +177,13 @@ class Telemetry:
         return None
 
 
+ARMING_REFUSALS = ("arming denied", "preflight fail", "arm:")  # PX4's and ArduPilot's STATUSTEXT
+
+
+def _refuses_to_arm(text: str) -> bool:
+    return text.lower().startswith(ARMING_REFUSALS)
+
+
 class Commander:
     """Commands for one vehicle over a link: modes, arming, mission start, message rates."""
 
@@ -213,6 +220,7 @@ class Commander:
         TEMPORARILY_REJECTED: PX4 denies MAV_CMD_MISSION_START until it has checked a mission
         that has just been uploaded."""
         give_up = time.monotonic() + patience
+        said = len(self.telemetry.texts)
         while True:
             try:
                 return self._command_once(cmd, params, timeout, retries, accept_in_progress)
@@ -220,6 +228,8 @@ class Commander:
                 if time.monotonic() >= give_up or getattr(exc, "result", None) not in (
                         MAV.MAV_RESULT_DENIED, MAV.MAV_RESULT_TEMPORARILY_REJECTED):
                     raise
+                if any(_refuses_to_arm(text) for _, text in self.telemetry.texts[said:]):
+                    raise  # the vehicle said why it will not arm: asking again will not change that
                 end = time.monotonic() + 0.2
                 while time.monotonic() < end:
                     self.pump(0.05)

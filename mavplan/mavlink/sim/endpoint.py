@@ -14,7 +14,6 @@ The endpoint is only the wire: what the vehicle stores lives in a
 
 from __future__ import annotations
 
-import gc
 import math
 import random
 import select
@@ -270,7 +269,6 @@ class SimVehicle(Served):
 
     def serve(self, duration: float | None = None) -> None:
         """Run until :meth:`stop` (or for ``duration`` wall seconds)."""
-        gc.freeze()  # what exists now lives as long as the vehicle: keep it out of every collection
         end = math.inf if duration is None else time.monotonic() + duration
         while not self._stop.is_set() and time.monotonic() < end:
             self.step(0.05)
