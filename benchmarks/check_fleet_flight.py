@@ -125,9 +125,17 @@ def read_ulog(path: Path) -> dict:
             "clock": (gps["timestamp"][ok] / 1e6, gps["time_utc_usec"][ok] / 1e6), "arms": arms}
 
 
-def read(path: Path) -> dict:
+def read(path: Path, boot_utc: float | None = None) -> dict:
+    """A log on UTC: by its GPS fixes' time, else (PX4 SIH sets none) by ``boot_utc``, the wall
+    time at the vehicle's boot (fleet_sitl.py measures it from SYSTEM_TIME)."""
     log = read_dataflash(path) if path.suffix.lower() == ".bin" else read_ulog(path)
     ct, utc = log["clock"]
+    if len(ct) < 2:
+        if boot_utc is None:
+            raise SystemExit(f"{path}: no GPS time in the log: give the vehicle's boot time (--boot-utc NAME=S, "
+                             "or --offsets-from fleet_sitl.py's fly.json)")
+        ct = np.asarray(log["t"], float)
+        utc = ct + boot_utc
     slope, offset = np.polyfit(ct, utc, 1)
     log["utc"] = offset + slope * log["t"]
     log["clock_fit"] = {"slope": float(slope), "residual_max_s": float(np.max(np.abs(offset + slope * ct - utc)))}
@@ -157,11 +165,12 @@ def clearance(f: Fleet, xy: np.ndarray) -> float:
     return float(worst)
 
 
-def check(f: Fleet, logs: dict[str, str], offsets: dict[str, float] | None = None) -> dict:
+def check(f: Fleet, logs: dict[str, str], offsets: dict[str, float] | None = None,
+          boots: dict[str, float] | None = None) -> dict:
     tracks, vehicles = {}, {}
     for name, where in logs.items():
         path = newest(where)
-        log = read(path)
+        log = read(path, (boots or {}).get(name))
         shift = float((offsets or {}).get(name, 0.0))
         log["utc"] = log["utc"] - shift
         log["arm_utc"] = [(t - shift, a) for t, a in log["arm_utc"]]
@@ -215,20 +224,24 @@ def main() -> int:
                     help="the vehicle's UTC less the true one (subtracted from its log's GPS time)")
     ap.add_argument("--offsets-from", default=None, metavar="FLY.JSON",
                     help="--utc-offset for every vehicle from fleet_sitl.py's fly.json (its median)")
+    ap.add_argument("--boot-utc", action="append", default=[], metavar="NAME=SECONDS",
+                    help="the wall time at the vehicle's boot, for a log without GPS time (PX4 SIH)")
     ap.add_argument("--json", default=None)
     args = ap.parse_args()
     f = Fleet(args.scenario)
     if args.separation is not None:
         f.separation = args.separation
     offsets = {n: float(v) for n, v in named(args.utc_offset).items()}
+    boots = {n: float(v) for n, v in named(args.boot_utc).items()}
     if args.offsets_from:
-        measured = json.loads(Path(args.offsets_from).read_text()).get("utc_offsets", {})
-        offsets = {**{n: v["median_s"] for n, v in measured.items()}, **offsets}
-    doc = check(f, named(args.log), offsets)
+        flown = json.loads(Path(args.offsets_from).read_text())
+        offsets = {**{n: v["median_s"] for n, v in flown.get("utc_offsets", {}).items()}, **offsets}
+        boots = {**{n: v["boot_utc_s"] for n, v in flown.get("boot_clocks", {}).items()}, **boots}
+    doc = check(f, named(args.log), offsets, boots)
     if args.solo:
         solo = {}
         for name, where in named(args.solo).items():
-            log = read(newest(where))
+            log = read(newest(where), 0.0)  # (a duration: the boot clock will do)
             a, b = flight_window(log)
             solo[name] = round(float(b - a), 2)
         doc["solo_s"] = solo

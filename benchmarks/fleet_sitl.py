@@ -93,9 +93,10 @@ class UtcWatch:
         import threading
 
         self.samples: dict[str, list[tuple[float, float]]] = {n: [] for n in sims}
+        self.boots: dict[str, list[tuple[float, float]]] = {n: [] for n in sims if isinstance(sims[n], Px4)}
         self.stop = threading.Event()
-        self.threads = [threading.Thread(target=self._watch, args=(n, s), daemon=True) for n, s in sims.items()
-                        if hasattr(s, "instance") and not isinstance(s, Px4)]
+        self.threads = [threading.Thread(target=self._watch_px4 if isinstance(s, Px4) else self._watch, args=(n, s),
+                                         daemon=True) for n, s in sims.items() if hasattr(s, "instance")]
         for th in self.threads:
             th.start()
 
@@ -115,6 +116,33 @@ class UtcWatch:
             if m is not None and m.time_unix_usec > 1e15:
                 self.samples[name].append((time.time(), m.time_unix_usec / 1e6))
         conn.close()
+
+    def _watch_px4(self, name: str, sim) -> None:
+        """PX4 SIH sets no GPS time, so its ULog has only its boot clock: SYSTEM_TIME's
+        time_boot_ms on its GCS link (UDP 18570 + I) against the wall clock."""
+        from pymavlink import mavutil
+
+        conn = mavutil.mavlink_connection(f"udpout:127.0.0.1:{18570 + sim.instance}", source_system=250)
+        asked = 0.0
+        while not self.stop.is_set():
+            if time.monotonic() - asked > 2.0:  # PX4 answers whoever speaks to it first
+                conn.mav.heartbeat_send(6, 8, 0, 0, 0)  # a GCS
+                conn.mav.command_long_send(0, 0, 511, 0, 2, 500000, 0, 0, 0, 0, 0)
+                asked = time.monotonic()
+            m = conn.recv_match(type="SYSTEM_TIME", blocking=True, timeout=0.5)
+            if m is not None and m.time_boot_ms > 0:
+                self.boots[name].append((time.time(), m.time_boot_ms / 1e3))
+        conn.close()
+
+    def boot_clocks(self) -> dict[str, dict]:
+        """Per PX4 vehicle: the wall time at its boot (its clock 0), from the least late SYSTEM_TIME."""
+        out = {}
+        for n, rows in self.boots.items():
+            if rows:
+                d = np.array([wall - boot for wall, boot in rows])
+                out[n] = {"boot_utc_s": round(float(d.min()), 4), "spread_s": round(float(np.median(d) - d.min()), 4),
+                          "samples": len(d)}
+        return out
 
     def offsets(self) -> dict[str, dict]:
         """Per vehicle: its UTC minus this machine's (the median over the flight; the least is
@@ -142,8 +170,9 @@ def fly(scenario: Path, sims: dict, report: Path, planner: str, timeout: float) 
         r = subprocess.run(args, capture_output=True, text=True, timeout=timeout)
     finally:
         offsets = watch.offsets()
+        boots = watch.boot_clocks()
     return {"exit_code": r.returncode, "wall_s": round(time.monotonic() - t0, 1), "stderr": r.stderr[-6000:],
-            "utc_offsets": offsets, "summary": json.loads(r.stdout.splitlines()[-1]) if r.stdout.strip() else None}
+            "utc_offsets": offsets, "boot_clocks": boots, "summary": json.loads(r.stdout.splitlines()[-1]) if r.stdout.strip() else None}
 
 
 def main() -> int:
