@@ -96,35 +96,132 @@ def build_route(world: World, passes: list[tuple[SlicePass, int]], home: np.ndar
             kind, pts, extra = pieces[k]
             pieces[k] = (kind, joiner.path(pts[0], pts[-1], kind), extra)
     if turn_radius:
-        pieces = _round_turns(world, pieces, joins, turn_radius)
+        pieces = _round_turns(world, pieces, joins, turn_radius, joiner)
     return _assemble(home, pieces, joiner.planned - before, joiner.seconds)
 
 
-def _round_turns(world: World, pieces, joins: list[int], radius: float):
+def _round_turns(world: World, pieces, joins: list[int], radius: float, joiner: Joiner):
     """A plane's joins with their corners rounded: each join with the legs next to it (its
     turnarounds, so that the arc starts where the camera is off; where a lane has none, as at an
     obstacle, the lane itself, which the arc then shortens), the arc's ends moved onto them.
-    What still turns too tight is refused by the survey's turn check."""
-    from mavplan.planning.smoothing.arcs import round_corners
+    A join that still turns too tight (one that meets its lane head-on) is flown through the
+    best of the approaches beside the lane's ends (mavplan.planning.survey.approach); what
+    still turns too tight is refused by the survey's turn check. The way from the take-off
+    point, where its first leg is too short for the climb-out, starts with one instead (see
+    approach.departures)."""
+    from mavplan.planning.survey.approach import best_approach, climb_room, direction
 
     out = list(pieces)
     for k in joins:
         kind, pts, extra = out[k]
-        prev_ok = k > 0 and out[k - 1][0] in ("turnaround", "lane")
-        next_ok = k + 1 < len(out) and out[k + 1][0] in ("turnaround", "lane")
-        path = np.vstack(([out[k - 1][1][0]] if prev_ok else []) + [pts] + ([out[k + 1][1][-1]] if next_ok else []))
-        rounded, _ = round_corners(world, path, radius)
-        if not world.path_free(rounded):
+        before, after = _beside(out, k, -1, radius), _beside(out, k, 1, radius)
+        head = out[before[-1]][1][0] if before else None
+        tail = out[after[-1]][1][-1] if after else None
+        # where the arcs may use the lane itself, they shorten it by a turn radius at most
+        lanes = (out[before[0]][1][0] if len(before) == 2 else None, out[after[0]][1][-1] if len(after) == 2 else None)
+        plan = lambda a, b: joiner.paths(a[None], b[None])[0]  # noqa: E731
+        if k == 0 and not before and float(np.hypot(*(pts[1] - pts[0]))) < climb_room(radius):
+            rounded = _climb_out(world, pts, tail, radius, plan, lanes)
+        else:
+            rounded = _fly(world, head, pts, tail, radius, lanes=lanes)
+            if rounded is None or not _wide(rounded, radius):
+                into = direction(head, pts[0]) if head is not None else None
+                leave = direction(pts[-1], tail) if after else None
+                other = best_approach(world, pts[0], pts[-1], into, leave, radius, plan,
+                                      lambda p: _flyable(world, head, p, tail, radius, lanes=lanes))
+                if other is not None:
+                    rounded = _fly(world, head, other, tail, radius, lanes=lanes)
+        if rounded is None:
             continue
-        inner = rounded[1 if prev_ok else 0: len(rounded) - (1 if next_ok else 0)]
+        inner = rounded[1 if before else 0: len(rounded) - (1 if after else 0)]
         if len(inner) < 2:
             continue
-        if prev_ok:
-            out[k - 1] = (out[k - 1][0], np.array([out[k - 1][1][0], inner[0]]), out[k - 1][2])
-        if next_ok:
-            out[k + 1] = (out[k + 1][0], np.array([inner[-1], out[k + 1][1][-1]]), out[k + 1][2])
+        if before:
+            _cut(out, before, inner[0], -1)
+        if after:
+            _cut(out, after, inner[-1], 1)
         out[k] = (kind, inner, extra)
     return out
+
+
+def _beside(out, k: int, step: int, radius: float) -> list[int]:
+    """The legs beside join k (step -1: before it, 1: after) that its arcs may use: its
+    turnaround, and the lane beyond where the turnaround is shorter than the radius (an obstacle
+    or the edge close to the lane's end); none where the join meets no lane."""
+    j = k + step
+    if not 0 <= j < len(out) or out[j][0] not in ("turnaround", "lane"):
+        return []
+    if out[j][0] == "turnaround" and 0 <= j + step < len(out) and out[j + step][0] == "lane" and \
+            float(np.hypot(*(out[j][1][-1] - out[j][1][0]))) < radius:
+        return [j, j + step]
+    return [j]
+
+
+def _cut(out, legs: list[int], at: np.ndarray, step: int) -> None:
+    """The legs beside a join (``legs``, nearest first) cut where its rounded path leaves
+    (step -1) or meets (step 1) them, at ``at``: the turnaround, or the lane beyond it, which the
+    arc then shortens (its turnaround left empty)."""
+    near = legs[0]
+    if len(legs) == 2:
+        lane = out[legs[1]][1]
+        d = lane[-1] - lane[0]
+        joint = lane[-1] if step < 0 else lane[0]
+        if step * float(np.dot(at - joint, d)) > 0:  # on the lane itself
+            ends = (lane[0], at) if step < 0 else (at, lane[-1])
+            out[legs[1]] = (out[legs[1]][0], np.array(ends), out[legs[1]][2])
+            out[near] = (out[near][0], np.array([at, at]), out[near][2])
+            return
+    pts = out[near][1]
+    ends = (pts[0], at) if step < 0 else (at, pts[-1])
+    out[near] = (out[near][0], np.array(ends), out[near][2])
+
+
+def _climb_out(world: World, pts: np.ndarray, tail: np.ndarray | None, radius: float, plan,
+               lanes: tuple) -> np.ndarray | None:
+    """The way from the take-off point ``pts[0]`` to the first lane with a straight climb-out
+    first (approach.departures, each tried with the approaches of best_approach), rounded; the
+    way as it is, rounded, where none flies."""
+    from mavplan.planning.survey.approach import best_approach, climb_room, departures, direction
+
+    start, need = pts[0], climb_room(radius)
+    leave = direction(pts[-1], tail) if tail is not None else None
+    for depart in departures(world, start, pts[1], pts[-1], radius):
+        other = best_approach(world, depart, pts[-1], direction(start, depart), leave, radius, plan,
+                              lambda p: _flyable(world, start, p, tail, radius, need, lanes))
+        if other is not None:
+            return _fly(world, start, other, tail, radius, need, lanes)
+    return _fly(world, None, pts, tail, radius, lanes=lanes)
+
+
+def _fly(world: World, head: np.ndarray | None, pts: np.ndarray, tail: np.ndarray | None,
+         radius: float, first: float = 0.0, lanes: tuple = (None, None)) -> np.ndarray | None:
+    """The join ``pts`` with the legs' far ends ``head`` and ``tail`` (where given), its corners
+    rounded to ``radius``; None where the rounded path is not free, its first leg is shorter
+    than ``first``, or it leaves or meets a lane more than a radius from the lane's end
+    (``lanes``: the exit of the lane before, the entry of the lane after, where the arcs may
+    use them)."""
+    from mavplan.planning.smoothing.arcs import round_corners
+
+    path = np.vstack(([head] if head is not None else []) + [pts] + ([tail] if tail is not None else []))
+    rounded, _ = round_corners(world, path, radius)
+    if first and float(np.hypot(*(rounded[1] - rounded[0]))) < first:
+        return None
+    for end, at in zip(lanes, (rounded[1], rounded[-2])):
+        if end is not None and float(np.hypot(*(at - end))) > radius * (1 + 1e-6):
+            return None
+    return rounded if world.path_free(rounded) else None
+
+
+def _flyable(world: World, head, pts: np.ndarray, tail, radius: float, first: float = 0.0,
+             lanes: tuple = (None, None)) -> np.ndarray | None:
+    rounded = _fly(world, head, pts, tail, radius, first, lanes)
+    return rounded if rounded is not None and _wide(rounded, radius) else None
+
+
+def _wide(path: np.ndarray, radius: float) -> bool:
+    from mavplan.scenario.vehicles import flyable_radius
+
+    return bool(flyable_radius(path)[0] >= radius * (1 - 1e-3))
 
 
 def _assemble(home: np.ndarray, pieces, planned: int, planner_s: float) -> Route:
