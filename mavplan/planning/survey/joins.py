@@ -78,6 +78,21 @@ class Joiner:
                          f"{b[1]:.1f}) m keeps the wingspan from the obstacles")
         return found
 
+    def plain(self, a: np.ndarray, b: np.ndarray) -> np.ndarray | None:
+        """The path from a to b smoothed without a turn radius (a plane's join rounded later
+        with the legs round it), straight where free; None where there is none."""
+        key = ("plain",) + self._key(a, b)
+        if key not in self.cache:
+            if bool(self.world.segments_free(a[None], b[None])[0]):
+                self.cache[key] = np.array([a, b], float)
+            else:
+                turn, self.smoothing = self.smoothing, SmoothOptions()
+                try:
+                    self.cache[key] = self._plan(a[None], b[None])[0]
+                finally:
+                    self.smoothing = turn
+        return self.cache[key]
+
     def _plan(self, a: np.ndarray, b: np.ndarray) -> list[np.ndarray | None]:
         """Planned paths: the planner built on first use, then asked one query at a time."""
         if not len(a):

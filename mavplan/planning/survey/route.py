@@ -119,14 +119,15 @@ def _round_turns(world: World, pieces, joins: list[int], radius: float, joiner: 
         tail = out[after[-1]][1][-1] if after else None
         # where the arcs may use the lane itself, they shorten it by a turn radius at most
         lanes = (out[before[0]][1][0] if len(before) == 2 else None, out[after[0]][1][-1] if len(after) == 2 else None)
-        plan = lambda a, b: joiner.paths(a[None], b[None])[0]  # noqa: E731
+        plan = joiner.plain
+        into = direction(head, pts[0]) if head is not None else None
+        leave = direction(pts[-1], tail) if after else None
+        lanes = lanes + (into, leave)
         if k == 0 and not before and float(np.hypot(*(pts[1] - pts[0]))) < climb_room(radius):
             rounded = _climb_out(world, pts, tail, radius, plan, lanes)
         else:
             rounded = _fly(world, head, pts, tail, radius, lanes=lanes)
-            if rounded is None or not _wide(rounded, radius):
-                into = direction(head, pts[0]) if head is not None else None
-                leave = direction(pts[-1], tail) if after else None
+            if rounded is None or not _wide(rounded, radius, lanes):
                 other = best_approach(world, pts[0], pts[-1], into, leave, radius, plan,
                                       lambda p: _flyable(world, head, p, tail, radius, lanes=lanes))
                 if other is not None:
@@ -206,7 +207,7 @@ def _fly(world: World, head: np.ndarray | None, pts: np.ndarray, tail: np.ndarra
     rounded, _ = round_corners(world, path, radius)
     if first and float(np.hypot(*(rounded[1] - rounded[0]))) < first:
         return None
-    for end, at in zip(lanes, (rounded[1], rounded[-2])):
+    for end, at in zip(lanes[:2], (rounded[1], rounded[-2])):
         if end is not None and float(np.hypot(*(at - end))) > radius * (1 + 1e-6):
             return None
     return rounded if world.path_free(rounded) else None
@@ -215,13 +216,19 @@ def _fly(world: World, head: np.ndarray | None, pts: np.ndarray, tail: np.ndarra
 def _flyable(world: World, head, pts: np.ndarray, tail, radius: float, first: float = 0.0,
              lanes: tuple = (None, None)) -> np.ndarray | None:
     rounded = _fly(world, head, pts, tail, radius, first, lanes)
-    return rounded if rounded is not None and _wide(rounded, radius) else None
+    return rounded if rounded is not None and _wide(rounded, radius, lanes) else None
 
 
-def _wide(path: np.ndarray, radius: float) -> bool:
+def _wide(path: np.ndarray, radius: float, lanes: tuple = (None,) * 4) -> bool:
+    """Whether ``path`` turns no tighter than ``radius``, with the lanes it leaves and meets
+    (``lanes[2:]``: their headings, where it has them) flown straight on before and after it:
+    an arc whose corner was pushed aside must still meet its lane's line head-on."""
     from mavplan.scenario.vehicles import flyable_radius
 
-    return bool(flyable_radius(path)[0] >= radius * (1 - 1e-3))
+    into, leave = lanes[2:] if len(lanes) == 4 else (None, None)
+    ext = np.vstack(([path[0] - 4 * radius * into] if into is not None else []) + [path] +
+                    ([path[-1] + 4 * radius * leave] if leave is not None else []))
+    return bool(flyable_radius(ext)[0] >= radius * (1 - 1e-3))
 
 
 def _assemble(home: np.ndarray, pieces, planned: int, planner_s: float) -> Route:
