@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import json
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -334,6 +335,50 @@ def test_a_planes_survey_takes_its_lanes_in_passes_and_turns_at_its_radius(tmp_p
     seg = np.asarray(result["path"])[np.asarray(result["camera_on"])]
     across = seg[:, 0, 1]  # lanes run east-west here
     assert np.all(np.abs(np.diff(across)) >= 2 * radius - 1e-6)
+
+
+def test_a_join_that_meets_its_lane_head_on_is_flown_round_beside_the_lanes_end():
+    from mavplan.planning.smoothing.arcs import round_corners
+    from mavplan.planning.survey.approach import approaches, best_approach
+    from mavplan.scenario.vehicles import flyable_radius
+    from mavplan.world.free_space import World
+
+    # a wall just east of the lanes' ends (grown by the wingspan: from x = 54)
+    world = World.from_scenario(parse_scenario(doc(obstacles=[{"polygon": [[56, 30], [60, 30], [60, 73], [56, 73]]}])))
+    r = 4.0
+    # flying east into a (50, 50), then along a lane westward from b, 3 m to its north: a U-turn
+    a, b = np.array([50.0, 50.0]), np.array([50.0, 53.0])
+    into, out = np.array([1.0, 0.0]), np.array([-1.0, 0.0])
+    head, tail = a - r * into, b + r * out  # turnarounds of one radius
+
+    def fly(p):
+        rounded, _ = round_corners(world, np.vstack([head, p, tail]), r)
+        ok = world.path_free(rounded) and flyable_radius(rounded)[0] >= r * (1 - 1e-3)
+        return rounded if ok else None
+
+    assert fly(np.array([a, b])) is None  # straight across: no room to turn
+    chains = approaches(b, out, r)
+    assert len(chains) == 7 and all(np.hypot(*(c[-1] - b)) == pytest.approx(2.2 * r) for c in chains[1:])
+    path = best_approach(world, a, b, into, out, r, lambda p, q: np.array([p, q]), fly)
+    assert path is not None and np.allclose(path[0], a) and np.allclose(path[-1], b)
+    assert flyable_radius(round_corners(world, np.vstack([head, path, tail]), r)[0])[0] >= r * (1 - 1e-3)
+
+
+def test_a_planes_survey_of_the_example_field_turns_at_its_radius_and_climbs_out_straight():
+    from mavplan.planning.survey import plan_survey
+    from mavplan.planning.survey.approach import climb_room
+    from mavplan.scenario.vehicles import flyable_radius
+
+    d = yaml.safe_load(open(Path(__file__).resolve().parent.parent / "missions" / "survey.yaml"))
+    d["vehicle"]["type"] = "plane"
+    plan = plan_survey(parse_scenario(d), 0)
+    radius = plan.settings.turn_radius
+    path = plan.route.path
+    assert flyable_radius(path)[0] >= radius * (1 - 1e-3)
+    assert plan.min_clearance_m >= plan.world.inflation
+    # the take-off at (-20, -20) is 30 m from the first lane: the way starts with a climb-out
+    assert np.hypot(*(path[1] - path[0])) >= climb_room(radius) - 1e-6
+    assert plan.coverage.fraction > 0.95
 
 
 def test_the_light_copy_of_the_survey_formats_agrees():
