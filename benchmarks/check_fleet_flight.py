@@ -127,7 +127,7 @@ def read_ulog(path: Path) -> dict:
 
 def read(path: Path, boot_utc: float | None = None) -> dict:
     """A log on UTC: by its GPS fixes' time, else (PX4 SIH sets none) by ``boot_utc``, the wall
-    time at the vehicle's boot (fleet_sitl.py measures it from SYSTEM_TIME)."""
+    time at the vehicle's boot (fleet_sitl.py measures it from the messages it streams)."""
     log = read_dataflash(path) if path.suffix.lower() == ".bin" else read_ulog(path)
     ct, utc = log["clock"]
     if len(ct) < 2:

@@ -118,8 +118,9 @@ class UtcWatch:
         conn.close()
 
     def _watch_px4(self, name: str, sim) -> None:
-        """PX4 SIH sets no GPS time, so its ULog has only its boot clock: SYSTEM_TIME's
-        time_boot_ms on its GCS link (UDP 18570 + I) against the wall clock."""
+        """PX4 SIH sets no GPS time, so its ULog has only its boot clock: the time_boot_ms of
+        LOCAL_POSITION_NED (streamed on its GCS link, UDP 18570 + I; PX4 stamps it with the
+        sample's boot time, as its log does) against the wall clock."""
         from pymavlink import mavutil
 
         conn = mavutil.mavlink_connection(f"udpout:127.0.0.1:{18570 + sim.instance}", source_system=250)
@@ -127,15 +128,14 @@ class UtcWatch:
         while not self.stop.is_set():
             if time.monotonic() - asked > 2.0:  # PX4 answers whoever speaks to it first
                 conn.mav.heartbeat_send(6, 8, 0, 0, 0)  # a GCS
-                conn.mav.command_long_send(0, 0, 511, 0, 2, 500000, 0, 0, 0, 0, 0)
                 asked = time.monotonic()
-            m = conn.recv_match(type="SYSTEM_TIME", blocking=True, timeout=0.5)
+            m = conn.recv_match(type="LOCAL_POSITION_NED", blocking=True, timeout=0.5)
             if m is not None and m.time_boot_ms > 0:
                 self.boots[name].append((time.time(), m.time_boot_ms / 1e3))
         conn.close()
 
     def boot_clocks(self) -> dict[str, dict]:
-        """Per PX4 vehicle: the wall time at its boot (its clock 0), from the least late SYSTEM_TIME."""
+        """Per PX4 vehicle: the wall time at its boot (its clock 0), from the least late message."""
         out = {}
         for n, rows in self.boots.items():
             if rows:

@@ -41,10 +41,9 @@ def test_every_map_plans_with_the_defaults(name, wingspan, tmp_path, capsys):
     scenario = _variant(tmp_path, name, wingspan)
     out = tmp_path / "out"
     planner = PLANNERS.get(name, "all") if wingspan is None else "visibility"
-    survey = "surveys" in yaml.safe_load(scenario.read_text())  # planned by `mavplan survey`
-    if survey:
-        planner = "visibility"
-    code = main(["survey" if survey else "plan", str(scenario), "--planner", planner, "--no-figures", "--out", str(out)])
+    doc = yaml.safe_load(scenario.read_text())
+    survey = "surveys" in doc and not doc.get("queries")  # plan plans its surveys, as mavplan survey does
+    code = main(["plan", str(scenario), "--planner", planner, "--no-figures", "--out", str(out)])
     err = capsys.readouterr().err
     assert "internal error" not in err and "Traceback" not in err
     if code == 2:  # only a scenario that is itself invalid at this wingspan

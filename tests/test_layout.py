@@ -149,7 +149,7 @@ def test_few_modules_lie_loose_at_the_root():
 def test_commands_import_no_other_commands_names():
     """A command module imports from the shared command modules only, never from another command."""
     shared = {"mavplan.commands", "mavplan.commands.common", "mavplan.commands.flags", "mavplan.commands.arg_types",
-              "mavplan.commands.mavlink_common", "mavplan.commands.mission_source"}
+              "mavplan.commands.mavlink_common", "mavplan.commands.mission_source", "mavplan.commands.survey_run"}
     wrong = sorted(f"{a} imports {b}" for a, deps in GRAPH.items() if stage_of(a) == "commands"
                    for b in deps if stage_of(b) == "commands" and b not in shared)
     assert not wrong, wrong

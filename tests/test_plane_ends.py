@@ -35,8 +35,7 @@ def as_plane(name: str, folder: Path) -> Path:
 @pytest.mark.parametrize("name", sorted(p.name for p in MISSIONS.glob("*.yaml")))
 def test_plan_for_a_plane_exits_0_on_every_map_with_its_default_end(name, tmp_path):
     path = as_plane(name, tmp_path)
-    command = "survey" if "surveys" in yaml.safe_load(path.read_text()) else "plan"
-    r = subprocess.run([sys.executable, "-m", "mavplan", command, str(path), "--out", str(tmp_path / "out"),
+    r = subprocess.run([sys.executable, "-m", "mavplan", "plan", str(path), "--out", str(tmp_path / "out"),
                         "--no-figures", "--formats", "plan", "-q"], capture_output=True, text=True, timeout=600)
     assert r.returncode == 0, r.stderr[-2000:]
 

@@ -144,9 +144,16 @@ def test_too_many_items_says_how_to_split(tmp_path, capsys):
     assert "more than the limit of 40 (set by --max-items)" in err and "split the survey into" in err, err
 
 
-def test_plan_on_a_survey_only_scenario_says_there_are_no_queries(tmp_path, capsys):
-    code, _, err = run(capsys, "plan", write(tmp_path, doc()), "--out", tmp_path / "out", "--no-figures")
-    assert code == 2 and "no queries" in err, err
+def test_plan_on_a_survey_only_scenario_plans_its_surveys_as_survey_does(tmp_path, capsys):
+    path = write(tmp_path, doc())
+    code, _, err = run(capsys, "plan", path, "--out", tmp_path / "plan", "--no-figures", "--planner", "all")
+    assert code == 0 and "planning its surveys, as mavplan survey does" in err, err
+    code, _, err = run(capsys, "survey", path, "--out", tmp_path / "survey", "--no-figures")
+    assert code == 0, err
+    planned = json.loads((tmp_path / "plan" / "result.json").read_text())["surveys"][0]
+    surveyed = json.loads((tmp_path / "survey" / "result.json").read_text())["surveys"][0]
+    assert planned["planner"] == surveyed["planner"] == "visibility"
+    assert planned["path"] == surveyed["path"] and (tmp_path / "plan" / "survey0.plan").exists()
 
 
 # --------------------------------------------------------------------------- the survey itself

@@ -69,6 +69,8 @@ def _plan(args: argparse.Namespace, figures) -> int:
     from mavplan.planning.smoothing.smooth import SmoothOptions
 
     scenario, world = load_world(args.scenario)
+    if scenario.surveys and not scenario.queries:
+        return _plan_surveys(args, figures)
     if scenario.fleet:
         figures.show(scenario, world, [])  # the fleet's figure is drawn here
         return _plan_fleet(args, scenario, world)
@@ -217,6 +219,19 @@ def _plan_fleet(args: argparse.Namespace, scenario, world) -> int:
         json.dump(doc, sys.stdout, indent=1)
         sys.stdout.write("\n")
     return 0
+
+
+def _plan_surveys(args: argparse.Namespace, figures) -> int:
+    """A scenario with surveys and no queries: its surveys, as `mavplan survey` plans them
+    (mavplan.commands.survey_run), with this command's planner (the shortest for 'all')."""
+    from mavplan.commands.survey_run import plan_surveys
+
+    info("the scenario has surveys and no queries: planning its surveys, as mavplan survey does")
+    args.survey = "all"
+    if args.planner == "all":
+        args.planner = "visibility"
+    args.formats = tuple(f for f in args.formats if f != "html")  # (a survey has no HTML view)
+    return plan_surveys(args, figures)
 
 
 def _record_fence_margins(doc: dict, fitted: dict, options) -> str | None:
