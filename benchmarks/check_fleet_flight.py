@@ -125,17 +125,18 @@ def read_ulog(path: Path) -> dict:
             "clock": (gps["timestamp"][ok] / 1e6, gps["time_utc_usec"][ok] / 1e6), "arms": arms}
 
 
-def read(path: Path, boot_utc: float | None = None) -> dict:
-    """A log on UTC: by its GPS fixes' time, else (PX4 SIH sets none) by ``boot_utc``, the wall
-    time at the vehicle's boot (fleet_sitl.py measures it from the messages it streams)."""
+def read(path: Path, boot: tuple[float, float] | None = None) -> dict:
+    """A log on UTC: by its GPS fixes' time, else (PX4 SIH sets none) by ``boot``, the wall
+    time at the vehicle's boot and its clock's rate (fleet_sitl.py measures them from the
+    messages it streams)."""
     log = read_dataflash(path) if path.suffix.lower() == ".bin" else read_ulog(path)
     ct, utc = log["clock"]
     if len(ct) < 2:
-        if boot_utc is None:
+        if boot is None:
             raise SystemExit(f"{path}: no GPS time in the log: give the vehicle's boot time (--boot-utc NAME=S, "
                              "or --offsets-from fleet_sitl.py's fly.json)")
         ct = np.asarray(log["t"], float)
-        utc = ct + boot_utc
+        utc = boot[0] + boot[1] * ct
     slope, offset = np.polyfit(ct, utc, 1)
     log["utc"] = offset + slope * log["t"]
     log["clock_fit"] = {"slope": float(slope), "residual_max_s": float(np.max(np.abs(offset + slope * ct - utc)))}
@@ -166,7 +167,7 @@ def clearance(f: Fleet, xy: np.ndarray) -> float:
 
 
 def check(f: Fleet, logs: dict[str, str], offsets: dict[str, float] | None = None,
-          boots: dict[str, float] | None = None) -> dict:
+          boots: dict[str, tuple[float, float]] | None = None) -> dict:
     tracks, vehicles = {}, {}
     for name, where in logs.items():
         path = newest(where)
@@ -232,16 +233,16 @@ def main() -> int:
     if args.separation is not None:
         f.separation = args.separation
     offsets = {n: float(v) for n, v in named(args.utc_offset).items()}
-    boots = {n: float(v) for n, v in named(args.boot_utc).items()}
+    boots = {n: (float(v), 1.0) for n, v in named(args.boot_utc).items()}
     if args.offsets_from:
         flown = json.loads(Path(args.offsets_from).read_text())
         offsets = {**{n: v["median_s"] for n, v in flown.get("utc_offsets", {}).items()}, **offsets}
-        boots = {**{n: v["boot_utc_s"] for n, v in flown.get("boot_clocks", {}).items()}, **boots}
+        boots = {**{n: (v["boot_utc_s"], v["rate"]) for n, v in flown.get("boot_clocks", {}).items()}, **boots}
     doc = check(f, named(args.log), offsets, boots)
     if args.solo:
         solo = {}
         for name, where in named(args.solo).items():
-            log = read(newest(where), 0.0)  # (a duration: the boot clock will do)
+            log = read(newest(where), (0.0, 1.0))  # (a duration: the boot clock will do)
             a, b = flight_window(log)
             solo[name] = round(float(b - a), 2)
         doc["solo_s"] = solo

@@ -135,13 +135,19 @@ class UtcWatch:
         conn.close()
 
     def boot_clocks(self) -> dict[str, dict]:
-        """Per PX4 vehicle: the wall time at its boot (its clock 0), from the least late message."""
+        """Per PX4 vehicle: its boot clock on the wall clock, wall = boot_utc_s + rate x boot (PX4
+        SIH's clock runs a little slow even at speedup 1): a line through the least late message
+        of each of 20 spans of the flight (a message arrives late, never early)."""
         out = {}
         for n, rows in self.boots.items():
-            if rows:
-                d = np.array([wall - boot for wall, boot in rows])
-                out[n] = {"boot_utc_s": round(float(d.min()), 4), "spread_s": round(float(np.median(d) - d.min()), 4),
-                          "samples": len(d)}
+            if len(rows) < 40:
+                continue
+            wall, boot = np.array(rows).T
+            keep = [k[np.argmin(wall[k] - boot[k])] for k in np.array_split(np.arange(len(rows)), 20)]
+            rate, at_boot = np.polyfit(boot[keep], wall[keep], 1)
+            late = wall - (at_boot + rate * boot)
+            out[n] = {"boot_utc_s": round(float(at_boot), 4), "rate": round(float(rate), 6),
+                      "late_median_s": round(float(np.median(late)), 4), "samples": len(rows)}
         return out
 
     def offsets(self) -> dict[str, dict]:

@@ -211,3 +211,17 @@ def test_the_sim_stands_at_its_scenario_first_start(tmp_path):
     bad = subprocess.run([sys.executable, "-m", "mavplan", "sim", "--listen", "udpin:127.0.0.1:0", "--scenario",
                           tmp_path / "missing.yaml"], capture_output=True, text=True, timeout=60)
     assert bad.returncode == 2 and len(bad.stderr.strip().splitlines()) == 1 and "missing.yaml" in bad.stderr
+
+
+def test_a_vehicle_that_sends_no_gps_is_told_apart_from_one_without_a_fix():
+    """`mavplan sim` without --fly sends no GPS_RAW_INT: fly says so (and gives up after 30 s)
+    instead of waiting five minutes for a fix that cannot come."""
+    from mavplan.dialect import MAV
+    from mavplan.mavlink.control import Telemetry
+
+    t = Telemetry(1, 1)
+    assert "sends no GPS_RAW_INT" in t.waiting_for("ardupilot") and "without --fly" in t.waiting_for("px4")
+    gps = MAV.MAVLink_gps_raw_int_message(0, 1, 0, 0, 0, 65535, 65535, 65535, 65535, 0)
+    gps.pack(MAV.MAVLink(None, srcSystem=1, srcComponent=1))  # from the vehicle
+    t(gps, 0.0)
+    assert t.waiting_for("ardupilot") == "a 3D GPS fix (fix type 1, 0 satellites)"

@@ -36,6 +36,7 @@ EXIT_CLEARANCE = 8  # flown to the end, but the track came closer than the wings
 # Wall seconds to keep asking PX4 for MISSION_START while it answers DENIED (a new mission not
 # checked yet) or TEMPORARILY_REJECTED (arming refused for now): the vehicle is still disarmed.
 PX4_START_PATIENCE_S = 10.0
+NO_GPS_WALL_S = 30.0  # a vehicle that has sent no GPS_RAW_INT in this long (streams asked for) never will
 
 STREAMS = {  # messages the flight follows, per second of vehicle time
     MAV.MAVLINK_MSG_ID_GLOBAL_POSITION_INT: 10, MAV.MAVLINK_MSG_ID_SYS_STATUS: 2, MAV.MAVLINK_MSG_ID_GPS_RAW_INT: 2,
@@ -184,7 +185,8 @@ def configure(cmd: Commander, say: Progress, changes=None, known: dict | None = 
 def wait_ready(cmd: Commander, timeout_s: float, say: Progress) -> None:
     """Until the vehicle can arm; says what it is still waiting for when that changes."""
     t = cmd.telemetry
-    wall_end = time.monotonic() + max(timeout_s, 30.0)  # a vehicle whose clock does not run
+    began = time.monotonic()
+    wall_end = began + max(timeout_s, 30.0)  # a vehicle whose clock does not run
     start_vt = None
     last = None
     quiet_until = time.monotonic() + 0.5  # the first telemetry takes a moment to arrive
@@ -201,8 +203,10 @@ def wait_ready(cmd: Commander, timeout_s: float, say: Progress) -> None:
             say(f"waiting for {missing}")
             last = missing
         vt = t.vehicle_time()
-        if (start_vt is not None and vt - start_vt > timeout_s) or time.monotonic() > wall_end:
-            raise FlightError(f"the vehicle was not ready to arm after {timeout_s:g} s: still waiting for {missing}",
+        silent_gps = not t.gps_heard and time.monotonic() - began > NO_GPS_WALL_S
+        if (start_vt is not None and vt - start_vt > timeout_s) or time.monotonic() > wall_end or silent_gps:
+            waited = time.monotonic() - began if silent_gps else timeout_s
+            raise FlightError(f"the vehicle was not ready to arm after {waited:.0f} s: still waiting for {missing}",
                               "not_ready")
 
 

@@ -64,6 +64,7 @@ class Telemetry:
     recording: bool = False
     gps_fix: int = 0
     satellites: int = 0
+    gps_heard: bool = False  # a GPS_RAW_INT has come
     sensors_present: int = 0
     sensors_health: int = 0
     landed_state: int = 0
@@ -110,6 +111,7 @@ class Telemetry:
             self.sensors_health = int(msg.onboard_control_sensors_health)
         elif kind == "GPS_RAW_INT":
             self.gps_fix, self.satellites = int(msg.fix_type), int(msg.satellites_visible)
+            self.gps_heard = True
         elif kind == "EXTENDED_SYS_STATE":
             self.landed_state = int(msg.landed_state)
         elif kind == "MISSION_CURRENT":
@@ -156,6 +158,9 @@ class Telemetry:
         reports its pre-arm checks healthy about 20 s (simulation time) before its EKF leaves
         constant-position mode, and refuses to arm until then ("Arm: Need Position Estimate",
         measured on SITL); then the pre-arm checks themselves."""
+        if not self.gps_heard:
+            return ("a 3D GPS fix (the vehicle sends no GPS_RAW_INT: a vehicle that does not fly, such as "
+                    "`mavplan sim` without --fly, cannot be flown)")
         if self.gps_fix < 3:
             return f"a 3D GPS fix (fix type {self.gps_fix}, {self.satellites} satellites)"
         if flavour == "ardupilot":
