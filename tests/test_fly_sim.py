@@ -210,3 +210,37 @@ def test_the_sim_stands_at_its_scenario_first_start(tmp_path):
     bad = subprocess.run([sys.executable, "-m", "mavplan", "sim", "--listen", "udpin:127.0.0.1:0", "--scenario",
                           tmp_path / "missing.yaml"], capture_output=True, text=True, timeout=60)
     assert bad.returncode == 2 and len(bad.stderr.strip().splitlines()) == 1 and "missing.yaml" in bad.stderr
+
+
+FIELD_E = Path(__file__).resolve().parent.parent / "benchmarks" / "data" / "plane_maps_unseen" / "plane-field-e.yaml"
+
+
+def test_sim_home_takes_a_yaw_as_ardupilot_sitl_does():
+    from mavplan.commands.sim import home_spec
+
+    point, yaw = home_spec("-35.3614593,149.1657871,584,74")
+    assert (point.lat, point.lon, point.alt, yaw) == (-35.3614593, 149.1657871, 584.0, 74.0)
+    assert home_spec("-35.36,149.16,584")[1] is None
+    assert home_spec("-35.36,149.16,584,-90")[1] == 270.0  # a compass bearing, 0 to 360
+    for bad in ("-35.36,149.16,584,east", "-35.36,149.16,584,nan", "-35.36,149.16,584,1,2"):
+        with pytest.raises(Exception, match="LAT,LON,ALT\\[,YAW\\]"):
+            home_spec(bad)
+
+
+def test_a_plane_facing_the_yaw_fly_suggests_flies_the_field_whose_climb_out_east_is_blocked(sim):
+    """plane-field-e: the simulated plane faces east by default, where its climb-out leaves the free
+    space; `fly` refuses with a --home whose yaw follows the first leg, and from there it flies."""
+    from mavplan.fly.flight_plan import start_as_home
+
+    field = load_scenario(FIELD_E)
+    home = start_as_home(field, field.queries[0])
+    refused = fly(FIELD_E, "--connect", sim("--frame", "plane", "--home", home).url, "--planner", "visibility",
+                  "--query", "all")
+    assert refused.returncode == 2 and "the vehicle heads 90 degrees" in refused.stderr
+    suggested = refused.stderr.split("--home ")[-1].split(")")[0]
+    assert suggested.startswith(home + ",") and suggested != home + ",90"
+    flown = fly(FIELD_E, "--connect", sim("--frame", "plane", "--home", suggested).url, "--planner", "visibility",
+                "--query", "all")
+    yaw = suggested.split(",")[-1]
+    assert flown.returncode == 0, flown.stderr[-2000:]
+    assert f"climbing out on {yaw} degrees" in flown.stderr + flown.stdout

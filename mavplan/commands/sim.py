@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import math
 
 from mavplan.commands.arg_types import item_seq, mavlink_id, number, positive_seconds, probability
 
@@ -43,22 +44,28 @@ def drift_spec(text: str) -> tuple[int, float]:
 
 
 def home_spec(text: str):
+    """``LAT,LON,ALT`` or ``LAT,LON,ALT,YAW`` (as ArduPilot SITL's --home; YAW a compass bearing in
+    degrees, the way the vehicle faces) -> (GeoPoint, yaw or None)."""
     from mavplan.frame import GeoPoint
 
     parts = text.split(",")
     try:
-        lat, lon, alt = (float(p) for p in parts[:3]) if len(parts) in (3, 4) else (None, None, None)
+        values = [float(p) for p in parts] if len(parts) in (3, 4) else []
     except ValueError:
-        lat = None
-    if lat is None or not (-90 <= lat <= 90 and -180 <= lon <= 180 and -1000 < alt < 10000):
-        raise argparse.ArgumentTypeError(f"expected LAT,LON,ALT (degrees, metres AMSL), got {text!r}")
-    return GeoPoint(lat, lon, alt)
+        values = []
+    if not values or not (-90 <= values[0] <= 90 and -180 <= values[1] <= 180 and -1000 < values[2] < 10000) \
+            or not all(math.isfinite(v) for v in values):
+        raise argparse.ArgumentTypeError(f"expected LAT,LON,ALT[,YAW] (degrees, metres AMSL, a compass bearing in "
+                                         f"degrees), got {text!r}")
+    yaw = values[3] % 360.0 if len(values) == 4 else None
+    return GeoPoint(*values[:3]), yaw
 
 
 # Where the simulated vehicle stands by default: the start of the built-in scenario's query 0
 # (missions/paper.yaml, (10, 90) m from its origin), as LAT, LON, ALT AMSL; written out so that
 # the command starts without pyproj, and checked against the scenario by the tests.
 BUILTIN_START = (-35.3624508, 149.165347, 584.0)
+DEFAULT_YAW = 90.0  # the way the simulated vehicle faces without a YAW: east
 
 
 def scenario_start(path: str | None):
@@ -133,9 +140,10 @@ def register(sub) -> None:
     p.add_argument("--capacity", type=item_seq, default=None, metavar="N",
                    help="mission items it stores (default: ArduPilot SITL's 650, PX4 SITL's 65534)")
     p.add_argument("--frame", choices=("copter", "plane"), default="copter", help="airframe (default: copter)")
-    p.add_argument("--home", type=home_spec, default=None, metavar="LAT,LON,ALT",
-                   help="home position (default: the first query's start of --scenario, else of the built-in "
-                        "paper scenario: %s)" % ",".join(f"{v:g}" for v in BUILTIN_START))
+    p.add_argument("--home", type=home_spec, default=None, metavar="LAT,LON,ALT[,YAW]",
+                   help="home position, and the compass bearing the vehicle faces there (default: the first "
+                        "query's start of --scenario, else of the built-in paper scenario: %s; facing %g "
+                        "degrees)" % (",".join(f"{v:g}" for v in BUILTIN_START), DEFAULT_YAW))
     p.add_argument("--scenario", default=None, metavar="FILE",
                    help="stand at this scenario's first query's start (unless --home is given), so that "
                         "`mavplan fly FILE` flies from there")
@@ -200,13 +208,14 @@ def run(args: argparse.Namespace) -> int:
     if len(args.listen) > 1 or (args.vehicles or 1) > 1:
         return _fleet(args, faults, radio, key)
     args.listen = args.listen[0]
-    home = args.home or scenario_start(args.scenario)
+    home, yaw = args.home or (scenario_start(args.scenario), None)
+    yaw = DEFAULT_YAW if yaw is None else yaw
     config = SimConfig(autopilot=args.autopilot, sysid=args.sysid, capacity=args.capacity, link=faults, radio=radio,
                        transfer=TransferFaults(reject=dict(args.reject), stall_at=args.stall_at,
                                                vanish_at=args.vanish_at, corrupt_at=args.corrupt_at),
                        signing_key=key, seed=args.seed, speedup=args.speedup, home=home,
                        plane=args.frame == "plane", fly=args.fly,
-                       flight=FlightConfig(plane=args.frame == "plane", ready_s=max(args.ready_after, 0.0),
+                       flight=FlightConfig(plane=args.frame == "plane", ready_s=max(args.ready_after, 0.0), heading_deg=yaw,
                                            faults=FlightFaults(refuse_arm=args.refuse_arm,
                                                                vanish_after_s=args.vanish_after, drift=args.drift)))
     try:
@@ -221,7 +230,7 @@ def run(args: argparse.Namespace) -> int:
         raise MavplanError(f"--listen {args.listen}: not a connection string pymavlink understands ({exc})") \
             from None
     info(f"mavplan sim: {args.autopilot} {args.frame}, system {args.sysid}, on {args.listen}, home "
-         f"{home.lat:.7f},{home.lon:.7f},{home.alt:g}"
+         f"{home.lat:.7f},{home.lon:.7f},{home.alt:g},{yaw:g}"
          + (f", faults: drop {args.drop:g}, duplicate {args.duplicate:g}, reorder {args.reorder:g}, "
             f"delay {args.delay_ms:g} ms, seed {args.seed}" if faults.any else "")
          + (f", radio: {args.latency:g} ms, {args.baud or 'any'} baud, loss {args.link_loss:g}" if radio.active else ""))

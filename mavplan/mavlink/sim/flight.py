@@ -55,7 +55,7 @@ class SimAutopilot(VehicleMotion, VehicleTelemetry):
         self.pos = np.zeros(2)  # local metres from home
         self.alt = 0.0  # above home
         self.vel = np.zeros(2)
-        self.heading = 0.0  # radians, east = 0 (plane)
+        self.heading = math.radians(90.0 - config.heading_deg)  # radians, east = 0, counter-clockwise
         self.armed = False
         if flavour == "ardupilot":
             self.mode = "MANUAL" if config.plane else "STABILIZE"

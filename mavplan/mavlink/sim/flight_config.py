@@ -31,6 +31,7 @@ class FlightConfig:
     accept_m: float = 0.5  # copter waypoint acceptance radius
     ready_s: float = 4.0  # GPS fix and pre-arm checks pass this long after boot
     rtl_alt: float | None = None  # RTL altitude above home (None: keep the current one)
+    heading_deg: float = 90.0  # the compass bearing it faces on the ground before take-off
     faults: FlightFaults = field(default_factory=FlightFaults)
 
     @property
