@@ -32,6 +32,7 @@ class Leg:
     first: int = 0  # index of its first point in the flight path
     last: int = 0  # index of its last point
     slow_from: int | None = None  # index of the point from which it flies slowly into a hop (HOP_SPEED)
+    passed_m: float = 0.0  # how far from its start or goal the leg ends (a plane's: mavplan.fly.plane_legs)
 
 
 @dataclass

@@ -21,7 +21,7 @@ import numpy as np
 
 from mavplan.fly.plane import ARC_STEP_DEG, TAKEOFF_REACH_M, TIGHT_PERIOD, PlaneGuidance
 from mavplan.fly.plane_end import EndError, choose_end
-from mavplan.fly.plane_legs import RouteError, plan_route
+from mavplan.fly.plane_legs import HEADINGS, NEAR_M, RouteError, SearchBudget, plan_route
 from mavplan.fly.plane_route import Router, bearing_of, heading_vector
 from mavplan.dialect import MAV
 from mavplan.mission.options import MissionOptions
@@ -52,10 +52,13 @@ def plan_plane(scenario: Scenario, planner: str, queries: list[int], here_xy, au
     # (mavplan.fly.plane_legs), the tighter turns first: they leave more ways round
     attempts = [(g, False) for g in periods] + [(g, True) for g in reversed(periods)]
     error, searched = None, False
+    budget = SearchBudget()  # shared: a map with no flyable route is refused in seconds
     for g, search in attempts:
+        if search and budget.spent:
+            break
         try:
             return _plan_with(scenario, planner, queries, np.asarray(here_xy, float).reshape(2), autopilot, options,
-                              margin, seed, params, g, heading_deg, search)
+                              margin, seed, params, g, heading_deg, search, budget)
         except (FlightPlanError, EndError) as exc:
             if error is None or (search and not searched):  # the tightest turns' own reason
                 error, searched = exc, search
@@ -65,7 +68,7 @@ def plan_plane(scenario: Scenario, planner: str, queries: list[int], here_xy, au
 
 
 def _plan_with(scenario, planner, queries, here, autopilot, options, margin, seed, params, g: PlaneGuidance,
-               heading_deg, search: bool):
+               heading_deg, search: bool, budget: SearchBudget):
     from mavplan.fly.flight_plan import AT_START_M, FlightPlan, FlightPlanError, Leg, start_as_home
     from mavplan.scenario.legs import leg_settings
     from mavplan.mission.builder import build_mission
@@ -132,20 +135,22 @@ def _plan_with(scenario, planner, queries, here, autopilot, options, margin, see
 
     # the arrival heading at each point is chosen for the leg after it (mavplan.fly.plane_legs)
     try:
-        ways, end = plan_route(router, climb_end, d, [t for t, _, _ in wanted], radius, finish, search)
+        ways, end = plan_route(router, climb_end, d, [t for t, _, _ in wanted], radius, finish, search, budget)
     except RouteError as exc:
         if exc.leg == len(wanted) and end_errors:
             raise end_errors[0]
-        _, kind, q = wanted[exc.leg]
-        what = f"transit to query {q}'s start" if kind == "transit" else f"path for query {q}"
-        why = f": {router.last_reason}" if router.last_reason else ""
-        raise FlightPlanError(f"{scenario.file}: planner {planner} found no {what} that a plane turning at "
-                              f"{radius:.0f} m can fly from where the last leg leaves it, arriving on any "
-                              f"heading{why}") from None
+        raise FlightPlanError(f"{scenario.file}: {_route_refusal(exc, wanted, planner, radius, search)}") from None
     legs: list[Leg] = []
-    for k, ((_, kind, q), way) in enumerate(zip(wanted, ways)):
+    passed_off: list[str] = []
+    for k, ((point, kind, q), way) in enumerate(zip(wanted, ways)):
         legs.append(Leg(kind, q, np.vstack([here[None], way]) if k == 0 else way))
-    pose_p = wanted[-1][0]
+        legs[-1].passed_m = miss = float(np.hypot(*(way[-1] - point)))
+        if miss > 1e-6:
+            passed_off.append(f"query {q}'s {'start' if kind == 'transit' else 'goal'} ({point[0]:.0f}, "
+                              f"{point[1]:.0f}) is passed {miss:.1f} m from it, at ({way[-1][0]:.1f}, "
+                              f"{way[-1][1]:.1f}): no way through it exactly keeps a plane turning at {radius:.0f} m "
+                              f"clear")
+    pose_p = ways[-1][-1]
     if len(end.way):
         legs.append(Leg("end", last_q, np.vstack([pose_p, end.way])))
     points = [legs[0].path[0]]
@@ -170,9 +175,26 @@ def _plan_with(scenario, planner, queries, here, autopilot, options, margin, see
     plan = FlightPlan(scenario, planning, world, legs, path, mission, margin, 0.0, seqs[0] if seqs else 0,
                       list(queries))
     plan.skipped_points = int(mission.profile.skipped) if mission.profile is not None else 0
+    plan.notes.extend(passed_off)
     plan.guidance, plan.end, plan.heading_deg = g, end, heading_deg
     plan.expected_path = np.vstack([path, _end_line(path[-1], end)])
     return plan
+
+
+def _route_refusal(exc: RouteError, wanted, planner: str, radius: float, search: bool) -> str:
+    """Why no route: the point no flyable way arrives at, and whether the search was cut short."""
+    point, kind, q = wanted[exc.leg]
+    what = f"query {q}'s start" if kind == "transit" else f"query {q}'s goal"
+    before = "the take-off" if exc.leg == 0 else (
+        f"query {wanted[exc.leg - 1][2]}'s {'start' if wanted[exc.leg - 1][1] == 'transit' else 'goal'}")
+    how = (f"on any of {HEADINGS} headings, through it or within {NEAR_M:g} m of it" if search
+           else "as its planned path does")
+    msg = (f"planner {planner}: no way into {what} ({point[0]:.0f}, {point[1]:.0f}) that a plane turning at "
+           f"{radius:.0f} m can fly from where it passes {before}, arriving {how}, clear of the obstacles (grown by "
+           f"the wingspan and margin) and in the area")
+    if exc.spent:
+        msg += f" (the search stopped after {exc.used} ways and paths tried)"
+    return msg
 
 
 def _end_line(p: np.ndarray, end) -> np.ndarray:

@@ -11,6 +11,12 @@ heading, a planned path, and a turn into the point's heading (of the plane's rad
 path between is a straight line, the circles' exact common tangent). Every arc and segment is
 checked against the grown obstacles and the area. A state (a point and a heading, to within a
 heading step) from which nothing was flyable is not tried again.
+
+Where no heading lets the plane pass a point exactly, it may pass a point within NEAR_M of it
+(the bars allow 15 m): the NEAR_POINTS of those farthest from the free space's edge, each on
+every heading, by a turn, a straight and a turn. The point actually passed is then the one the
+next leg starts from and the one the report gives. The search has a budget (SearchBudget): the
+ways tried and the planner's paths asked for; where it is spent the route is refused saying so.
 """
 
 from __future__ import annotations
@@ -19,12 +25,40 @@ import math
 from typing import Callable, Optional
 
 import numpy as np
+import shapely
 
 from mavplan.fly.plane_route import ITERATIONS, SETTLED_M, Router, bearing_of, circle_arc, length, tangent_turn, \
     turn_onto, unit
 
 HEADINGS = 24  # arrival headings tried at a point, every 360 / HEADINGS degrees
 EXTENSIONS = (0.0, 0.5, 1.0)  # straight on before the first turn, in turn radii, tried in turn
+NEAR_M = 8.0  # where no way passes a point exactly: points this close to it may be passed instead ...
+NEAR_RINGS = (4.0, 8.0)  # ... on these circles round it ...
+NEAR_DIRECTIONS = 8  # ... this many on each ...
+NEAR_POINTS = 4  # ... the ones farthest from the free space's edge first, this many of them
+BUDGET = 1500  # ways into a point tried plus the planner's paths asked for, in one plan's searches
+
+
+class SearchBudget:
+    """The work one plan's route searches may do (ways tried, planner paths asked for), shared by
+    its attempts, so that a map with no flyable route is refused in seconds."""
+
+    def __init__(self, limit: int = BUDGET):
+        self.limit, self.used = limit, 0
+
+    def spend(self, router: "Router", before: int, tries: int = 1) -> None:
+        """Count ``tries`` ways and the paths the router was asked for since ``before``."""
+        self.used += tries + (router.asked - before)
+        if self.used > self.limit:
+            raise _Spent()
+
+    @property
+    def spent(self) -> bool:
+        return self.used > self.limit
+
+
+class _Spent(Exception):
+    pass
 
 
 def _side(v: np.ndarray, right: bool) -> np.ndarray:
@@ -156,61 +190,85 @@ def _headings(prefer: np.ndarray, skip: float | None) -> list[np.ndarray]:
 
 class RouteError(Exception):
     """No flyable route: ``leg`` is the index of the leg (len(targets): the end) that failed
-    the deepest into the route."""
+    the deepest into the route (no way into its point was found from any way the plane passed
+    the point before); ``spent``: the search stopped on its budget."""
 
-    def __init__(self, leg: int):
+    def __init__(self, leg: int, spent: bool = False, used: int = 0):
         super().__init__(leg)
-        self.leg = leg
+        self.leg, self.spent, self.used = leg, spent, used
 
 
 def plan_route(router: Router, p: np.ndarray, d: np.ndarray, targets: list[np.ndarray], radius: float,
-               finish: Callable[[np.ndarray, np.ndarray], Optional[object]], search: bool = True):
-    """The ways from p (flying d) through every target in turn, and the end ``finish`` gives
-    for the last target and the heading it is reached with (None where none fits):
-    (ways, end). Without ``search``, each leg arrives as its own path does. Raises RouteError."""
+               finish: Callable[[np.ndarray, np.ndarray], Optional[object]], search: bool = True,
+               budget: SearchBudget | None = None):
+    """The ways from p (flying d) through every target in turn (each ending at the point passed:
+    the target, or with ``search`` where no way passes it exactly a point within NEAR_M of it),
+    and the end ``finish`` gives for the last point and the heading it is reached with (None
+    where none fits): (ways, end). Without ``search``, each leg arrives as its own path does.
+    Raises RouteError."""
     step = 360.0 / HEADINGS
-    dead: set[tuple[int, int]] = set()
+    budget = budget or SearchBudget()
+    dead: set[tuple[int, int, int]] = set()
     deepest = [0]
 
-    def key(k: int, heading: np.ndarray) -> tuple[int, int]:
-        return k, int(round(bearing_of(heading) / step)) % HEADINGS
+    def key(k: int, heading: np.ndarray, near: int) -> tuple[int, int, int]:
+        return k, near, int(round(bearing_of(heading) / step)) % HEADINGS
 
     def fail(k: int) -> None:
         deepest[0] = max(deepest[0], k)
 
-    def go(k: int, at: np.ndarray, heading: np.ndarray):
-        if key(k, heading) in dead:
+    def go(k: int, at: np.ndarray, heading: np.ndarray, near: int):
+        if key(k, heading, near) in dead:
             return None
         if k == len(targets):
             end = finish(at, heading)
             if end is None:
                 fail(k)
-                dead.add(key(k, heading))
+                dead.add(key(k, heading, near))
                 return None
             return [], end
-        target = targets[k]
         after = targets[k + 1] if k + 1 < len(targets) else None
-        for way in _candidates(router, at, heading, target, after, radius, search):
-            rest = go(k + 1, target, unit(way[-1] - way[-2]))
+        for way, passed in _candidates(router, at, heading, targets[k], after, radius, search, budget):
+            rest = go(k + 1, way[-1], unit(way[-1] - way[-2]), passed)
             if rest is not None:
                 return [way, *rest[0]], rest[1]
         fail(k)
-        dead.add(key(k, heading))
+        dead.add(key(k, heading, near))
         return None
 
-    found = go(0, np.asarray(p, float), unit(d))
+    try:
+        found = go(0, np.asarray(p, float), unit(d), 0)
+    except _Spent:
+        raise RouteError(deepest[0], spent=True, used=budget.used) from None
     if found is None:
-        raise RouteError(deepest[0])
+        raise RouteError(deepest[0], used=budget.used)
     return found
 
 
-def _candidates(router: Router, p, d, target, after, radius, search: bool):
-    """The ways into ``target`` to try, lazily: the leg's own arrival first, then arrivals on
-    each heading, nearest the direction on to ``after`` (or the leg's own arrival) first."""
+def near_points(world, target: np.ndarray) -> np.ndarray:
+    """The free points within NEAR_M of ``target`` worth passing instead of it: NEAR_POINTS of
+    those on NEAR_RINGS, the farthest from the free space's edge first."""
+    a = np.linspace(0, 2 * np.pi, NEAR_DIRECTIONS, endpoint=False)
+    pts = np.vstack([target + r * np.c_[np.cos(a), np.sin(a)] for r in NEAR_RINGS])
+    pts = pts[world.points_free(pts)]
+    if not len(pts):
+        return pts
+    room = shapely.distance(shapely.points(pts), world.free.boundary)
+    return pts[np.argsort(-room, kind="stable")[:NEAR_POINTS]]
+
+
+def _candidates(router: Router, p, d, target, after, radius, search: bool, budget: SearchBudget):
+    """The ways into ``target`` to try, lazily, each with which point it passes (0: the target,
+    k: the k-th near point): the leg's own arrival first, then arrivals on each heading, nearest
+    the direction on to ``after`` (or the leg's own arrival) first; then, where no way passing the
+    target exactly leads on, the near points on each heading (a turn, a straight and a turn)."""
+    before = router.asked
     own = turn_onto(router, p, d, target, radius)
+    if search:
+        budget.spend(router, before)
     skip = None
     if own is not None and len(own) > 1:
-        yield own
+        yield own, 0
         skip = bearing_of(own[-1] - own[-2])
     if not search:
         return
@@ -222,9 +280,17 @@ def _candidates(router: Router, p, d, target, after, radius, search: bool):
     if prefer is None:
         prefer = (own[-1] - own[-2]) if own is not None and len(own) > 1 else (target - p)
     for h in _headings(prefer, skip):
+        before = router.asked
         way = arrive_at(router, p, d, target, h, radius)
+        budget.spend(router, before)
         if way is not None and len(way) > 1:
-            yield way
+            yield way, 0
+    for k, q in enumerate(near_points(router.world, np.asarray(target, float)), start=1):
+        for h in _headings(prefer, None):
+            way = arrive_at(router, p, d, q, h, radius, planned=False)
+            budget.spend(router, router.asked)
+            if way is not None and len(way) > 1:
+                yield way, k
 
 
-__all__ = ["plan_route", "arrive_at", "common_tangent", "RouteError", "HEADINGS"]
+__all__ = ["plan_route", "arrive_at", "common_tangent", "near_points", "RouteError", "SearchBudget", "HEADINGS", "NEAR_M"]
