@@ -17,7 +17,8 @@ from mavplan.fly.flight_plan import FlightPlanError
 from mavplan.fly.plan import plan_flight
 from mavplan.fly.plane import PlaneGuidance
 from mavplan.fly.plane_end import free_ring_centres, ring_free
-from mavplan.fly.plane_legs import RouteError, arrive_at, common_tangent, plan_route
+from mavplan.fly.plane_legs import NEAR_M, NEAR_POINTS, RouteError, SearchBudget, arrive_at, common_tangent, near_points, \
+    plan_route
 from mavplan.fly.plane_route import Router
 from mavplan.mission.options import MissionOptions
 from mavplan.planning.smoothing.smooth import SmoothOptions
@@ -158,6 +159,70 @@ def test_a_corner_no_turn_fits_is_refused_saying_no_heading_works(tmp_path):
         "queries:\n  - {start: [100, 100], goal: [700, 700]}",
         "queries:\n  - {start: [100, 400], goal: [400, 400]}\n  - {start: [775, 775], goal: [100, 100]}")
     s = load_scenario(write(tmp_path, corner, "corner"))
-    with pytest.raises(FlightPlanError, match="arriving on any heading"):
+    with pytest.raises(FlightPlanError) as refused:
         plan_flight(s, "visibility", [0, 1], np.asarray(s.queries[0].start, float), "ardupilot", MissionOptions(),
                     plane=True, vehicle_params=SITL_PLANE, heading_deg=90.0)
+    msg = str(refused.value)  # (the start is passed within 8 m; nothing flyable goes on from there)
+    assert "no way into query 1's" in msg and "within 8 m of it" in msg and "\n" not in msg, msg
+
+
+def test_field_c_is_refused_naming_the_corner_start_no_way_arrives_at():
+    """Its query 1 starts 60 m from two edges beside a block, with turns of 67 m: the refusal names
+    that point (it once gave the planner's last reason, about another point: "the goal is walled in")."""
+    s = load_scenario(FIELD_A.with_name("plane-field-c.yaml"))
+    with pytest.raises(FlightPlanError) as refused:
+        plan_flight(s, "visibility", [0, 1], np.asarray(s.queries[0].start, float), "ardupilot", MissionOptions(),
+                    plane=True, vehicle_params=SITL_PLANE, heading_deg=None)
+    msg = str(refused.value)
+    assert "no way into query 1's start (740, 60) that a plane turning at 67 m can fly from where it passes " \
+           "query 0's goal" in msg, msg
+    assert "walled in" not in msg
+
+
+def near_goal(tmp_path):
+    """OPEN with its goal 10 m from the obstacle: inside the tracking margin (the obstacles grown by
+    the wingspan 2 and a margin of 10 m), so no way passes it exactly."""
+    return load_scenario(write(tmp_path, OPEN.replace("goal: [700, 700]", "goal: [400, 360]"), "near"))
+
+
+def test_near_points_are_free_within_8_m_nearest_first(tmp_path):
+    s = near_goal(tmp_path)
+    world = World.from_scenario(dataclasses.replace(s, vehicle=dataclasses.replace(s.vehicle, wingspan=12.0)))
+    goal = np.array([400.0, 360.0])
+    assert not world.points_free(goal[None])[0]
+    pts = near_points(world, goal)
+    assert 0 < len(pts) <= NEAR_POINTS and bool(world.points_free(pts).all())
+    miss = np.hypot(*(pts - goal).T)
+    assert np.all(miss <= NEAR_M + 1e-9) and np.all(np.diff(miss) >= -1e-9)
+    assert np.all(pts[:, 1] < goal[1])  # away from the obstacle
+
+
+def test_a_goal_no_way_passes_exactly_is_passed_within_8_m_and_the_plan_says_so(tmp_path):
+    s = near_goal(tmp_path)
+    p = plan_flight(s, "visibility", [0], np.asarray(s.queries[0].start, float), "ardupilot", MissionOptions(),
+                    plane=True, vehicle_params=SITL_PLANE, heading_deg=None)
+    goal = np.asarray(s.queries[0].goal, float)
+    query = next(leg for leg in p.legs if leg.kind == "query")
+    passed = query.path[-1]
+    assert 0 < query.passed_m <= NEAR_M + 1e-9 and query.passed_m == pytest.approx(np.hypot(*(passed - goal)))
+    assert p.world.path_free(p.path) and bool(p.world.points_free(passed[None])[0])
+    assert path_clearance_to_raw_obstacles(s, p.expected_path) >= s.vehicle.wingspan + p.margin - 1e-6
+    assert flyable_radius(p.path[1:])[0] >= p.guidance.turn_radius * (1 - 1e-3)
+    # the end begins where the goal was passed, and the plan says how far off it is
+    assert any(f"query 0's goal (400, 360) is passed {query.passed_m:.1f} m from it" in n for n in p.notes)
+
+
+def test_the_search_stops_on_its_budget_and_says_so(tmp_path):
+    s = near_goal(tmp_path)
+    world = World.from_scenario(dataclasses.replace(s, vehicle=dataclasses.replace(s.vehicle, wingspan=12.0)))
+    router = Router(s, world, "visibility", 0, None, SmoothOptions(turn_radius=60.0, arc_step_deg=10.0))
+    targets = [np.array([400.0, 360.0]), np.array([700.0, 700.0])]
+    budget = SearchBudget(limit=5)
+    with pytest.raises(RouteError) as stopped:
+        plan_route(router, np.array([100.0, 100.0]), heading([1, 0]), targets, 60.0, lambda p, d: "end",
+                   budget=budget)
+    assert stopped.value.spent and stopped.value.used > 5 and budget.spent
+    # with the budget it needs, the same route is found (the goal passed within 8 m)
+    ways, end = plan_route(router, np.array([100.0, 100.0]), heading([1, 0]), targets, 60.0, lambda p, d: "end")
+    assert end == "end" and 0 < np.hypot(*(ways[0][-1] - targets[0])) <= NEAR_M + 1e-9
+    assert np.allclose(ways[1][0], ways[0][-1]) and np.allclose(ways[1][-1], targets[1])

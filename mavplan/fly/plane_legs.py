@@ -13,9 +13,9 @@ checked against the grown obstacles and the area. A state (a point and a heading
 heading step) from which nothing was flyable is not tried again.
 
 Where no heading lets the plane pass a point exactly, it may pass a point within NEAR_M of it
-(the bars allow 15 m): the NEAR_POINTS of those farthest from the free space's edge, each on
-every heading, by a turn, a straight and a turn. The point actually passed is then the one the
-next leg starts from and the one the report gives. The search has a budget (SearchBudget): the
+(the bars allow 15 m): the NEAR_POINTS of those farthest from the free space's edge, the
+nearest first, each on every heading, by a turn, a straight and a turn. The point actually
+passed is then the one the next leg starts from and the one the report gives. The search has a budget (SearchBudget): the
 ways tried and the planner's paths asked for; where it is spent the route is refused saying so.
 """
 
@@ -246,15 +246,16 @@ def plan_route(router: Router, p: np.ndarray, d: np.ndarray, targets: list[np.nd
 
 
 def near_points(world, target: np.ndarray) -> np.ndarray:
-    """The free points within NEAR_M of ``target`` worth passing instead of it: NEAR_POINTS of
-    those on NEAR_RINGS, the farthest from the free space's edge first."""
+    """The free points within NEAR_M of ``target`` worth passing instead of it: of those on
+    NEAR_RINGS, the NEAR_POINTS farthest from the free space's edge, the nearest the target first."""
     a = np.linspace(0, 2 * np.pi, NEAR_DIRECTIONS, endpoint=False)
     pts = np.vstack([target + r * np.c_[np.cos(a), np.sin(a)] for r in NEAR_RINGS])
     pts = pts[world.points_free(pts)]
     if not len(pts):
         return pts
     room = shapely.distance(shapely.points(pts), world.free.boundary)
-    return pts[np.argsort(-room, kind="stable")[:NEAR_POINTS]]
+    pts = pts[np.argsort(-room, kind="stable")[:NEAR_POINTS]]
+    return pts[np.argsort(np.round(np.hypot(*(pts - target).T), 6), kind="stable")]
 
 
 def _candidates(router: Router, p, d, target, after, radius, search: bool, budget: SearchBudget):

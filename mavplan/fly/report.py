@@ -186,6 +186,8 @@ def _legs(result, scenario, air, xy, xt) -> list[dict[str, Any]]:
         t1 = _when(result, plan.seq_of_point(leg.last))
         entry: dict[str, Any] = {"kind": leg.kind, "query": leg.query, "reached": t0 is not None and t1 is not None,
                                  "time_s": (t1 - t0) if t0 is not None and t1 is not None else None}
+        if getattr(leg, "passed_m", 0.0) > 1e-6:  # planned to pass its start or goal this far off
+            entry["planned_miss_m"] = _num(leg.passed_m)
         if t0 is not None and t1 is not None and len(xy):
             times = np.array([s.t for s in air])
             sel = (times >= t0) & (times <= t1)
