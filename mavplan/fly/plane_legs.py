@@ -228,7 +228,11 @@ def plan_route(router: Router, p: np.ndarray, d: np.ndarray, targets: list[np.nd
                 return None
             return [], end
         after = targets[k + 1] if k + 1 < len(targets) else None
-        for way, passed in _candidates(router, at, heading, targets[k], after, radius, search, budget):
+
+        def known_dead(h: np.ndarray, passed: int) -> bool:
+            return key(k + 1, h, passed) in dead
+
+        for way, passed in _candidates(router, at, heading, targets[k], after, radius, search, budget, known_dead):
             rest = go(k + 1, way[-1], unit(way[-1] - way[-2]), passed)
             if rest is not None:
                 return [way, *rest[0]], rest[1]
@@ -258,11 +262,13 @@ def near_points(world, target: np.ndarray) -> np.ndarray:
     return pts[np.argsort(np.round(np.hypot(*(pts - target).T), 6), kind="stable")]
 
 
-def _candidates(router: Router, p, d, target, after, radius, search: bool, budget: SearchBudget):
+def _candidates(router: Router, p, d, target, after, radius, search: bool, budget: SearchBudget,
+                known_dead: Callable[[np.ndarray, int], bool]):
     """The ways into ``target`` to try, lazily, each with which point it passes (0: the target,
     k: the k-th near point): the leg's own arrival first, then arrivals on each heading, nearest
     the direction on to ``after`` (or the leg's own arrival) first; then, where no way passing the
-    target exactly leads on, the near points on each heading (a turn, a straight and a turn)."""
+    target exactly leads on, the near points on each heading (a turn, a straight and a turn).
+    A heading from which nothing was flyable on (``known_dead``) is not tried again."""
     before = router.asked
     own = turn_onto(router, p, d, target, radius)
     if search:
@@ -281,6 +287,8 @@ def _candidates(router: Router, p, d, target, after, radius, search: bool, budge
     if prefer is None:
         prefer = (own[-1] - own[-2]) if own is not None and len(own) > 1 else (target - p)
     for h in _headings(prefer, skip):
+        if known_dead(h, 0):
+            continue
         before = router.asked
         way = arrive_at(router, p, d, target, h, radius)
         budget.spend(router, before)
@@ -288,6 +296,8 @@ def _candidates(router: Router, p, d, target, after, radius, search: bool, budge
             yield way, 0
     for k, q in enumerate(near_points(router.world, np.asarray(target, float)), start=1):
         for h in _headings(prefer, None):
+            if known_dead(h, k):
+                continue
             way = arrive_at(router, p, d, q, h, radius, planned=False)
             budget.spend(router, router.asked)
             if way is not None and len(way) > 1:
