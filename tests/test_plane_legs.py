@@ -15,6 +15,7 @@ import shapely
 
 from mavplan.fly.flight_plan import FlightPlanError
 from mavplan.fly.plan import plan_flight
+from mavplan.fly import plane_legs
 from mavplan.fly.plane import PlaneGuidance
 from mavplan.fly.plane_end import free_ring_centres, ring_free
 from mavplan.fly.plane_legs import NEAR_M, NEAR_POINTS, RouteError, SearchBudget, arrive_at, common_tangent, near_points, \
@@ -154,7 +155,8 @@ def test_the_free_ring_centres_are_those_ring_free_accepts(field_a_plan):
     assert got
 
 
-def test_a_corner_no_turn_fits_is_refused_saying_no_heading_works(tmp_path):
+def test_a_corner_no_turn_fits_is_refused_saying_no_heading_works(tmp_path, monkeypatch):
+    monkeypatch.setattr(plane_legs, "BUDGET", 800)  # (the search stops there; quicker, the same refusal)
     corner = OPEN.replace("[400, 400], radius: 30", "[640, 640], radius: 30").replace(
         "queries:\n  - {start: [100, 100], goal: [700, 700]}",
         "queries:\n  - {start: [100, 400], goal: [400, 400]}\n  - {start: [775, 775], goal: [100, 100]}")
@@ -162,21 +164,25 @@ def test_a_corner_no_turn_fits_is_refused_saying_no_heading_works(tmp_path):
     with pytest.raises(FlightPlanError) as refused:
         plan_flight(s, "visibility", [0, 1], np.asarray(s.queries[0].start, float), "ardupilot", MissionOptions(),
                     plane=True, vehicle_params=SITL_PLANE, heading_deg=90.0)
-    msg = str(refused.value)  # (the start is passed within 8 m; nothing flyable goes on from there)
-    assert "no way into query 1's" in msg and "within 8 m of it" in msg and "\n" not in msg, msg
+    msg = str(refused.value)  # the start is passed, but nothing flyable goes on from there to the goal
+    assert "no way into query 1's goal (100, 100)" in msg and "from where it passes query 1's start" in msg, msg
+    assert "within 8 m of it" in msg and "the search stopped after" in msg and "\n" not in msg
 
 
-def test_field_c_is_refused_naming_the_corner_start_no_way_arrives_at():
-    """Its query 1 starts 60 m from two edges beside a block, with turns of 67 m: the refusal names
-    that point (it once gave the planner's last reason, about another point: "the goal is walled in")."""
+def test_field_c_flies_through_its_corner_start_aiming_at_the_turn_in():
+    """Its query 1 starts 60 m from two edges beside a block, with turns of 67 m: the way in comes
+    round the block into a turn through the start (a planned path aimed at the turn's run-in
+    point); every start and goal passed, the wingspan and margin kept, in the area."""
     s = load_scenario(FIELD_A.with_name("plane-field-c.yaml"))
-    with pytest.raises(FlightPlanError) as refused:
-        plan_flight(s, "visibility", [0, 1], np.asarray(s.queries[0].start, float), "ardupilot", MissionOptions(),
+    p = plan_flight(s, "visibility", [0, 1], np.asarray(s.queries[0].start, float), "ardupilot", MissionOptions(),
                     plane=True, vehicle_params=SITL_PLANE, heading_deg=None)
-    msg = str(refused.value)
-    assert "no way into query 1's start (740, 60) that a plane turning at 67 m can fly from where it passes " \
-           "query 0's goal" in msg, msg
-    assert "walled in" not in msg
+    for q in s.queries:
+        for x in (q.start, q.goal):
+            assert float(np.min(np.hypot(*(p.path - np.asarray(x, float)).T))) <= NEAR_M + 1e-6
+    assert max(leg.passed_m for leg in p.legs) <= NEAR_M + 1e-6
+    assert path_clearance_to_raw_obstacles(s, p.expected_path) >= s.vehicle.wingspan + p.margin - 1e-6
+    assert shapely.Polygon(s.area).contains(shapely.LineString(p.expected_path))
+    assert flyable_radius(p.path[1:])[0] >= p.guidance.turn_radius * (1 - 1e-3)
 
 
 def near_goal(tmp_path):

@@ -12,11 +12,15 @@ path between is a straight line, the circles' exact common tangent). Every arc a
 checked against the grown obstacles and the area. A state (a point and a heading, to within a
 heading step) from which nothing was flyable is not tried again.
 
-Where no heading lets the plane pass a point exactly, it may pass a point within NEAR_M of it
-(the bars allow 15 m): the NEAR_POINTS of those farthest from the free space's edge, the
-nearest first, each on every heading, by a turn, a straight and a turn. The point actually
-passed is then the one the next leg starts from and the one the report gives. The search has a budget (SearchBudget): the
-ways tried and the planner's paths asked for; where it is spent the route is refused saying so.
+The search widens only where it fails. A first pass tries the planned arrivals alone. Where no
+way into a point was found (the deepest failure), that point and those before it are tried
+again with planned paths aimed at the turn in RUN_IN_DEG before the point (the planner's path
+there may come round another side of an obstacle than its path to the point), and then with
+points within NEAR_M of it (the bars allow 15 m; the NEAR_POINTS farthest from the free
+space's edge, the nearest first, each on every heading, by a turn, a straight and a turn). A
+point passed off its start or goal is then the one the next leg starts from and the one the
+plan reports. The search has a budget (SearchBudget: ways tried and planner paths asked for),
+shared out among the passes; where it is spent the route is refused saying so.
 """
 
 from __future__ import annotations
@@ -32,25 +36,33 @@ from mavplan.fly.plane_route import ITERATIONS, SETTLED_M, Router, bearing_of, c
 
 HEADINGS = 24  # arrival headings tried at a point, every 360 / HEADINGS degrees
 EXTENSIONS = (0.0, 0.5, 1.0)  # straight on before the first turn, in turn radii, tried in turn
+RUN_IN_DEG = (90.0, 180.0)  # where no way comes straight in: paths aimed at the turn in this far before
 NEAR_M = 8.0  # where no way passes a point exactly: points this close to it may be passed instead ...
 NEAR_RINGS = (4.0, 8.0)  # ... on these circles round it ...
 NEAR_DIRECTIONS = 8  # ... this many on each ...
 NEAR_POINTS = 4  # ... the ones farthest from the free space's edge first, this many of them
-BUDGET = 1500  # ways into a point tried plus the planner's paths asked for, in one plan's searches
+BUDGET = 6000  # ways into a point tried plus the planner's paths asked for, in one plan's searches
+PASS_SHARES = (0.25, 0.9, 1.0)  # of the budget, spent by the end of each pass (arrivals, run-ins, near points)
 
 
 class SearchBudget:
     """The work one plan's route searches may do (ways tried, planner paths asked for), shared by
-    its attempts, so that a map with no flyable route is refused in seconds."""
+    its attempts, so that a map with no flyable route is refused in bounded time; a pass of the
+    search that spends its share gives way to the next, wider one."""
 
-    def __init__(self, limit: int = BUDGET):
-        self.limit, self.used = limit, 0
+    def __init__(self, limit: int | None = None):
+        self.limit = BUDGET if limit is None else limit
+        self.used, self.until = 0, self.limit
 
     def spend(self, router: "Router", before: int, tries: int = 1) -> None:
         """Count ``tries`` ways and the paths the router was asked for since ``before``."""
         self.used += tries + (router.asked - before)
-        if self.used > self.limit:
+        if self.used > min(self.until, self.limit):
             raise _Spent()
+
+    def share(self, level: int) -> None:
+        """Let the search's pass ``level`` (0, 1, 2) spend up to its share of what is left."""
+        self.until = self.used + max(0, int(PASS_SHARES[level] * self.limit) - self.used)
 
     @property
     def spent(self) -> bool:
@@ -110,12 +122,14 @@ def _straight(world, p, d, target, h, radius, cw1, cw2) -> np.ndarray | None:
     return np.vstack([arc1, arc2])
 
 
-def _planned(router: Router, p, d, target, h, radius, cw1, cw2) -> np.ndarray | None:
+def _planned(router: Router, p, d, target, h, radius, cw1, cw2, via: np.ndarray | None = None) -> np.ndarray | None:
     """Turn, planned path, turn: the path's ends found again until its first and last points
-    settle (the turn out leaves towards its first point, the turn in comes from its last)."""
+    settle (the turn out leaves towards its first point, the turn in comes from its last). The
+    first guess is the planner's path to the target, or to ``via`` (a point on the turn in,
+    RUN_IN_DEG before the target: its path may come round another side)."""
     world = router.world
-    guess = router.path(p, target)
-    if guess is None or len(guess) < 3:
+    guess = router.path(p, target if via is None else via)
+    if guess is None or len(guess) < (3 if via is None else 2):
         return None
     aim1, aim2 = guess[1], guess[-2]
     middle = None
@@ -145,24 +159,36 @@ def _planned(router: Router, p, d, target, h, radius, cw1, cw2) -> np.ndarray | 
     return np.vstack([arc1, middle[1:-1], arc2])
 
 
+def run_in_points(target: np.ndarray, h: np.ndarray, radius: float, cw: bool) -> list[np.ndarray]:
+    """Points on the turn into ``target`` (heading h, clockwise if cw) RUN_IN_DEG before it."""
+    c = target + radius * _side(h, cw)
+    a0 = math.atan2(target[1] - c[1], target[0] - c[0])
+    back = 1.0 if cw else -1.0  # flown backwards: a clockwise turn's angles grow
+    return [c + radius * np.array([math.cos(a0 + back * math.radians(s)), math.sin(a0 + back * math.radians(s))])
+            for s in RUN_IN_DEG]
+
+
 def arrive_at(router: Router, p: np.ndarray, d: np.ndarray, target: np.ndarray, h: np.ndarray,
-              radius: float, planned: bool = True) -> np.ndarray | None:
+              radius: float, planned: bool = True, run_in: bool = False) -> np.ndarray | None:
     """The shortest way from p, flying d, that passes ``target`` flying h: straight on for a
     while (EXTENSIONS), a turn to either side, a straight (or, if ``planned``, a planned path
     where the straight is not free), and a turn to either side into the target. None where
     nothing is free."""
     world = router.world
     p, d, target, h = np.asarray(p, float), unit(d), np.asarray(target, float), unit(h)
-    for ext in EXTENSIONS:
+    for ext in (EXTENSIONS[:1] if run_in else EXTENSIONS):
         q0 = p + d * ext * radius
         if ext > 0 and not bool(world.segments_free(p[None], q0[None])[0]):
             break
         best: tuple[float, np.ndarray] | None = None
         for cw1 in (True, False):
             for cw2 in (True, False):
-                way = _straight(world, q0, d, target, h, radius, cw1, cw2)
-                if way is None and planned:
+                way = _straight(world, q0, d, target, h, radius, cw1, cw2) if not run_in else None
+                if way is None and planned and not run_in:
                     way = _planned(router, q0, d, target, h, radius, cw1, cw2)
+                for via in run_in_points(target, h, radius, cw2) if run_in else ():
+                    if way is None and bool(world.points_free(via[None])[0]):
+                        way = _planned(router, q0, d, target, h, radius, cw1, cw2, via)
                 if way is None:
                     continue
                 full = np.vstack([p[None], way]) if ext > 0 else way
@@ -205,10 +231,17 @@ def plan_route(router: Router, p: np.ndarray, d: np.ndarray, targets: list[np.nd
     the target, or with ``search`` where no way passes it exactly a point within NEAR_M of it),
     and the end ``finish`` gives for the last point and the heading it is reached with (None
     where none fits): (ways, end). Without ``search``, each leg arrives as its own path does.
-    Raises RouteError."""
+
+    With ``search``, the ways into each point are widened only where the search failed: first
+    every point is tried with the planned arrivals alone; where no way into a point was found
+    (the deepest failure), it and the points before it are tried again with paths aimed round
+    other sides (run-in points), then with the near points; the states found dead beyond it
+    stay dead. Raises
+    RouteError."""
     step = 360.0 / HEADINGS
     budget = budget or SearchBudget()
     dead: set[tuple[int, int, int]] = set()
+    widened = [0] * len(targets)  # 0: arrivals; 1: and run-in aims; 2: and near points
     deepest = [0]
 
     def key(k: int, heading: np.ndarray, near: int) -> tuple[int, int, int]:
@@ -232,7 +265,8 @@ def plan_route(router: Router, p: np.ndarray, d: np.ndarray, targets: list[np.nd
         def known_dead(h: np.ndarray, passed: int) -> bool:
             return key(k + 1, h, passed) in dead
 
-        for way, passed in _candidates(router, at, heading, targets[k], after, radius, search, budget, known_dead):
+        for way, passed in _candidates(router, at, heading, targets[k], after, radius, search, budget, known_dead,
+                                       widened[k]):
             rest = go(k + 1, way[-1], unit(way[-1] - way[-2]), passed)
             if rest is not None:
                 return [way, *rest[0]], rest[1]
@@ -240,13 +274,25 @@ def plan_route(router: Router, p: np.ndarray, d: np.ndarray, targets: list[np.nd
         dead.add(key(k, heading, near))
         return None
 
-    try:
-        found = go(0, np.asarray(p, float), unit(d), 0)
-    except _Spent:
-        raise RouteError(deepest[0], spent=True, used=budget.used) from None
-    if found is None:
-        raise RouteError(deepest[0], used=budget.used)
-    return found
+    furthest = 0  # the deepest failure of any pass: the point reported
+    while True:
+        deepest[0] = 0
+        if search:
+            budget.share(max(widened, default=0))
+        cut = False
+        try:
+            found = go(0, np.asarray(p, float), unit(d), 0)
+        except _Spent:
+            found, cut = None, True  # this pass's share is spent: on to a wider one
+        if found is not None:
+            return found
+        k = deepest[0]
+        level = min(widened[:k + 1]) if k < len(targets) else 2
+        furthest = max(furthest, k)
+        if not search or level == 2 or budget.spent:
+            raise RouteError(furthest, spent=cut, used=budget.used)
+        widened[:k + 1] = [max(w, level + 1) for w in widened[:k + 1]]
+        dead = {s for s in dead if s[0] > k}  # the states whose ways on reach these points again
 
 
 def near_points(world, target: np.ndarray) -> np.ndarray:
@@ -263,12 +309,13 @@ def near_points(world, target: np.ndarray) -> np.ndarray:
 
 
 def _candidates(router: Router, p, d, target, after, radius, search: bool, budget: SearchBudget,
-                known_dead: Callable[[np.ndarray, int], bool]):
+                known_dead: Callable[[np.ndarray, int], bool], widened: int = 0):
     """The ways into ``target`` to try, lazily, each with which point it passes (0: the target,
     k: the k-th near point): the leg's own arrival first, then arrivals on each heading, nearest
-    the direction on to ``after`` (or the leg's own arrival) first; then, where no way passing the
-    target exactly leads on, the near points on each heading (a turn, a straight and a turn).
-    A heading from which nothing was flyable on (``known_dead``) is not tried again."""
+    the direction on to ``after`` (or the leg's own arrival) first; where ``widened``, then the
+    planned arrivals aimed at their run-in points, and (2) the near points on each heading (a
+    turn, a straight and a turn). A heading from which nothing was flyable on (``known_dead``)
+    is not tried again."""
     before = router.asked
     own = turn_onto(router, p, d, target, radius)
     if search:
@@ -294,7 +341,16 @@ def _candidates(router: Router, p, d, target, after, radius, search: bool, budge
         budget.spend(router, before)
         if way is not None and len(way) > 1:
             yield way, 0
-    for k, q in enumerate(near_points(router.world, np.asarray(target, float)), start=1):
+    for h in _headings(prefer, None) if widened >= 1 else ():  # the planned paths aimed round another side
+        if known_dead(h, 0):
+            continue
+        before = router.asked
+        way = arrive_at(router, p, d, target, h, radius, run_in=True)
+        budget.spend(router, before)
+        if way is not None and len(way) > 1:
+            yield way, 0
+    near = near_points(router.world, np.asarray(target, float)) if widened >= 2 else ()
+    for k, q in enumerate(near, start=1):
         for h in _headings(prefer, None):
             if known_dead(h, k):
                 continue
