@@ -29,6 +29,7 @@ from mavplan.scenario.model import Scenario
 from mavplan.world.free_space import World
 
 JUNCTION_ACCEPT_M = 1.0
+CLIMB_YAW_WITHIN = 10  # a suggested yaw may differ from the first leg's bearing by this many degrees
 
 
 def plan_plane(scenario: Scenario, planner: str, queries: list[int], here_xy, autopilot: str,
@@ -91,7 +92,8 @@ def _plan_with(scenario, planner, queries, here, autopilot, options, margin, see
         """query 0's start as SITL's --home, facing along its first leg."""
         path = router.path(start0, np.asarray(first.goal, float))
         yaw = bearing_of(path[1] - path[0]) if path is not None and len(path) > 1 else 0.0
-        return f"{start_as_home(scenario, first)},{yaw:.0f}"
+        whole = climb_yaw(world, start0, yaw, climb)
+        return f"{start_as_home(scenario, first)},{yaw if whole is None else whole:.0f}"
 
     if not bool(world.points_free(here[None])[0]):
         home = suggestion()
@@ -229,6 +231,18 @@ def _accept_early(mission, path: np.ndarray, junctions: set[int], g: PlaneGuidan
             items[seq] = items[seq].replace(param2=g.accept_m)
 
 
+def climb_yaw(world, here: np.ndarray, bearing: float, climb: float, within: int = CLIMB_YAW_WITHIN) -> int | None:
+    """The whole-degree heading nearest ``bearing`` (within ``within`` degrees) whose straight
+    climb-out is free, and stays free half a degree either side (a yaw given to SITL in whole
+    degrees, and the heading it reports, are that close); None where none is."""
+    base = int(round(bearing))
+    for yaw in sorted(range(base - within, base + within + 1), key=lambda y: (abs(y - bearing), y)):
+        ends = here + np.asarray([heading_vector(yaw + e) for e in (-0.5, 0.0, 0.5)]) * climb
+        if bool(world.segments_free(np.repeat(here[None], 3, axis=0), ends).all()):
+            return yaw % 360
+    return None
+
+
 def _heading_advice(router: Router, here, start0, first, heading_deg: float, climb: float, scenario) -> str:
     """Why the climb-out along the vehicle's heading is refused, and the heading to use."""
     world = router.world
@@ -237,11 +251,13 @@ def _heading_advice(router: Router, here, start0, first, heading_deg: float, cli
     msg = (f"the vehicle heads {heading_deg:.0f} degrees, and a plane climbs out straight ahead for {climb:.0f} m: "
            "that line leaves the free space")
     if path is not None and len(path) > 1:
-        yaw = bearing_of(path[1] - path[0])
-        end = here + heading_vector(yaw) * climb
+        leg = bearing_of(path[1] - path[0])
+        yaw = climb_yaw(world, here, leg, climb)
         lat, lon = scenario.frame.to_geodetic(here)
-        if bool(world.segments_free(here[None], end[None])[0]):
-            return msg + (f"; turn it to {yaw:.0f} degrees, along its first leg (for SITL: --home "
+        if yaw is not None:
+            along = "along its first leg" if abs((yaw - leg + 180) % 360 - 180) < 0.5 else \
+                f"the nearest its first leg ({leg:.1f} degrees) with a free climb-out"
+            return msg + (f"; turn it to {yaw:.0f} degrees, {along} (for SITL: --home "
                           f"{float(lat):.7f},{float(lon):.7f},{scenario.origin.alt:g},{yaw:.0f})")
     return msg + "; no heading along its first leg has a free climb-out either: move the vehicle"
 
