@@ -18,8 +18,9 @@ from mavplan.fly.plan import plan_flight
 from mavplan.fly import plane_legs
 from mavplan.fly.plane import PlaneGuidance
 from mavplan.fly.plane_end import free_ring_centres, ring_free
-from mavplan.fly.plane_legs import NEAR_M, NEAR_POINTS, RouteError, SearchBudget, arrive_at, common_tangent, near_points, \
-    plan_route
+from mavplan.fly.plane_flight import climb_yaw
+from mavplan.fly.plane_legs import NEAR_M, NEAR_POINTS, RouteError, SearchBudget, arrive_at, common_tangent, \
+    near_points, plan_route, run_in_points
 from mavplan.fly.plane_route import Router
 from mavplan.mission.options import MissionOptions
 from mavplan.planning.smoothing.smooth import SmoothOptions
@@ -232,3 +233,37 @@ def test_the_search_stops_on_its_budget_and_says_so(tmp_path):
     ways, end = plan_route(router, np.array([100.0, 100.0]), heading([1, 0]), targets, 60.0, lambda p, d: "end")
     assert end == "end" and 0 < np.hypot(*(ways[0][-1] - targets[0])) <= NEAR_M + 1e-9
     assert np.allclose(ways[1][0], ways[0][-1]) and np.allclose(ways[1][-1], targets[1])
+
+
+def test_a_suggested_yaw_has_a_free_climb_out_half_a_degree_either_side(tmp_path):
+    """The first leg's own bearing, rounded, can graze an obstacle on the climb-out (plane-field-d:
+    124 degrees did, 123 does not): the yaw suggested is the nearest whole degree that is free."""
+    text = OPEN.replace("circle: {center: [400, 400], radius: 30}",
+                        "polygon: [[200, 400], [260, 400], [260, 460], [200, 460]]")
+    s = load_scenario(write(tmp_path, text, "graze"))
+    world = World.from_scenario(s)
+    here = np.array([100.0, 400.0])
+
+    def free(yaw: float) -> bool:
+        end = here + np.array([math.sin(math.radians(yaw)), math.cos(math.radians(yaw))]) * 150.0
+        return bool(world.segments_free(here[None], end[None])[0])
+
+    assert not free(90.0)
+    yaw = climb_yaw(world, here, 90.2, 150.0)
+    assert yaw is not None and 90 < yaw <= 100 and isinstance(yaw, int)
+    assert free(yaw - 0.5) and free(yaw) and free(yaw + 0.5) and not free(yaw - 1.5)
+    assert climb_yaw(world, here, 90.2, 150.0, within=0) is None
+
+
+@pytest.mark.parametrize("cw", [True, False])
+def test_run_in_points_lie_on_the_turn_into_the_point_before_it(cw):
+    target, h, r = np.array([100.0, 50.0]), heading([1, 2]), 40.0
+    centre = target + r * (np.array([h[1], -h[0]]) if cw else np.array([-h[1], h[0]]))
+    for via, sweep in zip(run_in_points(target, h, r, cw), (90.0, 180.0)):
+        assert np.hypot(*(via - centre)) == pytest.approx(r)
+        assert np.hypot(*(via - target)) == pytest.approx(2 * r * math.sin(math.radians(sweep) / 2))
+        # flown on round the circle the way the plane turns, it comes to the target: so it lies behind
+        step = -1e-3 if cw else 1e-3  # clockwise: angles fall
+        a = math.atan2(*(via - centre)[::-1]) + step
+        ahead = centre + r * np.array([math.cos(a), math.sin(a)])
+        assert np.dot(ahead - via, target - via) > 0 or sweep == 180.0

@@ -360,4 +360,5 @@ def _candidates(router: Router, p, d, target, after, radius, search: bool, budge
                 yield way, k
 
 
-__all__ = ["plan_route", "arrive_at", "common_tangent", "near_points", "RouteError", "SearchBudget", "HEADINGS", "NEAR_M"]
+__all__ = ["plan_route", "arrive_at", "common_tangent", "near_points", "run_in_points", "RouteError", "SearchBudget",
+           "HEADINGS", "NEAR_M"]
