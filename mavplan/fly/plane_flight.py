@@ -21,7 +21,7 @@ import numpy as np
 
 from mavplan.fly.plane import ARC_STEP_DEG, TAKEOFF_REACH_M, TIGHT_PERIOD, PlaneGuidance
 from mavplan.fly.plane_end import EndError, choose_end
-from mavplan.fly.plane_legs import RouteError, plan_route
+from mavplan.fly.plane_legs import HEADINGS, NEAR_M, RouteError, SearchBudget, plan_route
 from mavplan.fly.plane_route import Router, bearing_of, heading_vector
 from mavplan.dialect import MAV
 from mavplan.mission.options import MissionOptions
@@ -29,6 +29,7 @@ from mavplan.scenario.model import Scenario
 from mavplan.world.free_space import World
 
 JUNCTION_ACCEPT_M = 1.0
+CLIMB_YAW_WITHIN = 10  # a suggested yaw may differ from the first leg's bearing by this many degrees
 
 
 def plan_plane(scenario: Scenario, planner: str, queries: list[int], here_xy, autopilot: str,
@@ -52,10 +53,13 @@ def plan_plane(scenario: Scenario, planner: str, queries: list[int], here_xy, au
     # (mavplan.fly.plane_legs), the tighter turns first: they leave more ways round
     attempts = [(g, False) for g in periods] + [(g, True) for g in reversed(periods)]
     error, searched = None, False
+    budget = SearchBudget()  # shared: a map with no flyable route is refused in seconds
     for g, search in attempts:
+        if search and budget.spent:
+            break
         try:
             return _plan_with(scenario, planner, queries, np.asarray(here_xy, float).reshape(2), autopilot, options,
-                              margin, seed, params, g, heading_deg, search)
+                              margin, seed, params, g, heading_deg, search, budget)
         except (FlightPlanError, EndError) as exc:
             if error is None or (search and not searched):  # the tightest turns' own reason
                 error, searched = exc, search
@@ -65,7 +69,7 @@ def plan_plane(scenario: Scenario, planner: str, queries: list[int], here_xy, au
 
 
 def _plan_with(scenario, planner, queries, here, autopilot, options, margin, seed, params, g: PlaneGuidance,
-               heading_deg, search: bool):
+               heading_deg, search: bool, budget: SearchBudget):
     from mavplan.fly.flight_plan import AT_START_M, FlightPlan, FlightPlanError, Leg, start_as_home
     from mavplan.scenario.legs import leg_settings
     from mavplan.mission.builder import build_mission
@@ -88,7 +92,8 @@ def _plan_with(scenario, planner, queries, here, autopilot, options, margin, see
         """query 0's start as SITL's --home, facing along its first leg."""
         path = router.path(start0, np.asarray(first.goal, float))
         yaw = bearing_of(path[1] - path[0]) if path is not None and len(path) > 1 else 0.0
-        return f"{start_as_home(scenario, first)},{yaw:.0f}"
+        whole = climb_yaw(world, start0, yaw, climb)
+        return f"{start_as_home(scenario, first)},{yaw if whole is None else whole:.0f}"
 
     if not bool(world.points_free(here[None])[0]):
         home = suggestion()
@@ -132,20 +137,22 @@ def _plan_with(scenario, planner, queries, here, autopilot, options, margin, see
 
     # the arrival heading at each point is chosen for the leg after it (mavplan.fly.plane_legs)
     try:
-        ways, end = plan_route(router, climb_end, d, [t for t, _, _ in wanted], radius, finish, search)
+        ways, end = plan_route(router, climb_end, d, [t for t, _, _ in wanted], radius, finish, search, budget)
     except RouteError as exc:
         if exc.leg == len(wanted) and end_errors:
             raise end_errors[0]
-        _, kind, q = wanted[exc.leg]
-        what = f"transit to query {q}'s start" if kind == "transit" else f"path for query {q}"
-        why = f": {router.last_reason}" if router.last_reason else ""
-        raise FlightPlanError(f"{scenario.file}: planner {planner} found no {what} that a plane turning at "
-                              f"{radius:.0f} m can fly from where the last leg leaves it, arriving on any "
-                              f"heading{why}") from None
+        raise FlightPlanError(f"{scenario.file}: {_route_refusal(exc, wanted, planner, radius, search)}") from None
     legs: list[Leg] = []
-    for k, ((_, kind, q), way) in enumerate(zip(wanted, ways)):
+    passed_off: list[str] = []
+    for k, ((point, kind, q), way) in enumerate(zip(wanted, ways)):
         legs.append(Leg(kind, q, np.vstack([here[None], way]) if k == 0 else way))
-    pose_p = wanted[-1][0]
+        legs[-1].passed_m = miss = float(np.hypot(*(way[-1] - point)))
+        if miss > 1e-6:
+            passed_off.append(f"query {q}'s {'start' if kind == 'transit' else 'goal'} ({point[0]:.0f}, "
+                              f"{point[1]:.0f}) is passed {miss:.1f} m from it, at ({way[-1][0]:.1f}, "
+                              f"{way[-1][1]:.1f}): no way through it exactly keeps a plane turning at {radius:.0f} m "
+                              f"clear")
+    pose_p = ways[-1][-1]
     if len(end.way):
         legs.append(Leg("end", last_q, np.vstack([pose_p, end.way])))
     points = [legs[0].path[0]]
@@ -170,9 +177,26 @@ def _plan_with(scenario, planner, queries, here, autopilot, options, margin, see
     plan = FlightPlan(scenario, planning, world, legs, path, mission, margin, 0.0, seqs[0] if seqs else 0,
                       list(queries))
     plan.skipped_points = int(mission.profile.skipped) if mission.profile is not None else 0
+    plan.notes.extend(passed_off)
     plan.guidance, plan.end, plan.heading_deg = g, end, heading_deg
     plan.expected_path = np.vstack([path, _end_line(path[-1], end)])
     return plan
+
+
+def _route_refusal(exc: RouteError, wanted, planner: str, radius: float, search: bool) -> str:
+    """Why no route: the point no flyable way arrives at, and whether the search was cut short."""
+    point, kind, q = wanted[exc.leg]
+    what = f"query {q}'s start" if kind == "transit" else f"query {q}'s goal"
+    before = "the take-off" if exc.leg == 0 else (
+        f"query {wanted[exc.leg - 1][2]}'s {'start' if wanted[exc.leg - 1][1] == 'transit' else 'goal'}")
+    how = (f"on any of {HEADINGS} headings, through it or within {NEAR_M:g} m of it" if search
+           else "as its planned path does")
+    msg = (f"planner {planner}: no way into {what} ({point[0]:.0f}, {point[1]:.0f}) that a plane turning at "
+           f"{radius:.0f} m can fly from where it passes {before}, arriving {how}, clear of the obstacles (grown by "
+           f"the wingspan and margin) and in the area")
+    if exc.spent:
+        msg += f" (the search stopped after {exc.used} ways and paths tried)"
+    return msg
 
 
 def _end_line(p: np.ndarray, end) -> np.ndarray:
@@ -207,6 +231,18 @@ def _accept_early(mission, path: np.ndarray, junctions: set[int], g: PlaneGuidan
             items[seq] = items[seq].replace(param2=g.accept_m)
 
 
+def climb_yaw(world, here: np.ndarray, bearing: float, climb: float, within: int = CLIMB_YAW_WITHIN) -> int | None:
+    """The whole-degree heading nearest ``bearing`` (within ``within`` degrees) whose straight
+    climb-out is free, and stays free half a degree either side (a yaw given to SITL in whole
+    degrees, and the heading it reports, are that close); None where none is."""
+    base = int(round(bearing))
+    for yaw in sorted(range(base - within, base + within + 1), key=lambda y: (abs(y - bearing), y)):
+        ends = here + np.asarray([heading_vector(yaw + e) for e in (-0.5, 0.0, 0.5)]) * climb
+        if bool(world.segments_free(np.repeat(here[None], 3, axis=0), ends).all()):
+            return yaw % 360
+    return None
+
+
 def _heading_advice(router: Router, here, start0, first, heading_deg: float, climb: float, scenario) -> str:
     """Why the climb-out along the vehicle's heading is refused, and the heading to use."""
     world = router.world
@@ -215,11 +251,13 @@ def _heading_advice(router: Router, here, start0, first, heading_deg: float, cli
     msg = (f"the vehicle heads {heading_deg:.0f} degrees, and a plane climbs out straight ahead for {climb:.0f} m: "
            "that line leaves the free space")
     if path is not None and len(path) > 1:
-        yaw = bearing_of(path[1] - path[0])
-        end = here + heading_vector(yaw) * climb
+        leg = bearing_of(path[1] - path[0])
+        yaw = climb_yaw(world, here, leg, climb)
         lat, lon = scenario.frame.to_geodetic(here)
-        if bool(world.segments_free(here[None], end[None])[0]):
-            return msg + (f"; turn it to {yaw:.0f} degrees, along its first leg (for SITL: --home "
+        if yaw is not None:
+            along = "along its first leg" if abs((yaw - leg + 180) % 360 - 180) < 0.5 else \
+                f"the nearest its first leg ({leg:.1f} degrees) with a free climb-out"
+            return msg + (f"; turn it to {yaw:.0f} degrees, {along} (for SITL: --home "
                           f"{float(lat):.7f},{float(lon):.7f},{scenario.origin.alt:g},{yaw:.0f})")
     return msg + "; no heading along its first leg has a free climb-out either: move the vehicle"
 
