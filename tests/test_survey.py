@@ -219,6 +219,22 @@ def test_cells_are_monotone_runs_of_joined_lanes():
     assert flown == list(range(len(lanes)))
 
 
+def test_a_strip_as_wide_as_whole_lanes_gets_no_extra_line_for_rounding():
+    """A part 100 m wide (its corners' coordinates rounded, so a few micrometres more) takes five
+    lines 20 m apart, a half spacing in from each side, not six from edge to edge."""
+    from mavplan.planning.survey.lanes import LaneFrame, line_offsets
+
+    h = math.radians(31.0)
+    u, v = np.array([math.sin(h), math.cos(h)]), np.array([math.cos(h), -math.sin(h)])
+    ring = np.round([np.zeros(2), 230 * u, 230 * u + 100.00001 * v, 100.00001 * v], 2)
+    offsets = line_offsets(shapely.Polygon(ring), LaneFrame(31.0), 20.0)
+    assert len(offsets) == 5
+    assert np.diff(offsets) == pytest.approx([20.0] * 4)
+    assert offsets.min() - min(ring @ v) == pytest.approx(10.0, abs=0.01)
+    # a strip a fifth of a spacing wider does get its sixth line
+    assert len(line_offsets(shapely.Polygon([[0, 0], [230, 0], [230, 104], [0, 104]]), LaneFrame(90.0), 20.0)) == 6
+
+
 def test_auto_angle_runs_the_lanes_along_a_long_thin_field():
     from mavplan.planning.survey import plan_survey
 

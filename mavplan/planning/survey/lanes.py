@@ -17,6 +17,10 @@ import shapely
 
 MIN_LANE_M = 0.01  # shorter pieces (a line grazing a corner) are no lanes
 END_INSET_M = 1e-3  # lane ends are pulled this far inside the flyable region: strictly free
+# An extent at most this many spacings over a whole number of them takes no extra line: a part
+# of a polygon as wide as five lanes, its corners rounded, is flown in five (the sliver left is
+# a hundredth of a spacing wide)
+EXTENT_SLACK_SPACINGS = 0.01
 
 
 @dataclass(frozen=True)
@@ -90,10 +94,11 @@ class Lanes:
 
 
 def line_offsets(target, frame: LaneFrame, spacing: float) -> np.ndarray:
-    """Across values of the lines: ceil(extent / spacing) of them, centred on the target."""
+    """Across values of the lines: ceil(extent / spacing) of them (less EXTENT_SLACK_SPACINGS),
+    centred on the target."""
     ac = frame.to_frame(shapely.get_coordinates(target))
     lo, hi = float(ac[:, 1].min()), float(ac[:, 1].max())
-    n = max(1, math.ceil((hi - lo) / spacing - 1e-9))
+    n = max(1, math.ceil((hi - lo) / spacing - EXTENT_SLACK_SPACINGS))
     return lo + 0.5 * ((hi - lo) - (n - 1) * spacing) + spacing * np.arange(n)
 
 
