@@ -235,6 +235,39 @@ def test_a_strip_as_wide_as_whole_lanes_gets_no_extra_line_for_rounding():
     assert len(line_offsets(shapely.Polygon([[0, 0], [230, 0], [230, 104], [0, 104]]), LaneFrame(90.0), 20.0)) == 6
 
 
+def test_a_lane_that_stops_in_a_hollow_of_an_obstacle_is_flown_round_it():
+    """A lane piece that ends inside an obstacle's inlet is not on the obstacle's hull, so the
+    hull gives no detour; the planned way round joins the line's two pieces into one slice."""
+    from mavplan.planning.survey.joins import Joiner, length
+    from mavplan.planning.survey.lanes import LaneFrame, lay_lanes
+    from mavplan.planning.survey.layout import lay_out
+    from mavplan.planning.survey.plan import survey_settings
+    from mavplan.planning.survey.region import survey_region
+    from mavplan.planning.survey.slices import merge_pieces
+    from mavplan.world.free_space import World
+
+    inlet = [[60, 44], [75, 44], [75, 56], [60, 56], [60, 53], [64, 53], [64, 47], [60, 47]]  # open to the west
+    scenario = parse_scenario(doc({"angle": 90}, obstacles=[{"polygon": inlet}]))
+    world = World.from_scenario(scenario, altitude=30.0)
+    region = survey_region(scenario, scenario.surveys[0], world)
+    lanes = lay_lanes(region.target, region.flyable, LaneFrame(90.0), 15.0)
+    line = int(np.flatnonzero(np.isclose(lanes.offsets, -50.0))[0])  # y = 50: through the inlet
+    west, east = np.flatnonzero(lanes.line == line)
+    assert lanes.a1[west] == pytest.approx(62.0, abs=0.05)  # stops a wingspan short of the inlet's end
+    joiner = Joiner(scenario, world, "visibility")
+    hull_only = merge_pieces(lanes, world, 15.0)
+    planned = merge_pieces(lanes, world, 15.0, around=lambda a, b: joiner.paths(a[None], b[None])[0])
+    assert (west,) in hull_only.pieces and (east,) in hull_only.pieces
+    assert (west, east) in planned.pieces and len(planned) == len(hull_only) - 1
+    way = planned.detours[(west, east)]
+    assert world.path_free(way) and length(way) <= 3 * 15.0
+    # laid out and flown so: the line's two pieces one slice, its detour in the route
+    layout = lay_out(world, region, survey_settings(scenario, scenario.surveys[0]), 90.0, None, joiner)
+    on_line = [s for s in layout.slices.pieces if all(layout.lanes.line[i] == line for i in s)]
+    assert [len(s) for s in on_line] == [2]
+    assert sum(leg.kind == "detour" for leg in layout.route.legs) == len(layout.slices.detours)
+
+
 def test_auto_angle_runs_the_lanes_along_a_long_thin_field():
     from mavplan.planning.survey import plan_survey
 

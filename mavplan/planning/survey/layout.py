@@ -82,7 +82,7 @@ def lay_out_parts(world: World, region: SurveyRegion, settings: Any, parts: Sequ
     free part of any)."""
     spacing = settings.spacing
     step = turn_step(spacing, settings.turn_radius)
-    laid = [p for p in (_lay_part(world, r, settings, h, step, merge) for r, h in parts) if p is not None]
+    laid = [p for p in (_lay_part(world, r, settings, h, step, merge, joiner) for r, h in parts) if p is not None]
     if not laid:
         return None
     tours = laid[0].tours if len(laid) == 1 else JointTours([p.tours for p in laid])
@@ -115,7 +115,7 @@ def lay_out_parts(world: World, region: SurveyRegion, settings: Any, parts: Sequ
 
 
 def _lay_part(world: World, region: SurveyRegion, settings: Any, heading: float, step: int,
-              merge: float) -> Part | None:
+              merge: float, joiner: Joiner | None = None) -> Part | None:
     """One part's lanes (the gaps beside obstacles filled, room made for a plane's turns), its
     slices with their detours, its cells and their tours."""
     spacing = settings.spacing
@@ -127,7 +127,8 @@ def _lay_part(world: World, region: SurveyRegion, settings: Any, heading: float,
     lanes = fill_lanes(lanes, region.flyable, missed, FILL_MIN_SPACINGS2 * spacing ** 2)
     if settings.turn_radius:  # a plane needs room to turn beyond each lane's turnaround
         lanes = make_room(lanes, free_reach(world), settings.turnaround + settings.turn_radius)
-    slices = merge_pieces(lanes, world, spacing, planned=settings.turn_radius is None, most=merge)
+    around = None if joiner is None else (lambda a, b: joiner.paths(a[None], b[None])[0])
+    slices = merge_pieces(lanes, world, spacing, planned=settings.turn_radius is None, most=merge, around=around)
     lanes = inset_ends(lanes, slices, END_INSET_SPACINGS * spacing)
     cells = decompose(lanes, region.flyable, slices.of_piece(len(lanes)), len(slices))
     tours = CellTours(lanes, slices, cells, settings.turnaround, step, free_reach(world))

@@ -12,6 +12,7 @@ crossing many lanes) costs more than the cells it saves.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Callable
 
 import numpy as np
 
@@ -45,10 +46,12 @@ class Slices:
 
 
 def merge_pieces(lanes: Lanes, world: World, spacing: float, planned: bool = True,
-                 most: float = MERGE_SPACINGS) -> Slices:
+                 most: float = MERGE_SPACINGS,
+                 around: Callable[[np.ndarray, np.ndarray], np.ndarray | None] | None = None) -> Slices:
     """The slices: neighbouring pieces on a line joined where the detour between them is at
     most ``most`` spacings long (``planned``: round obstacles too, else only straight across a
-    free gap)."""
+    free gap). ``around(a, b)``: a planned way round where the hull's is none (a piece that
+    stops in a hollow of an obstacle, such as a pond's inlet, is not on its hull)."""
     n = len(lanes)
     same = np.flatnonzero(lanes.line[1:] == lanes.line[:-1]) if n > 1 else np.zeros(0, int)
     gap = lanes.a0[same + 1] - lanes.a1[same]
@@ -59,6 +62,8 @@ def merge_pieces(lanes: Lanes, world: World, spacing: float, planned: bool = Tru
         ok = world.segments_free(a1[cand], a0[cand + 1])
         for i, free in zip(cand, ok):
             path = np.array([a1[i], a0[i + 1]]) if free else (hull_detour(world, a1[i], a0[i + 1]) if planned else None)
+            if path is None and planned and around is not None:
+                path = around(a1[i], a0[i + 1])
             if path is not None and length(path) <= most * spacing:
                 joined[int(i)] = path
     pieces: list[tuple[int, ...]] = []
