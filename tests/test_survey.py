@@ -268,6 +268,39 @@ def test_a_lane_that_stops_in_a_hollow_of_an_obstacle_is_flown_round_it():
     assert sum(leg.kind == "detour" for leg in layout.route.legs) == len(layout.slices.detours)
 
 
+def test_an_l_whose_arms_are_whole_lanes_wide_is_laid_out_in_parts_at_one_heading():
+    """One set of lines across an L 250 m across, an arm 100 m wide: the lines fit neither arm
+    and leave a sliver along the arm's edge that a short lane must fill. Cut at the reflex
+    vertex, each arm's own lines fit it: five lanes along the arm, none added."""
+    from mavplan.planning.survey.joins import Joiner
+    from mavplan.planning.survey.layout import lay_out, lay_out_parts
+    from mavplan.planning.survey.parts import phased_parts
+    from mavplan.planning.survey.plan import survey_settings
+    from mavplan.planning.survey.region import survey_region
+    from mavplan.world.free_space import World
+
+    ell = [[0, 0], [300, 0], [300, 250], [150, 250], [150, 100], [0, 100]]
+    d = doc({"polygon": ell, "spacing": 20, "start": [-10, -10]}, obstacles=[])
+    d["area"] = [[-40, -40], [340, -40], [340, 290], [-40, 290]]
+    scenario = parse_scenario(d)
+    world = World.from_scenario(scenario, altitude=30.0)
+    settings = survey_settings(scenario, scenario.surveys[0])
+    region = survey_region(scenario, scenario.surveys[0], world)
+    found = phased_parts(region, [90.0], 20.0, settings.speed)
+    assert found is not None and found[1] == 90.0
+    parts = found[0]
+    assert sorted(round(p.polygon.area) for p in parts) == [22500, 30000]  # cut along y = 100
+    joiner = Joiner(scenario, world, "visibility")
+    whole = lay_out(world, region, settings, 90.0, None, joiner)
+    split = lay_out_parts(world, region, settings, [(p, 90.0) for p in parts], None, joiner)
+    assert len(whole.lanes.extra) >= 1  # the sliver's short lane
+    assert [len(p.lanes) for p in split.parts] == [5, 8] or [len(p.lanes) for p in split.parts] == [8, 5]
+    assert all(len(p.lanes.extra) == 0 for p in split.parts)
+    lane_m = [float(np.sum(np.hypot(*(b - a).T))) for a, b in (lay.lanes.all_ends() for lay in (whole, split))]
+    assert lane_m[1] < lane_m[0] - 100  # the sliver's lane is not flown
+    assert split.coverage.fraction >= 0.99
+
+
 def test_auto_angle_runs_the_lanes_along_a_long_thin_field():
     from mavplan.planning.survey import plan_survey
 

@@ -96,8 +96,11 @@ def _survey(args: argparse.Namespace, figures) -> int:
     for entry in doc["surveys"]:
         gaps = f", {entry['uncovered_m2']:.0f} m2 not covered" if entry["uncovered_m2"] >= 1 else ""
         gsd = f", GSD {entry['gsd_cm']:.2f} cm/px" if entry["gsd_cm"] is not None else ""
+        angles = entry.get("angles_deg") or [entry["angle_deg"]]
+        named = list(dict.fromkeys(f"{h:.0f}" for h in angles))  # parts at one heading: it once
+        parts = f" in {len(angles)} parts" if len(named) < len(angles) else ""
         info(f"survey {entry['survey']} ({entry['name']}): {entry['lanes']} lanes in {entry['cells']} cells at "
-             f"{' and '.join(f'{h:.0f}' for h in entry.get('angles_deg') or [entry['angle_deg']])} degrees, "
+             f"{' and '.join(named)} degrees{parts}, "
              f"{entry['spacing_m']:g} m apart{gsd}; {entry['length_m']:.0f} m, "
              f"about {entry['flight_time_s']:.0f} s; coverage {100 * entry['coverage']:.2f} %{gaps}; "
              f"{entry['photos']} photos every {entry['trigger_m']:g} m; {entry['items']} mission items; "

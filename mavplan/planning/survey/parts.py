@@ -35,6 +35,7 @@ CUT_TRIES = 2  # the cuts tried, best first, until one gives parts of different 
 SPLIT_GAIN = 0.03  # the parts must rate at least this fraction below the whole
 MIN_PART_SPACINGS2 = 4.0  # no part smaller than this many square spacings
 CUT_EXTEND_M = 1e-6  # a cut reaches this far past the boundary, so that it splits the polygon
+PHASED_CUTS = 4  # a polygon with more cuts (three reflex vertices or more) is not tried in phased parts
 REFLEX_SIN = 1e-3  # a vertex turns at least this much (the sine of its angle) to be reflex
 
 
@@ -121,6 +122,36 @@ def split_polygon(polygon: Polygon, spacing: float, speed: float, most: int = MA
     return sorted(parts, key=lambda p: -p.area)
 
 
+def phased_parts(region: SurveyRegion, headings: list[float], spacing: float,
+                 speed: float) -> tuple[list[SurveyRegion], float] | None:
+    """The region's two parts by the reflex cut, and the one of ``headings``, whose parts flown
+    at that heading, each with its lines centred on its own extent, rate best by
+    mavplan.planning.survey.angle's measure (obstacles and all), where that is at least
+    SPLIT_GAIN below the whole at the best of them; None where no cut is (or the polygon has
+    more than PHASED_CUTS: each costs a quick layout of both parts at every heading). One set of
+    lines across an L runs off the whole number of spacings that fits each arm (an arm 100 m
+    wide at 20 m gets a sliver and a short lane to fill it); each arm's own lines fit it."""
+    if region.polygon.geom_type != "Polygon" or not headings:
+        return None
+    found = reflex_cuts(region.polygon)
+    if not found or len(found) > PHASED_CUTS:
+        return None
+    whole = min(layout_cost(region.target, region.flyable, h, spacing, speed) for h in headings)
+    cuts = []
+    for a, b in found:
+        if min(a.area, b.area) >= MIN_PART_SPACINGS2 * spacing ** 2:
+            subs = [region_part(region, p) for p in sorted((a, b), key=lambda p: -p.area)]
+            if all(sub is not None for sub in subs):
+                cuts.append(subs)
+    best = None
+    for h in headings:
+        for subs in cuts:
+            cost = sum(layout_cost(sub.target, sub.flyable, h, spacing, speed) for sub in subs)
+            if cost < whole * (1 - SPLIT_GAIN) and (best is None or cost < best[0]):
+                best = (cost, subs, h)
+    return None if best is None else (best[1], best[2])
+
+
 def part_headings(region: SurveyRegion, spacing: float, speed: float) -> list[tuple[SurveyRegion, float]] | None:
     """The parts of the region and the heading each rates best at (mavplan.planning.survey.angle,
     obstacles and all), largest first; None where the polygon is not cut or its parts would all
@@ -141,4 +172,4 @@ def part_headings(region: SurveyRegion, spacing: float, speed: float) -> list[tu
     return None
 
 
-__all__ = ["part_headings", "split_polygon", "rated_cuts", "reflex_cuts", "shape_cost", "MAX_PARTS"]
+__all__ = ["part_headings", "phased_parts", "split_polygon", "rated_cuts", "reflex_cuts", "shape_cost", "MAX_PARTS"]

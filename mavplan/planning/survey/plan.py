@@ -19,7 +19,7 @@ from mavplan.planning.survey.cells import Cell
 from mavplan.planning.survey.coverage import Coverage
 from mavplan.planning.survey.joins import Joiner
 from mavplan.planning.survey.lanes import Lanes
-from mavplan.planning.survey.parts import part_headings
+from mavplan.planning.survey.parts import part_headings, phased_parts
 from mavplan.planning.survey.layout import Layout, Part, flown_length, lay_out_parts
 from mavplan.planning.survey.region import SurveyRegion, survey_region
 from mavplan.planning.survey.route import Route
@@ -213,6 +213,9 @@ def plan_survey(scenario: Scenario, index: int, planner: str = DEFAULT_PLANNER, 
         mixed = part_headings(region, settings.spacing, settings.speed)
         if mixed is not None:
             tries.append((mixed, MERGE_SPACINGS))
+        phased = phased_parts(region, headings, settings.spacing, settings.speed)
+        if phased is not None:  # one heading, each part's lines fitted to it
+            tries.append(([(sub, phased[1]) for sub in phased[0]], MERGE_SPACINGS))
     timings["angle"] = time.perf_counter() - t0
     t0 = time.perf_counter()
     k = 0
