@@ -301,6 +301,60 @@ def test_an_l_whose_arms_are_whole_lanes_wide_is_laid_out_in_parts_at_one_headin
     assert split.coverage.fraction >= 0.99
 
 
+def _random_tours(n: int, seed: int):
+    from mavplan.planning.survey.order import Tours
+
+    rng = np.random.default_rng(seed)
+    entry, exit_ = rng.uniform(0, 200, (n, 4, 2)), np.zeros((n, 4, 2))
+    for o, (src, flip) in enumerate(((1, 1), (0, 0), (3, 3), (2, 2))):  # way o backwards: its pair
+        exit_[:, o] = entry[:, src]
+    entry[:, 1], entry[:, 3] = exit_[:, 0], exit_[:, 2]
+    exit_[:, 1], exit_[:, 3] = entry[:, 0], entry[:, 2]
+    length = rng.uniform(50, 100, (n, 4))
+    length[:, 1], length[:, 3] = length[:, 0], length[:, 2]
+    return Tours(entry, exit_, length, np.tile([1, 0, 3, 2], (n, 1)))
+
+
+def test_a_few_cells_are_ordered_exactly():
+    """Up to EXACT_UNITS cells, order_cells finds the cheapest order and tours: what trying
+    every order (each with its best tours) finds, with and without the way home."""
+    import itertools
+
+    from mavplan.planning.survey import order as order_mod
+
+    free = lambda a, b: np.ones(len(a), bool)  # noqa: E731
+    start = np.array([-20.0, -20.0])
+    for seed, rtl in ((0, False), (1, True), (2, True)):
+        tours = _random_tours(6, seed)
+        found = order_mod.order_cells(tours, start, rtl, free)
+        assert sorted(c for c, _ in found) == list(range(6))
+        cost = order_mod.tour_cost(tours, start, rtl, free, found)
+        costs = order_mod._Costs(tours, start, free)
+        if not rtl:
+            costs.home = None
+        best = min(order_mod._total(tours, costs, list(p), order_mod._orientations(tours, costs, list(p)))
+                   for p in itertools.permutations(range(6)))
+        assert cost == pytest.approx(best)
+
+
+def test_the_shortest_way_round_is_the_planned_transits_length():
+    """Joiner.shortest measures a blocked transit on the visibility graph: as long as the path
+    the planner flies (within its smoothing), the straight line where that is free."""
+    from mavplan.planning.survey.joins import Joiner, length
+    from mavplan.world.free_space import World
+
+    scenario = parse_scenario(doc())
+    world = World.from_scenario(scenario, altitude=30.0)
+    joiner = Joiner(scenario, world, "visibility")
+    a = np.array([[90.0, 30.0], [10.0, 10.0], [30.0, 40.0]])
+    b = np.array([[130.0, 30.0], [60.0, 10.0], [50.0, 40.0]])  # through the shed, free, through the pylon
+    got = joiner.shortest(a, b)
+    assert got[1] == pytest.approx(50.0)
+    planned = [length(p) for p in joiner.paths(a, b)]
+    assert got[0] > 40.0 and got[2] > 20.0
+    assert got == pytest.approx(planned, rel=0.01)
+
+
 def test_auto_angle_runs_the_lanes_along_a_long_thin_field():
     from mavplan.planning.survey import plan_survey
 

@@ -92,6 +92,10 @@ class Graph:
         k = int(np.argmin(via))
         return dist[: self.n], pred[: self.n], float(via[k]), int(nodes[k])
 
+    def distances(self, start: Links) -> np.ndarray:
+        """The shortest distance from a query point (its links) to every roadmap node."""
+        return self._search_from(start, (np.zeros(0, np.int64), np.zeros(0)))[0]
+
     def route(self, start: Links, goal: Links) -> list[int] | None:
         """Roadmap nodes of a shortest start->goal route, or None when there is none."""
         _, pred, length, last = self._search_from(start, goal)

@@ -42,14 +42,14 @@ class VisibilityPlanner(Planner):
         start, goal = np.asarray(start, float), np.asarray(goal, float)
         if self.world.segments_free(start[None], goal[None])[0]:
             return QueryOutcome(np.stack([start, goal]))
-        links = [self._links(start), self._links(goal)]
+        links = [self.links(start), self.links(goal)]
         route = self.graph.route(links[0], links[1])
         if route is None:
             return QueryOutcome.none("the visibility graph joins no corner seen from the start to one seen from "
                                      "the goal")
         return QueryOutcome(np.concatenate([start[None], self.xy[route], goal[None]]))
 
-    def _links(self, point: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def links(self, point: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Corners seen from the point along lines tangent at the corner, and their distances."""
         m = len(self.xy)
         if m == 0:

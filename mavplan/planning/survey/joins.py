@@ -37,6 +37,7 @@ class Joiner:
         self.lengths: list[tuple[np.ndarray, np.ndarray, float]] = []  # planned: (a, b, length)
         self.planned = 0  # paths the planner found (not straight lines)
         self.seconds = 0.0
+        self._graph: Any = None  # the visibility graph shortest() measures on
 
     @staticmethod
     def _key(a: np.ndarray, b: np.ndarray) -> tuple:
@@ -69,6 +70,47 @@ class Joiner:
                 hit = (np.abs(a - u).max(axis=1) < 1e-6) & (np.abs(b - v).max(axis=1) < 1e-6)
                 out[hit] = d
         return out
+
+    def shortest(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        """The length of the shortest way a[i] -> b[i] that keeps the wingspan (on the visibility
+        graph of free space's corners: what the default planner flies, before its smoothing
+        rounds the corners), the straight line's where it is free; inf where there is none. One
+        Dijkstra from each distinct start, so that the order of a few cells can be judged by
+        the lengths of all its possible transits, not by estimates."""
+        a, b = np.asarray(a, float).reshape(-1, 2), np.asarray(b, float).reshape(-1, 2)
+        out = np.hypot(*(b - a).T)
+        blocked = np.flatnonzero(~self.world.segments_free(a, b)) if len(a) else np.zeros(0, int)
+        if not len(blocked):
+            return out
+        t0 = time.perf_counter()
+        vis = self._visibility()
+        starts, which = np.unique(np.round(a[blocked], 6), axis=0, return_inverse=True)
+        which = np.asarray(which).reshape(-1)
+        goal_links = {}
+        for k, start in enumerate(starts):
+            dist = vis.graph.distances(vis.links(start))
+            for i in blocked[which == k]:
+                key = tuple(np.round(b[i], 6))
+                if key not in goal_links:
+                    goal_links[key] = vis.links(b[i])
+                nodes, weights = goal_links[key]
+                out[i] = float(np.min(dist[nodes] + weights)) if len(nodes) else np.inf
+        self.seconds += time.perf_counter() - t0
+        return out
+
+    def _visibility(self):
+        """The visibility planner on this world, built once (the joiner's own, where it is one)."""
+        if self._graph is None:
+            from mavplan.planners.base import get_planner
+            from mavplan.planners.visibility import VisibilityPlanner
+
+            if isinstance(self.planner, VisibilityPlanner):
+                self._graph = self.planner
+            else:
+                vis = get_planner("visibility").from_dict(self.world, {}, "planners.visibility")
+                vis.build(np.random.default_rng(self.seed))
+                self._graph = vis
+        return self._graph
 
     def path(self, a: np.ndarray, b: np.ndarray, what: str = "transit") -> np.ndarray:
         """The path from a to b, or the error that there is none."""

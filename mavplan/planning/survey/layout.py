@@ -13,7 +13,7 @@ from mavplan.planning.survey.cells import Cell, decompose
 from mavplan.planning.survey.coverage import Coverage, coverage
 from mavplan.planning.survey.joins import Joiner
 from mavplan.planning.survey.lanes import LaneFrame, Lanes, fill_lanes, lay_lanes, make_room
-from mavplan.planning.survey.order import Tours, order_cells
+from mavplan.planning.survey.order import EXACT_UNITS, Tours, order_cells
 from mavplan.planning.survey.region import SurveyRegion
 from mavplan.planning.survey.route import Route, build_route
 from mavplan.planning.survey.slices import MERGE_SPACINGS, Slices, inset_ends, merge_pieces
@@ -25,6 +25,11 @@ FILL_MIN_SPACINGS2 = 0.25  # a gap of at least this many square spacings gets a 
 # reaches the edge (mavplan.planning.survey.slices.inset_ends)
 END_INSET_SPACINGS = 0.25
 SAME_M = 1.0  # two routes this close in length fly as far
+# Up to this many cells (those ordered exactly), or slices, the order judges every blocked
+# transit by its shortest way round (Joiner.shortest: a Dijkstra from each end) rather than by
+# an estimate
+MEASURED_CELLS = EXACT_UNITS
+MEASURED_SLICES = 40
 
 
 @dataclass
@@ -88,30 +93,62 @@ def lay_out_parts(world: World, region: SurveyRegion, settings: Any, parts: Sequ
     tours = laid[0].tours if len(laid) == 1 else JointTours([p.tours for p in laid])
     reachable, unreachable = _reachable(world, tours, home)
     rtl = settings.end == "rtl"
-    ordered = order_cells(_subset(tours.tours, reachable), home, rtl, world.segments_free)
+    w = float(getattr(settings, "rtl_weight", 1.0))
+    ordered = order_cells(_subset(tours.tours, reachable), home, rtl, world.segments_free,
+                          known=_measured(joiner, len(reachable) <= MEASURED_CELLS), home_weight=w)
     order = [(reachable[c], o) for c, o in ordered]
     flown = tours.slices_of(order)
+    few = len(tours.slices_of(order)) <= MEASURED_SLICES
     if step == 1:
         # a multicopter: the slices themselves reordered, each either way (the cells give the start)
-        flown = order_cells(tours.slice_ways(), home, rtl, world.segments_free, initial=flown)
+        flown = order_cells(tours.slice_ways(), home, rtl, world.segments_free, initial=flown,
+                            known=_measured(joiner, few), home_weight=w)
     route, first = _route(world, tours, flown, home, rtl, joiner, settings.turn_radius)
     if step == 1:
         # again, with the lengths of the paths now planned in place of their estimates
-        again = order_cells(tours.slice_ways(), home, rtl, world.segments_free, initial=flown, known=joiner.known)
+        again = order_cells(tours.slice_ways(), home, rtl, world.segments_free, initial=flown,
+                            known=_measured(joiner, few, planned=True), home_weight=w)
         if again != flown:
             other, other_first = _route(world, tours, again, home, rtl, joiner, settings.turn_radius)
-            if flown_length(other, rtl) < flown_length(route, rtl) - 1e-6:
+            if flown_length(other, rtl, w) < flown_length(route, rtl, w) - 1e-6:
                 route, first, flown = other, other_first, again
     if rtl and home is not None:
         # flown the other way round, the tour costs the same; where that puts its longest leg
         # last, RTL flies it (straight, where it is free) and the mission itself is shorter
         back = [(s, 1 - d) for s, d in reversed(flown)]
         other, other_first = _route(world, tours, back, home, rtl, joiner, settings.turn_radius)
-        if flown_length(other, rtl) <= flown_length(route, rtl) + SAME_M and other.length_m < route.length_m - SAME_M:
+        if flown_length(other, rtl, w) <= flown_length(route, rtl, w) + SAME_M and \
+                other.length_m < route.length_m - SAME_M:
             route, first, flown = other, other_first, back
     lanes_flown = np.array([[route.path[i], route.path[j]] for i, j in route.lanes], float).reshape(-1, 2, 2)
     return Layout(laid[0].heading, laid, tours, order, flown, route, first,
                   coverage(region.target, lanes_flown, spacing / 2), unreachable)
+
+
+def _measured(joiner: Joiner, few: bool, planned: bool = False):
+    """The lengths the order judges blocked transits by: the paths planned so far (``planned``),
+    and where the units are ``few``, the shortest way round for the others; None: estimates."""
+    if not few:
+        return joiner.known if planned else None
+    if not planned:
+        return joiner.shortest
+
+    def lengths(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        known = joiner.known(a, b)
+        return np.where(np.isfinite(known), known, joiner.shortest(a, b))
+
+    return lengths
+
+
+def _around(joiner: Joiner, most_m: float):
+    """The planned way round between two pieces of a lane, where its shortest (a Dijkstra, far
+    cheaper than planning and smoothing it) is at most ``most_m``."""
+    def way(a: np.ndarray, b: np.ndarray) -> np.ndarray | None:
+        if float(joiner.shortest(a[None], b[None])[0]) > most_m:
+            return None
+        return joiner.paths(a[None], b[None])[0]
+
+    return way
 
 
 def _lay_part(world: World, region: SurveyRegion, settings: Any, heading: float, step: int,
@@ -127,7 +164,7 @@ def _lay_part(world: World, region: SurveyRegion, settings: Any, heading: float,
     lanes = fill_lanes(lanes, region.flyable, missed, FILL_MIN_SPACINGS2 * spacing ** 2)
     if settings.turn_radius:  # a plane needs room to turn beyond each lane's turnaround
         lanes = make_room(lanes, free_reach(world), settings.turnaround + settings.turn_radius)
-    around = None if joiner is None else (lambda a, b: joiner.paths(a[None], b[None])[0])
+    around = None if joiner is None else _around(joiner, merge * spacing)
     slices = merge_pieces(lanes, world, spacing, planned=settings.turn_radius is None, most=merge, around=around)
     lanes = inset_ends(lanes, slices, END_INSET_SPACINGS * spacing)
     cells = decompose(lanes, region.flyable, slices.of_piece(len(lanes)), len(slices))
@@ -145,9 +182,10 @@ def _route(world: World, tours: CellTours | JointTours, flown: list[tuple[int, i
     return build_route(world, passes, start, rtl, joiner, turn_radius), np.asarray(start, float)
 
 
-def flown_length(route: Route, rtl: bool) -> float:
-    """The route's length with the straight way home an RTL flies."""
-    extra = float(np.hypot(*(route.path[-1] - route.path[0]))) if rtl and len(route.path) > 1 else 0.0
+def flown_length(route: Route, rtl: bool, home_weight: float = 1.0) -> float:
+    """The route's length with the straight way home an RTL flies, each metre of that counted
+    ``home_weight`` times (RTL flies at its own speed: mavplan.planning.survey.plan.rtl_weight)."""
+    extra = home_weight * float(np.hypot(*(route.path[-1] - route.path[0]))) if rtl and len(route.path) > 1 else 0.0
     return route.length_m + extra
 
 

@@ -27,6 +27,7 @@ NEAR_CELLS = 8  # beyond that, only those to the nearest cells (others count as 
 MAX_ROUNDS = 12
 MOVE_RUNS = 3  # runs of up to this many units are moved at once
 MANY_UNITS = 80  # (one at a time among more units than this)
+EXACT_UNITS = 10  # up to this many units the order and ways are found exactly (Held-Karp)
 
 
 @dataclass
@@ -80,6 +81,7 @@ class _Costs:
             to_entry, in_blocked, from_exit, out_blocked, s = ends
             self.start = self._estimate(s, en, to_entry, in_blocked, known, paired=True).reshape(n, k)
             self.home = self._estimate(ex, s, from_exit, out_blocked, known, paired=True).reshape(n, k)
+            self.home_free = ~out_blocked.reshape(n, k)  # flown by the autopilot's RTL, straight
 
     @staticmethod
     def _estimate(a, b, d, blocked, known, paired: bool = False) -> np.ndarray:
@@ -117,18 +119,24 @@ class _Costs:
 def order_cells(tours: Tours, start: np.ndarray | None, return_home: bool,
                 free: Callable[[np.ndarray, np.ndarray], np.ndarray],
                 initial: list[tuple[int, int]] | None = None,
-                known: Callable[[np.ndarray, np.ndarray], np.ndarray] | None = None) -> list[tuple[int, int]]:
+                known: Callable[[np.ndarray, np.ndarray], np.ndarray] | None = None,
+                home_weight: float = 1.0) -> list[tuple[int, int]]:
     """(unit, way) in flying order. ``start``: the take-off point (None: the first entry is
     home, and the way back is not counted); ``return_home``: the flight ends back at ``start``
     (RTL), so that leg counts too; ``free``: which straight segments a[i]-b[i] are free (the
     world's batch test); ``initial``: the order to improve (default: nearest neighbour);
-    ``known``: planned lengths of joins (inf where not known)."""
+    ``known``: planned lengths of joins (inf where not known); ``home_weight``: what a metre of
+    the straight way home costs against a metre of the mission (RTL flies it at its own speed)."""
     n = len(tours)
     if n == 0:
         return []
     costs = _Costs(tours, start, free, known)
     if not return_home:
         costs.home = None
+    elif costs.home is not None:
+        costs.home = np.where(costs.home_free, home_weight * costs.home, costs.home)
+    if n <= EXACT_UNITS:
+        return _exact(tours, costs)
     seq = [c for c, _ in initial] if initial else _nearest_neighbour(tours, costs)
     orient = _orientations(tours, costs, seq)
     best = _total(tours, costs, seq, orient)
@@ -144,12 +152,52 @@ def order_cells(tours: Tours, start: np.ndarray | None, return_home: bool,
 
 
 def tour_cost(tours: Tours, start: np.ndarray | None, return_home: bool, free, order: list[tuple[int, int]],
-              known=None) -> float:
+              known=None, home_weight: float = 1.0) -> float:
     """What an order costs, as order_cells judges it."""
     costs = _Costs(tours, start, free, known)
     if not return_home:
         costs.home = None
+    elif costs.home is not None:
+        costs.home = np.where(costs.home_free, home_weight * costs.home, costs.home)
     return _total(tours, costs, [c for c, _ in order], [o for _, o in order])
+
+
+def _exact(tours: Tours, costs: _Costs) -> list[tuple[int, int]]:
+    """The cheapest order and ways of a few units (Held-Karp's dynamic programming over the sets
+    of units flown, by the last unit and way: 2^n x nk states, nk transitions each, vectorised
+    over the last unit and way)."""
+    n, k = len(tours), tours.ways
+    nk = n * k
+    step = costs.between.reshape(nk, nk) + tours.length.reshape(1, nk)  # exit (c, o) -> (d, p) flown
+    unit = np.repeat(np.arange(n), k)
+    f = np.full((1 << n, nk), np.inf)
+    back = np.full((1 << n, nk), -1, int)
+    start = costs.start.reshape(nk) if costs.start is not None else np.zeros(nk)
+    f[1 << unit, np.arange(nk)] = start + tours.length.reshape(nk)
+    bits = 1 << np.arange(n)
+    for mask in range(1, 1 << n):
+        cur = f[mask]
+        inside = (mask & bits) != 0
+        if not np.isfinite(cur).any() or inside.all():
+            continue
+        cand = cur[:, None] + step  # (from, to)
+        best_from = np.argmin(cand, axis=0)
+        best = cand[best_from, np.arange(nk)]
+        to = np.flatnonzero(~inside[unit])
+        target = mask | bits[unit[to]]
+        better = best[to] < f[target, to]
+        f[target[better], to[better]] = best[to][better]
+        back[target[better], to[better]] = best_from[to][better]
+    full = (1 << n) - 1
+    end = f[full] + (costs.home.reshape(nk) if costs.home is not None else 0.0)
+    node, mask = int(np.argmin(end)), full
+    out = []
+    while node >= 0:
+        out.append((int(unit[node]), int(node % k)))
+        prev = int(back[mask, node])
+        mask &= ~int(bits[unit[node]])
+        node = prev
+    return out[::-1]
 
 
 def _nearest_neighbour(tours: Tours, costs: _Costs) -> list[int]:
