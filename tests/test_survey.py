@@ -355,6 +355,30 @@ def test_the_shortest_way_round_is_the_planned_transits_length():
     assert got == pytest.approx(planned, rel=0.01)
 
 
+def test_the_way_home_counts_at_the_speed_rtl_flies_it():
+    """ArduCopter's RTL flies home at WPNAV_SPEED (10 m/s), so a survey at 5 m/s counts a metre
+    of the straight way home as half a metre of its own; the order then ends a tour where the
+    free way home is long rather than fly that far with the camera off."""
+    from mavplan.planning.survey.order import Tours, order_cells, tour_cost
+    from mavplan.planning.survey.plan import rtl_weight
+
+    assert rtl_weight(parse_scenario(doc()), 5.0) == pytest.approx(0.5)
+    px4 = doc()
+    px4["vehicle"]["autopilot"] = "px4"
+    assert rtl_weight(parse_scenario(px4), 5.0) == pytest.approx(1.0)
+    # two lanes 200 m long, from home along x and 100 m north of it: out along one and back
+    # along the other, then home either by a 100 m transit first (starting at the far lane)
+    # or by RTL last; by length alike (600 m), by time the RTL's is cheaper
+    ends = np.array([[[0.0, 0.0], [200.0, 0.0]], [[0.0, 100.0], [200.0, 100.0]]])
+    tours = Tours(ends, ends[:, ::-1], np.full((2, 2), 200.0), np.tile([1, 0], (2, 1)))
+    free = lambda a, b: np.ones(len(a), bool)  # noqa: E731
+    home = np.array([0.0, 0.0])
+    assert tour_cost(tours, home, True, free, order_cells(tours, home, True, free)) == pytest.approx(600.0)
+    cheap = order_cells(tours, home, True, free, home_weight=0.5)
+    assert cheap == [(0, 0), (1, 1)]  # out along the lane from home, back along the other, RTL
+    assert tour_cost(tours, home, True, free, cheap, home_weight=0.5) == pytest.approx(550.0)
+
+
 def test_auto_angle_runs_the_lanes_along_a_long_thin_field():
     from mavplan.planning.survey import plan_survey
 

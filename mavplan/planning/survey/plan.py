@@ -62,6 +62,7 @@ class SurveySettings:
     end: str
     gsd_cm: float | None
     footprint_m: tuple[float, float] | None
+    rtl_weight: float = 1.0  # a metre of the straight way home against one of the mission (rtl_weight)
 
 
 @dataclass
@@ -111,7 +112,7 @@ class SurveyPlan:
             if s.end in ("rtl", "land"):
                 t += s.altitude / DESCENT_MS
         if s.end == "rtl" and len(path) > 1:
-            t += float(np.hypot(*(path[-1] - path[0]))) / s.speed
+            t += float(np.hypot(*(path[-1] - path[0]))) * s.rtl_weight / s.speed
         return float(t)
 
     def to_json(self) -> dict[str, Any]:
@@ -167,7 +168,20 @@ def survey_settings(scenario: Scenario, survey: Survey, options: Any = None) -> 
     return SurveySettings(altitude=survey.altitude, speed=speed, spacing=survey.spacing, trigger=survey.trigger,
                           heading=survey.angle if survey.angle is not None else math.nan,
                           heading_auto=survey.angle is None, turnaround=float(turnaround), turn_radius=radius,
-                          end=legs.end, gsd_cm=survey.gsd_cm, footprint_m=survey.footprint_m)
+                          end=legs.end, gsd_cm=survey.gsd_cm, footprint_m=survey.footprint_m,
+                          rtl_weight=rtl_weight(scenario, speed))
+
+
+def rtl_weight(scenario: Scenario, speed: float) -> float:
+    """What a metre of the way home costs against a metre of the survey, in time: a
+    multicopter's RTL flies the straight line home at its autopilot's RTL speed (ArduCopter:
+    WPNAV_SPEED, 10 m/s, as RTL_SPEED is 0; PX4: 5 m/s), not at the survey's, and without the
+    stops of a transit round obstacles; a plane's, as far as the survey's."""
+    from mavplan.planning.fleet.kinematics import kinematics_for
+
+    if scenario.vehicle.type != "multicopter":
+        return 1.0
+    return float(speed) / kinematics_for(scenario.vehicle.autopilot).rtl_speed
 
 
 def choose_survey(scenario: Scenario, text: str | int) -> list[int]:
@@ -275,12 +289,12 @@ def _check_turns(scenario: Scenario, survey: Survey, route: Route, radius: float
 
 def _score(layout: Layout, settings: SurveySettings, vehicle_type: str) -> float:
     """What a layout costs, in metres, as mavplan.planning.survey.angle rates a heading: the
-    length it flies (the way home of an RTL included), TURN_S seconds at the survey's speed for
+    length it flies (the way home of an RTL included, at the speed RTL flies it: rtl_weight), TURN_S seconds at the survey's speed for
     every lane's end, and the ground it leaves uncovered."""
     ends = 2 * len(layout.route.lanes)
-    return flown_length(layout.route, settings.end == "rtl") + ends * TURN_S * settings.speed + \
-        UNCOVERED_WEIGHT * layout.coverage.uncovered_m2 / settings.spacing
+    return flown_length(layout.route, settings.end == "rtl", settings.rtl_weight) + \
+        ends * TURN_S * settings.speed + UNCOVERED_WEIGHT * layout.coverage.uncovered_m2 / settings.spacing
 
 
 __all__ = ["SurveyPlan", "SurveySettings", "SurveyError", "plan_survey", "survey_settings", "choose_survey",
-           "DEFAULT_PLANNER"]
+           "rtl_weight", "DEFAULT_PLANNER"]
