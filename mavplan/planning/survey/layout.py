@@ -94,20 +94,25 @@ def lay_out_parts(world: World, region: SurveyRegion, settings: Any, parts: Sequ
     reachable, unreachable = _reachable(world, tours, home)
     rtl = settings.end == "rtl"
     w = float(getattr(settings, "rtl_weight", 1.0))
+    # A plane's joins are rounded to its radius once the order is chosen, which the order's costs
+    # do not see: the exact order (l-field-2's) can join lanes where no turn fits (a 0.7 m turn
+    # by the tree line), so a plane keeps the heuristic order of the estimates.
+    copter = settings.turn_radius is None
     ordered = order_cells(_subset(tours.tours, reachable), home, rtl, world.segments_free,
-                          known=_measured(joiner, len(reachable) <= MEASURED_CELLS), home_weight=w)
+                          known=_measured(joiner, copter and len(reachable) <= MEASURED_CELLS), home_weight=w,
+                          exact=copter)
     order = [(reachable[c], o) for c, o in ordered]
     flown = tours.slices_of(order)
-    few = len(tours.slices_of(order)) <= MEASURED_SLICES
+    few = copter and len(flown) <= MEASURED_SLICES
     if step == 1:
         # a multicopter: the slices themselves reordered, each either way (the cells give the start)
         flown = order_cells(tours.slice_ways(), home, rtl, world.segments_free, initial=flown,
-                            known=_measured(joiner, few), home_weight=w)
+                            known=_measured(joiner, few), home_weight=w, exact=copter)
     route, first = _route(world, tours, flown, home, rtl, joiner, settings.turn_radius)
     if step == 1:
         # again, with the lengths of the paths now planned in place of their estimates
         again = order_cells(tours.slice_ways(), home, rtl, world.segments_free, initial=flown,
-                            known=_measured(joiner, few, planned=True), home_weight=w)
+                            known=_measured(joiner, few, planned=True), home_weight=w, exact=copter)
         if again != flown:
             other, other_first = _route(world, tours, again, home, rtl, joiner, settings.turn_radius)
             if flown_length(other, rtl, w) < flown_length(route, rtl, w) - 1e-6:

@@ -120,7 +120,7 @@ def order_cells(tours: Tours, start: np.ndarray | None, return_home: bool,
                 free: Callable[[np.ndarray, np.ndarray], np.ndarray],
                 initial: list[tuple[int, int]] | None = None,
                 known: Callable[[np.ndarray, np.ndarray], np.ndarray] | None = None,
-                home_weight: float = 1.0) -> list[tuple[int, int]]:
+                home_weight: float = 1.0, exact: bool = True) -> list[tuple[int, int]]:
     """(unit, way) in flying order. ``start``: the take-off point (None: the first entry is
     home, and the way back is not counted); ``return_home``: the flight ends back at ``start``
     (RTL), so that leg counts too; ``free``: which straight segments a[i]-b[i] are free (the
@@ -135,7 +135,7 @@ def order_cells(tours: Tours, start: np.ndarray | None, return_home: bool,
         costs.home = None
     elif costs.home is not None:
         costs.home = np.where(costs.home_free, home_weight * costs.home, costs.home)
-    if n <= EXACT_UNITS:
+    if exact and n <= EXACT_UNITS:
         return _exact(tours, costs)
     seq = [c for c, _ in initial] if initial else _nearest_neighbour(tours, costs)
     orient = _orientations(tours, costs, seq)
