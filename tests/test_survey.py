@@ -350,9 +350,12 @@ def test_the_shortest_way_round_is_the_planned_transits_length():
     b = np.array([[130.0, 30.0], [60.0, 10.0], [50.0, 40.0]])  # through the shed, free, through the pylon
     got = joiner.shortest(a, b)
     assert got[1] == pytest.approx(50.0)
+    planner = joiner.planner  # built for it, the one the transits are then planned with
+    assert planner is not None and planner.name == "visibility"
     planned = [length(p) for p in joiner.paths(a, b)]
     assert got[0] > 40.0 and got[2] > 20.0
     assert got == pytest.approx(planned, rel=0.01)
+    assert joiner.planner is planner
 
 
 def test_the_way_home_counts_at_the_speed_rtl_flies_it():

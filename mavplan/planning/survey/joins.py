@@ -104,6 +104,13 @@ class Joiner:
             from mavplan.planners.base import get_planner
             from mavplan.planners.visibility import VisibilityPlanner
 
+            if self.planner is None and self.planner_name == "visibility":
+                from mavplan.planning.pipeline import run_planner
+
+                # the joiner's own planner, built now (once) rather than a second one beside it
+                sub = dataclasses.replace(self.scenario, queries=())
+                self.planner = run_planner(sub, self.world, self.planner_name, [], self.seed, self.params,
+                                           self.smoothing).planner
             if isinstance(self.planner, VisibilityPlanner):
                 self._graph = self.planner
             else:
