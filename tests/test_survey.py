@@ -226,6 +226,169 @@ def test_cells_are_monotone_runs_of_joined_lanes():
     assert flown == list(range(len(lanes)))
 
 
+def test_a_strip_as_wide_as_whole_lanes_gets_no_extra_line_for_rounding():
+    """A part 100 m wide (its corners' coordinates rounded, so a few micrometres more) takes five
+    lines 20 m apart, a half spacing in from each side, not six from edge to edge."""
+    from mavplan.planning.survey.lanes import LaneFrame, line_offsets
+
+    h = math.radians(31.0)
+    u, v = np.array([math.sin(h), math.cos(h)]), np.array([math.cos(h), -math.sin(h)])
+    ring = np.round([np.zeros(2), 230 * u, 230 * u + 100.00001 * v, 100.00001 * v], 2)
+    offsets = line_offsets(shapely.Polygon(ring), LaneFrame(31.0), 20.0)
+    assert len(offsets) == 5
+    assert np.diff(offsets) == pytest.approx([20.0] * 4)
+    assert offsets.min() - min(ring @ v) == pytest.approx(10.0, abs=0.01)
+    # a strip a fifth of a spacing wider does get its sixth line
+    assert len(line_offsets(shapely.Polygon([[0, 0], [230, 0], [230, 104], [0, 104]]), LaneFrame(90.0), 20.0)) == 6
+
+
+def test_a_lane_that_stops_in_a_hollow_of_an_obstacle_is_flown_round_it():
+    """A lane piece that ends inside an obstacle's inlet is not on the obstacle's hull, so the
+    hull gives no detour; the planned way round joins the line's two pieces into one slice."""
+    from mavplan.planning.survey.joins import Joiner, length
+    from mavplan.planning.survey.lanes import LaneFrame, lay_lanes
+    from mavplan.planning.survey.layout import lay_out
+    from mavplan.planning.survey.plan import survey_settings
+    from mavplan.planning.survey.region import survey_region
+    from mavplan.planning.survey.slices import merge_pieces
+    from mavplan.world.free_space import World
+
+    inlet = [[60, 44], [75, 44], [75, 56], [60, 56], [60, 53], [64, 53], [64, 47], [60, 47]]  # open to the west
+    scenario = parse_scenario(doc({"angle": 90}, obstacles=[{"polygon": inlet}]))
+    world = World.from_scenario(scenario, altitude=30.0)
+    region = survey_region(scenario, scenario.surveys[0], world)
+    lanes = lay_lanes(region.target, region.flyable, LaneFrame(90.0), 15.0)
+    line = int(np.flatnonzero(np.isclose(lanes.offsets, -50.0))[0])  # y = 50: through the inlet
+    west, east = np.flatnonzero(lanes.line == line)
+    assert lanes.a1[west] == pytest.approx(62.0, abs=0.05)  # stops a wingspan short of the inlet's end
+    joiner = Joiner(scenario, world, "visibility")
+    hull_only = merge_pieces(lanes, world, 15.0)
+    planned = merge_pieces(lanes, world, 15.0, around=lambda a, b: joiner.paths(a[None], b[None])[0])
+    assert (west,) in hull_only.pieces and (east,) in hull_only.pieces
+    assert (west, east) in planned.pieces and len(planned) == len(hull_only) - 1
+    way = planned.detours[(west, east)]
+    assert world.path_free(way) and length(way) <= 3 * 15.0
+    # laid out and flown so: the line's two pieces one slice, its detour in the route
+    layout = lay_out(world, region, survey_settings(scenario, scenario.surveys[0]), 90.0, None, joiner)
+    on_line = [s for s in layout.slices.pieces if all(layout.lanes.line[i] == line for i in s)]
+    assert [len(s) for s in on_line] == [2]
+    assert sum(leg.kind == "detour" for leg in layout.route.legs) == len(layout.slices.detours)
+
+
+def test_an_l_whose_arms_are_whole_lanes_wide_is_laid_out_in_parts_at_one_heading():
+    """One set of lines across an L 250 m across, an arm 100 m wide: the lines fit neither arm
+    and leave a sliver along the arm's edge that a short lane must fill. Cut at the reflex
+    vertex, each arm's own lines fit it: five lanes along the arm, none added."""
+    from mavplan.planning.survey.joins import Joiner
+    from mavplan.planning.survey.layout import lay_out, lay_out_parts
+    from mavplan.planning.survey.parts import phased_parts
+    from mavplan.planning.survey.plan import survey_settings
+    from mavplan.planning.survey.region import survey_region
+    from mavplan.world.free_space import World
+
+    ell = [[0, 0], [300, 0], [300, 250], [150, 250], [150, 100], [0, 100]]
+    d = doc({"polygon": ell, "spacing": 20, "start": [-10, -10]}, obstacles=[])
+    d["area"] = [[-40, -40], [340, -40], [340, 290], [-40, 290]]
+    scenario = parse_scenario(d)
+    world = World.from_scenario(scenario, altitude=30.0)
+    settings = survey_settings(scenario, scenario.surveys[0])
+    region = survey_region(scenario, scenario.surveys[0], world)
+    found = phased_parts(region, [90.0], 20.0, settings.speed)
+    assert found is not None and found[1] == 90.0
+    parts = found[0]
+    assert sorted(round(p.polygon.area) for p in parts) == [22500, 30000]  # cut along y = 100
+    joiner = Joiner(scenario, world, "visibility")
+    whole = lay_out(world, region, settings, 90.0, None, joiner)
+    split = lay_out_parts(world, region, settings, [(p, 90.0) for p in parts], None, joiner)
+    assert len(whole.lanes.extra) >= 1  # the sliver's short lane
+    assert [len(p.lanes) for p in split.parts] == [5, 8] or [len(p.lanes) for p in split.parts] == [8, 5]
+    assert all(len(p.lanes.extra) == 0 for p in split.parts)
+    lane_m = [float(np.sum(np.hypot(*(b - a).T))) for a, b in (lay.lanes.all_ends() for lay in (whole, split))]
+    assert lane_m[1] < lane_m[0] - 100  # the sliver's lane is not flown
+    assert split.coverage.fraction >= 0.99
+
+
+def _random_tours(n: int, seed: int):
+    from mavplan.planning.survey.order import Tours
+
+    rng = np.random.default_rng(seed)
+    entry, exit_ = rng.uniform(0, 200, (n, 4, 2)), np.zeros((n, 4, 2))
+    for o, (src, flip) in enumerate(((1, 1), (0, 0), (3, 3), (2, 2))):  # way o backwards: its pair
+        exit_[:, o] = entry[:, src]
+    entry[:, 1], entry[:, 3] = exit_[:, 0], exit_[:, 2]
+    exit_[:, 1], exit_[:, 3] = entry[:, 0], entry[:, 2]
+    length = rng.uniform(50, 100, (n, 4))
+    length[:, 1], length[:, 3] = length[:, 0], length[:, 2]
+    return Tours(entry, exit_, length, np.tile([1, 0, 3, 2], (n, 1)))
+
+
+def test_a_few_cells_are_ordered_exactly():
+    """Up to EXACT_UNITS cells, order_cells finds the cheapest order and tours: what trying
+    every order (each with its best tours) finds, with and without the way home."""
+    import itertools
+
+    from mavplan.planning.survey import order as order_mod
+
+    free = lambda a, b: np.ones(len(a), bool)  # noqa: E731
+    start = np.array([-20.0, -20.0])
+    for seed, rtl in ((0, False), (1, True), (2, True)):
+        tours = _random_tours(6, seed)
+        found = order_mod.order_cells(tours, start, rtl, free)
+        assert sorted(c for c, _ in found) == list(range(6))
+        cost = order_mod.tour_cost(tours, start, rtl, free, found)
+        costs = order_mod._Costs(tours, start, free)
+        if not rtl:
+            costs.home = None
+        best = min(order_mod._total(tours, costs, list(p), order_mod._orientations(tours, costs, list(p)))
+                   for p in itertools.permutations(range(6)))
+        assert cost == pytest.approx(best)
+
+
+def test_the_shortest_way_round_is_the_planned_transits_length():
+    """Joiner.shortest measures a blocked transit on the visibility graph: as long as the path
+    the planner flies (within its smoothing), the straight line where that is free."""
+    from mavplan.planning.survey.joins import Joiner, length
+    from mavplan.world.free_space import World
+
+    scenario = parse_scenario(doc())
+    world = World.from_scenario(scenario, altitude=30.0)
+    joiner = Joiner(scenario, world, "visibility")
+    a = np.array([[90.0, 30.0], [10.0, 10.0], [30.0, 40.0]])
+    b = np.array([[130.0, 30.0], [60.0, 10.0], [50.0, 40.0]])  # through the shed, free, through the pylon
+    got = joiner.shortest(a, b)
+    assert got[1] == pytest.approx(50.0)
+    planner = joiner.planner  # built for it, the one the transits are then planned with
+    assert planner is not None and planner.name == "visibility"
+    planned = [length(p) for p in joiner.paths(a, b)]
+    assert got[0] > 40.0 and got[2] > 20.0
+    assert got == pytest.approx(planned, rel=0.01)
+    assert joiner.planner is planner
+
+
+def test_the_way_home_counts_at_the_speed_rtl_flies_it():
+    """ArduCopter's RTL flies home at WPNAV_SPEED (10 m/s), so a survey at 5 m/s counts a metre
+    of the straight way home as half a metre of its own; the order then ends a tour where the
+    free way home is long rather than fly that far with the camera off."""
+    from mavplan.planning.survey.order import Tours, order_cells, tour_cost
+    from mavplan.planning.survey.plan import rtl_weight
+
+    assert rtl_weight(parse_scenario(doc()), 5.0) == pytest.approx(0.5)
+    px4 = doc()
+    px4["vehicle"]["autopilot"] = "px4"
+    assert rtl_weight(parse_scenario(px4), 5.0) == pytest.approx(1.0)
+    # two lanes 200 m long, from home along x and 100 m north of it: out along one and back
+    # along the other, then home either by a 100 m transit first (starting at the far lane)
+    # or by RTL last; by length alike (600 m), by time the RTL's is cheaper
+    ends = np.array([[[0.0, 0.0], [200.0, 0.0]], [[0.0, 100.0], [200.0, 100.0]]])
+    tours = Tours(ends, ends[:, ::-1], np.full((2, 2), 200.0), np.tile([1, 0], (2, 1)))
+    free = lambda a, b: np.ones(len(a), bool)  # noqa: E731
+    home = np.array([0.0, 0.0])
+    assert tour_cost(tours, home, True, free, order_cells(tours, home, True, free)) == pytest.approx(600.0)
+    cheap = order_cells(tours, home, True, free, home_weight=0.5)
+    assert cheap == [(0, 0), (1, 1)]  # out along the lane from home, back along the other, RTL
+    assert tour_cost(tours, home, True, free, cheap, home_weight=0.5) == pytest.approx(550.0)
+
+
 def test_auto_angle_runs_the_lanes_along_a_long_thin_field():
     from mavplan.planning.survey import plan_survey
 
