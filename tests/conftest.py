@@ -18,7 +18,7 @@ SITL_FIXTURES = {"arducopter", "px4"}
 # `pytest -m "not sitl"` runs it on two workers (pytest-xdist, from the test extra) unless told
 # otherwise (-n, -p no:xdist). With real autopilots in the run it stays in one process: their
 # lockstep simulations must not share the cores with other tests.
-FAST_RUN_WORKERS = 2
+FAST_RUN_WORKERS = 3
 
 
 @pytest.hookimpl(tryfirst=True)

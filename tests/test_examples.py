@@ -14,14 +14,14 @@ from sitl_support import NOT_SET, SITL_ENV
 EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
 
 
-def run(script: str, tmp_path: Path, timeout: float = 300) -> subprocess.CompletedProcess:
-    # Two queries keep the run short; tests/test_fly_sim.py and test_fly_sitl.py fly them all.
-    return subprocess.run([sys.executable, str(EXAMPLES / script), "--out", str(tmp_path), "--queries", "0,1"],
+def run(script: str, tmp_path: Path, timeout: float = 300, queries: str = "0,1") -> subprocess.CompletedProcess:
+    # A query or two keep the run short; tests/test_fly_sim.py and test_fly_sitl.py fly them all.
+    return subprocess.run([sys.executable, str(EXAMPLES / script), "--out", str(tmp_path), "--queries", queries],
                           capture_output=True, text=True, timeout=timeout)
 
 
 def test_fly_sim_example(tmp_path):
-    r = run("fly_sim.py", tmp_path)
+    r = run("fly_sim.py", tmp_path, queries="0")
     assert r.returncode == 0, r.stdout[-1500:] + r.stderr[-1500:]
     assert "pass" in r.stdout and (tmp_path / "flight.json").exists() and (tmp_path / "flight.png").exists()
 

@@ -4,14 +4,13 @@ lands), and an end asked for is kept."""
 
 from __future__ import annotations
 
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
 import yaml
 
+from mavplan.cli import main
 from mavplan.scenario.legs import LegSettings
 from mavplan.mission.plane_ends import settle_default_end
 from mavplan.scenario.files import load_scenario
@@ -33,11 +32,10 @@ def as_plane(name: str, folder: Path) -> Path:
 
 
 @pytest.mark.parametrize("name", sorted(p.name for p in MISSIONS.glob("*.yaml")))
-def test_plan_for_a_plane_exits_0_on_every_map_with_its_default_end(name, tmp_path):
+def test_plan_for_a_plane_exits_0_on_every_map_with_its_default_end(name, tmp_path, capsys):
     path = as_plane(name, tmp_path)
-    r = subprocess.run([sys.executable, "-m", "mavplan", "plan", str(path), "--out", str(tmp_path / "out"),
-                        "--no-figures", "--formats", "plan", "-q"], capture_output=True, text=True, timeout=600)
-    assert r.returncode == 0, r.stderr[-2000:]
+    code = main(["plan", str(path), "--out", str(tmp_path / "out"), "--no-figures", "--formats", "plan", "-q"])
+    assert code == 0, capsys.readouterr().err[-2000:]
 
 
 def test_a_default_loiter_that_is_not_free_moves_beside_the_goal_and_an_asked_one_stays(tmp_path):

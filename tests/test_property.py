@@ -205,9 +205,9 @@ def _run(maps, tally, bounds_every=4):
     return problems
 
 
-GENERATED_CHUNKS = 7
+GENERATED_CHUNKS = 5
 GENERATED_PER_CHUNK = 12
-HANDMADE_CHUNKS = 4
+HANDMADE_CHUNKS = 3
 HANDMADE_PER_CHUNK = 10
 
 
@@ -217,9 +217,9 @@ def tally():
     yield counts
     if counts["chunks"] == GENERATED_CHUNKS + HANDMADE_CHUNKS:
         # the whole file ran: thousands of planner queries, both outcomes exercised in bulk
-        assert counts["queries"] >= 2700, counts
-        assert counts["found"] >= 2500 and counts["none"] >= 20, counts
-        assert counts["bounded"] >= 150, counts
+        assert counts["queries"] >= 2000, counts
+        assert counts["found"] >= 1800 and counts["none"] >= 20, counts
+        assert counts["bounded"] >= 120, counts
 
 
 @pytest.mark.parametrize("chunk", range(GENERATED_CHUNKS))

@@ -133,7 +133,7 @@ def _plan(args: argparse.Namespace, figures) -> int:
                 for run_ in runs:
                     name = run_.results[0].planner if run_.results else "plan"
                     figures.draw(run_, stage.dir / f"{name}.png", {q: s for (p, q), s in seqs.items() if p == name})
-            _write_mission_files(args, scenario, missions.built, stage.dir, options)
+            _write_mission_files(args, scenario, missions.built, stage.dir)
             if "html" in (getattr(args, "formats", None) or ()):
                 from mavplan.figures.html import plan_page
 
@@ -296,7 +296,7 @@ class _Missions:
         self.failures: list[tuple[Any, str]] = []
         self.fences: list[tuple[str, Any, Any]] = []
         self.seqs: dict[tuple[str, int], Any] = {}
-        self.built: list[tuple[Any, Any]] = []  # (result, its world)
+        self.built: list[tuple[Any, Any]] = []  # (result, its mission)
         self.fitted: dict[tuple[str, int], Any] = {}  # (planner, query) -> its fitted fence
         self.end_notes: list[str] = []  # where a plane's default end was moved
 
@@ -316,14 +316,13 @@ class _Missions:
         if mission.end_note:
             self.end_notes.append(f"{r.planner:>10} query {r.query}: {mission.end_note}")
         self.seqs[(r.planner, r.query)] = mission.point_seq
-        self.built.append((r, qworld))
+        self.built.append((r, mission))  # written as it is: built once
 
 
-def _write_mission_files(args, scenario, missions, out_dir: Path, options) -> None:
+def _write_mission_files(args, scenario, missions, out_dir: Path) -> None:
     """A .plan/.waypoints/.geojson (per --formats) for every mission that fits."""
-    from mavplan.formats.files import write_mission_files
+    from mavplan.formats.files import render_built, write_texts
 
     formats = tuple(f for f in getattr(args, "formats", None) or DEFAULT_FORMATS if f != "html")
-    for r, qworld in missions:
-        write_mission_files(scenario, qworld, r.smoothed, mission_stem(out_dir, r.planner, r.query), formats,
-                            options, query=r.query)
+    for r, mission in missions:
+        write_texts(render_built(mission, scenario, r.smoothed, formats), mission_stem(out_dir, r.planner, r.query))
