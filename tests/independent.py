@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import heapq
 import math
+from collections import defaultdict
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -275,20 +276,25 @@ class Reference:
             for k, part in enumerate(self.parts):
                 shapely.prepare(part)
                 idx = np.flatnonzero(self._owner == k)
-                for a in range(len(idx)):
-                    for b in range(a + 1, len(idx)):
-                        i, j = int(idx[a]), int(idx[b])
-                        self._link(part, i, j, self._nodes[i], self._nodes[j], self._adj)
+                a, b = np.triu_indices(len(idx), k=1)
+                self._link(part, idx[a], idx[b], self._nodes[idx[a]], self._nodes[idx[b]], self._adj)
         return self._nodes, self._owner, self._adj
 
     @staticmethod
     def _link(part, i, j, p, q, adj) -> None:
-        if p[0] == q[0] and p[1] == q[1]:
+        """Join ``i[k]`` and ``j[k]`` in ``adj`` where the segment ``p[k]``-``q[k]`` lies in ``part``
+        (one vectorised covers test for all of them)."""
+        p, q = np.atleast_2d(np.asarray(p, float)), np.atleast_2d(np.asarray(q, float))
+        i, j = np.broadcast_to(i, len(p)), np.broadcast_to(j, len(p))
+        if not len(p):
             return
-        if part.covers(LineString([p, q])):
-            w = math.hypot(q[0] - p[0], q[1] - p[1])
-            adj[i].append((j, w))
-            adj[j].append((i, w))
+        distinct = np.any(p != q, axis=1)
+        lines = shapely.linestrings(np.stack([p, q], axis=1)[distinct])
+        ok = np.flatnonzero(distinct)[shapely.covers(part, lines)]
+        w = np.hypot(*(q[ok] - p[ok]).T)
+        for a, b, d in zip(i[ok].tolist(), j[ok].tolist(), w.tolist()):
+            adj[a].append((b, d))
+            adj[b].append((a, d))
 
     def shortest(self, start, goal) -> tuple[float, np.ndarray | None]:
         """Length and polyline of the shortest path in this free space (inf, None if none)."""
@@ -302,10 +308,13 @@ class Reference:
         s, g = n, n + 1
         adj = {s: [], g: []}
         extra: dict[int, list] = {}
+        mine = np.flatnonzero(owner == k)
         for end, xy in ((s, start), (g, goal)):
-            for i in np.flatnonzero(owner == k):
-                tmp = {end: adj[end], int(i): extra.setdefault(int(i), [])}
-                self._link(part, end, int(i), xy, nodes[i], tmp)
+            joins: dict[int, list] = defaultdict(list)
+            self._link(part, end, mine, np.repeat(xy[None], len(mine), axis=0), nodes[mine], joins)
+            adj[end] = joins.pop(end, [])
+            for v, edges in joins.items():  # the vertex side of each join, kept apart from the base graph
+                extra.setdefault(v, []).extend(edges)
         self._link(part, s, g, start, goal, adj)
         allxy = np.concatenate([nodes, start[None], goal[None]])
 

@@ -170,11 +170,6 @@ def big_mission(autopilot: str, n: int) -> Mission:
     return Mission.assemble(autopilot, base.home, wps)
 
 
-def mavplan(*args, timeout: float = 60) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "mavplan", *map(str, args)], capture_output=True, text=True,
-                          timeout=timeout)
-
-
 def one_error_line(err: str) -> str:
     lines = [ln for ln in err.strip().splitlines() if ln.startswith("mavplan: error")]
     assert len(lines) == 1, err

@@ -17,15 +17,16 @@ import shapely
 from mavplan.scenario.files import load_scenario
 from mavplan.scenario.model import CircleObstacle
 
+from cli_run import mavplan
 from mavlink_helpers import SimProcess, query_start_home, sim_processes
 
 MISSIONS = Path(__file__).resolve().parent.parent / "missions"
 SPEEDUP = 80
 
 
-def fly(*args, timeout: float = 180) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "mavplan", "fly", *map(str, args)], capture_output=True, text=True,
-                          timeout=timeout)
+def fly(*args) -> subprocess.CompletedProcess:
+    """`mavplan fly ARGS` (through mavplan.cli.main in this process; the vehicle is a process)."""
+    return mavplan("fly", *args)
 
 
 @pytest.fixture

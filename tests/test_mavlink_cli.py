@@ -1,5 +1,6 @@
-"""`mavplan upload`, `download`, `clear` and `sim` as a user runs them: processes, sockets,
-exit codes, one JSON object per transfer, one-line errors."""
+"""`mavplan upload`, `download`, `clear` and `sim` as a user runs them: sockets, exit codes, one
+JSON object per transfer, one-line errors. The vehicle is `mavplan sim` in a process of its own;
+the commands run through mavplan.cli.main in the test's process (one of them as a program)."""
 
 from __future__ import annotations
 
@@ -12,7 +13,8 @@ import pytest
 from mavplan.formats.qgc_plan import read_plan
 from mavplan.formats.waypoints import read_waypoints
 
-from mavlink_helpers import free_udp_port, mavplan, one_error_line, sim_processes
+from cli_run import mavplan, mavplan_process
+from mavlink_helpers import free_udp_port, one_error_line, sim_processes
 
 MISSIONS = Path(__file__).resolve().parent.parent / "missions"
 KEY = "00112233445566778899aabbccddeeff00112233445566778899aabbccddeeff"
@@ -27,7 +29,7 @@ def sim():
 
 def test_upload_with_no_file_sends_the_built_in_scenario(sim):
     s = sim()
-    r = mavplan("upload", "--connect", s.url, "--json")
+    r = mavplan_process("upload", "--connect", s.url, "--json")
     assert r.returncode == 0, r.stderr
     assert [json.loads(line)["type"] for line in r.stdout.splitlines()] == ["mission", "fence", "rally"]
     assert "from <builtin>/paper.yaml" in r.stderr and "fence: FENCE_MARGIN is 2 m, within" in r.stderr
@@ -151,7 +153,7 @@ def test_signing_on_the_command_line(sim, tmp_path):
     (["sim", "--listen", "udpin:127.0.0.1:1", "--reject", "BOGUS@1"], "unknown MAV_MISSION_RESULT"),
 ])
 def test_input_errors_are_exit_2_before_any_connection(args, message):
-    r = mavplan(*args, timeout=30)
+    r = mavplan(*args)
     assert r.returncode == 2, r.stderr
     assert message in r.stderr and "Traceback" not in r.stderr
 

@@ -19,7 +19,8 @@ from mavplan.mavlink.transfer import Timing
 from mavplan.mavlink.verify import compare
 from mavplan.mission.model import FENCE, MISSION, RALLY
 
-from mavlink_helpers import (FAST_BOOT, SimProcess, big_mission, mavplan, one_error_line, paper_mission, running_sim,
+from cli_run import mavplan
+from mavlink_helpers import (FAST_BOOT, SimProcess, big_mission, one_error_line, paper_mission, running_sim,
                              vehicle_link)
 
 QUICK = Timing(timeout_s=0.3, retries=2)

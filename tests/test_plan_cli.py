@@ -1,16 +1,16 @@
-"""`mavplan plan` end to end, in a subprocess (python -m mavplan), as scripts would call it."""
+"""`mavplan plan` end to end: the default run as a program (python -m mavplan, as scripts call it),
+the rest through mavplan.cli.main in the test's process."""
 
 from __future__ import annotations
 
 import json
-import subprocess
-import sys
 
 import numpy as np
 import pytest
 import yaml
 
 import independent as ind
+from cli_run import mavplan, mavplan_process
 from mavplan.planners.prm import PRMPlanner
 from mavplan.planning.pipeline import run_planner
 from mavplan.scenario.files import load_scenario, parse_scenario
@@ -23,11 +23,6 @@ EXTRA_TOP_KEYS = {"scenario_file", "fence"}
 RESULT_KEYS = {"query", "planner", "found", "start", "goal", "path", "smoothed", "length_m", "smoothed_length_m",
                "min_clearance_m", "build_s", "query_s", "smooth_s", "roadmap"}
 ORIGIN = {"lat": -35.363262, "lon": 149.165237, "alt": 584.0}
-
-
-def mavplan(*args, cwd=None):
-    return subprocess.run([sys.executable, "-m", "mavplan", *map(str, args)], capture_output=True, text=True,
-                          cwd=cwd, timeout=120)
 
 
 def write_scenario(path, obstacles, queries):
@@ -71,7 +66,7 @@ def check_result(r, scenario):
 def default_run(tmp_path_factory):
     """`mavplan plan` with no arguments at all, in an empty directory."""
     cwd = tmp_path_factory.mktemp("default")
-    proc = mavplan("plan", cwd=cwd)
+    proc = mavplan_process("plan", cwd=cwd)
     return proc, cwd / "out" / "paper"
 
 

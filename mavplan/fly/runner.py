@@ -261,6 +261,7 @@ def follow(cmd: Commander, plan, timeout_s: float, say: Progress, loiter_turns: 
     started = t.vehicle_time()
     took_off = False
     shown = None
+    progress = _ProgressLine(plan, items)
     circling = _Turns(plan.scenario.frame.to_local(items[-1].x, items[-1].y)) \
         if end == MAV.MAV_CMD_NAV_LOITER_UNLIM else None
     while True:
@@ -299,8 +300,8 @@ def follow(cmd: Commander, plan, timeout_s: float, say: Progress, loiter_turns: 
         if now - started > timeout_s:
             raise FlightError(f"the flight took longer than {timeout_s:.0f} s of vehicle time (at item "
                               f"{t.mission_current} of {len(items)})", "timeout")
-        text = _progress_text(t, plan, items)
-        if text != shown:
+        text = progress.text(t)
+        if text is not None and text != shown:
             say(text)
             shown = text
 
@@ -330,17 +331,36 @@ class _Turns:
         return abs(self.angle) / (2 * np.pi)
 
 
-def _progress_text(t, plan, items) -> str:
-    cur = t.mission_current
-    if cur is None or t.position is None or not 0 <= cur < len(items):
-        return "starting"
-    it = items[cur]
-    if it.command in (MAV.MAV_CMD_NAV_WAYPOINT, MAV.MAV_CMD_NAV_TAKEOFF, MAV.MAV_CMD_NAV_LAND):
-        here = plan.scenario.frame.to_local(t.position.lat, t.position.lon)
-        there = plan.scenario.frame.to_local(it.x, it.y)
-        togo = float(np.hypot(*(np.asarray(there) - np.asarray(here))))
-        return f"item {cur} of {len(items) - 1}, {togo:.0f} m to go"
-    return f"item {cur} of {len(items) - 1}"
+class _ProgressLine:
+    """The "item N of M, D m to go" line, worked out at most 10 times a second of wall time (or
+    at once when the item changes): telemetry can arrive far faster than anyone reads, and each
+    line costs two geodetic conversions."""
+
+    PERIOD_S = 0.1
+
+    def __init__(self, plan, items):
+        self.frame = plan.scenario.frame
+        self.items = items
+        self.targets: dict[int, np.ndarray] = {}
+        self.last: tuple[float, int | None] = (-1e9, None)
+
+    def text(self, t) -> str | None:
+        cur = t.mission_current
+        wall = time.monotonic()
+        if cur == self.last[1] and wall - self.last[0] < self.PERIOD_S:
+            return None
+        self.last = (wall, cur)
+        items = self.items
+        if cur is None or t.position is None or not 0 <= cur < len(items):
+            return "starting"
+        it = items[cur]
+        if it.command in (MAV.MAV_CMD_NAV_WAYPOINT, MAV.MAV_CMD_NAV_TAKEOFF, MAV.MAV_CMD_NAV_LAND):
+            if cur not in self.targets:
+                self.targets[cur] = np.asarray(self.frame.to_local(it.x, it.y), float).reshape(2)
+            here = np.asarray(self.frame.to_local(t.position.lat, t.position.lon), float).reshape(2)
+            togo = float(np.hypot(*(self.targets[cur] - here)))
+            return f"item {cur} of {len(items) - 1}, {togo:.0f} m to go"
+        return f"item {cur} of {len(items) - 1}"
 
 
 def fence_breach(t) -> str | None:

@@ -379,38 +379,44 @@ class SimAutopilot(VehicleMotion, VehicleTelemetry):
     def _check_fence(self, now: float) -> None:
         if not self.fence_enabled or not self.armed or self.landed or self.fence_breached:
             return
-        shapes = self._fence_shapes()
-        if not shapes:
-            return
-        lat, lon = self.frame.to_geodetic(self.pos)
         import shapely
 
-        p = shapely.Point(float(lon), float(lat))
-        for s in shapes:
-            if s.kind == "polygon":
-                poly = shapely.Polygon([(b, a) for a, b in s.points])
-                inside = poly.contains(p)
+        x, y = float(self.pos[0]), float(self.pos[1])
+        for inclusion, shape in self._fence_shapes():
+            if isinstance(shape, tuple):  # a circle: centre and radius
+                inside = math.hypot(x - shape[0], y - shape[1]) < shape[2]
             else:
-                c = np.asarray(self.frame.to_local(*s.center), float).reshape(2)
-                inside = float(np.hypot(*(self.pos - c))) < s.radius
-            if inside != s.inclusion:
+                inside = bool(shapely.contains_xy(shape, x, y))
+            if inside != inclusion:
                 self.fence_breached = 1
                 self._text("Fence Breach" if self.flavour == "ardupilot" else "Geofence breach: RTL",
                            MAV.MAV_SEVERITY_CRITICAL)
                 self._enter("RTL", now)
                 return
 
-    def _fence_shapes(self):
-        if not hasattr(self, "_fence_cache") or self._fence_cache[0] is not self.store.lists[FENCE]:
+    def _fence_shapes(self) -> list:
+        """The stored fence as (inclusion, prepared shape in local metres): built once per upload,
+        since the vehicle asks where it is against it at every step."""
+        items = self.store.lists[FENCE]
+        if getattr(self, "_fence_cache", (None,))[0] is not items:
+            import shapely
+
             try:
-                shapes = fence_shapes(self.store.lists[FENCE])
+                shapes = fence_shapes(items)
             except Exception:  # noqa: BLE001 - a malformed fence is not enforced
                 shapes = []
-            self._fence_cache = (self.store.lists[FENCE], shapes)
+            local = []
+            for s in shapes:
+                if s.kind == "polygon":
+                    lat, lon = np.asarray(s.points, float).T
+                    geom = shapely.Polygon(self.frame.to_local(lat, lon))
+                    shapely.prepare(geom)
+                else:
+                    cx, cy = np.asarray(self.frame.to_local(*s.center), float).reshape(2)
+                    geom = (float(cx), float(cy), s.radius)
+                local.append((s.inclusion, geom))
+            self._fence_cache = (items, local)
         return self._fence_cache[1]
-
-
-__all__ = ["SimAutopilot"]
 
 
 __all__ = ["SimAutopilot"]

@@ -16,7 +16,12 @@ class VehicleMotion:
     FlightConfig; ``frame``: the local frame round home) one time step at a time."""
 
     def _xy(self, it) -> np.ndarray:
-        return np.asarray(self.frame.to_local(it.x, it.y), float).reshape(2)
+        """An item's place in local metres (kept: the vehicle asks at every step)."""
+        cache = self.__dict__.setdefault("_xy_cache", {})
+        key = (it.x, it.y)
+        if key not in cache:
+            cache[key] = np.asarray(self.frame.to_local(it.x, it.y), float).reshape(2)
+        return cache[key].copy()
 
     def _alt_towards(self, it, dt: float) -> None:
         target = it.z if it.frame not in (MAV.MAV_FRAME_GLOBAL, MAV.MAV_FRAME_GLOBAL_INT) else it.z - self.home.alt
