@@ -9,8 +9,6 @@ from __future__ import annotations
 
 import json
 import re
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -19,6 +17,7 @@ from PIL import Image
 from pymavlink import mavutil
 
 from browser_support import find_chromium, load, read_dom
+from cli_run import mavplan
 from mavplan.formats.qgc_plan import read_plan
 
 MISSIONS = Path(__file__).resolve().parent.parent / "missions"
@@ -26,11 +25,6 @@ M = mavutil.mavlink
 CHROMIUM = find_chromium()
 needs_chromium = pytest.mark.skipif(CHROMIUM is None, reason="headless Chromium not found (Debian: apt-get install "
                                                               "chromium; .ci/run installs it where it can)")
-
-
-def mavplan(*args) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "mavplan", *map(str, args)], capture_output=True, text=True,
-                          timeout=300)
 
 
 @pytest.fixture(scope="module")

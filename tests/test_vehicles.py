@@ -12,8 +12,6 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -21,6 +19,7 @@ import pytest
 import shapely
 from pymavlink import mavutil
 
+from cli_run import mavplan
 import independent as indep
 from mavplan.errors import MavplanError, ScenarioError
 from mavplan.world.worlds import Worlds
@@ -44,11 +43,6 @@ def doc(**over) -> dict:
             "queries": [{"start": [10, 100], "goal": [190, 100]}]}
     base.update(over)
     return base
-
-
-def mavplan(*args) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "mavplan", *map(str, args)], capture_output=True, text=True,
-                          timeout=300)
 
 
 def flyable_radius(points) -> float:
