@@ -2,9 +2,25 @@
 
 from __future__ import annotations
 
+import os
+import sys
+
 import pytest
 
 from sitl_support import start_ardupilot, start_px4
+
+
+def keep_bytecode() -> None:
+    """Where PYTHONDONTWRITEBYTECODE is set, the test run still keeps the bytecode it compiles
+    (mavplan's modules beside their sources, pytest's rewritten test modules), in __pycache__ as
+    Python does by default (.gitignore'd). Otherwise each worker, and each `mavplan` process a
+    test starts, compiles every module again on every run: 5 s of each worker's collection."""
+    if sys.dont_write_bytecode or os.environ.get("PYTHONDONTWRITEBYTECODE"):
+        sys.dont_write_bytecode = False
+        os.environ.pop("PYTHONDONTWRITEBYTECODE", None)
+
+
+keep_bytecode()
 
 # Tests that fly or talk to a real autopilot: marked `sitl`, so that everyday work can leave them
 # out (`pytest -m "not sitl"`); CI runs them all. A test elsewhere that starts SITL marks itself.
@@ -14,11 +30,19 @@ SITL_MODULES = {"test_fly_px4_sitl.py", "test_fly_sitl.py", "test_mavlink_px4.py
 SITL_FIXTURES = {"arducopter", "px4"}
 
 
-# Without them the suite is CPU-bound and spends much of its time waiting on simulated flights:
-# `pytest -m "not sitl"` runs it on two workers (pytest-xdist, from the test extra) unless told
-# otherwise (-n, -p no:xdist). With real autopilots in the run it stays in one process: their
-# lockstep simulations must not share the cores with other tests.
+# Without them the suite is CPU-bound, with some files waiting on simulated flights:
+# `pytest -m "not sitl"` runs it on three workers (pytest-xdist, from the test extra) unless told
+# otherwise (-n, -p no:xdist), so that a worker waiting on a flight leaves its core to another.
+# With real autopilots in the run it stays in one process: their lockstep simulations must not
+# share the cores with other tests.
 FAST_RUN_WORKERS = 3
+# The files that keep a worker longest, longest first: the workers take files in this order, so
+# the long ones start at once and the many short ones fill in round them at the end (longest
+# processing time first). Without it the last long file starts late and runs on alone.
+LONGEST_FIRST = ("test_fly_sim.py", "test_property.py", "test_mavlink_link.py", "test_fleet_sim.py",
+                 "test_mavlink_methods.py", "test_examples.py", "test_mavlink_radio.py", "test_bench.py",
+                 "test_defaults.py", "test_figure_process.py", "test_mavlink_cli.py", "test_plane_legs.py",
+                 "test_exact_planner.py", "test_plane_ends.py")
 
 
 @pytest.hookimpl(tryfirst=True)
@@ -29,9 +53,13 @@ def pytest_cmdline_main(config):
     if marks == "not sitl" and not config.getoption("numprocesses", None) and not config.getoption("usepdb", False):
         config.option.numprocesses = FAST_RUN_WORKERS
         config.option.dist = "loadfile"  # a file's tests on one worker: module fixtures and tallies stay whole
+        config.option.loadscopereorder = False  # files in LONGEST_FIRST's order, not by test count
 
 
 def pytest_collection_modifyitems(config, items):
+    if hasattr(config, "workerinput"):  # an xdist worker: every worker collects in this order
+        rank = {name: k for k, name in enumerate(LONGEST_FIRST)}
+        items.sort(key=lambda item: rank.get(item.path.name, len(rank)))  # stable: each file's order kept
     for item in items:
         if item.path.name in SITL_MODULES or SITL_FIXTURES & set(getattr(item, "fixturenames", ())):
             item.add_marker(pytest.mark.sitl)

@@ -8,6 +8,7 @@ still a dependency); those under ``if TYPE_CHECKING:`` are left out (annotations
 from __future__ import annotations
 
 import ast
+import functools
 from pathlib import Path
 
 import pytest
@@ -83,7 +84,11 @@ def imports_in(source: str, name: str) -> set[str]:
     return out
 
 
-GRAPH = {name: imports_of(name) for name in MODULES}
+@functools.cache
+def import_graph() -> dict[str, set[str]]:
+    """Every module's mavplan imports (read when a test first asks: collection stays quick on
+    every worker, though only one runs these tests)."""
+    return {name: imports_of(name) for name in MODULES}
 
 
 def test_every_module_belongs_to_a_stage():
@@ -104,7 +109,7 @@ def test_no_import_cycle():
         counter[0] += 1
         stack.append(v)
         on_stack.add(v)
-        for w in GRAPH[v]:
+        for w in import_graph()[v]:
             if w not in index:
                 visit(w)
                 low[v] = min(low[v], low[w])
@@ -121,7 +126,7 @@ def test_no_import_cycle():
             if len(component) > 1:
                 cycles.append(sorted(component))
 
-    for v in GRAPH:
+    for v in import_graph():
         if v not in index:
             visit(v)
     assert not cycles, f"import cycles: {cycles}"
@@ -129,7 +134,7 @@ def test_no_import_cycle():
 
 def test_no_import_runs_against_the_flow():
     order = {s: i for i, s in enumerate(STAGES)}
-    against = sorted(f"{a} ({stage_of(a)}) imports {b} ({stage_of(b)})" for a, deps in GRAPH.items() for b in deps
+    against = sorted(f"{a} ({stage_of(a)}) imports {b} ({stage_of(b)})" for a, deps in import_graph().items() for b in deps
                      if order[stage_of(b)] > order[stage_of(a)])
     assert not against, "imports against the stage order:\n" + "\n".join(against)
 
@@ -150,7 +155,7 @@ def test_commands_import_no_other_commands_names():
     """A command module imports from the shared command modules only, never from another command."""
     shared = {"mavplan.commands", "mavplan.commands.common", "mavplan.commands.flags", "mavplan.commands.arg_types",
               "mavplan.commands.mavlink_common", "mavplan.commands.mission_source", "mavplan.commands.survey_run"}
-    wrong = sorted(f"{a} imports {b}" for a, deps in GRAPH.items() if stage_of(a) == "commands"
+    wrong = sorted(f"{a} imports {b}" for a, deps in import_graph().items() if stage_of(a) == "commands"
                    for b in deps if stage_of(b) == "commands" and b not in shared)
     assert not wrong, wrong
 
