@@ -219,6 +219,8 @@ class Fitter:
             heapq.heappush(self.heap, (cost, next(self.seq), "drop", ((gid, self.version[gid]),), None))
 
     def run(self) -> None:
+        if self.total() <= self.budget:
+            return  # it fits as it is (most fences do): no step need be weighed
         for gid in list(self.groups):
             self.push(gid)
         while self.total() > self.budget and self.heap:
