@@ -30,18 +30,21 @@ SITL_MODULES = {"test_fly_px4_sitl.py", "test_fly_sitl.py", "test_mavlink_px4.py
 SITL_FIXTURES = {"arducopter", "px4"}
 
 
-# Without them the suite is CPU-bound, with some files waiting on simulated flights:
+# Without them the suite is CPU-bound, with some files waiting on simulated links and flights:
 # `pytest -m "not sitl"` runs it on three workers (pytest-xdist, from the test extra) unless told
-# otherwise (-n, -p no:xdist), so that a worker waiting on a flight leaves its core to another.
-# With real autopilots in the run it stays in one process: their lockstep simulations must not
-# share the cores with other tests.
+# otherwise (-n, -p no:xdist). Each file is one unit of work (its module fixtures and tallies
+# stay whole), except that the files which mostly wait on simulated radio links and transfers
+# form one unit together: one worker waits through them while the other two keep both cores
+# busy. With real autopilots in the run it stays in one process: their lockstep simulations must
+# not share the cores with other tests.
 FAST_RUN_WORKERS = 3
-# The files that keep a worker longest, longest first: the workers take files in this order, so
-# the long ones start at once and the many short ones fill in round them at the end (longest
+WAITING = ("test_mavlink_link.py", "test_mavlink_radio.py", "test_mavlink_methods.py", "test_mavlink_cli.py",
+           "test_mavlink_transfer.py", "test_mavlink_server.py", "test_mavlink_mavsdk.py", "test_mavlink_ftp.py")
+# Then the files that keep a worker longest, longest first: the workers take units in this order,
+# so the long ones start at once and the many short ones fill in round them at the end (longest
 # processing time first). Without it the last long file starts late and runs on alone.
-LONGEST_FIRST = ("test_fly_sim.py", "test_property.py", "test_mavlink_link.py", "test_fleet_sim.py",
-                 "test_mavlink_methods.py", "test_examples.py", "test_mavlink_radio.py", "test_bench.py",
-                 "test_defaults.py", "test_figure_process.py", "test_mavlink_cli.py", "test_plane_legs.py",
+LONGEST_FIRST = ("test_fly_sim.py", "test_property.py", "test_fleet_sim.py", "test_examples.py", "test_bench.py",
+                 "test_figure_process.py", "test_plane_legs.py", "test_file_fuzz.py", "test_defaults.py",
                  "test_exact_planner.py", "test_plane_ends.py")
 
 
@@ -52,14 +55,31 @@ def pytest_cmdline_main(config):
     marks = " ".join(str(config.getoption("markexpr", "") or "").replace("'", " ").replace('"', " ").split())
     if marks == "not sitl" and not config.getoption("numprocesses", None) and not config.getoption("usepdb", False):
         config.option.numprocesses = FAST_RUN_WORKERS
-        config.option.dist = "loadfile"  # a file's tests on one worker: module fixtures and tallies stay whole
-        config.option.loadscopereorder = False  # files in LONGEST_FIRST's order, not by test count
+        config.option.dist = "loadgroup"  # units as pytest_collection_modifyitems groups them
+        config.option.loadscopereorder = False  # units in the order collected, not by test count
+
+
+def unit_of(item) -> str:
+    """The unit of work an item belongs to in the fast subset: its file, or all WAITING files."""
+    return "<waiting>" if item.path.name in WAITING else item.path.name
+
+
+@pytest.hookimpl(optionalhook=True)
+def pytest_configure_node(node):
+    """(xdist, on the controller) Tell the workers to group the fast subset into units: they
+    parse only the command line, which does not say --dist loadgroup."""
+    if node.config.option.dist == "loadgroup":
+        node.workerinput["mavplan_units"] = True
 
 
 def pytest_collection_modifyitems(config, items):
-    if hasattr(config, "workerinput"):  # an xdist worker: every worker collects in this order
-        rank = {name: k for k, name in enumerate(LONGEST_FIRST)}
-        items.sort(key=lambda item: rank.get(item.path.name, len(rank)))  # stable: each file's order kept
+    if getattr(config, "workerinput", {}).get("mavplan_units"):
+        config.option.loadgroup = True  # xdist then sends each test's group with the collection
+        for item in items:
+            item.add_marker(pytest.mark.xdist_group(unit_of(item)))
+        order = {name: k for k, name in enumerate(("<waiting>",) + LONGEST_FIRST)}
+        # every worker collects in this order (stable: each file's own order kept)
+        items.sort(key=lambda item: order.get(unit_of(item), len(order)))
     for item in items:
         if item.path.name in SITL_MODULES or SITL_FIXTURES & set(getattr(item, "fixturenames", ())):
             item.add_marker(pytest.mark.sitl)
