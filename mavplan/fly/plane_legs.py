@@ -114,9 +114,9 @@ def _straight(world, p, d, target, h, radius, cw1, cw2) -> np.ndarray | None:
     if tangent is None:
         return None
     p1, p2 = tangent
-    arc1, arc2 = _arc(c1, radius, p, p1, cw1), _arc(c2, radius, p2, target, cw2)
     if not bool(world.segments_free(p1[None], p2[None])[0]):
-        return None
+        return None  # (most candidates end here: the arcs are not worked out for them)
+    arc1, arc2 = _arc(c1, radius, p, p1, cw1), _arc(c2, radius, p2, target, cw2)
     if (len(arc1) > 1 and not world.path_free(arc1)) or (len(arc2) > 1 and not world.path_free(arc2)):
         return None
     return np.vstack([arc1, arc2])

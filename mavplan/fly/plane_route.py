@@ -89,10 +89,15 @@ def circle_arc(centre: np.ndarray, radius: float, a0: float, sweep: float, step_
     every chord is tangent to the arc (mavplan.smoothing's arcs)."""
     steps = max(1, int(math.ceil(math.degrees(abs(sweep)) / step_deg - 1e-9)))
     step = sweep / steps
-    mids = a0 + step * (np.arange(steps) + 0.5)
-    mid = centre + radius / math.cos(abs(step) / 2) * np.c_[np.cos(mids), np.sin(mids)]
-    ends = centre + radius * np.array([[math.cos(a0), math.sin(a0)], [math.cos(a0 + sweep), math.sin(a0 + sweep)]])
-    return np.vstack([ends[:1], mid, ends[1:]])
+    angles = np.empty(steps + 2)
+    angles[0], angles[-1] = a0, a0 + sweep
+    angles[1:-1] = a0 + step * (np.arange(steps) + 0.5)
+    radii = np.full(steps + 2, radius / math.cos(abs(step) / 2))
+    radii[0] = radii[-1] = radius
+    out = np.empty((steps + 2, 2))
+    out[:, 0] = centre[0] + radii * np.cos(angles)
+    out[:, 1] = centre[1] + radii * np.sin(angles)
+    return out
 
 
 def tangent_turn(p: np.ndarray, d: np.ndarray, radius: float, right: bool, target: np.ndarray):
