@@ -17,6 +17,7 @@ from pathlib import Path
 
 import pytest
 
+from cli_run import mavplan_process
 from mavplan.bench import Progress, ScenarioSource, run_bench
 from mavplan.cli import main
 
@@ -214,8 +215,7 @@ needs_ompl = pytest.mark.skipif(importlib.util.find_spec("ompl") is None, reason
 
 
 def bench_process(*args: str) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "mavplan", "bench", *args], capture_output=True, text=True,
-                          timeout=600)
+    return mavplan_process("bench", *args, timeout=600)
 
 
 @needs_ompl
