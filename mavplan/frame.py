@@ -12,7 +12,7 @@ commands that only carry a mission file's points, never project them, start with
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import cache, cached_property
+from functools import cache, lru_cache
 from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:  # pragma: no cover - typing only
@@ -42,34 +42,40 @@ class GeoPoint:
     alt: float = 0.0
 
 
+@lru_cache(maxsize=64)
+def _local_crs(lat: float, lon: float) -> CRS:
+    from pyproj import CRS
+
+    return CRS.from_proj4(f"+proj=aeqd +lat_0={lat!r} +lon_0={lon!r} +x_0=0 +y_0=0 +datum=WGS84 +units=m +no_defs")
+
+
+@lru_cache(maxsize=64)
+def _transformer(lat: float, lon: float, to_local: bool) -> Transformer:
+    """One direction's transformer for the frame centred on (lat, lon), made once per process
+    (6 ms each; a run builds frames for the same origin again and again: the scenario, the
+    mission, the flight, the figures). pyproj's transformers are safe to share between threads."""
+    from pyproj import Transformer
+
+    local, wgs84 = _local_crs(lat, lon), _pyproj_constants()["WGS84"]
+    return Transformer.from_crs(wgs84, local, always_xy=True) if to_local else \
+        Transformer.from_crs(local, wgs84, always_xy=True)
+
+
 @dataclass(frozen=True)
 class LocalFrame:
     """A local east/north frame in metres whose (0, 0) is ``origin``. Each direction's
-    transformer is made when first used (6 ms each): a scenario in local metres and the
-    figures need only the way out, to latitude and longitude."""
+    transformer is made when first used: a scenario in local metres and the figures need only
+    the way out, to latitude and longitude."""
 
     origin: GeoPoint
 
-    @cached_property
-    def _local_crs(self) -> CRS:
-        from pyproj import CRS
-
-        return CRS.from_proj4(
-            f"+proj=aeqd +lat_0={self.origin.lat!r} +lon_0={self.origin.lon!r} "
-            "+x_0=0 +y_0=0 +datum=WGS84 +units=m +no_defs"
-        )
-
-    @cached_property
+    @property
     def _to_local(self) -> Transformer:
-        from pyproj import Transformer
+        return _transformer(float(self.origin.lat), float(self.origin.lon), True)
 
-        return Transformer.from_crs(_pyproj_constants()["WGS84"], self._local_crs, always_xy=True)
-
-    @cached_property
+    @property
     def _to_geo(self) -> Transformer:
-        from pyproj import Transformer
-
-        return Transformer.from_crs(self._local_crs, _pyproj_constants()["WGS84"], always_xy=True)
+        return _transformer(float(self.origin.lat), float(self.origin.lon), False)
 
     def to_local(self, lat: np.ndarray | float, lon: np.ndarray | float) -> np.ndarray:
         """Geodetic degrees -> local metres, shape (N, 2) (or (2,) for scalars)."""

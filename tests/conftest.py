@@ -22,6 +22,21 @@ def keep_bytecode() -> None:
 
 keep_bytecode()
 
+
+def collect_less_often() -> None:
+    """The test processes collect cycles as mavplan's own processes do (mavplan.cli: every
+    10 000 allocations, not every 700): a worker keeps every module, fixture and map it loaded
+    until it ends, and each full collection walks them all (9 s of the fast subset's CPU)."""
+    import gc
+
+    from mavplan.cli import GC_THRESHOLDS, PYTHON_GC_THRESHOLDS
+
+    if gc.get_threshold() == PYTHON_GC_THRESHOLDS:
+        gc.set_threshold(*GC_THRESHOLDS)
+
+
+collect_less_often()
+
 # Tests that fly or talk to a real autopilot: marked `sitl`, so that everyday work can leave them
 # out (`pytest -m "not sitl"`); CI runs them all. A test elsewhere that starts SITL marks itself.
 SITL_MODULES = {"test_fly_px4_sitl.py", "test_fly_sitl.py", "test_mavlink_px4.py", "test_mavlink_sitl.py",

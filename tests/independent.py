@@ -19,10 +19,12 @@ mavplan.scenario.model objects and rebuilt with plain shapely and numpy:
       generous length <= L* <= conservative length
       conservative connects the ends  =>  a path exists  =>  generous connects the ends
 
-  Lengths come from a full visibility graph over *every* vertex of the free polygon plus the two
-  ends, each pair checked by a scalar shapely ``covers`` call on the (prepared) free polygon, no
-  tangency pruning, and Dijkstra with heapq: slow, but obviously correct. Connectivity comes
-  from the free polygon's connected parts.
+  Lengths come from a visibility graph over the free polygon's reflex vertices (the only ones a
+  taut string bends round) plus the two ends, every pair whose line is tangent to the boundary
+  at both of its vertices checked by shapely ``covers`` on the (prepared) free polygon, and
+  Dijkstra with heapq. ``prune=False`` keeps every vertex and every pair (slow, but obviously
+  correct); tests/test_independent.py checks that both give the same lengths. Connectivity
+  comes from the free polygon's connected parts.
 """
 
 from __future__ import annotations
@@ -35,6 +37,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import shapely
 from shapely.geometry import LinearRing, LineString, MultiPolygon, Point, Polygon
+from shapely.geometry.polygon import orient
 
 from mavplan.scenario.model import CircleObstacle, Scenario
 
@@ -210,6 +213,10 @@ def regular_polygon(cx: float, cy: float, radius: float, n: int, outside: bool) 
 # --------------------------------------------------------------------------- reference
 
 
+def _cross(u: np.ndarray, v: np.ndarray) -> np.ndarray:
+    return u[..., 0] * v[..., 1] - u[..., 1] * v[..., 0]
+
+
 @dataclass
 class Reference:
     """Free space of a scenario for obstacles grown by the wingspan (+ ``extra``), times ``scale``,
@@ -221,6 +228,7 @@ class Reference:
     extra: float = 0.0  # m added to the wingspan (a passage must be this much wider to count)
     circle_segments: int = 64
     quad_segs: int = 16
+    prune: bool = True  # only reflex vertices, only pairs tangent at both ends (the same shortest paths)
     free: Polygon | MultiPolygon = field(init=False)
 
     def __post_init__(self):
@@ -262,23 +270,48 @@ class Reference:
 
     # --- shortest path
     def _graph(self):
-        """Visibility among all vertices of the free polygon (built once, pairs in one part)."""
+        """Visibility among the free polygon's vertices (built once, pairs in one part): with
+        ``prune``, among its reflex vertices, and only the pairs tangent at both ends."""
         if getattr(self, "_nodes", None) is None:
-            nodes, owner = [], []
+            nodes, owner, before, after = [], [], [], []
             for k, part in enumerate(self.parts):
+                part = orient(part, 1.0)  # free space left of every edge
                 for ring in [part.exterior, *part.interiors]:
                     pts = np.asarray(ring.coords)[:-1]
                     nodes.append(pts)
                     owner.append(np.full(len(pts), k))
-            self._nodes = np.concatenate(nodes) if nodes else np.zeros((0, 2))
+                    before.append(np.roll(pts, 1, axis=0))
+                    after.append(np.roll(pts, -1, axis=0))
+            empty = np.zeros((0, 2))
+            self._nodes = np.concatenate(nodes) if nodes else empty
             self._owner = np.concatenate(owner) if owner else np.zeros(0, int)
+            self._before = np.concatenate(before) if before else empty
+            self._after = np.concatenate(after) if after else empty
+            turn = _cross(self._nodes - self._before, self._after - self._nodes)
+            scale = np.hypot(*(self._nodes - self._before).T) * np.hypot(*(self._after - self._nodes).T)
+            # a right turn with free space on the left: the boundary bends round into free space
+            self._reflex = turn <= 1e-9 * scale if self.prune else np.ones(len(self._nodes), bool)
             self._adj = [[] for _ in range(len(self._nodes))]
             for k, part in enumerate(self.parts):
                 shapely.prepare(part)
-                idx = np.flatnonzero(self._owner == k)
+                idx = np.flatnonzero((self._owner == k) & self._reflex)
                 a, b = np.triu_indices(len(idx), k=1)
-                self._link(part, idx[a], idx[b], self._nodes[idx[a]], self._nodes[idx[b]], self._adj)
+                i, j = idx[a], idx[b]
+                keep = self._tangent(i, self._nodes[j]) & self._tangent(j, self._nodes[i])
+                i, j = i[keep], j[keep]
+                self._link(part, i, j, self._nodes[i], self._nodes[j], self._adj)
         return self._nodes, self._owner, self._adj
+
+    def _tangent(self, i: np.ndarray, towards: np.ndarray) -> np.ndarray:
+        """Whether the line from vertex i[k] towards ``towards[k]`` leaves both of the vertex's
+        neighbours on one side (or runs along one): else a path on it would cut the corner."""
+        if not self.prune:
+            return np.ones(len(i), bool)
+        v = self._nodes[i]
+        d = towards - v
+        s1 = _cross(d, self._before[i] - v) / np.maximum(np.hypot(*d.T) * np.hypot(*(self._before[i] - v).T), 1e-300)
+        s2 = _cross(d, self._after[i] - v) / np.maximum(np.hypot(*d.T) * np.hypot(*(self._after[i] - v).T), 1e-300)
+        return s1 * s2 >= -1e-12
 
     @staticmethod
     def _link(part, i, j, p, q, adj) -> None:
@@ -308,10 +341,12 @@ class Reference:
         s, g = n, n + 1
         adj = {s: [], g: []}
         extra: dict[int, list] = {}
-        mine = np.flatnonzero(owner == k)
+        mine = np.flatnonzero((owner == k) & self._reflex)
         for end, xy in ((s, start), (g, goal)):
             joins: dict[int, list] = defaultdict(list)
-            self._link(part, end, mine, np.repeat(xy[None], len(mine), axis=0), nodes[mine], joins)
+            ends = np.repeat(xy[None], len(mine), axis=0)
+            tangent = mine[self._tangent(mine, ends)]
+            self._link(part, end, tangent, ends[:len(tangent)], nodes[tangent], joins)
             adj[end] = joins.pop(end, [])
             for v, edges in joins.items():  # the vertex side of each join, kept apart from the base graph
                 extra.setdefault(v, []).extend(edges)
