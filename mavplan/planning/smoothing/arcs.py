@@ -177,8 +177,12 @@ def _arc(a: np.ndarray, c: np.ndarray, b: np.ndarray, r: float, turn: float, t: 
     step = turn / steps
     start_angle = math.atan2(p0[1] - centre[1], p0[0] - centre[0])
     angles = start_angle + step * (np.arange(steps) + 0.5)
-    mid = centre + (r / math.cos(abs(step) / 2)) * np.c_[np.cos(angles), np.sin(angles)]
-    return np.vstack([p0, mid, p1])
+    out = np.empty((steps + 2, 2))
+    out[0], out[-1] = p0, p1
+    reach = r / math.cos(abs(step) / 2)
+    out[1:-1, 0] = centre[0] + reach * np.cos(angles)
+    out[1:-1, 1] = centre[1] + reach * np.sin(angles)
+    return out
 
 
 __all__ = ["round_corners"]
