@@ -87,10 +87,14 @@ def leaves(value: Any, path: tuple = ()) -> list[tuple]:
     return out
 
 
+# Strings made of what a reader trips on: digits and signs (a number written as text), quotes,
+# backslashes, control and non-ASCII characters (drawn from a fixed alphabet: hypothesis's full
+# one is worked out afresh in every process where its cache is absent, 2 s of a cold run).
+TEXT = st.text(alphabet=st.sampled_from(list("0123456789.-+eE aZ_\"\\\t\n\x00\x7f\u00e9\u202e\U0001f600")), max_size=4)
 JSON_VALUES = st.one_of(
     st.none(), st.booleans(), st.integers(-2**70, 2**70), st.sampled_from([0, 1, 2, -1, 77, 99999, 65535, 70000, 2**31]),
     st.floats(allow_nan=False, allow_infinity=False), st.sampled_from([91.0, -400.0, 123.0, 1e39, 3e38, 83000.0]),
-    st.just(BIG), st.text(max_size=4), st.lists(st.integers(-3, 3), max_size=8), st.just({}), st.just([]),
+    st.just(BIG), TEXT, st.lists(st.integers(-3, 3), max_size=8), st.just({}), st.just([]),
 )
 
 
