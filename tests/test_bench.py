@@ -185,7 +185,9 @@ def test_two_workers_reproduce_one(serial):
 
 def test_dask_local_cluster(serial):
     pytest.importorskip("dask.distributed")
-    on_dask = run_bench(ScenarioSource(), ["prm", "voronoi"], runs=1, seed=3, workers=2, executor="dask",
+    # one worker process: what is under test is the way through dask (two workers in parallel:
+    # test_two_workers_reproduce_one); each more worker process is a second of CPU to start
+    on_dask = run_bench(ScenarioSource(), ["prm", "voronoi"], runs=1, seed=3, workers=1, executor="dask",
                         memory=False)
     assert _lengths(on_dask) == _lengths(serial)
     assert on_dask.execution.executor == "dask" and on_dask.execution.scheduler == "LocalCluster"

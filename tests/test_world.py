@@ -200,6 +200,28 @@ def test_points_free_accepts_any_shape_and_empty():
 
 @FEW
 @given(SEEDS)
+def test_a_path_is_free_exactly_where_each_of_its_segments_is(seed):
+    """path_free tests a short path as one line: the answer of its segments one by one, also for
+    paths that run along the free space's edge, through its vertices, or stand still."""
+    m = Map(seed)
+    rng = np.random.default_rng(seed % 2**32)
+    edge = shapely.get_coordinates(m.world.free.boundary)
+    paths = []
+    for _ in range(60):
+        k = int(rng.integers(2, 9))
+        start = m.world.sample_free(1, rng)[0]
+        paths.append(start + np.cumsum(rng.normal(0, 4, (k, 2)), axis=0))
+        i = int(rng.integers(0, len(edge) - k))
+        paths.append(edge[i:i + k])  # along the boundary, vertex to vertex
+        paths.append(np.repeat(start[None], k, axis=0))  # standing still
+        paths.append(np.vstack([start, start, start + rng.normal(0, 4, 2)]))  # a repeated point
+    answers = [m.world.path_free(p) for p in paths]
+    assert answers == [bool(np.all(m.world.segments_free(p[:-1], p[1:]))) for p in paths]
+    assert any(answers) and not all(answers)
+
+
+@FEW
+@given(SEEDS)
 def test_segments_free_matches_exact_distances(seed):
     m = Map(seed)
     a, b = m.test_segments(120)

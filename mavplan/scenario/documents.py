@@ -50,9 +50,12 @@ def _load_yaml(text: str) -> Any:
     """Parse with libyaml; on an error, parse again in Python for its more precise message."""
     try:
         return yaml.load(text, Loader=_FastScenarioLoader)  # noqa: S506 - a SafeLoader subclass
-    except yaml.YAMLError:
+    except yaml.YAMLError as exc:
         if _FastScenarioLoader is _ScenarioLoader:
             raise
+        if "maximum nesting depth" in str(getattr(exc, "problem", "") or ""):
+            # the Python parser would say no better, after recursing to its limit (1.5 s for 100 000 "[")
+            raise RecursionError(exc.problem) from None
     return yaml.load(text, Loader=_ScenarioLoader)  # noqa: S506 - raises the same error, worded better
 
 

@@ -200,9 +200,18 @@ class World:
         return getattr(self.obstacles[index], "source", f"obstacles[{index}]")
 
     def path_free(self, path: np.ndarray) -> bool:
+        """Whether a polyline lies wholly in free space (boundary allowed). A short one is one
+        covers() test of the whole line, a third of the time of one per segment (the smoother
+        and a plane's route search ask about thousands of short stretches); the same answer, as
+        a line is covered exactly where each of its segments is."""
         path = np.asarray(path, float)
         if len(path) == 1:
             return bool(self.points_free(path)[0])
+        legs = len(path) - 1
+        if legs < BROAD_PHASE_MIN and legs * self.boundary_vertices < self.sight_lines_min_work:
+            if not np.any(path[1:] != path[:-1]):  # one point, repeated
+                return bool(self.points_free(path[:1])[0])
+            return bool(shapely.covers(self.free, shapely.linestrings(path)))
         return bool(np.all(self.segments_free(path[:-1], path[1:])))
 
     def sample_free(self, n: int, rng: np.random.Generator, batch: int | None = None) -> np.ndarray:
