@@ -36,7 +36,8 @@ HEARTBEAT_INTERVAL_S = 1.0
 # During a transfer the reply to each message comes within a fraction of a millisecond over a
 # local link. Reading without sleeping for that long spares the vehicle's end the cost of waking
 # a blocked reader with every reply, which on a virtual machine costs as much as serving the item.
-# Only with a second core to spin on: on one core it would take the time the vehicle needs.
+# Only with a second core to spin on (on one core it would take the time the vehicle needs), and
+# only while the link's measured round trip is within the spin.
 SPIN_S = 0.002 if (os.cpu_count() or 1) > 1 else 0.0
 # A vehicle whose heartbeat has not been heard for this long is gone (QGC's vehicle-lost
 # timeout is 3.5 s of missed 1 Hz heartbeats; MAVSDK's heartbeat timeout is 3 s).
@@ -267,10 +268,13 @@ class Link:
         # round trips measured by earlier transfers on this link (FTP's 250-byte messages apart)
         key = getattr(machine, "round_trip_key", None)
         machine.timer.rtt = self.rtt if key is None else self.round_trips.setdefault(key, RoundTrip())
-        self.spin_s = SPIN_S
+        rtt = machine.timer.rtt
         try:
             self.send_all(machine.start(time.monotonic()))
             while not machine.done:
+                # spin only while replies come within the spin: on a radio link (tens of ms a
+                # round trip) it would only burn the CPU before each wait
+                self.spin_s = SPIN_S if rtt.srtt is None or rtt.srtt <= SPIN_S else 0.0
                 wait = machine.deadline - time.monotonic()
                 for m in self.receive(min(max(wait, 0.0), 0.5)):
                     self.send_all(machine.handle(m, time.monotonic()))
