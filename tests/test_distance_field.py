@@ -39,3 +39,18 @@ def test_broad_phase_agrees_with_exact_test(world):
     assert fast.shape == (n,)
     np.testing.assert_array_equal(fast, exact)
     assert 0 < fast.sum() < n
+
+
+@pytest.mark.parametrize("world", list(worlds()), ids=lambda w: f"{len(w.obstacles)}obstacles")
+def test_cells_decided_by_blocks_are_the_cells_tested_one_by_one(world):
+    import math
+
+    field = world.distance_field
+    inner = shapely.buffer(world.free, -field.h * math.sqrt(0.5), quad_segs=4)
+    ys = field.lo[1] + (np.arange(field.shape[0]) + 0.5) * field.h
+    xs = field.lo[0] + (np.arange(field.shape[1]) + 0.5) * field.h
+    gx, gy = np.meshgrid(xs, ys)
+    one_by_one = shapely.contains_xy(inner, gx.ravel(), gy.ravel()).reshape(field.shape)
+    for block in (1, 3, 8, 64):
+        np.testing.assert_array_equal(field._cells_inside(inner, field.shape, block), one_by_one)
+    assert 0 < one_by_one.mean() < 1

@@ -16,9 +16,9 @@ import numpy as np
 import pytest
 import shapely.geometry
 from pymavlink import mavutil, mavwp
-from pyproj import CRS, Transformer
 
 import independent as indep
+import independent_frame
 from free_paths import free_polyline
 from mavplan.errors import MavplanError
 from mavplan.formats.files import write_mission_files
@@ -87,11 +87,7 @@ def mavsdk_importer():
 
 
 def independent_to_local(scenario: Scenario, lat, lon) -> np.ndarray:
-    o = scenario.origin
-    aeqd = CRS.from_proj4(f"+proj=aeqd +lat_0={o.lat} +lon_0={o.lon} +datum=WGS84 +units=m")
-    x, y = Transformer.from_crs("EPSG:4326", aeqd, always_xy=True).transform(np.asarray(lon, float),
-                                                                            np.asarray(lat, float))
-    return np.stack([np.atleast_1d(x), np.atleast_1d(y)], axis=-1)
+    return independent_frame.independent_to_local(scenario.origin, lat, lon)
 
 
 def zigzag(scenario: Scenario, n: int = 10) -> np.ndarray:

@@ -12,12 +12,11 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from pymavlink import mavutil
 from pymavlink.dialects.v20 import common as mav2
-from pyproj import CRS, Transformer
 
 import independent as indep
+from independent_frame import independent_to_local
 from free_paths import free_polyline
 from mavplan.errors import MavplanError
-from mavplan.frame import GeoPoint
 from mavplan.mission.builder import build_mission
 from mavplan.mission.checks import check_item, check_mission
 from mavplan.mission.fence_items import fence_shapes
@@ -30,14 +29,6 @@ from mavplan.world.free_space import World
 
 M = mavutil.mavlink
 MISSIONS = Path(__file__).resolve().parent.parent / "missions"
-
-
-def independent_to_local(origin: GeoPoint, lat, lon) -> np.ndarray:
-    """Geodetic -> local metres with a Transformer of our own (not mavplan.frame)."""
-    aeqd = CRS.from_proj4(f"+proj=aeqd +lat_0={origin.lat} +lon_0={origin.lon} +datum=WGS84 +units=m")
-    t = Transformer.from_crs("EPSG:4326", aeqd, always_xy=True)
-    x, y = t.transform(np.asarray(lon, float), np.asarray(lat, float))
-    return np.stack([np.atleast_1d(x), np.atleast_1d(y)], axis=-1)
 
 
 def zigzag(scenario: Scenario, n: int = 7) -> np.ndarray:
