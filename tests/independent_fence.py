@@ -1,8 +1,8 @@
 """An independent check of a geofence as written to a .plan file.
 
 Nothing here uses mavplan's fence, mission or format code: the .plan is read with ``json``,
-its latitudes and longitudes are turned into local metres with a pyproj transformer built
-here, and the raw obstacles come from the scenario file as parsed by mavplan.scenario.model (the
+its latitudes and longitudes are turned into local metres with the tests' own pyproj
+transformer (tests/independent_frame.py), and the raw obstacles come from the scenario file as parsed by mavplan.scenario.model (the
 same starting point as tests/independent.py). The route is what the .plan flies: its
 waypoints in order and, when it ends with RTL, the straight line back to home.
 
@@ -25,9 +25,9 @@ from pathlib import Path
 
 import numpy as np
 import shapely
-from pyproj import CRS, Transformer
 from shapely.geometry import LineString, Point, Polygon
 
+from independent_frame import independent_to_local
 from mavplan.scenario.model import CircleObstacle, Scenario
 
 TOL = 1e-6  # m: the local <-> lat/lon round trip
@@ -44,14 +44,9 @@ class PlanFence:
 
 
 def _to_local(scenario: Scenario):
-    o = scenario.origin
-    crs = CRS.from_proj4(f"+proj=aeqd +lat_0={o.lat!r} +lon_0={o.lon!r} +x_0=0 +y_0=0 +datum=WGS84 +units=m")
-    t = Transformer.from_crs(CRS.from_epsg(4326), crs, always_xy=True)
-
     def convert(latlon) -> np.ndarray:
         a = np.asarray(latlon, float).reshape(-1, 2)
-        x, y = t.transform(a[:, 1], a[:, 0])
-        return np.c_[x, y]
+        return independent_to_local(scenario.origin, a[:, 0], a[:, 1])
     return convert
 
 

@@ -50,9 +50,9 @@ class DistanceField:
         out = np.repeat(np.repeat(whole, block, axis=0), block, axis=1)
         mr, mc = np.nonzero(mixed)
         k = np.arange(block)
-        r = (mr[:, None, None] * block + k[None, :, None]) + np.zeros((1, 1, block), int)
-        c = (mc[:, None, None] * block + k[None, None, :]) + np.zeros((1, block, 1), int)
-        r, c = r.ravel(), c.ravel()
+        shape3 = (len(mr), block, block)  # each mixed block's cells: (block, row in it, column in it)
+        r = np.broadcast_to(mr[:, None, None] * block + k[None, :, None], shape3).ravel()
+        c = np.broadcast_to(mc[:, None, None] * block + k[None, None, :], shape3).ravel()
         out[r, c] = shapely.contains_xy(inner, self.lo[0] + (c + 0.5) * self.h, self.lo[1] + (r + 0.5) * self.h)
         return out[:rows, :cols]
 
